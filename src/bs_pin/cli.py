@@ -1,0 +1,139 @@
+"""The ``bs-pin`` command line. I/O only: every number comes from the library.
+
+Bad input of any kind ends with one line ``bs-pin: error: ...`` on stderr and exit code 2,
+never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Callable, Sequence
+
+from .errors import BsPinError
+from .layout import Layout, Workpiece, build_layout
+from .machine import SUPPORTS, Machine, load_machine, reference_machine
+
+EXIT_BAD_INPUT = 2
+EXIT_CHECK_FAILED = 1
+
+
+def _machine(args: argparse.Namespace) -> Machine:
+    return load_machine(args.machine) if args.machine else reference_machine()
+
+
+def _add_machine(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--machine", metavar="FILE",
+                   help="machine TOML file (default: the embedded reference machine)")
+
+
+def _add_configuration(p: argparse.ArgumentParser) -> None:
+    _add_machine(p)
+    p.add_argument("--stroke", type=float, required=True, metavar="S",
+                   help="nut-centre position x [m], within [stroke.min, stroke.max]")
+    p.add_argument("--support", choices=SUPPORTS, default="fixed-fixed",
+                   help="bearing arrangement (default: fixed-fixed)")
+    p.add_argument("--workpiece-mass", type=float, metavar="KG",
+                   help="workpiece cube mass [kg] (0 or absent: no workpiece)")
+    p.add_argument("--workpiece-at", type=float, nargs=2, metavar=("U", "V"),
+                   help="workpiece centre from the table centre in the table plane [m] (default 0 0)")
+    p.add_argument("--workpiece-side", type=float, metavar="M",
+                   help="workpiece cube side [m] (default: workpiece.side of the machine)")
+
+
+def _layout(args: argparse.Namespace) -> Layout:
+    machine = _machine(args)
+    workpiece = None
+    if args.workpiece_mass is None and (args.workpiece_at is not None or args.workpiece_side is not None):
+        raise BsPinError("--workpiece-at/--workpiece-side need --workpiece-mass KG")
+    if args.workpiece_mass is not None and args.workpiece_mass != 0:
+        workpiece = Workpiece(args.workpiece_mass, tuple(args.workpiece_at or (0.0, 0.0)),
+                              args.workpiece_side if args.workpiece_side is not None
+                              else machine.workpiece.side)
+    return build_layout(machine, args.stroke, args.support, workpiece)
+
+
+# ------------------------------------------------------------------------------ urdf
+def cmd_urdf(args: argparse.Namespace) -> int:
+    from .urdf import layout_to_urdf
+
+    text = layout_to_urdf(_layout(args))
+    if args.output == "-":
+        sys.stdout.write(text)
+    else:
+        Path(args.output).write_text(text, encoding="utf-8")
+        print(f"wrote {args.output}", file=sys.stderr)
+    return 0
+
+
+# ----------------------------------------------------------------------------- modes
+def cmd_modes(args: argparse.Namespace) -> int:
+    from .analysis import analyse
+    from .report_text import modes_json, modes_table
+
+    if args.count < 1:
+        raise BsPinError(f"--count = {args.count}: must be a positive integer")
+    layout = _layout(args)
+    result = analyse(layout, args.path)
+    if args.json:
+        print(json.dumps(modes_json(layout, result, args.count), indent=2))
+    else:
+        print(modes_table(layout, result, args.count))
+    return 0
+
+
+# ------------------------------------------------------------------------ crosscheck
+def cmd_crosscheck(args: argparse.Namespace) -> int:
+    from .crosscheck import TOLERANCE, crosscheck
+    from .report_text import crosscheck_table
+
+    if args.points < 2:
+        raise BsPinError(f"--points = {args.points}: must be at least 2")
+    rows = crosscheck(_machine(args), args.points)
+    print(crosscheck_table(rows, args.tolerance))
+    return 0 if max(r.worst for r in rows) <= args.tolerance else EXIT_CHECK_FAILED
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="bs-pin",
+        description="Ball-screw feed axis: parametric URDF, Pinocchio modes and static "
+                    "stiffness, cross-checked by a hand-derived lumped model.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("urdf", help="write the URDF of one configuration")
+    _add_configuration(p)
+    p.add_argument("-o", "--output", required=True, metavar="FILE", help="output file ('-': stdout)")
+    p.set_defaults(func=cmd_urdf)
+
+    p = sub.add_parser("modes", help="natural frequencies, mode kinds and static stiffness")
+    _add_configuration(p)
+    p.add_argument("--count", type=int, default=10, metavar="N", help="modes to list (default 10)")
+    p.add_argument("--path", choices=("multibody", "lumped"), default="multibody",
+                   help="which model computes (default: multibody, through the URDF)")
+    p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    p.set_defaults(func=cmd_modes)
+
+    p = sub.add_parser("crosscheck", help="multibody vs lumped model over the stroke")
+    _add_machine(p)
+    p.add_argument("--points", type=int, default=7, metavar="N", help="stroke positions (default 7)")
+    p.add_argument("--tolerance", type=float, default=1e-9, help="largest relative difference allowed")
+    p.set_defaults(func=cmd_crosscheck)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        return func(args)
+    except BsPinError as err:
+        print(f"bs-pin: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,85 @@
+"""Multibody vs lumped: the same configuration by both paths, compared number by number.
+
+Relative difference of two arrays: max |a - b| / max |b| (so entries that are zero on one
+side and round-off on the other do not blow up). Frequencies compare one by one, ascending;
+rigid modes (0 Hz on both sides) count as equal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .analysis import analyse_system, build_system
+from .layout import Layout, Workpiece, build_layout
+from .machine import SUPPORTS, Machine
+
+TOLERANCE = 1e-9
+
+
+def relative_difference(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a - b| / max |b| (0 when both are zero)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    scale = float(np.abs(b).max())
+    return float(np.abs(a - b).max()) / scale if scale > 0 else float(np.abs(a).max())
+
+
+def frequency_difference(fa: np.ndarray, fb: np.ndarray) -> float:
+    """Largest relative difference of paired frequencies [-]."""
+    scale = np.maximum(np.abs(fb), np.finfo(float).tiny)
+    both_zero = (fa == 0) & (fb == 0)
+    return float(np.where(both_zero, 0.0, np.abs(fa - fb) / scale).max())
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Relative differences between the two paths for one configuration."""
+
+    stroke: float
+    support: str
+    workpiece: str
+    mass: float
+    stiffness: float
+    frequencies: float
+    static_stiffness: float
+    feed_frequency_hz: float
+    static_stiffness_n_per_m: float
+
+    @property
+    def worst(self) -> float:
+        return max(self.mass, self.stiffness, self.frequencies, self.static_stiffness)
+
+
+def compare_layout(layout: Layout) -> Comparison:
+    """Build the layout by both paths and compare M, K, all frequencies and static stiffness."""
+    lumped_sys = build_system(layout, "lumped")
+    multi_sys = build_system(layout, "multibody").permuted_to(lumped_sys.labels)
+    a_multi, a_lumped = analyse_system(multi_sys), analyse_system(lumped_sys)
+    wp = layout.workpiece
+    return Comparison(
+        stroke=layout.stroke, support=layout.support,
+        workpiece=f"{wp.mass:g} kg @ ({wp.at[0]:g}, {wp.at[1]:g})" if wp else "none",
+        mass=relative_difference(multi_sys.mass, lumped_sys.mass),
+        stiffness=relative_difference(multi_sys.stiffness, lumped_sys.stiffness),
+        frequencies=frequency_difference(a_multi.modes.frequencies_hz, a_lumped.modes.frequencies_hz),
+        static_stiffness=abs(a_multi.static_stiffness_n_per_m / a_lumped.static_stiffness_n_per_m - 1),
+        feed_frequency_hz=a_multi.feed_frequency_hz,
+        static_stiffness_n_per_m=a_multi.static_stiffness_n_per_m,
+    )
+
+
+def crosscheck_configurations(machine: Machine, points: int = 7) -> list[tuple[float, str, Workpiece | None]]:
+    """Strokes over the whole travel, both supports, without and with workpieces."""
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, points)
+    half_l = machine.table.size[0] / 2 - machine.workpiece.side / 2
+    half_w = machine.table.size[1] / 2 - machine.workpiece.side / 2
+    workpieces = [None, Workpiece(machine.workpiece.mass, (0.0, 0.0), machine.workpiece.side),
+                  Workpiece(machine.workpiece.mass, (0.6 * half_l, -0.6 * half_w), machine.workpiece.side)]
+    return [(float(s), support, wp) for support in SUPPORTS for wp in workpieces for s in strokes]
+
+
+def crosscheck(machine: Machine, points: int = 7) -> list[Comparison]:
+    """Compare both paths over the stroke, both supports, with and without workpiece."""
+    return [compare_layout(build_layout(machine, s, support, wp))
+            for s, support, wp in crosscheck_configurations(machine, points)]

@@ -1,0 +1,97 @@
+"""The lumped path: the paper's Lagrange model written out by hand (numpy only, no Pinocchio).
+
+Coordinates: for each body i of the layout, q_i = (u_i, theta_i) = (ux, uy, uz, rx, ry, rz),
+the small displacement of its centre of gravity c_i and its small rotation (world axes).
+
+Kinetic energy (paper eq. 1-2), with parts fixed to a body merged by eq. 11-12:
+    T = 1/2 sum_i ( m_i |u_i'|^2 + theta_i'^T I_i theta_i' ),
+    m_i = sum_p m_p,   c_i = sum_p m_p c_p / m_i                         (eq. 11)
+    I_i = sum_p [ I_p + m_p ( |d_p|^2 E - d_p d_p^T ) ],  d_p = c_p - c_i   (eq. 12)
+so M = blockdiag(m_i E3, I_i).
+
+Potential energy (paper eq. 3-5): a material point P of body i moves by
+    u_P = u_i + theta_i x r = T_i(P) q_i,   T_i(P) = [[E, -[r]x], [0, E]],  r = P - c_i,
+a spring between bodies a and b at P deflects by delta = T_b(P) q_b - T_a(P) q_a (the ground
+has T = 0), the nut's axial row lead-coupled: delta_x += (p / 2 pi) delta_rx, and
+    V = 1/2 sum_springs delta^T diag(k) delta   =>   K = sum D^T diag(k) D
+with D the 6 x n matrix holding +T_b(P) in body b's columns and -T_a(P) in body a's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .layout import GROUND, Body, Layout
+
+DOF_PER_BODY = 6
+
+
+def skew(r: np.ndarray) -> np.ndarray:
+    """[r]x such that [r]x v = r x v."""
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+def merged_mass_properties(body: Body) -> tuple[float, np.ndarray, np.ndarray]:
+    """(m, c, I about c) of a body and the parts fixed to it: eq. 11 and 12 of the paper."""
+    mass = sum(p.mass for p in body.parts)
+    centre = sum(p.mass * np.asarray(p.centre_world, dtype=float) for p in body.parts) / mass
+    inertia = np.zeros((3, 3))
+    for p in body.parts:
+        d = np.asarray(p.centre_world, dtype=float) - centre
+        inertia += np.asarray(p.inertia_about_centre) + p.mass * (d @ d * np.eye(3) - np.outer(d, d))
+    return mass, centre, inertia
+
+
+def point_transfer(centre: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """T(P): small motion (u_P, theta) of material point P from the body's (u_c, theta)."""
+    t = np.eye(6)
+    t[:3, 3:] = -skew(np.asarray(point, dtype=float) - centre)
+    return t
+
+
+def mass_matrix(layout: Layout) -> np.ndarray:
+    """M = blockdiag(m_i E3, I_i) over the layout's bodies [kg, kg*m^2]."""
+    n = DOF_PER_BODY * len(layout.bodies)
+    m = np.zeros((n, n))
+    for i, body in enumerate(layout.bodies):
+        mass, _, inertia = merged_mass_properties(body)
+        block = slice(DOF_PER_BODY * i, DOF_PER_BODY * (i + 1))
+        m[block, block] = np.block([[mass * np.eye(3), np.zeros((3, 3))],
+                                    [np.zeros((3, 3)), inertia]])
+    return m
+
+
+def _centres(layout: Layout) -> dict[str, tuple[int, np.ndarray]]:
+    return {b.name: (i, merged_mass_properties(b)[1]) for i, b in enumerate(layout.bodies)}
+
+
+def deflection_matrix(layout: Layout, centres, body_a: str, body_b: str, point,
+                      lead: float = 0.0) -> np.ndarray:
+    """D (6 x n) with delta = D q for a spring from body_a to body_b at ``point``."""
+    d = np.zeros((6, DOF_PER_BODY * len(layout.bodies)))
+    for name, sign in ((body_b, 1.0), (body_a, -1.0)):
+        if name == GROUND:
+            continue
+        i, centre = centres[name]
+        d[:, DOF_PER_BODY * i:DOF_PER_BODY * (i + 1)] += sign * point_transfer(centre, point)
+    if lead:
+        d[0] += lead * d[3]
+    return d
+
+
+def stiffness_matrix(layout: Layout) -> np.ndarray:
+    """K = sum D^T diag(k) D over every spring of the layout [N/m, N, N*m/rad]."""
+    centres = _centres(layout)
+    n = DOF_PER_BODY * len(layout.bodies)
+    k_total = np.zeros((n, n))
+    for b in layout.bushings:
+        d = deflection_matrix(layout, centres, b.body_a, b.body_b, b.point_world, b.lead)
+        k_total += d.T @ np.diag(b.stiffness) @ d
+    return 0.5 * (k_total + k_total.T)
+
+
+def load_vector(layout: Layout) -> np.ndarray:
+    """Generalised force of a unit force along the load direction at the load point."""
+    centres = _centres(layout)
+    d = deflection_matrix(layout, centres, GROUND, layout.load.body, layout.load.point_world)
+    return np.asarray(layout.load.direction) @ d[:3]

@@ -1,0 +1,160 @@
+"""The multibody path: URDF text -> Pinocchio model -> mass matrix (CRBA) and bushing stiffness.
+
+Generic: any URDF whose springs are ``bs_pin:bushing`` elements works, whatever its joints.
+Everything is evaluated at the neutral configuration q0 = ``pin.neutral(model)``.
+
+Mass: M = CRBA(q0), the joint-space inertia.
+Stiffness: for a bushing joining body B to body A at point P,
+    J_rel = J_B(P) - J_A(P),   J = 6 x nv frame Jacobian of a frame placed at P, LOCAL_WORLD_ALIGNED
+    (linear rows first), the axial row optionally lead-coupled: J_rel[0] += lead * J_rel[3],
+    K = sum_bushings J_rel^T diag(k) J_rel    [N/m], [N*m/rad].
+Load: g = d^T J_lin(P_load), the generalised force of a unit force along d at P_load.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import UrdfError
+from .layout import COMPONENTS, GROUND
+from .urdf import UrdfSprings, read_springs
+
+FRAME_PREFIX = "bs_pin"
+
+
+@dataclass
+class MultibodyModel:
+    """A Pinocchio model built from a URDF, with one frame per bushing end and the load frame.
+
+    Attributes:
+        model, data: Pinocchio model and its data.
+        q0: Neutral configuration.
+        springs: The bushing and load elements read from the URDF.
+        bushing_frames: For each bushing, the frame ids of its (A, B) ends (None: ground).
+        load_frame: Frame id of the static load point (None if the URDF has no load element).
+        dof_labels: (body or joint name, component) of each velocity coordinate.
+    """
+
+    model: pin.Model
+    data: pin.Data
+    q0: np.ndarray
+    springs: UrdfSprings
+    bushing_frames: list[tuple[int | None, int | None]]
+    load_frame: int | None
+    dof_labels: list[tuple[str, str]]
+
+
+def _link_frame(model: pin.Model, link: str, where: str) -> int:
+    if not model.existFrame(link, pin.FrameType.BODY):
+        raise UrdfError(f"{where}: link {link!r} is not a body of the Pinocchio model")
+    return model.getFrameId(link, pin.FrameType.BODY)
+
+
+def _add_point_frame(model: pin.Model, data: pin.Data, link: str, name: str,
+                     point_world: np.ndarray, where: str) -> int | None:
+    """Add a frame named ``name`` on ``link`` at a world point at rest; None for a grounded link."""
+    parent_frame = model.frames[_link_frame(model, link, where)]
+    joint = parent_frame.parentJoint
+    if joint == 0:  # rigidly attached to the universe: its Jacobian is zero
+        return None
+    if model.existFrame(name):
+        # addFrame would silently hand back the existing frame: refuse instead.
+        raise UrdfError(f"{where}: frame name {name!r} already exists in the model")
+    # jMf = (oMi)^-1 oMf with oMf = (I, P): world-aligned at rest, origin at P.
+    placement = data.oMi[joint].inverse() * pin.SE3(np.eye(3), np.asarray(point_world, dtype=float))
+    frame = pin.Frame(name, joint, _link_frame(model, link, where), placement,
+                      pin.FrameType.OP_FRAME)
+    frame_id = model.addFrame(frame, False)
+    if model.frames[frame_id].name != name:
+        raise UrdfError(f"{where}: could not add frame {name!r}")
+    return frame_id
+
+
+def _dof_labels(model: pin.Model) -> list[tuple[str, str]]:
+    labels: list[tuple[str, str]] = [("", "")] * model.nv
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        body = next((f.name for f in model.frames
+                     if f.type == pin.FrameType.BODY and f.parentJoint == j), model.names[j])
+        comps = COMPONENTS if joint.nv == 6 else tuple(f"v{i}" for i in range(joint.nv))
+        for i, comp in enumerate(comps):
+            labels[joint.idx_v + i] = (body, comp)
+    return labels
+
+
+def load_multibody(urdf_text: str) -> MultibodyModel:
+    """Build the Pinocchio model, its bushing frames and load frame from a URDF text."""
+    springs = read_springs(urdf_text)
+    try:
+        model = pin.buildModelFromXML(urdf_text)
+    except (RuntimeError, ValueError) as err:
+        raise UrdfError(f"Pinocchio cannot build a model from the URDF ({err})") from None
+    if model.nv == 0:
+        raise UrdfError("URDF has no degrees of freedom (no moving joint)")
+    q0 = pin.neutral(model)
+    data = model.createData()
+    pin.forwardKinematics(model, data, q0)
+    frames: list[tuple[int | None, int | None]] = []
+    for b in springs.bushings:
+        ends = []
+        for side, link in (("a", b.body_a), ("b", b.body_b)):
+            if link == GROUND and not model.existFrame(GROUND, pin.FrameType.BODY):
+                ends.append(None)
+                continue
+            ends.append(_add_point_frame(model, data, link, f"{FRAME_PREFIX}_{b.name}_{side}",
+                                         np.asarray(b.point_world), f"URDF bushing {b.name!r}"))
+        frames.append((ends[0], ends[1]))
+    load_frame = None
+    if springs.load is not None:
+        load_frame = _add_point_frame(model, data, springs.load.body, f"{FRAME_PREFIX}_load",
+                                      np.asarray(springs.load.point_world), "URDF <bs_pin:load>")
+    data = model.createData()  # frames were added: data must be rebuilt
+    return MultibodyModel(model, data, q0, springs, frames, load_frame, _dof_labels(model))
+
+
+def mass_matrix(mb: MultibodyModel) -> np.ndarray:
+    """Joint-space mass matrix M(q0) from CRBA [kg, kg*m, kg*m^2], symmetric."""
+    upper = np.triu(pin.crba(mb.model, mb.data, mb.q0))  # CRBA guarantees the upper triangle
+    return upper + np.triu(upper, 1).T
+
+
+def _frame_jacobians(mb: MultibodyModel) -> None:
+    pin.computeJointJacobians(mb.model, mb.data, mb.q0)
+    pin.updateFramePlacements(mb.model, mb.data)
+
+
+def _jacobian(mb: MultibodyModel, frame_id: int | None) -> np.ndarray:
+    if frame_id is None:
+        return np.zeros((6, mb.model.nv))
+    return pin.getFrameJacobian(mb.model, mb.data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+
+
+def relative_jacobians(mb: MultibodyModel) -> list[np.ndarray]:
+    """J_rel of every bushing (6 x nv, lead coupling applied), in URDF order."""
+    _frame_jacobians(mb)
+    out = []
+    for b, (fa, fb) in zip(mb.springs.bushings, mb.bushing_frames):
+        j_rel = _jacobian(mb, fb) - _jacobian(mb, fa)
+        if b.lead:
+            j_rel[0] += b.lead * j_rel[3]
+        out.append(j_rel)
+    return out
+
+
+def stiffness_matrix(mb: MultibodyModel) -> np.ndarray:
+    """K = sum J_rel^T diag(k) J_rel over the bushings [N/m, N, N*m/rad]."""
+    k_total = np.zeros((mb.model.nv, mb.model.nv))
+    for b, j_rel in zip(mb.springs.bushings, relative_jacobians(mb)):
+        k_total += j_rel.T @ (np.asarray(b.stiffness)[:, None] * j_rel)
+    return 0.5 * (k_total + k_total.T)
+
+
+def load_vector(mb: MultibodyModel) -> np.ndarray:
+    """g: generalised force of a unit force along the load direction at the load point."""
+    if mb.load_frame is None or mb.springs.load is None:
+        raise UrdfError("URDF has no <bs_pin:load> element: no point for the static stiffness")
+    _frame_jacobians(mb)
+    return np.asarray(mb.springs.load.direction) @ _jacobian(mb, mb.load_frame)[:3]

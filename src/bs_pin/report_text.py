@@ -1,0 +1,79 @@
+"""Text and JSON renderings of results for the command line (no computing here)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .analysis import Analysis
+from .crosscheck import Comparison
+from .layout import Layout
+
+
+def _dominant(by_body: dict[str, float], share: float = 0.2) -> str:
+    ranked = sorted(by_body.items(), key=lambda kv: -kv[1])
+    names = [f"{name} {100 * frac:.0f}%" for name, frac in ranked if frac >= share]
+    return ", ".join(names or [f"{ranked[0][0]} {100 * ranked[0][1]:.0f}%"])
+
+
+def _describe(layout: Layout) -> str:
+    wp = layout.workpiece
+    work = f"workpiece {wp.mass:g} kg at ({wp.at[0]:g}, {wp.at[1]:g}) m" if wp else "no workpiece"
+    return f"{layout.machine_name}, stroke {layout.stroke:g} m, {layout.support}, {work}"
+
+
+def modes_table(layout: Layout, result: Analysis, count: int) -> str:
+    """A readable table of the first ``count`` modes, feed mode marked."""
+    lines = [_describe(layout),
+             f"static axial stiffness at the table: {result.static_stiffness_n_per_m / 1e6:.2f} N/um",
+             f"feed mode: #{result.feed_mode + 1} at {result.feed_frequency_hz:.2f} Hz",
+             "",
+             f"{'#':>3}  {'f [Hz]':>10}  {'kind':<14} dominant bodies (kinetic energy)"]
+    n = len(result.modes.frequencies_hz)
+    for j in range(min(count, n)):
+        info = result.mode_info(j)
+        mark = "  <- feed" if j == result.feed_mode else ""
+        rigid = " (rigid)" if info.rigid else ""
+        lines.append(f"{j + 1:>3}  {info.frequency_hz:>10.2f}  {info.kind + rigid:<14} "
+                     f"{_dominant(info.energy_by_body)}{mark}")
+    if result.feed_mode >= count:
+        info = result.mode_info(result.feed_mode)
+        lines.append(f"...\n{result.feed_mode + 1:>3}  {info.frequency_hz:>10.2f}  {info.kind:<14} "
+                     f"{_dominant(info.energy_by_body)}  <- feed")
+    return "\n".join(lines)
+
+
+def modes_json(layout: Layout, result: Analysis, count: int) -> dict[str, Any]:
+    """The JSON object of ``bs-pin modes --json``."""
+    wp = layout.workpiece
+    modes = []
+    for j in range(min(count, len(result.modes.frequencies_hz))):
+        info = result.mode_info(j)
+        modes.append({"index": j + 1, "frequency_hz": info.frequency_hz, "kind": info.kind,
+                      "rigid": info.rigid, "feed": j == result.feed_mode,
+                      "energy_fractions": info.energy_by_body,
+                      "energy_fractions_by_kind": info.energy_by_kind})
+    return {
+        "machine": layout.machine_name, "stroke_m": layout.stroke, "support": layout.support,
+        "workpiece": ({"mass_kg": wp.mass, "at_m": list(wp.at), "side_m": wp.side} if wp else None),
+        "frequencies_hz": [float(f) for f in result.modes.frequencies_hz],
+        "feed_mode_index": result.feed_mode + 1,
+        "feed_mode_hz": result.feed_frequency_hz,
+        "static_axial_stiffness_n_per_m": result.static_stiffness_n_per_m,
+        "modes": modes,
+    }
+
+
+def crosscheck_table(rows: list[Comparison], tolerance: float) -> str:
+    """Compact table of the relative differences, one line per configuration."""
+    head = (f"{'support':<15}{'stroke[m]':>9}  {'workpiece':<22}{'M':>9}{'K':>9}{'f':>9}"
+            f"{'k_static':>9}  {'f_feed[Hz]':>10}{'k[N/um]':>9}")
+    lines = ["multibody (URDF -> Pinocchio) vs lumped (hand-derived): relative differences", head]
+    for r in rows:
+        lines.append(f"{r.support:<15}{r.stroke:>9.3f}  {r.workpiece:<22}{r.mass:>9.1e}"
+                     f"{r.stiffness:>9.1e}{r.frequencies:>9.1e}{r.static_stiffness:>9.1e}  "
+                     f"{r.feed_frequency_hz:>10.2f}{r.static_stiffness_n_per_m / 1e6:>9.2f}")
+    worst = max(r.worst for r in rows)
+    verdict = "PASS" if worst <= tolerance else "FAIL"
+    lines.append(f"{verdict}: largest relative difference {worst:.2e} over {len(rows)} "
+                 f"configurations (tolerance {tolerance:.0e})")
+    return "\n".join(lines)
