@@ -149,9 +149,14 @@ def _tuple3x3(a: np.ndarray) -> tuple[tuple[float, float, float], ...]:
 
 
 # ------------------------------------------------------------------------------ checks
+def _finite(value: object) -> bool:
+    """True for a finite int or float (a bool is not a number here)."""
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
 def check_stroke(machine: Machine, stroke: float) -> float:
     """The nut-centre position, checked against ``[stroke.min, stroke.max]`` [m]."""
-    if isinstance(stroke, bool) or not isinstance(stroke, (int, float)) or not math.isfinite(stroke):
+    if not _finite(stroke):
         raise StrokeError(stroke, machine.stroke.min, machine.stroke.max, "must be a finite number")
     if not machine.stroke.min <= stroke <= machine.stroke.max:
         raise StrokeError(float(stroke), machine.stroke.min, machine.stroke.max)
@@ -161,14 +166,19 @@ def check_stroke(machine: Machine, stroke: float) -> float:
 def check_workpiece(machine: Machine, workpiece: Workpiece) -> Workpiece:
     """A workpiece of positive mass and side whose footprint lies on the table top."""
     for field, value in (("mass", workpiece.mass), ("side", workpiece.side)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        if not _finite(value) or value <= 0:
             raise WorkpieceError(field, value, "must be a positive finite number "
                                  + ("[kg]" if field == "mass" else "[m]"))
+    half_l, half_w = machine.table.size[0] / 2.0, machine.table.size[1] / 2.0
+    if workpiece.side > 2.0 * min(half_l, half_w):
+        raise WorkpieceError("side", workpiece.side, "the cube must fit on the table top: "
+                             f"side <= {2.0 * min(half_l, half_w)!r} m")
+    if not isinstance(workpiece.at, (tuple, list)) or len(workpiece.at) != 2:
+        raise WorkpieceError("at", workpiece.at, "must be (u, v), 2 finite numbers [m]")
     u, v = workpiece.at
     for field, value in (("at[0] (u)", u), ("at[1] (v)", v)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if not _finite(value):
             raise WorkpieceError(field, value, "must be a finite number [m]")
-    half_l, half_w = machine.table.size[0] / 2.0, machine.table.size[1] / 2.0
     half_a = workpiece.side / 2.0
     if abs(u) + half_a > half_l + 1e-12:
         raise WorkpieceError("at[0] (u)", u, f"the cube (side {workpiece.side!r} m) must stay on "

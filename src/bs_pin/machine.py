@@ -105,39 +105,42 @@ class Machine:
 Rule = Callable[[str, Any], Any]
 
 
-def _number(field: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(field, value, "must be a number")
-    if not math.isfinite(value):
-        raise ConfigError(field, value, "must be a finite number")
+def _number(field: str, value: Any, allowed: str = "must be a finite number") -> float:
+    """``value`` as a float; a non-number, a bool, NaN or inf raises with ``allowed``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(field, value, allowed)
     return float(value)
 
 
-def _positive(unit: str) -> Rule:
+def _bounded(allowed: str, ok: Callable[[float], bool]) -> Rule:
     def rule(field: str, value: Any) -> float:
-        x = _number(field, value)
-        if x <= 0.0:
-            raise ConfigError(field, value, f"must be a positive number [{unit}]")
+        x = _number(field, value, allowed)
+        if not ok(x):
+            raise ConfigError(field, value, allowed)
         return x
 
     return rule
+
+
+def _positive(unit: str) -> Rule:
+    return _bounded(f"must be a finite number > 0 [{unit}]", lambda x: x > 0.0)
 
 
 def _non_negative(unit: str) -> Rule:
-    def rule(field: str, value: Any) -> float:
-        x = _number(field, value)
-        if x < 0.0:
-            raise ConfigError(field, value, f"must be zero or a positive number [{unit}]")
-        return x
-
-    return rule
+    return _bounded(f"must be a finite number >= 0 [{unit}]", lambda x: x >= 0.0)
 
 
 def _real(unit: str) -> Rule:
-    def rule(field: str, value: Any) -> float:
-        return _number(field, value)
+    return _bounded(f"must be a finite number [{unit}]", math.isfinite)
 
-    return rule
+
+def _allowed(rule: Rule, field: str) -> str:
+    """What ``rule`` accepts, in words: every rule rejects ``None`` with that text."""
+    try:
+        rule(field, None)
+    except ConfigError as err:
+        return err.allowed
+    return "any value"
 
 
 def _choice(choices: tuple[str, ...]) -> Rule:
@@ -248,7 +251,10 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
     if "name" not in raw:
         raise ConfigError("name", None, "missing key: a non-empty string is required",
                           where("", None))
-    name = _text("name", raw["name"])
+    try:
+        name = _text("name", raw["name"])
+    except ConfigError as err:
+        raise ConfigError(err.field, err.value, err.allowed, where("", "name")) from None
     parts: dict[str, Any] = {}
     for section, (cls, rules) in SCHEMA.items():
         if section not in raw:
@@ -264,7 +270,8 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
         values = {}
         for key, rule in rules.items():
             if key not in table:
-                raise ConfigError(f"{section}.{key}", None, "missing key", where(section, None))
+                raise ConfigError(f"{section}.{key}", None, f"missing key in [{section}]; "
+                                  + _allowed(rule, key), where(section, None))
             try:
                 values[key] = rule(f"{section}.{key}", table[key])
             except ConfigError as err:
@@ -333,6 +340,9 @@ def load_machine(path: str | Path) -> Machine:
         text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise ConfigError("--machine", str(path), f"must be a readable file ({err.strerror})") from None
+    except UnicodeDecodeError as err:
+        raise ConfigError("--machine", str(path), f"must be a UTF-8 text file ({err.reason} at "
+                          f"byte {err.start})") from None
     return machine_from_toml(text, source=str(path))
 
 
@@ -341,8 +351,18 @@ def machine_from_toml(text: str, source: str = "<machine>") -> Machine:
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ConfigError("TOML", source, f"is not valid TOML ({err})") from None
+        raise _syntax_error(err, text, source) from None
     return machine_from_dict(raw, source=source, text=text)
+
+
+def _syntax_error(err: tomllib.TOMLDecodeError, text: str, source: str) -> ConfigError:
+    """The TOML parser's complaint as a ConfigError naming ``source:line`` and that line."""
+    found = re.search(r"at line (\d+)", str(err))
+    number = int(found.group(1)) if found else 0
+    lines = text.splitlines()
+    bad = lines[number - 1].strip() if 0 < number <= len(lines) else "(end of file)"
+    where = f"{source}:{number}" if number else source
+    return ConfigError("TOML syntax", bad, f"is not valid TOML ({err})", where)
 
 
 def reference_machine() -> Machine:

@@ -8,6 +8,7 @@ never as NaN or as a tiny imaginary frequency.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,19 +60,27 @@ def feed_mode_index(modes: Modes, load: np.ndarray) -> int:
 
 
 def static_compliance(k: np.ndarray, load: np.ndarray) -> float:
-    """Displacement along the load per unit load [m/N]: g^T u with K u = g."""
+    """Displacement along the load per unit load [m/N]: g^T u with K u = g.
+
+    K positive definite: a Cholesky solve. K singular (a free direction): the load is split on
+    K's eigenvectors; a load with a share along a free direction has infinite compliance.
+    """
     try:
-        factor = scipy.linalg.cho_factor(k)
+        return float(load @ scipy.linalg.cho_solve(scipy.linalg.cho_factor(k), load))
     except np.linalg.LinAlgError:
-        raise ModelError("stiffness matrix is singular: the structure is free to move, the "
-                         "static stiffness is zero") from None
-    u = scipy.linalg.cho_solve(factor, load)
-    return float(load @ u)
+        pass
+    eigenvalues, vectors = np.linalg.eigh(k)
+    free = eigenvalues <= RIGID_TOL * max(float(np.abs(eigenvalues).max()), np.finfo(float).tiny)
+    shares = vectors.T @ load
+    if np.any(np.abs(shares[free]) > 1e-9 * np.linalg.norm(load)):
+        return math.inf
+    return float(np.sum(shares[~free] ** 2 / eigenvalues[~free]))
 
 
 def static_stiffness(k: np.ndarray, load: np.ndarray) -> float:
-    """Static stiffness along the load [N/m] = 1 / compliance."""
-    return 1.0 / static_compliance(k, load)
+    """Static stiffness along the load [N/m] = 1 / compliance (0 along a free direction)."""
+    compliance = static_compliance(k, load)
+    return 0.0 if math.isinf(compliance) else 1.0 / compliance
 
 
 def energy_fractions(m: np.ndarray, shape: np.ndarray) -> np.ndarray:

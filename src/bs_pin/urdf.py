@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import UrdfError
-from .layout import GROUND, Body, Bushing, Layout, LoadPoint, Part
+from .layout import COMPONENTS, GROUND, Body, Bushing, Layout, LoadPoint, Part
 
 NAMESPACE = "https://github.com/bs-pin/bs_pin/urdf"
 MARKER_RGBA = (0.15, 0.75, 0.35, 1.0)
@@ -80,8 +80,9 @@ def _shape_geometry(part: Part) -> tuple[str, str]:
 
 
 def _marker_geometry(layout: Layout) -> str:
-    size = 0.02 * max(1.0, layout.body("screw_nut").parts[0].dims[0] / 0.034)
-    return f'<sphere radius="{_num(size)}"/>'
+    """Spring markers: spheres a little thicker than the screw (or 2 cm without a screw)."""
+    diameters = [p.dims[0] for b in layout.bodies for p in b.parts if p.shape == "cylinder_x"]
+    return f'<sphere radius="{_num(0.6 * max(diameters) if diameters else 0.02)}"/>'
 
 
 def layout_to_urdf(layout: Layout) -> str:
@@ -172,15 +173,17 @@ def _local(tag: str) -> str:
 
 
 def _floats(element: ET.Element, attribute: str, n: int, where: str) -> tuple[float, ...]:
+    allowed = "must be 1 finite number" if n == 1 else f"must be {n} finite numbers separated by spaces"
     text = element.get(attribute)
     if text is None:
-        raise UrdfError(f"{where}: attribute {attribute!r} is missing (expected {n} numbers)")
+        raise UrdfError(f"{where}: attribute {attribute!r} is missing: it {allowed}")
     try:
         values = tuple(float(t) for t in text.split())
     except ValueError:
-        raise UrdfError(f"{where}: {attribute}={text!r} is not {n} numbers") from None
+        raise UrdfError(f"{where}: {attribute}={text!r} {allowed}") from None
     if len(values) != n or not all(math.isfinite(v) for v in values):
-        raise UrdfError(f"{where}: {attribute}={text!r} must be {n} finite numbers")
+        found = f"found {len(values)}" if len(values) != n else "not all finite"
+        raise UrdfError(f"{where}: {attribute}={text!r} {allowed} ({found})")
     return values
 
 
@@ -189,7 +192,7 @@ def _child(element: ET.Element, name: str, where: str, required: bool = True) ->
         if _local(child.tag) == name:
             return child
     if required:
-        raise UrdfError(f"{where}: element <{name}> is missing")
+        raise UrdfError(f"{where}: element <bs_pin:{name}> is missing: it is required here")
     return None
 
 
@@ -224,7 +227,8 @@ def read_springs(urdf_text: str) -> UrdfSprings:
     names = [b.name for b in bushings]
     for name in names:
         if names.count(name) > 1:
-            raise UrdfError(f"URDF bushing name {name!r} is used more than once")
+            raise UrdfError(f"URDF bushing name {name!r} is used {names.count(name)} times: "
+                            "bushing names must be unique")
     return UrdfSprings(tuple(bushings), load, links)
 
 
@@ -246,8 +250,10 @@ def _read_bushing(element: ET.Element, links: tuple[str, ...], index: int) -> Bu
     stiffness_el = _child(element, "stiffness", where)
     k = (_floats(stiffness_el, "translational", 3, where + " <stiffness>")  # type: ignore[arg-type]
          + _floats(stiffness_el, "rotational", 3, where + " <stiffness>"))  # type: ignore[arg-type]
-    if any(v < 0 for v in k):
-        raise UrdfError(f"{where}: stiffness {k} has a negative entry; stiffnesses must be >= 0")
+    for component, v in zip(COMPONENTS, k):
+        if v < 0:
+            raise UrdfError(f"{where} <stiffness>: k_{component} = {v!r} of {k}: every "
+                            "stiffness must be >= 0 [N/m, N*m/rad]")
     lead_el = _child(element, "lead_coupling", where, required=False)
     lead = _floats(lead_el, "coefficient", 1, where + " <lead_coupling>")[0] if lead_el is not None else 0.0
     return Bushing(name, element.get("kind", "bushing"), a, b, point, k, lead)  # type: ignore[arg-type]

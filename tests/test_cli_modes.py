@@ -1,0 +1,53 @@
+"""`bs-pin modes`: the table a user reads and the JSON a script reads."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bs_pin.analysis import analyse
+from bs_pin.cli import main
+from bs_pin.layout import Workpiece, build_layout
+from bs_pin.machine import Machine
+
+
+def test_modes_json_is_one_object_with_the_contract_keys(capsys, machine: Machine) -> None:
+    assert main(["modes", "--stroke", "0.9", "--support", "fixed-floating", "--workpiece-mass", "60",
+                 "--count", "6", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    expected = analyse(build_layout(machine, 0.9, "fixed-floating", Workpiece(60.0, (0.0, 0.0), 0.15)), "lumped")
+    np.testing.assert_allclose(data["frequencies_hz"], expected.modes.frequencies_hz, rtol=1e-9)
+    assert len(data["frequencies_hz"]) == 24 and data["frequencies_hz"] == sorted(data["frequencies_hz"])
+    assert data["feed_mode_hz"] == pytest.approx(expected.feed_frequency_hz, rel=1e-9)
+    assert data["static_axial_stiffness_n_per_m"] == pytest.approx(expected.static_stiffness_n_per_m, rel=1e-9)
+    assert len(data["modes"]) == 6
+    for mode in data["modes"]:
+        assert set(mode) >= {"index", "frequency_hz", "kind", "energy_fractions"}
+        assert sum(mode["energy_fractions"].values()) == pytest.approx(1.0)
+        assert mode["kind"] in ("axial", "lateral y", "lateral z", "torsion", "table rocking")
+
+
+def test_feed_mode_is_axial_and_table_dominated(capsys) -> None:
+    assert main(["modes", "--stroke", "0.75", "--json", "--count", "24"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    feed = data["modes"][data["feed_mode_index"] - 1]
+    assert feed["kind"] == "axial" and feed["feed"]
+    assert feed["energy_fractions"]["table"] > 0.5
+    # the lowest mode of the whole system is a lateral screw mode, reported separately
+    assert data["modes"][0]["kind"].startswith("lateral") and data["frequencies_hz"][0] < data["feed_mode_hz"]
+
+
+def test_modes_table_marks_the_feed_mode(capsys) -> None:
+    assert main(["modes", "--stroke", "0.75", "--count", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "N/um" in out and "<- feed" in out and "lateral" in out
+
+
+def test_help_runs_for_every_command() -> None:
+    for command in ([], ["urdf"], ["modes"], ["crosscheck"]):
+        run = subprocess.run([sys.executable, "-m", "bs_pin.cli", *command, "--help"], capture_output=True, text=True)
+        assert run.returncode == 0 and "usage: bs-pin" in run.stdout
