@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import StrokeError, WorkpieceError
-from .machine import Machine, check_support
+from .machine import Machine, check_support, is_finite_number
 
 GROUND = "world"
 COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")
@@ -149,24 +149,24 @@ def _tuple3x3(a: np.ndarray) -> tuple[tuple[float, float, float], ...]:
 
 
 # ------------------------------------------------------------------------------ checks
-def _finite(value: object) -> bool:
-    """True for a finite int or float (a bool is not a number here)."""
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-
-
 def check_stroke(machine: Machine, stroke: float) -> float:
     """The nut-centre position, checked against ``[stroke.min, stroke.max]`` [m]."""
-    if not _finite(stroke):
+    if not is_finite_number(stroke):
         raise StrokeError(stroke, machine.stroke.min, machine.stroke.max, "must be a finite number")
     if not machine.stroke.min <= stroke <= machine.stroke.max:
         raise StrokeError(float(stroke), machine.stroke.min, machine.stroke.max)
     return float(stroke)
 
 
+def _bound(x: float) -> float:
+    """A limit for a message, without the float noise of a subtraction (to 1e-12 m)."""
+    return round(x, 12)
+
+
 def check_workpiece(machine: Machine, workpiece: Workpiece) -> Workpiece:
     """A workpiece of positive mass and side whose footprint lies on the table top."""
     for field, value in (("mass", workpiece.mass), ("side", workpiece.side)):
-        if not _finite(value) or value <= 0:
+        if not is_finite_number(value) or value <= 0:
             raise WorkpieceError(field, value, "must be a positive finite number "
                                  + ("[kg]" if field == "mass" else "[m]"))
     half_l, half_w = machine.table.size[0] / 2.0, machine.table.size[1] / 2.0
@@ -177,15 +177,15 @@ def check_workpiece(machine: Machine, workpiece: Workpiece) -> Workpiece:
         raise WorkpieceError("at", workpiece.at, "must be (u, v), 2 finite numbers [m]")
     u, v = workpiece.at
     for field, value in (("at[0] (u)", u), ("at[1] (v)", v)):
-        if not _finite(value):
+        if not is_finite_number(value):
             raise WorkpieceError(field, value, "must be a finite number [m]")
     half_a = workpiece.side / 2.0
     if abs(u) + half_a > half_l + 1e-12:
         raise WorkpieceError("at[0] (u)", u, f"the cube (side {workpiece.side!r} m) must stay on "
-                             f"the table: |u| <= {half_l - half_a!r} m")
+                             f"the table: |u| <= {_bound(half_l - half_a)!r} m")
     if abs(v) + half_a > half_w + 1e-12:
         raise WorkpieceError("at[1] (v)", v, f"the cube (side {workpiece.side!r} m) must stay on "
-                             f"the table: |v| <= {half_w - half_a!r} m")
+                             f"the table: |v| <= {_bound(half_w - half_a)!r} m")
     return workpiece
 
 

@@ -105,9 +105,19 @@ class Machine:
 Rule = Callable[[str, Any], Any]
 
 
+def is_finite_number(value: object) -> bool:
+    """True for an int or float that is a finite float (not a bool, NaN, inf or a huge int)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int too large for a float
+        return False
+
+
 def _number(field: str, value: Any, allowed: str = "must be a finite number") -> float:
     """``value`` as a float; a non-number, a bool, NaN or inf raises with ``allowed``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if not is_finite_number(value):
         raise ConfigError(field, value, allowed)
     return float(value)
 
@@ -350,12 +360,12 @@ def machine_from_toml(text: str, source: str = "<machine>") -> Machine:
     """Parse and validate a machine from TOML text."""
     try:
         raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
+    except ValueError as err:  # TOMLDecodeError, or an integer with too many digits
         raise _syntax_error(err, text, source) from None
     return machine_from_dict(raw, source=source, text=text)
 
 
-def _syntax_error(err: tomllib.TOMLDecodeError, text: str, source: str) -> ConfigError:
+def _syntax_error(err: ValueError, text: str, source: str) -> ConfigError:
     """The TOML parser's complaint as a ConfigError naming ``source:line`` and that line."""
     found = re.search(r"at line (\d+)", str(err))
     number = int(found.group(1)) if found else 0
@@ -397,4 +407,5 @@ __all__ = [
     "Machine", "Screw", "Nut", "Bearing", "Coupling", "Table", "Guides", "Stroke",
     "WorkpieceSpec", "SUPPORTS", "NUT_MODELS", "load_machine", "machine_from_toml",
     "machine_from_dict", "machine_to_dict", "reference_machine", "replace", "check_support",
+    "is_finite_number",
 ]
