@@ -79,6 +79,9 @@ def static_compliance(k: np.ndarray, load: np.ndarray) -> float:
 
 def static_stiffness(k: np.ndarray, load: np.ndarray) -> float:
     """Static stiffness along the load [N/m] = 1 / compliance (0 along a free direction)."""
+    if not np.any(load):
+        raise ModelError("the static load does no work on any coordinate (zero load vector): "
+                         "there is no stiffness along it")
     compliance = static_compliance(k, load)
     return 0.0 if math.isinf(compliance) else 1.0 / compliance
 

@@ -79,7 +79,11 @@ def _dof_labels(model: pin.Model) -> list[tuple[str, str]]:
         joint = model.joints[j]
         body = next((f.name for f in model.frames
                      if f.type == pin.FrameType.BODY and f.parentJoint == j), model.names[j])
-        comps = COMPONENTS if joint.nv == 6 else tuple(f"v{i}" for i in range(joint.nv))
+        if joint.nv == 6:  # a free-flyer: world axes only when its placement is world-aligned
+            aligned = np.allclose(model.jointPlacements[j].rotation, np.eye(3), atol=1e-12)
+            comps = COMPONENTS if aligned else tuple(f"{c} (joint axes)" for c in COMPONENTS)
+        else:
+            comps = tuple(f"v{i}" for i in range(joint.nv))
         for i, comp in enumerate(comps):
             labels[joint.idx_v + i] = (body, comp)
     return labels
@@ -111,6 +115,9 @@ def load_multibody(urdf_text: str) -> MultibodyModel:
     if springs.load is not None:
         load_frame = _add_point_frame(model, data, springs.load.body, f"{FRAME_PREFIX}_load",
                                       np.asarray(springs.load.point_world), "URDF <bs_pin:load>")
+        if load_frame is None:
+            raise UrdfError(f"URDF <bs_pin:load>: body={springs.load.body!r} is fixed to the ground, "
+                            "a load there moves nothing; put it on a moving link")
     data = model.createData()  # frames were added: data must be rebuilt
     return MultibodyModel(model, data, q0, springs, frames, load_frame, _dof_labels(model))
 
