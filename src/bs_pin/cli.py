@@ -20,6 +20,17 @@ EXIT_BAD_INPUT = 2
 EXIT_CHECK_FAILED = 1
 
 
+class UsageError(BsPinError):
+    """A command line argparse could not parse (bad flag, bad number, bad choice)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but its errors go through the one error path of :func:`main`."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
 def _machine(args: argparse.Namespace) -> Machine:
     return load_machine(args.machine) if args.machine else reference_machine()
 
@@ -96,8 +107,84 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
     return 0 if max(r.worst for r in rows) <= args.tolerance else EXIT_CHECK_FAILED
 
 
+# ----------------------------------------------------------------------- studies
+def _progress_bar(total: int, label: str):
+    """A tqdm bar on stderr (silent when stderr is not a terminal) and its tick function."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=label, unit="config", file=sys.stderr, disable=None, leave=False)
+    return bar, (lambda: bar.update(1))
+
+
+def _out_dir(args: argparse.Namespace) -> Path:
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise BsPinError(f"--out = {str(out)!r}: must be a folder (a file of that name exists)")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from . import plots, report, studies
+    from .io_files import save_figure
+
+    machine, out = _machine(args), _out_dir(args)
+    both = studies.SUPPORT_PAIR
+    if args.grid is not None and (args.grid[0] < 2 or args.grid[1] < 2):
+        raise BsPinError(f"--grid = {args.grid}: needs at least 2 x 2 points")
+    if args.points < 3:
+        raise BsPinError(f"--points = {args.points}: must be at least 3")
+    nu, nv = args.grid or (25, 19)
+    totals = {"stroke": args.points, "mass": args.points, "position": len(studies.PAPER_POSITIONS_M),
+              "map": nu * nv}
+    bar, tick = _progress_bar(2 * totals[args.study], f"study {args.study}")
+    with bar:
+        if args.study == "stroke":
+            strokes = np.linspace(machine.stroke.min, machine.stroke.max, args.points)
+            data = [studies.stroke_sweep(machine, s, strokes, progress=tick) for s in both]
+            report.write_stroke_csv(out / "stroke.csv", data)
+            fig = plots.stroke_figure(data)
+        elif args.study == "mass":
+            data = [studies.mass_sweep(machine, s, np.linspace(0.0, 150.0, args.points),
+                                       stroke_m=args.stroke, progress=tick) for s in both]
+            report.write_mass_csv(out / "mass.csv", data)
+            fig = plots.mass_figure(data, studies.SENSITIVITY_MASSES_KG)
+        elif args.study == "position":
+            data = [studies.position_study(machine, s, stroke_m=args.stroke, progress=tick) for s in both]
+            report.write_position_csv(out / "position.csv", data)
+            fig = plots.position_figure(data)
+        else:
+            data = [studies.surface_map(machine, s, nu, nv, stroke_m=args.stroke, progress=tick) for s in both]
+            report.write_map_csv(out / "map.csv", data)
+            fig = plots.map_figure(data, machine)
+    save_figure(fig, out / f"{args.study}.png")
+    print(f"wrote {out / (args.study + '.csv')} and {out / (args.study + '.png')}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from . import report, studies
+    from .crosscheck import crosscheck
+
+    machine, out = _machine(args), _out_dir(args)
+    total = studies.count_configurations(23, 31, (25, 19))
+    bar, tick = _progress_bar(total, "report")
+    with bar:
+        results = studies.run_paper_studies(machine, progress=tick)
+    rows = crosscheck(machine)
+    report.write_report(out, machine, results, rows)
+    findings = json.loads((out / "findings.json").read_text())
+    for f in findings:
+        verdict = {True: "holds", False: "DOES NOT HOLD", None: "not evaluated"}[f["holds"]]
+        print(f"finding {f['id']}: {verdict} - {f['statement']}")
+    print(f"report: {(out / 'index.html').resolve()}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="bs-pin",
         description="Ball-screw feed axis: parametric URDF, Pinocchio modes and static "
                     "stiffness, cross-checked by a hand-derived lumped model.")
@@ -121,14 +208,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--points", type=int, default=7, metavar="N", help="stroke positions (default 7)")
     p.add_argument("--tolerance", type=float, default=1e-9, help="largest relative difference allowed")
     p.set_defaults(func=cmd_crosscheck)
+
+    p = sub.add_parser("study", help="one of the paper's studies: CSV + PNG")
+    p.add_argument("study", choices=("stroke", "mass", "position", "map"),
+                   help="stroke sweep, workpiece mass, five placements, or the table-surface map")
+    _add_machine(p)
+    p.add_argument("--out", default="study", metavar="DIR", help="output folder (default: study)")
+    p.add_argument("--points", type=int, default=23, metavar="N",
+                   help="points of the stroke or mass sweep (default 23)")
+    p.add_argument("--stroke", type=float, default=0.9, metavar="S",
+                   help="nut position for the mass, position and map studies [m] (default 0.9)")
+    p.add_argument("--grid", type=int, nargs=2, metavar=("NU", "NV"),
+                   help="map resolution along u (x) and v (y) (default 25 19)")
+    p.set_defaults(func=cmd_study)
+
+    p = sub.add_parser("report", help="the main job: every study, statistics, findings, cross-check")
+    _add_machine(p)
+    p.add_argument("--out", default="report", metavar="DIR", help="output folder (default: report)")
+    p.set_defaults(func=cmd_report)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
-    func: Callable[[argparse.Namespace], int] = args.func
     try:
+        args = parser.parse_args(argv)
+        func: Callable[[argparse.Namespace], int] = args.func
         return func(args)
     except BsPinError as err:
         print(f"bs-pin: error: {err}", file=sys.stderr)

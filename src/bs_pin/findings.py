@@ -22,3 +22,93 @@ def strictly_decreasing(y: np.ndarray) -> bool:
 def everywhere_greater(a: np.ndarray, b: np.ndarray) -> bool:
     """a > b at every point."""
     return bool(np.all(np.asarray(a) > np.asarray(b)))
+
+
+def map_peak_on_nut_side(u_m: np.ndarray, v_m: np.ndarray, f_hz: np.ndarray,
+                         nut_offset_m: tuple[float, float]) -> tuple[bool, str]:
+    """Finding 5's rule on a surface map f[i, j] at (u[j], v[i]).
+
+    Holds when (a) the highest frequency lies on the nut's side of the table centre in y
+    (same sign as the nut's y offset) and at the grid column nearest the nut's x, (b) the
+    frequency falls away from the peak (the peak is the unique maximum and the lowest value
+    is at least 1e-6 relative below it), and (c) the map is not mirror-symmetric about the
+    table's x axis (max |f(u, v) - f(u, -v)| > 1e-9 relative), as an off-centre nut makes it.
+    """
+    f = np.asarray(f_hz, dtype=float)
+    i, j = np.unravel_index(int(np.argmax(f)), f.shape)
+    ox, oy = nut_offset_m
+    on_nut_side = oy != 0 and np.sign(v_m[i]) == np.sign(oy)
+    j_nut = int(np.argmin(np.abs(np.asarray(u_m) - ox)))  # grid column nearest the nut's x
+    at_nut_x = bool(f[i, j_nut] >= f[i, j] * (1 - 1e-12))
+    falls_away = (f.max() - f.min()) > 1e-6 * f.max()
+    asymmetry = float(np.abs(f - f[::-1, :]).max() / f.max()) if np.allclose(v_m, -v_m[::-1]) else np.inf
+    not_symmetric = asymmetry > 1e-9
+    evidence = (f"peak {f[i, j]:.3f} Hz at (u, v) = ({u_m[j]:.3f}, {v_m[i]:.3f}) m; nut at "
+                f"({ox:g}, {oy:g}) m from the table centre; min {f.min():.3f} Hz; mirror asymmetry "
+                f"max|f(u,v) - f(u,-v)|/f_max = {asymmetry:.2e}")
+    return bool(on_nut_side and at_nut_x and falls_away and not_symmetric), evidence
+
+
+def _finding(number: int, statement: str, holds: bool | None, evidence: str) -> dict:
+    return {"id": number, "statement": statement, "holds": holds,
+            "evaluated": holds is not None, "evidence": evidence}
+
+
+def decide_findings(studies, nut_offset_m: tuple[float, float], p_threshold: float = 0.05,
+                    fe_feed_error: float | None = None) -> list[dict]:
+    """The seven findings of MODEL.md, each decided from the computed studies by its rule.
+
+    ``studies`` is a :class:`bs_pin.studies.PaperStudies`. Finding 7 needs the FE comparison:
+    without ``fe_feed_error`` (largest relative feed-frequency error, lumped vs FE) it is
+    reported as not evaluated (``holds`` = None), never as true.
+    """
+    ff, fl = studies.stroke["fixed-fixed"], studies.stroke["fixed-floating"]
+    s = ff.strokes_m
+
+    def where_min(y: np.ndarray) -> str:
+        return f"min at s = {s[int(np.argmin(y))]:.3f} m of [{s[0]:.3f}, {s[-1]:.3f}] m"
+
+    f1 = has_interior_minimum(ff.static_stiffness_n_per_m) and has_interior_minimum(ff.feed_frequency_hz)
+    f2 = strictly_decreasing(fl.static_stiffness_n_per_m) and strictly_decreasing(fl.feed_frequency_hz)
+    f3 = (everywhere_greater(ff.static_stiffness_n_per_m, fl.static_stiffness_n_per_m)
+          and everywhere_greater(ff.feed_frequency_hz, fl.feed_frequency_hz))
+    margin_k = float(np.min(ff.static_stiffness_n_per_m - fl.static_stiffness_n_per_m)) / 1e6
+    margin_f = float(np.min(ff.feed_frequency_hz - fl.feed_frequency_hz))
+    mass_curves = {k: v.feed_frequency_hz for k, v in studies.mass.items()}
+    f4 = all(strictly_decreasing(v) for v in mass_curves.values())
+    surface = studies.surface["fixed-fixed"]
+    f5, evidence5 = map_peak_on_nut_side(surface.u_m, surface.v_m, surface.feed_frequency_hz, nut_offset_m)
+    ms = studies.mass_sensitivity
+    la, lb = studies.position["fixed-fixed"].spread_hz, studies.position["fixed-floating"].spread_hz
+    f6 = bool(abs(ms.mean_h_a) > abs(ms.mean_h_b) and ms.p < p_threshold and la > lb)
+    findings = [
+        _finding(1, "Fixed-fixed: static stiffness and feed-mode frequency first fall then rise along "
+                 "the stroke (interior minimum).", f1,
+                 f"rule: interior minimum, falling before and rising after; stiffness {where_min(ff.static_stiffness_n_per_m)}, "
+                 f"frequency {where_min(ff.feed_frequency_hz)}"),
+        _finding(2, "Fixed-floating: both fall monotonically as the nut moves away from the motor.", f2,
+                 f"rule: strictly decreasing over {len(s)} strokes; stiffness {fl.static_stiffness_n_per_m[0] / 1e6:.1f} -> "
+                 f"{fl.static_stiffness_n_per_m[-1] / 1e6:.1f} N/um, frequency {fl.feed_frequency_hz[0]:.2f} -> "
+                 f"{fl.feed_frequency_hz[-1]:.2f} Hz"),
+        _finding(3, "Fixed-fixed is stiffer and has the higher feed-mode frequency at every stroke position.", f3,
+                 f"rule: greater at every stroke; smallest margins {margin_k:.2f} N/um and {margin_f:.2f} Hz"),
+        _finding(4, "The feed-mode frequency falls as the workpiece mass grows.", f4,
+                 "rule: strictly decreasing over 0-150 kg for both supports; "
+                 + ", ".join(f"{k}: {v[0]:.2f} -> {v[-1]:.2f} Hz" for k, v in mass_curves.items())),
+        _finding(5, "Placement matters: the frequency is highest on the nut's side of the table and falls "
+                 "away from it; the map is not symmetric because the nut is off-centre.", f5,
+                 "rule: peak on the nut's side in y and at the nut's x, values fall away, mirror "
+                 "asymmetry > 1e-9 (fixed-fixed map); " + evidence5),
+        _finding(6, "Fixed-fixed is more sensitive to workpiece mass (|H_a| > |H_b|, one-tailed paired "
+                 "t-test p < 0.05) and to position (L_a > L_b).", f6,
+                 f"mean H_a = {ms.mean_h_a:.4f}, mean H_b = {ms.mean_h_b:.4f}, t = {ms.t:.3f}, df = {ms.df}, "
+                 f"p = {ms.p:.2e} (threshold {p_threshold}); L_a = {la:.4f} Hz, L_b = {lb:.4f} Hz"),
+    ]
+    if fe_feed_error is None:
+        findings.append(_finding(7, "The lumped model agrees with a finite-element model within 10 %.", None,
+                                 "not evaluated: no finite-element cross-check has been run"))
+    else:
+        findings.append(_finding(7, "The lumped model agrees with a finite-element model within 10 %.",
+                                 bool(fe_feed_error < 0.10),
+                                 f"rule: largest feed-mode error lumped vs FE < 10 %; measured {100 * fe_feed_error:.2f} %"))
+    return findings

@@ -6,12 +6,20 @@ Each returns plain arrays; the faces (CLI, report) write CSV and plots from them
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable, Optional
 
 import numpy as np
 
 from .analysis import analyse
 from .layout import Workpiece, build_layout
 from .machine import Machine
+
+Progress = Optional[Callable[[], None]]  # called once per analysed configuration
+
+
+def _tick(progress: Progress) -> None:
+    if progress is not None:
+        progress()
 
 
 @dataclass(frozen=True)
@@ -28,7 +36,7 @@ class StrokeSweep:
 
 def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = None,
                  workpiece: Workpiece | None = None, n_lowest: int = 4,
-                 path: str = "multibody") -> StrokeSweep:
+                 path: str = "multibody", progress: Progress = None) -> StrokeSweep:
     """Sweep the nut over the stroke (default: 23 points over [stroke.min, stroke.max])."""
     if strokes_m is None:
         strokes_m = np.linspace(machine.stroke.min, machine.stroke.max, 23)
@@ -39,5 +47,195 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
         f.append(result.feed_frequency_hz)
         low.append(result.modes.frequencies_hz[:n_lowest])
         kinds.append([result.mode_info(j).kind for j in range(n_lowest)])
+        _tick(progress)
     return StrokeSweep(support, np.asarray(strokes_m, dtype=float), np.array(k), np.array(f),
                        np.array(low), kinds)
+
+
+# ------------------------------------------------------------------- workpiece mass
+PAPER_STROKE_M = 0.9  # the paper's nut position for the mass study
+SENSITIVITY_MASSES_KG = (30.0, 60.0, 90.0, 120.0, 150.0)
+
+
+@dataclass(frozen=True)
+class MassSweep:
+    """Feed-mode frequency [Hz] vs workpiece mass [kg] (cube at the table centre)."""
+
+    support: str
+    stroke_m: float
+    masses_kg: np.ndarray
+    feed_frequency_hz: np.ndarray
+
+
+def _feed_frequency(machine: Machine, stroke: float, support: str, workpiece: Workpiece | None,
+                    path: str, progress: Progress = None) -> float:
+    f = analyse(build_layout(machine, stroke, support, workpiece), path).feed_frequency_hz
+    _tick(progress)
+    return f
+
+
+def mass_sweep(machine: Machine, support: str, masses_kg: np.ndarray | None = None,
+               stroke_m: float = PAPER_STROKE_M, path: str = "multibody",
+               progress: Progress = None) -> MassSweep:
+    """Workpiece mass 0..150 kg at the table centre (mass 0: no workpiece), nut at ``stroke_m``."""
+    if masses_kg is None:
+        masses_kg = np.linspace(0.0, 150.0, 31)
+    side = machine.workpiece.side
+    f = [_feed_frequency(machine, stroke_m, support,
+                         Workpiece(float(m), (0.0, 0.0), side) if m > 0 else None, path, progress)
+         for m in masses_kg]
+    return MassSweep(support, stroke_m, np.asarray(masses_kg, dtype=float), np.array(f))
+
+
+# --------------------------------------------------------------- workpiece position
+PAPER_POSITIONS_M = ((0.0, 0.0), (0.25, 0.15), (0.25, -0.15), (-0.25, 0.15), (-0.25, -0.15))
+
+
+@dataclass(frozen=True)
+class PositionStudy:
+    """Feed-mode frequency [Hz] with the machine's workpiece at each (u, v) [m]."""
+
+    support: str
+    stroke_m: float
+    positions_m: tuple[tuple[float, float], ...]
+    feed_frequency_hz: np.ndarray
+
+    @property
+    def spread_hz(self) -> float:
+        """L = f_max - f_min over the positions [Hz] (the paper's L_a, L_b)."""
+        return float(self.feed_frequency_hz.max() - self.feed_frequency_hz.min())
+
+
+def position_study(machine: Machine, support: str,
+                   positions_m: tuple[tuple[float, float], ...] = PAPER_POSITIONS_M,
+                   stroke_m: float = PAPER_STROKE_M, path: str = "multibody",
+                   progress: Progress = None) -> PositionStudy:
+    """The machine's workpiece cube at each table-plane position (default: the paper's five)."""
+    wp = machine.workpiece
+    f = [_feed_frequency(machine, stroke_m, support, Workpiece(wp.mass, p, wp.side), path, progress)
+         for p in positions_m]
+    return PositionStudy(support, stroke_m, tuple(positions_m), np.array(f))
+
+
+# ------------------------------------------------------------------- surface map
+@dataclass(frozen=True)
+class SurfaceMap:
+    """Feed-mode frequency [Hz] over the table surface: ``f[i, j]`` at (u[j], v[i]) [m]."""
+
+    support: str
+    stroke_m: float
+    u_m: np.ndarray
+    v_m: np.ndarray
+    feed_frequency_hz: np.ndarray
+
+
+def placement_bounds(machine: Machine, side: float) -> tuple[float, float]:
+    """Largest |u|, |v| [m] of a cube centre that keeps the cube on the table."""
+    return machine.table.size[0] / 2.0 - side / 2.0, machine.table.size[1] / 2.0 - side / 2.0
+
+
+def surface_map(machine: Machine, support: str, nu: int = 25, nv: int = 19,
+                stroke_m: float = PAPER_STROKE_M, path: str = "multibody",
+                progress: Progress = None) -> SurfaceMap:
+    """The machine's workpiece over an nu x nv grid of the admissible table surface."""
+    wp = machine.workpiece
+    umax, vmax = placement_bounds(machine, wp.side)
+    u, v = np.linspace(-umax, umax, nu), np.linspace(-vmax, vmax, nv)
+    f = np.empty((nv, nu))
+    for i, vi in enumerate(v):
+        for j, uj in enumerate(u):
+            f[i, j] = _feed_frequency(machine, stroke_m, support,
+                                      Workpiece(wp.mass, (float(uj), float(vi)), wp.side), path,
+                                      progress)
+    return SurfaceMap(support, stroke_m, u, v, f)
+
+
+# ------------------------------------------------------------------- sensitivity
+@dataclass(frozen=True)
+class MassSensitivity:
+    """The paper's Tables 8-10: H_i = Delta f_i / Delta m_i per mass, and the paired t-test.
+
+    Delta m_i = m_i / m_table, Delta f_i = (f_i - f_0) / f_0, H_i = Delta f_i / Delta m_i.
+    t-test: paired, one-tailed, alternative mean(H_a - H_b) < 0 (fixed-fixed more sensitive).
+    """
+
+    masses_kg: np.ndarray
+    h_a: np.ndarray
+    h_b: np.ndarray
+    t: float
+    df: int
+    p: float
+
+    @property
+    def mean_h_a(self) -> float:
+        return float(self.h_a.mean())
+
+    @property
+    def mean_h_b(self) -> float:
+        return float(self.h_b.mean())
+
+
+def sensitivity(masses_kg: np.ndarray, f0_hz: float, f_hz: np.ndarray, table_mass_kg: float) -> np.ndarray:
+    """H_i = ((f_i - f_0) / f_0) / (m_i / m_table) [-]."""
+    return ((np.asarray(f_hz) - f0_hz) / f0_hz) / (np.asarray(masses_kg) / table_mass_kg)
+
+
+def mass_sensitivity(machine: Machine, stroke_m: float = PAPER_STROKE_M,
+                     masses_kg: tuple[float, ...] = SENSITIVITY_MASSES_KG,
+                     path: str = "multibody") -> MassSensitivity:
+    """H_a (fixed-fixed), H_b (fixed-floating) at the given masses and their paired t-test."""
+    import scipy.stats
+
+    masses = np.array((0.0,) + tuple(masses_kg))
+    h = {}
+    for support in ("fixed-fixed", "fixed-floating"):
+        sweep = mass_sweep(machine, support, masses, stroke_m, path)
+        h[support] = sensitivity(masses[1:], sweep.feed_frequency_hz[0], sweep.feed_frequency_hz[1:],
+                                 machine.table.mass)
+    test = scipy.stats.ttest_rel(h["fixed-fixed"], h["fixed-floating"], alternative="less")
+    return MassSensitivity(masses[1:], h["fixed-fixed"], h["fixed-floating"], float(test.statistic),
+                           int(len(masses_kg) - 1), float(test.pvalue))
+
+
+# ------------------------------------------------------------------- all of them
+SUPPORT_PAIR = ("fixed-fixed", "fixed-floating")
+
+
+@dataclass(frozen=True)
+class PaperStudies:
+    """Every study of the paper, both supports (keys of each dict: the support)."""
+
+    stroke: dict[str, StrokeSweep]
+    mass: dict[str, MassSweep]
+    position: dict[str, PositionStudy]
+    surface: dict[str, SurfaceMap]
+    mass_sensitivity: MassSensitivity
+
+
+def count_configurations(stroke_points: int, mass_points: int, map_grid: tuple[int, int]) -> int:
+    """How many configurations :func:`run_paper_studies` analyses (for a progress bar)."""
+    per_support = (stroke_points + mass_points + len(PAPER_POSITIONS_M) + map_grid[0] * map_grid[1]
+                   + 1 + len(SENSITIVITY_MASSES_KG))
+    return 2 * per_support
+
+
+def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: int = 31,
+                      map_grid: tuple[int, int] = (25, 19), path: str = "multibody",
+                      progress: Progress = None) -> PaperStudies:
+    """Stroke sweeps, mass sweeps, the five placements, the surface maps and the sensitivity."""
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, stroke_points)
+    masses = np.linspace(0.0, 150.0, mass_points)
+    return PaperStudies(
+        stroke={s: stroke_sweep(machine, s, strokes, path=path, progress=progress) for s in SUPPORT_PAIR},
+        mass={s: mass_sweep(machine, s, masses, path=path, progress=progress) for s in SUPPORT_PAIR},
+        position={s: position_study(machine, s, path=path, progress=progress) for s in SUPPORT_PAIR},
+        surface={s: surface_map(machine, s, *map_grid, path=path, progress=progress) for s in SUPPORT_PAIR},
+        mass_sensitivity=_counted_sensitivity(machine, path, progress),
+    )
+
+
+def _counted_sensitivity(machine: Machine, path: str, progress: Progress) -> MassSensitivity:
+    result = mass_sensitivity(machine, path=path)
+    for _ in range(2 * (1 + len(SENSITIVITY_MASSES_KG))):
+        _tick(progress)
+    return result

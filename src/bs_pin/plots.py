@@ -1,0 +1,118 @@
+"""Figures of the studies (matplotlib, Agg backend). Each function returns a Figure; the
+caller saves it (``io_files.save_figure``). Axes carry units, every curve has a legend entry.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")  # no display on the machines this runs on
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.ticker import ScalarFormatter  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+from .machine import Machine  # noqa: E402
+from .studies import MassSweep, PositionStudy, StrokeSweep, SurfaceMap  # noqa: E402
+
+SUPPORT_STYLE = {"fixed-fixed": dict(color="tab:blue", marker="o"),
+                 "fixed-floating": dict(color="tab:orange", marker="s")}
+KIND_MARKERS = {"axial": "o", "lateral y": "^", "lateral z": "v", "torsion": "D", "table rocking": "s"}
+plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3})
+
+
+def stroke_figure(sweeps: list[StrokeSweep]) -> Figure:
+    """Static axial stiffness, feed-mode frequency and the lowest modes over the stroke."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    for sw in sweeps:
+        style = SUPPORT_STYLE.get(sw.support, {})
+        axes[0].plot(sw.strokes_m, sw.static_stiffness_n_per_m / 1e6, label=sw.support, ms=4, **style)
+        axes[1].plot(sw.strokes_m, sw.feed_frequency_hz, label=sw.support, ms=4, **style)
+    axes[0].set(xlabel="nut position s [m]", ylabel="static axial stiffness [N/µm]",
+                title="Static stiffness at the table (paper Fig. 3)")
+    axes[1].set(xlabel="nut position s [m]", ylabel="feed-mode frequency [Hz]",
+                title="Feed-mode frequency (paper Figs 6, 9)")
+    kinds_seen: set[str] = set()
+    for sw in sweeps:
+        color = SUPPORT_STYLE.get(sw.support, {}).get("color")
+        for i, s in enumerate(sw.strokes_m):
+            for f, kind in zip(sw.lowest_frequencies_hz[i], sw.lowest_kinds[i]):
+                axes[2].plot(s, f, KIND_MARKERS.get(kind, "x"), color=color, ms=5, mfc="none")
+                kinds_seen.add(kind)
+    axes[2].set(xlabel="nut position s [m]", ylabel="frequency [Hz]",
+                title=f"Lowest {sweeps[0].lowest_frequencies_hz.shape[1]} modes by kind")
+    # Two legends: colour = support, marker = kind of mode.
+    support_handles = [Line2D([], [], color=SUPPORT_STYLE[sw.support]["color"], lw=3, label=sw.support)
+                       for sw in sweeps if sw.support in SUPPORT_STYLE]
+    kind_handles = [Line2D([], [], ls="", marker=KIND_MARKERS.get(k, "x"), color="0.2", mfc="none", label=k)
+                    for k in KIND_MARKERS if k in kinds_seen]
+    first = axes[2].legend(handles=support_handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                           title="support")
+    axes[2].add_artist(first)
+    axes[2].legend(handles=kind_handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 0.62),
+                   title="mode kind")
+    for ax in axes[:2]:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def mass_figure(sweeps: list[MassSweep], sensitivity_masses: tuple[float, ...] = ()) -> Figure:
+    """Feed-mode frequency vs workpiece mass, both supports (paper Fig. 10)."""
+    fig, ax = plt.subplots(figsize=(7, 4.4))
+    for sw in sweeps:
+        ax.plot(sw.masses_kg, sw.feed_frequency_hz, label=sw.support, ms=3,
+                **SUPPORT_STYLE.get(sw.support, {}))
+    for m in sensitivity_masses:
+        ax.axvline(m, color="0.6", lw=0.8, ls=":")
+    ax.set(xlabel="workpiece mass [kg]", ylabel="feed-mode frequency [Hz]",
+           title=f"Workpiece at the table centre, nut at s = {sweeps[0].stroke_m:g} m (paper Fig. 10)")
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def position_figure(studies: list[PositionStudy]) -> Figure:
+    """Feed-mode frequency at the five placements, one panel per support (paper Table 11)."""
+    fig, axes = plt.subplots(1, len(studies), figsize=(6 * len(studies), 4.2), squeeze=False)
+    for ax, st in zip(axes[0], studies):
+        labels = [f"({u:+.2f}, {v:+.2f})" for u, v in st.positions_m]
+        color = SUPPORT_STYLE.get(st.support, {}).get("color")
+        ax.bar(range(len(labels)), st.feed_frequency_hz, color=color, label=st.support)
+        lo, hi = st.feed_frequency_hz.min(), st.feed_frequency_hz.max()
+        pad = max(hi - lo, 1e-3)
+        ax.set_ylim(lo - pad, hi + pad)
+        ax.set_xticks(range(len(labels)), labels, rotation=15)
+        ax.set(xlabel="workpiece centre (u, v) from the table centre [m]",
+               ylabel="feed-mode frequency [Hz]",
+               title=f"{st.support}: L = f_max - f_min = {st.spread_hz:.4f} Hz")
+        ax.legend(loc="upper right")
+    fig.tight_layout()
+    return fig
+
+
+def map_figure(maps: list[SurfaceMap], machine: Machine) -> Figure:
+    """Feed-mode frequency over the table surface with the table outline and the nut (Fig. 11)."""
+    fig, axes = plt.subplots(1, len(maps), figsize=(6.6 * len(maps), 4.8), squeeze=False)
+    length, width = machine.table.size[0], machine.table.size[1]
+    ox, oy = machine.table.nut_offset
+    for ax, mp in zip(axes[0], maps):
+        mesh = ax.pcolormesh(mp.u_m, mp.v_m, mp.feed_frequency_hz, shading="auto", cmap="viridis")
+        ax.contour(mp.u_m, mp.v_m, mp.feed_frequency_hz, levels=8, colors="white", linewidths=0.6)
+        bar = fig.colorbar(mesh, ax=ax, label="feed-mode frequency [Hz]")
+        bar.formatter = ScalarFormatter(useOffset=False)  # absolute Hz, not "+1.019e2"
+        bar.update_ticks()
+        ax.add_patch(Rectangle((-length / 2, -width / 2), length, width, fill=False, ec="black",
+                               lw=2, label="table outline"))
+        ax.plot(ox, oy, "P", color="red", ms=12, mec="white", label="nut (under the table)")
+        i, j = np.unravel_index(int(np.argmax(mp.feed_frequency_hz)), mp.feed_frequency_hz.shape)
+        ax.plot(mp.u_m[j], mp.v_m[i], "*", color="gold", ms=14, mec="black", label="highest")
+        ax.set(xlabel="workpiece centre u (along x) [m]", ylabel="workpiece centre v (along y) [m]",
+               title=f"{mp.support}, nut at s = {mp.stroke_m:g} m",
+               xlim=(-length / 2 - 0.03, length / 2 + 0.03), ylim=(-width / 2 - 0.03, width / 2 + 0.12))
+        ax.set_aspect("equal")
+        ax.legend(loc="upper center", ncol=3, fontsize=8, framealpha=0.9)
+    fig.tight_layout()
+    return fig

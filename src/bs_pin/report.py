@@ -1,0 +1,249 @@
+"""Writing the studies out: CSV (units in the header), PNG figures, JSON, Markdown and HTML.
+
+``write_report`` is the main job (``bs-pin report``): every study of the paper, the
+sensitivity statistics, the seven findings decided by rule, and the cross-check summary.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import plots
+from .crosscheck import TOLERANCE, Comparison
+from .findings import decide_findings
+from .io_files import atomic_write_text, save_figure, write_csv
+from .machine import Machine, machine_to_dict
+from .studies import (SENSITIVITY_MASSES_KG, MassSweep, PaperStudies, PositionStudy,
+                      StrokeSweep, SurfaceMap)
+
+
+# ------------------------------------------------------------------------- CSV files
+def write_stroke_csv(path: Path, sweeps: list[StrokeSweep]) -> Path:
+    n_low = sweeps[0].lowest_frequencies_hz.shape[1]
+    header = (["support", "stroke_m", "static_axial_stiffness_n_per_um", "feed_mode_hz"]
+              + [f"mode{j + 1}_hz" for j in range(n_low)] + [f"mode{j + 1}_kind" for j in range(n_low)])
+    rows = [[sw.support, float(s), float(k / 1e6), float(f), *map(float, low), *kinds]
+            for sw in sweeps
+            for s, k, f, low, kinds in zip(sw.strokes_m, sw.static_stiffness_n_per_m,
+                                           sw.feed_frequency_hz, sw.lowest_frequencies_hz, sw.lowest_kinds)]
+    return write_csv(path, header, rows)
+
+
+def write_mass_csv(path: Path, sweeps: list[MassSweep]) -> Path:
+    rows = [[sw.support, sw.stroke_m, float(m), float(f)]
+            for sw in sweeps for m, f in zip(sw.masses_kg, sw.feed_frequency_hz)]
+    return write_csv(path, ["support", "stroke_m", "workpiece_mass_kg", "feed_mode_hz"], rows)
+
+
+def write_position_csv(path: Path, studies: list[PositionStudy]) -> Path:
+    rows = [[st.support, st.stroke_m, float(u), float(v), float(f)]
+            for st in studies for (u, v), f in zip(st.positions_m, st.feed_frequency_hz)]
+    return write_csv(path, ["support", "stroke_m", "workpiece_u_m", "workpiece_v_m", "feed_mode_hz"], rows)
+
+
+def write_map_csv(path: Path, maps: list[SurfaceMap]) -> Path:
+    rows = [[mp.support, mp.stroke_m, float(u), float(v), float(mp.feed_frequency_hz[i, j])]
+            for mp in maps for i, v in enumerate(mp.v_m) for j, u in enumerate(mp.u_m)]
+    return write_csv(path, ["support", "stroke_m", "workpiece_u_m", "workpiece_v_m", "feed_mode_hz"], rows)
+
+
+def write_crosscheck_csv(path: Path, rows: list[Comparison]) -> Path:
+    return write_csv(path, ["support", "stroke_m", "workpiece", "rel_diff_mass", "rel_diff_stiffness",
+                            "rel_diff_frequencies", "rel_diff_static_stiffness", "feed_mode_hz",
+                            "static_axial_stiffness_n_per_um"],
+                     [[r.support, r.stroke, r.workpiece, r.mass, r.stiffness, r.frequencies,
+                       r.static_stiffness, r.feed_frequency_hz, r.static_stiffness_n_per_m / 1e6]
+                      for r in rows])
+
+
+# ------------------------------------------------------------------------ JSON files
+def sensitivity_json(studies: PaperStudies) -> dict:
+    """The contents of ``sensitivity.json`` (paper Tables 8-11)."""
+    ms = studies.mass_sensitivity
+    pa, pb = studies.position["fixed-fixed"], studies.position["fixed-floating"]
+    return {
+        "mass": {"stroke_m": studies.mass["fixed-fixed"].stroke_m,
+                 "masses_kg": ms.masses_kg.tolist(), "H_a": ms.h_a.tolist(), "H_b": ms.h_b.tolist(),
+                 "mean_H_a": ms.mean_h_a, "mean_H_b": ms.mean_h_b, "t": ms.t, "df": ms.df, "p": ms.p,
+                 "test": "paired t-test, one-tailed, alternative mean(H_a - H_b) < 0"},
+        "position": {"stroke_m": pa.stroke_m, "positions_m": [list(p) for p in pa.positions_m],
+                     "f_a_hz": pa.feed_frequency_hz.tolist(), "f_b_hz": pb.feed_frequency_hz.tolist(),
+                     "L_a": pa.spread_hz, "L_b": pb.spread_hz, "unit_L": "Hz"},
+    }
+
+
+# ---------------------------------------------------------------------- the report
+@dataclass
+class ReportFiles:
+    """What a report wrote, relative to its folder."""
+
+    out_dir: Path
+    figures: dict[str, tuple[str, str]] = field(default_factory=dict)  # key -> (file, caption)
+    tables: dict[str, str] = field(default_factory=dict)  # key -> csv file
+
+
+def write_study_files(out: Path, studies: PaperStudies, machine: Machine) -> ReportFiles:
+    """CSV and PNG of every study."""
+    files = ReportFiles(out)
+    both = ("fixed-fixed", "fixed-floating")
+    write_stroke_csv(out / "stroke.csv", [studies.stroke[s] for s in both])
+    write_mass_csv(out / "mass.csv", [studies.mass[s] for s in both])
+    write_position_csv(out / "position.csv", [studies.position[s] for s in both])
+    write_map_csv(out / "map.csv", [studies.surface[s] for s in both])
+    files.tables.update(stroke="stroke.csv", mass="mass.csv", position="position.csv", map="map.csv")
+    figures = {
+        "stroke": (plots.stroke_figure([studies.stroke[s] for s in both]),
+                   "Static axial stiffness at the table, feed-mode frequency and the lowest modes "
+                   "(by kind) as the nut travels, both supports."),
+        "mass": (plots.mass_figure([studies.mass[s] for s in both], SENSITIVITY_MASSES_KG),
+                 "Feed-mode frequency against workpiece mass, cube at the table centre; dotted "
+                 "lines: the masses of the sensitivity table."),
+        "position": (plots.position_figure([studies.position[s] for s in both]),
+                     f"Feed-mode frequency with the {machine.workpiece.mass:g} kg cube at five "
+                     "placements; L is the spread."),
+        "map": (plots.map_figure([studies.surface[s] for s in both], machine),
+                f"Feed-mode frequency over the table surface with the {machine.workpiece.mass:g} kg "
+                "cube centred at each point; black: table outline, red: nut, star: highest."),
+    }
+    import matplotlib.pyplot as plt
+
+    for key, (fig, caption) in figures.items():
+        save_figure(fig, out / f"{key}.png")
+        plt.close(fig)
+        files.figures[key] = (f"{key}.png", caption)
+    return files
+
+
+def _fmt(x: float, digits: int = 4) -> str:
+    return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}g}"
+
+
+def _markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def report_sections(machine: Machine, studies: PaperStudies, findings: list[dict],
+                    crosscheck_rows: list[Comparison], files: ReportFiles,
+                    extra_sections: list[tuple[str, str]] = ()) -> list[tuple[str, str]]:
+    """(title, Markdown body) of every report section."""
+    sections: list[tuple[str, str]] = []
+    params = machine_to_dict(machine)
+    rows = [[f"{section}.{key}", str(value)] for section, table in params.items() if isinstance(table, dict)
+            for key, value in table.items()]
+    sections.append(("Machine", f"Machine `{machine.name}` (SI units: m, kg, N/m, N·m/rad, Pa, kg/m³).\n\n"
+                     + _markdown_table(["parameter", "value"], rows)))
+    body = []
+    for key, (png, caption) in files.figures.items():
+        body.append(f"![{key}]({png})\n\n*{caption}* Data: [{files.tables[key]}]({files.tables[key]})")
+    sections.append(("Figures", "\n\n".join(body)))
+    ms = studies.mass_sensitivity
+    f0 = {s: studies.mass[s].feed_frequency_hz[0] for s in studies.mass}
+    sens_rows = [[f"{m:g}", f"{m / machine.table.mass:.3f}", _fmt(a), _fmt(b)]
+                 for m, a, b in zip(ms.masses_kg, ms.h_a, ms.h_b)]
+    sens_rows.append(["mean", "", _fmt(ms.mean_h_a), _fmt(ms.mean_h_b)])
+    sections.append(("Sensitivity to workpiece mass (paper Tables 8–10)",
+                     f"Nut at s = {studies.mass['fixed-fixed'].stroke_m:g} m, cube at the table centre; "
+                     f"f₀ = {f0['fixed-fixed']:.3f} Hz (fixed-fixed), {f0['fixed-floating']:.3f} Hz "
+                     "(fixed-floating). Δm = m/m_table, H = ((f − f₀)/f₀)/Δm.\n\n"
+                     + _markdown_table(["m_w [kg]", "Δm", "H_a (fixed-fixed)", "H_b (fixed-floating)"], sens_rows)
+                     + f"\n\nPaired t-test, one-tailed, alternative mean(H_a − H_b) < 0: t = {ms.t:.4f}, "
+                     f"df = {ms.df}, p = {ms.p:.3e}."))
+    pa, pb = studies.position["fixed-fixed"], studies.position["fixed-floating"]
+    pos_rows = [[f"({u:+.2f}, {v:+.2f})", f"{fa:.4f}", f"{fb:.4f}"]
+                for (u, v), fa, fb in zip(pa.positions_m, pa.feed_frequency_hz, pb.feed_frequency_hz)]
+    pos_rows.append(["L = f_max − f_min", f"{pa.spread_hz:.4f}", f"{pb.spread_hz:.4f}"])
+    sections.append(("Sensitivity to workpiece position (paper Table 11)",
+                     _markdown_table(["(u, v) [m]", "f_a [Hz] fixed-fixed", "f_b [Hz] fixed-floating"], pos_rows)))
+    for title, text in extra_sections:
+        sections.append((title, text))
+    worst = max(r.worst for r in crosscheck_rows)
+    sections.append(("Cross-check: multibody vs lumped",
+                     f"{len(crosscheck_rows)} configurations (stroke × support × workpiece); largest relative "
+                     f"difference on M, K, every frequency and the static stiffness: {worst:.2e} "
+                     f"(tolerance {TOLERANCE:.0e}: {'PASS' if worst <= TOLERANCE else 'FAIL'}). "
+                     "Data: [crosscheck.csv](crosscheck.csv)"))
+    finding_rows = [[str(f["id"]), f["statement"],
+                     {True: "holds", False: "does not hold", None: "not evaluated"}[f["holds"]], f["evidence"]]
+                    for f in findings]
+    sections.append(("Findings", "Each decided from the data above by the stated rule "
+                     "([findings.json](findings.json)).\n\n"
+                     + _markdown_table(["#", "finding", "verdict", "evidence"], finding_rows)))
+    return sections
+
+
+def markdown_document(title: str, sections: list[tuple[str, str]]) -> str:
+    return f"# {title}\n\n" + "\n\n".join(f"## {t}\n\n{body}" for t, body in sections) + "\n"
+
+
+def html_document(title: str, sections: list[tuple[str, str]]) -> str:
+    """A self-contained HTML rendering of the Markdown sections (tables, images, links, text)."""
+    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>",
+             "<style>body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;"
+             "color:#222}table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;"
+             "padding:3px 8px;text-align:left;vertical-align:top}th{background:#eee}img{max-width:100%}"
+             "figcaption{font-style:italic;color:#444}</style></head><body>",
+             f"<h1>{html.escape(title)}</h1>"]
+    for heading, body in sections:
+        parts.append(f"<h2>{html.escape(heading)}</h2>")
+        parts.append(_markdown_to_html(body))
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def _inline(text: str) -> str:
+    import re
+
+    text = html.escape(text, quote=False)
+    text = re.sub(r"\[([^\]]+)\]\(([^)]+)\)", r"<a href='\2'>\1</a>", text)
+    text = re.sub(r"`([^`]+)`", r"<code>\1</code>", text)
+    return re.sub(r"\*([^*]+)\*", r"<em>\1</em>", text)
+
+
+def _markdown_to_html(body: str) -> str:
+    """The small Markdown subset the report uses: paragraphs, pipe tables, images."""
+    import re
+
+    out = []
+    for block in body.split("\n\n"):
+        lines = block.strip().splitlines()
+        if not lines:
+            continue
+        if lines[0].startswith("|"):
+            header = [c.strip() for c in lines[0].strip("|").split("|")]
+            rows = [[c.strip() for c in line.strip("|").split("|")] for line in lines[2:]]
+            out.append("<table><tr>" + "".join(f"<th>{_inline(h)}</th>" for h in header) + "</tr>"
+                       + "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in rows)
+                       + "</table>")
+        elif (image := re.fullmatch(r"!\[([^\]]*)\]\(([^)]+)\)", lines[0])):
+            out.append(f"<figure><img src='{image.group(2)}' alt='{image.group(1)}'></figure>")
+        else:
+            out.append("<p>" + _inline(" ".join(lines)) + "</p>")
+    return "\n".join(out)
+
+
+def write_report(out: Path, machine: Machine, studies: PaperStudies, crosscheck_rows: list[Comparison],
+                 extra_sections: list[tuple[str, str]] = (), fe_feed_error: float | None = None) -> ReportFiles:
+    """Write the whole report into ``out``: CSV, PNG, findings.json, sensitivity.json, index.md/html."""
+    out.mkdir(parents=True, exist_ok=True)
+    files = write_study_files(out, studies, machine)
+    write_crosscheck_csv(out / "crosscheck.csv", crosscheck_rows)
+    findings = decide_findings(studies, machine.table.nut_offset, fe_feed_error=fe_feed_error)
+    atomic_write_text(out / "findings.json", json.dumps(findings, indent=2) + "\n")
+    atomic_write_text(out / "sensitivity.json", json.dumps(sensitivity_json(studies), indent=2) + "\n")
+    sections = report_sections(machine, studies, findings, crosscheck_rows, files, list(extra_sections))
+    title = f"bs_pin report — {machine.name}"
+    atomic_write_text(out / "index.md", markdown_document(title, sections))
+    atomic_write_text(out / "index.html", html_document(title, sections))
+    return files
+
+
+def finite(values) -> bool:
+    return bool(np.all(np.isfinite(np.asarray(values, dtype=float))))
