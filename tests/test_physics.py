@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from bs_pin.analysis import analyse, analyse_system, build_system
+from bs_pin.analysis import analyse, analyse_system, build_system, multibody_system
 from bs_pin.layout import (GROUND, Body, Bushing, Layout, LoadPoint, Part, Workpiece,
                            box_inertia, build_layout, cylinder_x_inertia)
 from bs_pin.machine import SUPPORTS, Machine
@@ -192,3 +192,23 @@ def test_load_along_a_free_direction_has_zero_static_stiffness(path: str) -> Non
     result = analyse(layout, path)
     assert result.static_stiffness_n_per_m == 0.0
     assert result.modes.rigid[0] and result.mode_info(0).kind == "axial"
+
+
+PRISMATIC_URDF = """<robot name="slider" xmlns:bs_pin="https://github.com/bs-pin/bs_pin/urdf">
+  <link name="base"/>
+  <link name="carriage"><inertial><mass value="2.5"/>
+    <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="slide" type="prismatic"><parent link="base"/><child link="carriage"/>
+    <axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <bs_pin:bushing name="spring" body_a="world" body_b="carriage">
+    <bs_pin:point xyz="0 0 0"/><bs_pin:stiffness translational="4e5 0 0" rotational="0 0 0"/>
+  </bs_pin:bushing>
+  <bs_pin:load body="carriage" xyz="0 0 0" direction="1 0 0"/>
+</robot>"""
+
+
+def test_one_dof_urdf_without_a_world_link_is_a_spring_mass() -> None:
+    """A single prismatic joint (nv = 1) grounded through the reserved name 'world'."""
+    result = analyse_system(multibody_system(PRISMATIC_URDF))
+    assert result.modes.frequencies_hz == pytest.approx([math.sqrt(4e5 / 2.5) / (2 * math.pi)], rel=1e-12)
+    assert result.static_stiffness_n_per_m == pytest.approx(4e5, rel=1e-12)

@@ -38,7 +38,7 @@ def write_csv(path: str | Path, header: Sequence[str], rows: Iterable[Sequence[o
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(header)
     for row in rows:
-        writer.writerow([f"{v:.10g}" if isinstance(v, float) else v for v in row])
+        writer.writerow([repr(float(v)) if isinstance(v, float) else v for v in row])  # round-trips exactly
     return atomic_write_text(path, buffer.getvalue())
 
 

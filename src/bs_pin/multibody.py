@@ -124,7 +124,7 @@ def load_multibody(urdf_text: str) -> MultibodyModel:
 
 def mass_matrix(mb: MultibodyModel) -> np.ndarray:
     """Joint-space mass matrix M(q0) from CRBA [kg, kg*m, kg*m^2], symmetric."""
-    upper = np.triu(pin.crba(mb.model, mb.data, mb.q0))  # CRBA guarantees the upper triangle
+    upper = np.triu(np.asarray(pin.crba(mb.model, mb.data, mb.q0)).reshape(mb.model.nv, mb.model.nv))  # CRBA guarantees the upper triangle
     return upper + np.triu(upper, 1).T
 
 
@@ -136,7 +136,8 @@ def _frame_jacobians(mb: MultibodyModel) -> None:
 def _jacobian(mb: MultibodyModel, frame_id: int | None) -> np.ndarray:
     if frame_id is None:
         return np.zeros((6, mb.model.nv))
-    return pin.getFrameJacobian(mb.model, mb.data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    jacobian = pin.getFrameJacobian(mb.model, mb.data, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    return np.asarray(jacobian).reshape(6, mb.model.nv)  # eigenpy hands back a 6 x 1 as a vector
 
 
 def relative_jacobians(mb: MultibodyModel) -> list[np.ndarray]:

@@ -241,8 +241,8 @@ def _read_bushing(element: ET.Element, links: tuple[str, ...], index: int) -> Bu
     for attribute, link in (("body_a", a), ("body_b", b)):
         if link is None:
             raise UrdfError(f"{where}: attribute {attribute!r} is missing")
-        if link not in links:
-            raise UrdfError(f"{where}: {attribute}={link!r} is not a link of the URDF "
+        if link not in links and link != GROUND:  # "world" always means the fixed ground
+            raise UrdfError(f"{where}: {attribute}={link!r} is not a link of the URDF nor {GROUND!r} "
                             f"(links: {', '.join(links)})")
     if a == b:
         raise UrdfError(f"{where}: body_a and body_b are both {a!r}")

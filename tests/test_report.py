@@ -1,0 +1,110 @@
+"""`bs-pin report`, the main job: files, findings decided by rule, statistics recomputed from CSV."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.stats
+
+from bs_pin.cli import main
+from bs_pin.findings import decide_findings
+from bs_pin.machine import Machine
+from bs_pin.studies import run_paper_studies
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("report")
+    assert main(["report", "--out", str(out)]) == 0
+    return out
+
+
+def read_csv(path: Path) -> list[dict[str, str]]:
+    with path.open() as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_report_writes_every_file(report_dir: Path) -> None:
+    for name in ("index.html", "index.md", "findings.json", "sensitivity.json", "crosscheck.csv",
+                 *(f"{s}.{ext}" for s in ("stroke", "mass", "position", "map") for ext in ("csv", "png"))):
+        assert (report_dir / name).stat().st_size > 100, name
+    page = (report_dir / "index.html").read_text()
+    for png in ("stroke.png", "mass.png", "position.png", "map.png"):
+        assert f"src='{png}'" in page
+    assert "Findings" in page and "paired t-test" in page.lower()
+
+
+def test_findings_one_to_six_hold_and_seven_is_not_hard_coded(report_dir: Path) -> None:
+    findings = json.loads((report_dir / "findings.json").read_text())
+    assert [f["id"] for f in findings] == list(range(1, 8))
+    assert all(set(f) >= {"id", "statement", "holds", "evidence"} for f in findings)
+    assert all(f["holds"] is True for f in findings[:6])
+    assert findings[6]["holds"] is not True or "FE" in findings[6]["evidence"]
+
+
+def test_sensitivity_equals_an_independent_recomputation_from_the_csv(report_dir: Path, machine: Machine) -> None:
+    sens = json.loads((report_dir / "sensitivity.json").read_text())
+    rows = read_csv(report_dir / "mass.csv")
+    f = {(r["support"], float(r["workpiece_mass_kg"])): float(r["feed_mode_hz"]) for r in rows}
+    masses = sens["mass"]["masses_kg"]
+    assert masses == [30.0, 60.0, 90.0, 120.0, 150.0]
+    h = {}
+    for support in ("fixed-fixed", "fixed-floating"):
+        f0 = f[(support, 0.0)]
+        h[support] = [((f[(support, m)] - f0) / f0) / (m / machine.table.mass) for m in masses]
+    np.testing.assert_allclose(sens["mass"]["H_a"], h["fixed-fixed"], rtol=1e-8)
+    np.testing.assert_allclose(sens["mass"]["H_b"], h["fixed-floating"], rtol=1e-8)
+    assert sens["mass"]["mean_H_a"] == pytest.approx(np.mean(h["fixed-fixed"]), rel=1e-8)
+    d = np.array(h["fixed-fixed"]) - np.array(h["fixed-floating"])
+    t = d.mean() / (d.std(ddof=1) / np.sqrt(len(d)))
+    assert sens["mass"]["t"] == pytest.approx(t, rel=1e-6) and sens["mass"]["df"] == len(d) - 1
+    assert sens["mass"]["p"] == pytest.approx(scipy.stats.t.cdf(t, len(d) - 1), rel=1e-6)
+    positions = read_csv(report_dir / "position.csv")
+    for key, support in (("L_a", "fixed-fixed"), ("L_b", "fixed-floating")):
+        fs = [float(r["feed_mode_hz"]) for r in positions if r["support"] == support]
+        assert len(fs) == 5 and sens["position"][key] == pytest.approx(max(fs) - min(fs), rel=1e-8)
+    assert sens["position"]["L_a"] > sens["position"]["L_b"]
+
+
+def test_csv_headers_carry_units(report_dir: Path) -> None:
+    header = (report_dir / "stroke.csv").read_text().splitlines()[0]
+    assert "stroke_m" in header and "static_axial_stiffness_n_per_um" in header and "feed_mode_hz" in header
+    assert "workpiece_u_m" in (report_dir / "map.csv").read_text().splitlines()[0]
+
+
+def small_studies(machine: Machine):
+    return run_paper_studies(machine, stroke_points=9, mass_points=6, map_grid=(7, 5))
+
+
+def test_centred_nut_breaks_the_placement_finding(machine: Machine) -> None:
+    """With the nut under the table centre the map is symmetric: finding 5 must turn false."""
+    centred = dataclasses.replace(machine, table=dataclasses.replace(machine.table, nut_offset=(0.0, 0.0)))
+    assert decide_findings(small_studies(machine), machine.table.nut_offset)[4]["holds"] is True
+    assert decide_findings(small_studies(centred), centred.table.nut_offset)[4]["holds"] is False
+
+
+def test_support_blind_machine_breaks_the_support_findings(machine: Machine) -> None:
+    """A bearing 2 that is axially rigid-free anyway (tiny axial stiffness) makes both supports alike:
+    fixed-fixed is then no longer U-shaped nor clearly stiffer."""
+    soft = dataclasses.replace(machine, bearing=dataclasses.replace(machine.bearing, axial=1e3))
+    findings = decide_findings(small_studies(soft), soft.table.nut_offset)
+    assert findings[0]["holds"] is False
+
+
+def test_finding_seven_follows_the_fe_error(machine: Machine) -> None:
+    studies = small_studies(machine)
+    assert decide_findings(studies, machine.table.nut_offset)[6]["holds"] is None
+    assert decide_findings(studies, machine.table.nut_offset, fe_feed_error=0.04)[6]["holds"] is True
+    assert decide_findings(studies, machine.table.nut_offset, fe_feed_error=0.15)[6]["holds"] is False
+
+
+def test_study_command_writes_csv_and_png(tmp_path: Path) -> None:
+    assert main(["study", "map", "--out", str(tmp_path), "--grid", "4", "3"]) == 0
+    rows = read_csv(tmp_path / "map.csv")
+    assert len(rows) == 2 * 4 * 3 and (tmp_path / "map.png").stat().st_size > 1000
+    assert main(["study", "map", "--out", str(tmp_path), "--grid", "1", "3"]) == 2
