@@ -52,6 +52,9 @@ def _add_configuration(p: argparse.ArgumentParser) -> None:
                    help="workpiece centre from the table centre in the table plane [m] (default 0 0)")
     p.add_argument("--workpiece-side", type=float, metavar="M",
                    help="workpiece cube side [m] (default: workpiece.side of the machine)")
+    p.add_argument("--segments", type=int, default=3, metavar="N",
+                   help="rigid screw bodies: 3 = the paper's three-block screw (default); "
+                        "N >= 4 = refined rigid-finite-element screw")
 
 
 def _layout(args: argparse.Namespace) -> Layout:
@@ -63,7 +66,7 @@ def _layout(args: argparse.Namespace) -> Layout:
         workpiece = Workpiece(args.workpiece_mass, tuple(args.workpiece_at or (0.0, 0.0)),
                               args.workpiece_side if args.workpiece_side is not None
                               else machine.workpiece.side)
-    return build_layout(machine, args.stroke, args.support, workpiece)
+    return build_layout(machine, args.stroke, args.support, workpiece, args.segments)
 
 
 # ------------------------------------------------------------------------------ urdf

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import StrokeError, WorkpieceError
+from .errors import ConfigError, StrokeError, WorkpieceError
 from .machine import Machine, check_support, is_finite_number
 
 GROUND = "world"
@@ -119,6 +119,7 @@ class Layout:
     bushings: tuple[Bushing, ...]
     load: LoadPoint
     workpiece: Workpiece | None
+    segments: int = 3
 
     def body(self, name: str) -> Body:
         return next(b for b in self.bodies if b.name == name)
@@ -220,8 +221,76 @@ def cantilever_stiffness(machine: Machine, length: float) -> tuple[float, ...]:
     return (e * area / length, bending, bending, g * 2.0 * second_moment / length, tilt, tilt)
 
 
+PAPER_SEGMENTS = 3
+MAX_SEGMENTS = 400
+
+
+def check_segments(segments: int) -> int:
+    """N rigid screw bodies: 3 (the paper) or a refined screw with 4 <= N <= MAX_SEGMENTS."""
+    if isinstance(segments, bool) or not isinstance(segments, int) or not 3 <= segments <= MAX_SEGMENTS:
+        raise ConfigError("segments", segments, f"must be an integer in [3, {MAX_SEGMENTS}] "
+                          "(3: the paper's three-block screw)")
+    return segments
+
+
+def _paper_screw(machine: Machine, x_left: float, x_right: float) -> tuple[list[Body], list[Bushing]]:
+    """The paper's screw: left block, nut block, right block, two cantilever springs."""
+    span = machine.screw.span
+    bodies = [_screw_body(machine, "screw_left", 0.0, x_left, SCREW_RGBA),
+              _screw_body(machine, "screw_nut", x_left, x_right, NUT_RGBA),
+              _screw_body(machine, "screw_right", x_right, span, SCREW_RGBA)]
+    springs = [Bushing("segment_1", "segment", "screw_left", "screw_nut", (x_left, 0.0, 0.0),
+                       cantilever_stiffness(machine, x_left)),
+               Bushing("segment_2", "segment", "screw_nut", "screw_right", (x_right, 0.0, 0.0),
+                       cantilever_stiffness(machine, span - x_right))]
+    return bodies, springs
+
+
+def rfe_stiffness(machine: Machine, length: float) -> tuple[float, ...]:
+    """Spring of one rigid-finite-element step of length Delta (Timoshenko beam):
+
+    (EA/D, k GA/D, k GA/D, GJ/D, EI/D, EI/D), shear factor k = 6(1 + nu)/(7 + 6 nu) of a solid
+    circle (Cowper), nu = E/2G - 1.
+    """
+    s = machine.screw
+    area = math.pi * s.diameter**2 / 4.0
+    second_moment = math.pi * s.diameter**4 / 64.0
+    e, g = s.youngs_modulus, s.shear_modulus
+    nu = e / (2.0 * g) - 1.0
+    shear = 6.0 * (1.0 + nu) / (7.0 + 6.0 * nu) * g * area / length
+    return (e * area / length, shear, shear, g * 2.0 * second_moment / length,
+            e * second_moment / length, e * second_moment / length)
+
+
+def _refined_screw(machine: Machine, x_left: float, x_right: float,
+                   segments: int) -> tuple[list[Body], list[Bushing]]:
+    """Rigid-finite-element screw (Wittbrodt et al.): each free length l is cut into n steps
+    of length D = l/n; a spring of :func:`rfe_stiffness` sits at the middle of each step, and the
+    rigid bodies lie between spring points (half steps at the bearings). The half steps next to
+    the nut belong to the nut body. N = n_left + 1 + n_right, n_left = ceil((N - 1)/2).
+    """
+    span = machine.screw.span
+    n_left = (segments - 1 + 1) // 2
+    n_right = segments - 1 - n_left
+    d_left, d_right = x_left / n_left, (span - x_right) / n_right
+    cuts_left = [(k - 0.5) * d_left for k in range(1, n_left + 1)]  # spring points
+    cuts_right = [x_right + (k - 0.5) * d_right for k in range(1, n_right + 1)]
+    edges = [0.0, *cuts_left, *cuts_right, span]
+    names = ([f"screw_left_{k}" for k in range(1, n_left + 1)] + ["screw_nut"]
+             + [f"screw_right_{k}" for k in range(1, n_right + 1)])
+    bodies = [_screw_body(machine, name, x0, x1, NUT_RGBA if name == "screw_nut" else SCREW_RGBA)
+              for name, x0, x1 in zip(names, edges[:-1], edges[1:])]
+    springs = []
+    for k, x in enumerate(cuts_left + cuts_right):
+        side, step = ("left", d_left) if k < n_left else ("right", d_right)
+        index = k + 1 if k < n_left else k + 1 - n_left
+        springs.append(Bushing(f"segment_{side}_{index}", "segment", names[k], names[k + 1],
+                               (x, 0.0, 0.0), rfe_stiffness(machine, step)))
+    return bodies, springs
+
+
 def build_layout(machine: Machine, stroke: float, support: str = "fixed-fixed",
-                 workpiece: Workpiece | None = None) -> Layout:
+                 workpiece: Workpiece | None = None, segments: int = 3) -> Layout:
     """Bodies and bushings of the feed axis with the nut centre at x = ``stroke`` [m].
 
     Args:
@@ -229,6 +298,8 @@ def build_layout(machine: Machine, stroke: float, support: str = "fixed-fixed",
         stroke: Nut-centre x [m], within ``[stroke.min, stroke.max]``.
         support: ``"fixed-fixed"`` or ``"fixed-floating"`` (bearing 2 without axial stiffness).
         workpiece: Optional cube on the table, rigidly fixed to it.
+        segments: Rigid screw bodies N. 3 is the paper's model (two cantilever segments and the
+            nut block); N >= 4 is the refined rigid-finite-element screw (:func:`_refined_screw`).
     """
     s = check_stroke(machine, stroke)
     check_support(support)
@@ -238,9 +309,12 @@ def build_layout(machine: Machine, stroke: float, support: str = "fixed-fixed",
     x_left, x_right = s - ln / 2.0, s + ln / 2.0
     if x_left <= 0.0 or x_right >= span:
         raise StrokeError(s, ln / 2.0, span - ln / 2.0, "a screw segment would have no length")
-    screw_left = _screw_body(machine, "screw_left", 0.0, x_left, SCREW_RGBA)
-    screw_nut = _screw_body(machine, "screw_nut", x_left, x_right, NUT_RGBA)
-    screw_right = _screw_body(machine, "screw_right", x_right, span, SCREW_RGBA)
+    check_segments(segments)
+    if segments == PAPER_SEGMENTS:
+        screw_bodies, screw_springs = _paper_screw(machine, x_left, x_right)
+    else:
+        screw_bodies, screw_springs = _refined_screw(machine, x_left, x_right, segments)
+    first, last = screw_bodies[0].name, screw_bodies[-1].name
 
     t = machine.table
     ox, oy = t.nut_offset
@@ -267,14 +341,11 @@ def build_layout(machine: Machine, stroke: float, support: str = "fixed-fixed",
         nut_k, lead = (n.axial, n.radial, n.radial, n.torsion, n.tilt, n.tilt), 0.0
     g = machine.guides
     bushings = [
-        Bushing("bearing_1", "bearing", GROUND, "screw_left", (0.0, 0.0, 0.0), bearing_1),
-        Bushing("coupling", "coupling", GROUND, "screw_left", (0.0, 0.0, 0.0),
+        Bushing("bearing_1", "bearing", GROUND, first, (0.0, 0.0, 0.0), bearing_1),
+        Bushing("coupling", "coupling", GROUND, first, (0.0, 0.0, 0.0),
                 (0.0, 0.0, 0.0, machine.coupling.torsion, 0.0, 0.0)),
-        Bushing("bearing_2", "bearing", GROUND, "screw_right", (span, 0.0, 0.0), bearing_2),
-        Bushing("segment_1", "segment", "screw_left", "screw_nut", (x_left, 0.0, 0.0),
-                cantilever_stiffness(machine, x_left)),
-        Bushing("segment_2", "segment", "screw_nut", "screw_right", (x_right, 0.0, 0.0),
-                cantilever_stiffness(machine, span - x_right)),
+        Bushing("bearing_2", "bearing", GROUND, last, (span, 0.0, 0.0), bearing_2),
+        *screw_springs,
         Bushing("nut", "nut", "screw_nut", "table", (s, 0.0, 0.0), nut_k, lead),
     ]
     for i, (bx, by) in enumerate(g.blocks, start=1):
@@ -282,8 +353,8 @@ def build_layout(machine: Machine, stroke: float, support: str = "fixed-fixed",
         bushings.append(Bushing(f"guide_{i}", "guide", GROUND, "table", point,
                                 (0.0, g.lateral, g.normal, 0.0, 0.0, 0.0)))
     load = LoadPoint("table", table.reference_world, (1.0, 0.0, 0.0))
-    return Layout(machine.name, s, support, (screw_left, screw_nut, screw_right, table),
-                  tuple(bushings), load, workpiece)
+    return Layout(machine.name, s, support, (*screw_bodies, table), tuple(bushings), load, workpiece,
+                  segments)
 
 
 def dof_labels(layout: Layout) -> list[tuple[str, str]]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 from .analysis import Analysis
@@ -10,7 +11,11 @@ from .layout import Layout
 
 
 def _dominant(by_body: dict[str, float], share: float = 0.2) -> str:
-    ranked = sorted(by_body.items(), key=lambda kv: -kv[1])
+    grouped: dict[str, float] = {}
+    for name, fraction in by_body.items():  # screw_left_3 -> screw_left (refined screws)
+        key = re.sub(r"_\d+$", "", name)
+        grouped[key] = grouped.get(key, 0.0) + fraction
+    ranked = sorted(grouped.items(), key=lambda kv: -kv[1])
     names = [f"{name} {100 * frac:.0f}%" for name, frac in ranked if frac >= share]
     return ", ".join(names or [f"{ranked[0][0]} {100 * ranked[0][1]:.0f}%"])
 
