@@ -229,6 +229,12 @@ def build_parser() -> argparse.ArgumentParser:
     _add_machine(p)
     p.add_argument("--out", default="report", metavar="DIR", help="output folder (default: report)")
     p.set_defaults(func=cmd_report)
+
+    from .cli_frf import add_frf_parser
+    from .cli_place import add_place_parser
+
+    add_frf_parser(sub, _add_configuration)
+    add_place_parser(sub, _add_machine)
     return parser
 
 

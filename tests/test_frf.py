@@ -1,0 +1,201 @@
+"""Dynamic stiffness (frf.py, cli_frf.py): modal sum vs direct solve, static limit, textbook SDOF."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+import pytest
+
+from bs_pin import cli, frf
+from bs_pin.analysis import analyse
+from bs_pin.cli_frf import add_frf_parser
+from bs_pin.cli_place import add_place_parser
+from bs_pin.errors import BsPinError, ModelError
+from bs_pin.layout import Workpiece, build_layout
+from bs_pin.machine import SUPPORTS, Machine
+
+from .test_physics import single_body_layout
+
+PATHS = ("multibody", "lumped")
+
+
+# --------------------------------------------------------------------- CLI test harness
+def _subcommands(parser: argparse.ArgumentParser) -> set[str]:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return set(action.choices)
+    return set()
+
+
+def run_cli(argv: Sequence[str]) -> int:
+    """``bs-pin argv`` as ``cli.main`` runs it, through ``cli.main`` once frf/place are wired in.
+
+    Until then: a throwaway parser built with the add_* functions and a copy of main()'s
+    error handling (BsPinError -> one line on stderr, exit 2).
+    """
+    if {"frf", "place"} <= _subcommands(cli.build_parser()):
+        return cli.main(list(argv))
+    parser = argparse.ArgumentParser(prog="bs-pin")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    add_frf_parser(sub, cli._add_configuration)
+    add_place_parser(sub, cli._add_machine)
+    try:
+        args = parser.parse_args(list(argv))
+        func: Callable[[argparse.Namespace], int] = args.func
+        return func(args)
+    except BsPinError as err:
+        print(f"bs-pin: error: {err}", file=sys.stderr)
+        return cli.EXIT_BAD_INPUT
+
+
+# ------------------------------------------------------------------------- the library
+@pytest.fixture(scope="module")
+def loaded(machine: Machine):
+    """An off-centre workpiece: the moving centre of gravity is off the table centre."""
+    layout = build_layout(machine, 0.6, "fixed-fixed", Workpiece(40.0, (0.2, -0.1), 0.15))
+    return layout, analyse(layout, "lumped")
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_x_load_vector_is_the_systems_static_load(machine: Machine, path: str) -> None:
+    layout = build_layout(machine, 0.9, "fixed-floating", Workpiece(60.0, (-0.25, 0.15), 0.15))
+    system = analyse(layout, path).system
+    np.testing.assert_array_equal(frf.table_load_vector(system, layout, "x"), system.load)
+    y_load = frf.table_load_vector(system, layout, "y")
+    assert y_load[system.labels.index(("table", "y"))] == 1.0 and np.count_nonzero(y_load) == 1
+
+
+@pytest.mark.parametrize("direction", frf.DIRECTIONS)
+def test_modal_sum_equals_the_direct_solve(loaded, direction: str) -> None:
+    layout, result = loaded
+    load = frf.table_load_vector(result.system, layout, direction)
+    f = frf.frequency_grid(result.modes, 0.03, points=40)
+    modal_h = frf.modal_receptance(result.modes, load, f, 0.03)
+    direct_h = frf.direct_receptance(result.system.mass, result.system.stiffness, load, f, 0.03)
+    np.testing.assert_allclose(modal_h, direct_h, rtol=1e-9, atol=0.0)
+
+
+def test_damping_matrix_is_modal(loaded) -> None:
+    _, result = loaded
+    c = frf.modal_damping_matrix(result.system.mass, result.modes, 0.05)
+    projected = result.modes.shapes.T @ c @ result.modes.shapes
+    expected = np.diag(2 * 0.05 * 2 * np.pi * result.modes.frequencies_hz)
+    np.testing.assert_allclose(projected, expected, atol=1e-9 * expected.max())
+
+
+@pytest.mark.parametrize("direction", frf.DIRECTIONS)
+def test_receptance_at_zero_is_the_static_compliance(loaded, direction: str) -> None:
+    """The modal sum over all modes at w = 0 is g^T Phi diag(1/w_j^2) Phi^T g = g^T K^-1 g."""
+    layout, result = loaded
+    response = frf.frequency_response(result, layout, direction, 0.03, points=20)
+    assert response.static_check_relative_difference < 1e-9
+    if direction == "x":
+        assert response.static_stiffness_n_per_m == pytest.approx(result.static_stiffness_n_per_m, rel=1e-12)
+    assert response.min_dynamic_stiffness_n_per_m < response.static_stiffness_n_per_m
+
+
+@pytest.mark.parametrize("zeta", [0.01, 0.05, 0.3])
+def test_single_spring_mass_gives_the_textbook_peak(zeta: float) -> None:
+    """x of one mass on one spring: |H(w_n)| = 1/(2 zeta k); max |H| = 1/(2 zeta sqrt(1-zeta^2) k)
+    at w_n sqrt(1 - 2 zeta^2)."""
+    m, k = 12.0, 3.0e6
+    layout = single_body_layout(m, (0.3, 0.5, 0.7), (k, 5.0e6, 7.0e6, 1.1e3, 1.3e3, 1.7e3))
+    result = analyse(layout, "lumped")
+    f_n = math.sqrt(k / m) / (2 * math.pi)
+    load = frf.table_load_vector(result.system, layout, "x")
+    h_n = frf.modal_receptance(result.modes, load, np.array([f_n]), zeta)[0]
+    assert abs(h_n) == pytest.approx(1 / (2 * zeta * k), rel=1e-12)
+    response = frf.frequency_response(result, layout, "x", zeta, points=10)
+    assert response.min_dynamic_stiffness_n_per_m == pytest.approx(2 * zeta * math.sqrt(1 - zeta**2) * k,
+                                                                   rel=1e-9)
+    assert response.min_frequency_hz == pytest.approx(f_n * math.sqrt(1 - 2 * zeta**2), rel=1e-6)
+
+
+@pytest.mark.parametrize("support", SUPPORTS)
+@pytest.mark.parametrize("stroke", [0.2, 0.75, 1.3])
+def test_minimum_along_x_is_at_the_feed_mode(machine: Machine, support: str, stroke: float) -> None:
+    layout = build_layout(machine, stroke, support)
+    result = analyse(layout, "lumped")
+    response = frf.frequency_response(result, layout, "x", 0.03, points=50)
+    assert response.min_frequency_hz == pytest.approx(result.feed_frequency_hz, rel=0.01)
+    load = frf.table_load_vector(result.system, layout, "x")
+    assert frf.dominant_mode(result.modes, load, response.min_frequency_hz, 0.03) == result.feed_mode
+
+
+def test_grid_holds_every_damped_resonance(loaded) -> None:
+    _, result = loaded
+    f = frf.frequency_grid(result.modes, 0.03, points=10)
+    for f_j in result.modes.frequencies_hz:
+        assert np.any(np.isclose(f, f_j * math.sqrt(1 - 2 * 0.03**2), rtol=1e-15))
+    assert np.all(np.diff(f) > 0) and f[-1] == pytest.approx(frf.default_f_max_hz(result.modes))
+
+
+def test_rigid_mode_is_refused() -> None:
+    layout = single_body_layout(2.0, (0.1, 0.1, 0.1), (1e6, 0.0, 1e6, 1e3, 1e3, 1e3))
+    result = analyse(layout, "lumped")
+    with pytest.raises(ModelError, match="rigid-body"):
+        frf.frequency_response(result, layout, "x")
+
+
+@pytest.mark.parametrize("check, bad", [(frf.check_damping_ratio, 0.0), (frf.check_damping_ratio, 1.0),
+                                        (frf.check_damping_ratio, math.nan), (frf.check_points, 9),
+                                        (frf.check_f_max, 0.0), (frf.check_f_max, math.inf)])
+def test_bad_parameters_name_the_value(check, bad) -> None:
+    with pytest.raises(BsPinError, match=f"value = {bad!r}"):
+        check(bad, "value")
+
+
+# ------------------------------------------------------------------------------ the CLI
+def test_frf_cli_writes_csv_and_png(tmp_path: Path, capsys) -> None:
+    table, plot = tmp_path / "frf.csv", tmp_path / "frf.png"
+    assert run_cli(["frf", "--stroke", "0.9", "--direction", "x", "z", "--points", "30",
+                    "--csv", str(table), "--png", str(plot)]) == 0
+    out = capsys.readouterr().out
+    assert "min |F/X|" in out and "feed mode" in out
+    with table.open(encoding="utf-8") as handle:
+        rows = list(csv.reader(handle))
+    assert rows[0] == ["frequency_hz", "receptance_m_per_n_x", "phase_deg_x", "dynamic_stiffness_n_per_m_x",
+                       "receptance_m_per_n_z", "phase_deg_z", "dynamic_stiffness_n_per_m_z"]
+    data = np.array(rows[1:], dtype=float)
+    assert len(data) >= 30 and np.all(np.diff(data[:, 0]) > 0)
+    np.testing.assert_allclose(data[:, 1] * data[:, 3], 1.0, rtol=1e-12)
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and plot.stat().st_size > 20_000
+
+
+def test_frf_cli_json_matches_the_library(capsys, machine: Machine) -> None:
+    assert run_cli(["frf", "--stroke", "0.5", "--support", "fixed-floating", "--workpiece-mass", "30",
+                    "--workpiece-at", "0.1", "0.1", "--zeta", "0.05", "--path", "lumped", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    layout = build_layout(machine, 0.5, "fixed-floating", Workpiece(30.0, (0.1, 0.1), 0.15))
+    expected = frf.frequency_response(analyse(layout, "lumped"), layout, "x", 0.05)
+    x = data["directions"]["x"]
+    assert x["min_dynamic_stiffness_n_per_m"] == pytest.approx(expected.min_dynamic_stiffness_n_per_m,
+                                                               rel=1e-9)
+    assert x["min_at_hz"] == pytest.approx(expected.min_frequency_hz, rel=1e-6)
+    assert x["static_check_relative_difference"] < 1e-9 and data["zeta"] == 0.05
+
+
+@pytest.mark.parametrize("flag, value", [("--zeta", "0"), ("--zeta", "1"), ("--zeta", "-0.2"),
+                                         ("--points", "9"), ("--f-max", "0"), ("--f-max", "-50")])
+def test_frf_cli_bad_flag_exits_2_naming_it(capsys, flag: str, value: str) -> None:
+    assert run_cli(["frf", "--stroke", "0.9", flag, value]) == 2
+    err = capsys.readouterr().err
+    given = repr(int(value)) if flag == "--points" else repr(float(value))
+    assert err.startswith(f"bs-pin: error: {flag} = {given}: must") and err.count("\n") == 1
+
+
+def test_frf_cli_bad_direction_exits_2(capsys) -> None:
+    # argparse's own error: SystemExit(2) from a plain parser, or 2 returned by a main() that
+    # turns parser errors into its one-line form
+    try:
+        code = run_cli(["frf", "--stroke", "0.9", "--direction", "w"])
+    except SystemExit as stop:
+        code = stop.code
+    assert code == 2 and "--direction" in capsys.readouterr().err
