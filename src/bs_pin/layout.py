@@ -126,20 +126,32 @@ class Layout:
 
 
 # ----------------------------------------------------------------------------- inertias
-def cylinder_x_inertia(mass: float, diameter: float, length: float) -> np.ndarray:
+def cylinder_x_principal(mass, diameter, length) -> tuple:
     """Solid cylinder along x about its centre [kg*m^2]: Ixx = m d^2/8, Iyy = Izz = m(d^2/16 + l^2/12)."""
     axial = mass * diameter**2 / 8.0
     transverse = mass * (diameter**2 / 16.0 + length**2 / 12.0)
-    return np.diag([axial, transverse, transverse])
+    return axial, transverse, transverse
+
+
+def box_principal(mass, lx, ly, lz) -> tuple:
+    """Solid box about its centre [kg*m^2]: Ixx = m(ly^2 + lz^2)/12, and cyclically."""
+    return mass * (ly**2 + lz**2) / 12.0, mass * (lx**2 + lz**2) / 12.0, mass * (lx**2 + ly**2) / 12.0
+
+
+def cylinder_x_inertia(mass: float, diameter: float, length: float) -> np.ndarray:
+    """3x3 form of :func:`cylinder_x_principal`."""
+    return np.diag(cylinder_x_principal(mass, diameter, length))
 
 
 def box_inertia(mass: float, lx: float, ly: float, lz: float) -> np.ndarray:
-    """Solid box about its centre [kg*m^2]: Ixx = m(ly^2 + lz^2)/12, and cyclically."""
-    return np.diag([mass * (ly**2 + lz**2), mass * (lx**2 + lz**2), mass * (lx**2 + ly**2)]) / 12.0
+    """3x3 form of :func:`box_principal`."""
+    return np.diag(box_principal(mass, lx, ly, lz))
 
 
 def centre_of_gravity(parts: tuple[Part, ...]) -> tuple[float, float, float]:
     """Mass-weighted mean of the parts' centres [m] (the paper's eq. 11)."""
+    if len(parts) == 1:  # exactly its own centre (m c / m may be off by one ulp)
+        return tuple(float(v) for v in parts[0].centre_world)  # type: ignore[return-value]
     total = sum(p.mass for p in parts)
     c = sum(p.mass * np.asarray(p.centre_world) for p in parts) / total
     return tuple(float(v) for v in c)  # type: ignore[return-value]
@@ -195,32 +207,6 @@ SCREW_RGBA = (0.55, 0.58, 0.62, 1.0)
 NUT_RGBA = (0.85, 0.55, 0.15, 1.0)
 TABLE_RGBA = (0.20, 0.40, 0.75, 1.0)
 WORKPIECE_RGBA = (0.75, 0.20, 0.20, 1.0)
-
-
-def _screw_body(machine: Machine, name: str, x0: float, x1: float, rgba) -> Body:
-    d, rho = machine.screw.diameter, machine.screw.density
-    length = x1 - x0
-    mass = rho * math.pi * d**2 / 4.0 * length
-    centre = ((x0 + x1) / 2.0, 0.0, 0.0)
-    part = Part(name, mass, centre, _tuple3x3(cylinder_x_inertia(mass, d, length)),
-                "cylinder_x", (d, length), rgba)
-    return Body(name, "screw", centre, (part,))
-
-
-def cantilever_stiffness(machine: Machine, length: float) -> tuple[float, ...]:
-    """Screw segment of free length l as a cantilever (MODEL.md, paper eq. for K_s):
-
-    (EA/l, 3EI/l^3, 3EI/l^3, GJ/l, EI/l, EI/l) with A = pi d^2/4, I = pi d^4/64, J = 2I.
-    """
-    s = machine.screw
-    area = math.pi * s.diameter**2 / 4.0
-    second_moment = math.pi * s.diameter**4 / 64.0
-    e, g = s.youngs_modulus, s.shear_modulus
-    bending = 3.0 * e * second_moment / length**3
-    tilt = e * second_moment / length
-    return (e * area / length, bending, bending, g * 2.0 * second_moment / length, tilt, tilt)
-
-
 PAPER_SEGMENTS = 3
 MAX_SEGMENTS = 400
 
@@ -233,21 +219,23 @@ def check_segments(segments: int) -> int:
     return segments
 
 
-def _paper_screw(machine: Machine, x_left: float, x_right: float) -> tuple[list[Body], list[Bushing]]:
-    """The paper's screw: left block, nut block, right block, two cantilever springs."""
-    span = machine.screw.span
-    bodies = [_screw_body(machine, "screw_left", 0.0, x_left, SCREW_RGBA),
-              _screw_body(machine, "screw_nut", x_left, x_right, NUT_RGBA),
-              _screw_body(machine, "screw_right", x_right, span, SCREW_RGBA)]
-    springs = [Bushing("segment_1", "segment", "screw_left", "screw_nut", (x_left, 0.0, 0.0),
-                       cantilever_stiffness(machine, x_left)),
-               Bushing("segment_2", "segment", "screw_nut", "screw_right", (x_right, 0.0, 0.0),
-                       cantilever_stiffness(machine, span - x_right))]
-    return bodies, springs
+def cantilever_stiffness(machine: Machine, length):
+    """Screw segment of free length l as a cantilever (MODEL.md, paper eq. for K_s):
+
+    (EA/l, 3EI/l^3, 3EI/l^3, GJ/l, EI/l, EI/l) with A = pi d^2/4, I = pi d^4/64, J = 2I.
+    ``length`` may be an array [m]; so are the six stiffnesses then.
+    """
+    s = machine.screw
+    area = math.pi * s.diameter**2 / 4.0
+    second_moment = math.pi * s.diameter**4 / 64.0
+    e, g = s.youngs_modulus, s.shear_modulus
+    bending = 3.0 * e * second_moment / length**3
+    tilt = e * second_moment / length
+    return (e * area / length, bending, bending, g * 2.0 * second_moment / length, tilt, tilt)
 
 
-def rfe_stiffness(machine: Machine, length: float) -> tuple[float, ...]:
-    """Spring of one rigid-finite-element step of length Delta (Timoshenko beam):
+def rfe_stiffness(machine: Machine, length):
+    """Spring of one rigid-finite-element step of length D (Timoshenko beam):
 
     (EA/D, k GA/D, k GA/D, GJ/D, EI/D, EI/D), shear factor k = 6(1 + nu)/(7 + 6 nu) of a solid
     circle (Cowper), nu = E/2G - 1.
@@ -262,99 +250,231 @@ def rfe_stiffness(machine: Machine, length: float) -> tuple[float, ...]:
             e * second_moment / length, e * second_moment / length)
 
 
-def _refined_screw(machine: Machine, x_left: float, x_right: float,
-                   segments: int) -> tuple[list[Body], list[Bushing]]:
-    """Rigid-finite-element screw (Wittbrodt et al.): each free length l is cut into n steps
-    of length D = l/n; a spring of :func:`rfe_stiffness` sits at the middle of each step, and the
-    rigid bodies lie between spring points (half steps at the bearings). The half steps next to
-    the nut belong to the nut body. N = n_left + 1 + n_right, n_left = ceil((N - 1)/2).
+@dataclass(frozen=True)
+class PartBatch:
+    """One part over n configurations: mass (n,) [kg], centre (n, 3) [m], principal inertia
+    (n, 3) [kg*m^2] about world axes (every part is axis-aligned), dims (n, k) [m]."""
+
+    name: str
+    body: str
+    shape: str
+    rgba: tuple[float, float, float, float]
+    mass: np.ndarray
+    centre: np.ndarray
+    inertia: np.ndarray
+    dims: np.ndarray
+
+
+@dataclass(frozen=True)
+class BushingBatch:
+    """One spring over n configurations: point (n, 3) [m], stiffness (n, 6) [N/m, N*m/rad]."""
+
+    name: str
+    kind: str
+    body_a: str
+    body_b: str
+    point: np.ndarray
+    stiffness: np.ndarray
+    lead: float = 0.0
+
+
+@dataclass(frozen=True)
+class LayoutBatch:
+    """The layout of n configurations at once (same bodies and springs in each), as arrays.
+
+    :func:`build_layout` is this with n = 1, so the scalar and the batched models are one code.
+    """
+
+    machine_name: str
+    support: str
+    segments: int
+    strokes: np.ndarray
+    body_names: tuple[str, ...]
+    body_kinds: tuple[str, ...]
+    parts: tuple[PartBatch, ...]
+    bushings: tuple[BushingBatch, ...]
+    workpieces: tuple[Workpiece | None, ...]
+
+    def reference_points(self) -> dict[str, np.ndarray]:
+        """Centre of gravity (n, 3) [m] of each body's parts (eq. 11)."""
+        out = {}
+        for body in self.body_names:
+            parts = [p for p in self.parts if p.body == body]
+            mass = sum(p.mass for p in parts)
+            out[body] = sum(p.mass[:, None] * p.centre for p in parts) / mass[:, None]
+        return out
+
+    def at(self, i: int) -> Layout:
+        """Configuration i as a plain :class:`Layout`."""
+        def vec(a: np.ndarray) -> tuple[float, ...]:
+            return tuple(float(x) for x in a)
+
+        wp = self.workpieces[i]
+        parts = [Part(p.name, float(p.mass[i]), vec(p.centre[i]),  # type: ignore[arg-type]
+                      _tuple3x3(np.diag(p.inertia[i])), p.shape, vec(p.dims[i]), p.rgba)
+                 for p in self.parts if wp is not None or p.name != "workpiece"]
+        bodies = []
+        for name, kind in zip(self.body_names, self.body_kinds):
+            own = tuple(p for p in parts if _part_body(self, p.name) == name)
+            bodies.append(Body(name, kind, centre_of_gravity(own), own))
+        bushings = tuple(Bushing(b.name, b.kind, b.body_a, b.body_b, vec(b.point[i]),  # type: ignore[arg-type]
+                                 vec(b.stiffness[i]), b.lead) for b in self.bushings)  # type: ignore[arg-type]
+        table = bodies[-1]
+        return Layout(self.machine_name, float(self.strokes[i]), self.support, tuple(bodies), bushings,
+                      LoadPoint(table.name, table.reference_world, (1.0, 0.0, 0.0)), wp, self.segments)
+
+
+def _part_body(batch: LayoutBatch, part_name: str) -> str:
+    return next(p.body for p in batch.parts if p.name == part_name)
+
+
+def _screw_part(machine: Machine, name: str, x0: np.ndarray, x1: np.ndarray, rgba) -> PartBatch:
+    d, rho = machine.screw.diameter, machine.screw.density
+    length = x1 - x0
+    mass = rho * math.pi * d**2 / 4.0 * length
+    zeros = np.zeros_like(length)
+    return PartBatch(name, name, "cylinder_x", rgba, mass, np.stack([(x0 + x1) / 2.0, zeros, zeros], axis=1),
+                     np.stack(cylinder_x_principal(mass, d, length), axis=1),
+                     np.stack([np.full_like(length, d), length], axis=1))
+
+
+def _screw_names(segments: int) -> tuple[list[str], int]:
+    """Body names of the screw, left to right, and the number left of the nut."""
+    if segments == PAPER_SEGMENTS:
+        return ["screw_left", "screw_nut", "screw_right"], 1
+    n_left = segments // 2  # ceil((N - 1) / 2)
+    n_right = segments - 1 - n_left
+    return ([f"screw_left_{k}" for k in range(1, n_left + 1)] + ["screw_nut"]
+            + [f"screw_right_{k}" for k in range(1, n_right + 1)]), n_left
+
+
+def _screw(machine: Machine, x_left: np.ndarray, x_right: np.ndarray,
+           segments: int) -> tuple[list[PartBatch], list[BushingBatch]]:
+    """The screw bodies and the springs between them.
+
+    N = 3, the paper: left block [0, s - l_n/2], nut block, right block, joined by two cantilever
+    springs at the nut block's ends. N >= 4, rigid finite elements (Wittbrodt et al.): each free
+    length l is cut into n steps D = l/n with a :func:`rfe_stiffness` spring at the middle of each
+    step; bodies lie between spring points (half steps at the bearings; the half steps next to
+    the nut belong to the nut body); n_left = ceil((N - 1)/2), n_right = N - 1 - n_left.
     """
     span = machine.screw.span
-    n_left = (segments - 1 + 1) // 2
+    names, n_left = _screw_names(segments)
     n_right = segments - 1 - n_left
-    d_left, d_right = x_left / n_left, (span - x_right) / n_right
-    cuts_left = [(k - 0.5) * d_left for k in range(1, n_left + 1)]  # spring points
-    cuts_right = [x_right + (k - 0.5) * d_right for k in range(1, n_right + 1)]
-    edges = [0.0, *cuts_left, *cuts_right, span]
-    names = ([f"screw_left_{k}" for k in range(1, n_left + 1)] + ["screw_nut"]
-             + [f"screw_right_{k}" for k in range(1, n_right + 1)])
-    bodies = [_screw_body(machine, name, x0, x1, NUT_RGBA if name == "screw_nut" else SCREW_RGBA)
-              for name, x0, x1 in zip(names, edges[:-1], edges[1:])]
-    springs = []
-    for k, x in enumerate(cuts_left + cuts_right):
-        side, step = ("left", d_left) if k < n_left else ("right", d_right)
-        index = k + 1 if k < n_left else k + 1 - n_left
-        springs.append(Bushing(f"segment_{side}_{index}", "segment", names[k], names[k + 1],
-                               (x, 0.0, 0.0), rfe_stiffness(machine, step)))
-    return bodies, springs
+    if segments == PAPER_SEGMENTS:
+        cuts = [x_left, x_right]
+        stiffness = [cantilever_stiffness(machine, x_left), cantilever_stiffness(machine, span - x_right)]
+        spring_names = ["segment_1", "segment_2"]
+    else:
+        d_left, d_right = x_left / n_left, (span - x_right) / n_right
+        cuts = ([(k - 0.5) * d_left for k in range(1, n_left + 1)]
+                + [x_right + (k - 0.5) * d_right for k in range(1, n_right + 1)])
+        stiffness = [rfe_stiffness(machine, d_left)] * n_left + [rfe_stiffness(machine, d_right)] * n_right
+        spring_names = ([f"segment_left_{k}" for k in range(1, n_left + 1)]
+                        + [f"segment_right_{k}" for k in range(1, n_right + 1)])
+    zeros = np.zeros_like(x_left)
+    edges = [zeros, *cuts, np.full_like(x_left, span)]
+    parts = [_screw_part(machine, name, x0, x1, NUT_RGBA if name == "screw_nut" else SCREW_RGBA)
+             for name, x0, x1 in zip(names, edges[:-1], edges[1:])]
+    springs = [BushingBatch(spring_name, "segment", names[k], names[k + 1],
+                            np.stack([x, zeros, zeros], axis=1), np.stack(k6, axis=1))
+               for k, (spring_name, x, k6) in enumerate(zip(spring_names, cuts, stiffness))]
+    return parts, springs
 
 
-def build_layout(machine: Machine, stroke: float, support: str = "fixed-fixed",
-                 workpiece: Workpiece | None = None, segments: int = 3) -> Layout:
-    """Bodies and bushings of the feed axis with the nut centre at x = ``stroke`` [m].
+def _constant(n: int, values) -> np.ndarray:
+    return np.tile(np.asarray(values, dtype=float), (n, 1))
+
+
+def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
+                       workpieces: list[Workpiece | None] | None = None,
+                       segments: int = PAPER_SEGMENTS) -> LayoutBatch:
+    """Bodies and springs of n configurations of the feed axis (MODEL.md), as arrays.
 
     Args:
         machine: The machine description.
-        stroke: Nut-centre x [m], within ``[stroke.min, stroke.max]``.
+        strokes: Nut-centre x of each configuration [m], within ``[stroke.min, stroke.max]``.
         support: ``"fixed-fixed"`` or ``"fixed-floating"`` (bearing 2 without axial stiffness).
-        workpiece: Optional cube on the table, rigidly fixed to it.
-        segments: Rigid screw bodies N. 3 is the paper's model (two cantilever segments and the
-            nut block); N >= 4 is the refined rigid-finite-element screw (:func:`_refined_screw`).
+        workpieces: One per configuration (None: no workpiece); the same side for all.
+        segments: Rigid screw bodies N: 3 is the paper's model, N >= 4 the refined screw.
     """
-    s = check_stroke(machine, stroke)
+    s = np.array([check_stroke(machine, x) for x in np.atleast_1d(np.asarray(strokes, dtype=object))],
+                 dtype=float)
+    n = len(s)
     check_support(support)
-    if workpiece is not None:
-        check_workpiece(machine, workpiece)
+    check_segments(segments)
+    workpieces = list(workpieces) if workpieces is not None else [None] * n
+    if len(workpieces) != n:
+        raise ValueError(f"{len(workpieces)} workpieces for {n} strokes")
+    for wp in workpieces:
+        if wp is not None:
+            check_workpiece(machine, wp)
     span, ln = machine.screw.span, machine.nut.length
     x_left, x_right = s - ln / 2.0, s + ln / 2.0
-    if x_left <= 0.0 or x_right >= span:
-        raise StrokeError(s, ln / 2.0, span - ln / 2.0, "a screw segment would have no length")
-    check_segments(segments)
-    if segments == PAPER_SEGMENTS:
-        screw_bodies, screw_springs = _paper_screw(machine, x_left, x_right)
-    else:
-        screw_bodies, screw_springs = _refined_screw(machine, x_left, x_right, segments)
-    first, last = screw_bodies[0].name, screw_bodies[-1].name
+    bad = (x_left <= 0.0) | (x_right >= span)
+    if bad.any():
+        raise StrokeError(float(s[bad][0]), ln / 2.0, span - ln / 2.0, "a screw segment would have no length")
+    parts, screw_springs = _screw(machine, x_left, x_right, segments)
+    first, last = parts[0].name, parts[-1].name
 
     t = machine.table
     ox, oy = t.nut_offset
-    table_centre = (s - ox, -oy, t.cog_height)
-    table_part = Part("table", t.mass, table_centre,
-                      _tuple3x3(box_inertia(t.mass, *t.size)), "box", tuple(t.size), TABLE_RGBA)
-    parts: tuple[Part, ...] = (table_part,)
-    if workpiece is not None:
-        a = workpiece.side
-        u, v = workpiece.at
-        centre = (table_centre[0] + u, table_centre[1] + v, t.cog_height + t.size[2] / 2.0 + a / 2.0)
-        parts += (Part("workpiece", workpiece.mass, centre,
-                       _tuple3x3(box_inertia(workpiece.mass, a, a, a)), "box", (a, a, a),
-                       WORKPIECE_RGBA),)
-    table = Body("table", "table", centre_of_gravity(parts), parts)
+    table_centre = np.stack([s - ox, np.full(n, -oy), np.full(n, t.cog_height)], axis=1)
+    parts.append(PartBatch("table", "table", "box", TABLE_RGBA, np.full(n, t.mass), table_centre,
+                           _constant(n, np.diag(box_inertia(t.mass, *t.size))), _constant(n, t.size)))
+    with_wp = [wp for wp in workpieces if wp is not None]
+    if with_wp:
+        side = with_wp[0].side
+        if any(wp.side != side for wp in with_wp):
+            raise ValueError("a batch of configurations takes one workpiece side")
+        mass = np.array([wp.mass if wp is not None else 0.0 for wp in workpieces])
+        at = np.array([wp.at if wp is not None else (0.0, 0.0) for wp in workpieces], dtype=float)
+        centre = np.stack([table_centre[:, 0] + at[:, 0], table_centre[:, 1] + at[:, 1],
+                           np.full(n, t.cog_height + t.size[2] / 2.0 + side / 2.0)], axis=1)
+        parts.append(PartBatch("workpiece", "table", "box", WORKPIECE_RGBA, mass, centre,
+                               np.stack(box_principal(mass, side, side, side), axis=1),
+                               _constant(n, (side, side, side))))
 
     b = machine.bearing
     bearing_1 = (b.axial, b.radial, b.radial, 0.0, b.tilt, b.tilt)
     bearing_2 = ((b.axial if support == "fixed-fixed" else 0.0),) + bearing_1[1:]
-    n = machine.nut
-    if n.model == "lead":
-        nut_k, lead = (n.axial, n.radial, n.radial, 0.0, n.tilt, n.tilt), machine.screw.lead / (2 * math.pi)
+    nut = machine.nut
+    if nut.model == "lead":
+        nut_k, lead = (nut.axial, nut.radial, nut.radial, 0.0, nut.tilt, nut.tilt), machine.screw.lead / (2 * math.pi)
     else:
-        nut_k, lead = (n.axial, n.radial, n.radial, n.torsion, n.tilt, n.tilt), 0.0
-    g = machine.guides
+        nut_k, lead = (nut.axial, nut.radial, nut.radial, nut.torsion, nut.tilt, nut.tilt), 0.0
+    origin, far_end = _constant(n, (0.0, 0.0, 0.0)), _constant(n, (span, 0.0, 0.0))
+    zeros = np.zeros(n)
     bushings = [
-        Bushing("bearing_1", "bearing", GROUND, first, (0.0, 0.0, 0.0), bearing_1),
-        Bushing("coupling", "coupling", GROUND, first, (0.0, 0.0, 0.0),
-                (0.0, 0.0, 0.0, machine.coupling.torsion, 0.0, 0.0)),
-        Bushing("bearing_2", "bearing", GROUND, last, (span, 0.0, 0.0), bearing_2),
+        BushingBatch("bearing_1", "bearing", GROUND, first, origin, _constant(n, bearing_1)),
+        BushingBatch("coupling", "coupling", GROUND, first, origin,
+                     _constant(n, (0.0, 0.0, 0.0, machine.coupling.torsion, 0.0, 0.0))),
+        BushingBatch("bearing_2", "bearing", GROUND, last, far_end, _constant(n, bearing_2)),
         *screw_springs,
-        Bushing("nut", "nut", "screw_nut", "table", (s, 0.0, 0.0), nut_k, lead),
+        BushingBatch("nut", "nut", "screw_nut", "table", np.stack([s, zeros, zeros], axis=1),
+                     _constant(n, nut_k), lead),
     ]
+    g = machine.guides
     for i, (bx, by) in enumerate(g.blocks, start=1):
-        point = (table_centre[0] + bx, table_centre[1] + by, t.cog_height - g.depth)
-        bushings.append(Bushing(f"guide_{i}", "guide", GROUND, "table", point,
-                                (0.0, g.lateral, g.normal, 0.0, 0.0, 0.0)))
-    load = LoadPoint("table", table.reference_world, (1.0, 0.0, 0.0))
-    return Layout(machine.name, s, support, (*screw_bodies, table), tuple(bushings), load, workpiece,
-                  segments)
+        point = np.stack([table_centre[:, 0] + bx, table_centre[:, 1] + by,
+                          np.full(n, t.cog_height - g.depth)], axis=1)
+        bushings.append(BushingBatch(f"guide_{i}", "guide", GROUND, "table", point,
+                                     _constant(n, (0.0, g.lateral, g.normal, 0.0, 0.0, 0.0))))
+    names = tuple(p.name for p in parts if p.body == p.name)
+    kinds = tuple("table" if name == "table" else "screw" for name in names)
+    return LayoutBatch(machine.name, support, segments, s, names, kinds, tuple(parts), tuple(bushings),
+                       tuple(workpieces))
+
+
+def build_layout(machine: Machine, stroke: float, support: str = "fixed-fixed",
+                 workpiece: Workpiece | None = None, segments: int = PAPER_SEGMENTS) -> Layout:
+    """Bodies and bushings of the feed axis with the nut centre at x = ``stroke`` [m].
+
+    See :func:`build_layout_batch` (this is its one-configuration case).
+    """
+    if not is_finite_number(stroke):
+        check_stroke(machine, stroke)
+    return build_layout_batch(machine, [stroke], support, [workpiece], segments).at(0)
 
 
 def dof_labels(layout: Layout) -> list[tuple[str, str]]:
