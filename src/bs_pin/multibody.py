@@ -140,12 +140,17 @@ def _jacobian(mb: MultibodyModel, frame_id: int | None) -> np.ndarray:
     return np.asarray(jacobian).reshape(6, mb.model.nv)  # eigenpy hands back a 6 x 1 as a vector
 
 
+def relative_jacobians_by_end(mb: MultibodyModel) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(J_A(P), J_B(P)) of every bushing, 6 x nv each (zero for the ground), in URDF order."""
+    _frame_jacobians(mb)
+    return [(_jacobian(mb, fa), _jacobian(mb, fb)) for fa, fb in mb.bushing_frames]
+
+
 def relative_jacobians(mb: MultibodyModel) -> list[np.ndarray]:
     """J_rel of every bushing (6 x nv, lead coupling applied), in URDF order."""
-    _frame_jacobians(mb)
     out = []
-    for b, (fa, fb) in zip(mb.springs.bushings, mb.bushing_frames):
-        j_rel = _jacobian(mb, fb) - _jacobian(mb, fa)
+    for b, (j_a, j_b) in zip(mb.springs.bushings, relative_jacobians_by_end(mb)):
+        j_rel = j_b - j_a
         if b.lead:
             j_rel[0] += b.lead * j_rel[3]
         out.append(j_rel)

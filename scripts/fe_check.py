@@ -1,0 +1,78 @@
+"""FE (OpenSeesPy beam screw) vs lumped feed-mode frequency over the stroke, and the FE modes.
+
+Both sides use nut.model = "diagonal" (an OpenSees zeroLength spring cannot express the
+lead coupling) with nut.torsion = k_ax (p/2 pi)^2, the torsional restraint the lead-coupled
+nut gives. "FE rigid nut" makes the screw rigid over the nut length, as the lumped model
+does, to separate that assumption from the cantilever idealisation.
+
+Usage: python scripts/fe_check.py [--machine FILE] [--stroke 0.9]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+
+import numpy as np
+
+from bs_pin import analysis, fe
+from bs_pin.layout import build_layout
+from bs_pin.machine import SUPPORTS, Machine, load_machine, reference_machine
+
+
+def diagonal_nut(machine: Machine) -> Machine:
+    """The machine with the paper's diagonal nut, k_rx = k_ax (p / 2 pi)^2 [N*m/rad]."""
+    torsion = machine.nut.axial * (machine.screw.lead / (2.0 * math.pi)) ** 2
+    return dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, model="diagonal",
+                                                                torsion=torsion))
+
+
+def stroke_table(machine: Machine, strokes: np.ndarray) -> None:
+    print(f"feed-mode frequency [Hz], nut.model = diagonal, nut.torsion = {machine.nut.torsion:.4g} N*m/rad")
+    print(f"{'support':15s} {'s [m]':>6s} {'lumped':>8s} {'FE':>8s} {'err':>7s} {'FE rigid nut':>12s} {'err':>7s}")
+    for support in SUPPORTS:
+        for s in strokes:
+            layout = build_layout(machine, float(s), support)
+            f_lumped = analysis.analyse(layout, "lumped").feed_frequency_hz
+            f_fe = fe.fe_modes(layout, machine.screw).feed_frequency_hz
+            f_rigid = fe.fe_modes(layout, machine.screw, rigid_nut=True).feed_frequency_hz
+            print(f"{support:15s} {s:6.2f} {f_lumped:8.2f} {f_fe:8.2f} {f_fe / f_lumped - 1:+7.2%} "
+                  f"{f_rigid:12.2f} {f_rigid / f_lumped - 1:+7.2%}")
+
+
+def mode_table(machine: Machine, stroke: float, support: str, n: int = 10) -> None:
+    """The first FE modes, each paired with the lumped mode of highest MAC at the shared points."""
+    layout = build_layout(machine, stroke, support)
+    result = fe.fe_modes(layout, machine.screw, n_modes=max(n, 12))
+    lumped = analysis.analyse(layout, "lumped")
+    at_points = fe.lumped_point_shapes(layout, lumped.modes.shapes, lumped.system.labels,
+                                       result.points)
+    mac = fe.mac_matrix(result.shapes, at_points)
+    print(f"\nFE modes at s = {stroke} m, {support} ({result.n_elements} beam elements, "
+          f"{result.n_dofs} equations, eigen residual {result.eigen_residual:.1e})")
+    print(f"{'#':>2s} {'FE [Hz]':>9s} {'|table x|':>9s} {'dominant':>22s}  "
+          f"{'best lumped':>11s} {'[Hz]':>8s} {'MAC':>5s} {'kind':>13s}")
+    for j in range(n):
+        shape = result.shapes[:, j]
+        k = int(np.argmax(mac[j]))
+        dominant = result.labels[int(np.argmax(np.abs(shape)))]
+        feed = " <- feed" if j == result.feed_mode else ""
+        print(f"{j:2d} {result.frequencies_hz[j]:9.2f} {abs(result.table_x[j]):9.4f} "
+              f"{'/'.join(dominant):>22s}  {k:11d} {lumped.modes.frequencies_hz[k]:8.2f} "
+              f"{mac[j, k]:5.2f} {lumped.mode_info(k).kind:>13s}{feed}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--machine", help="machine TOML (default: the reference machine)")
+    parser.add_argument("--stroke", type=float, default=0.9, help="stroke of the mode table [m]")
+    args = parser.parse_args()
+    machine = diagonal_nut(load_machine(args.machine) if args.machine else reference_machine())
+    stroke_table(machine, np.linspace(machine.stroke.min, machine.stroke.max, 12))
+    for support in SUPPORTS:
+        mode_table(machine, args.stroke, support)
+
+
+if __name__ == "__main__":
+    main()

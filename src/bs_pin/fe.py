@@ -1,0 +1,541 @@
+"""An independent finite-element model of the feed axis in OpenSeesPy (MODEL.md finding 7).
+
+The lumped model idealises each free screw length as one cantilever spring
+(EA/l, 3EI/l^3, 3EI/l^3, GJ/l, EI/l, EI/l) between rigid screw blocks. This module does not:
+the screw is a continuous line of 3D Euler-Bernoulli beam elements with consistent mass,
+and everything else is taken from the same :class:`~bs_pin.layout.Layout`:
+
+- screw: ``elasticBeamColumn`` elements along x = 0 .. L with ``-cMass``, A = pi d^2/4,
+  Iy = Iz = pi d^4/64, J = 2I, mass per length rho A (d and rho A from the layout's screw
+  parts, E and G from the :class:`~bs_pin.machine.Screw`). Nodes at x = 0, s - ln/2, s,
+  s + ln/2, L and every screw body's centre, refined in between. The ``segment`` bushings of the layout are NOT used:
+  the beam itself is the screw, which is the point of the comparison.
+- bearings, coupling, guides: ``zeroLength`` springs from fixed ground nodes, world axes,
+  with the layout's stiffness vectors (zero entries omitted).
+- nut: a ``zeroLength`` spring between the screw node at x = s and a table node at (s, 0, 0)
+  with the diagonal k = (kx, ky, kz, krx, kry, krz). A zeroLength element has a diagonal
+  stiffness, so it cannot express the lead coupling (axial row + p/2pi x rotation row):
+  only ``nut.model = "diagonal"`` layouts are accepted, and comparisons with the lumped
+  model must use the diagonal nut on both sides.
+- table (+ workpiece): one rigid body. A massless master node at the moving centre of
+  gravity, rigidly linked (``rigidLink beam``, Transformation handler) to a slave node at the
+  nut point and at every guide point. Its mass and full 3x3 inertia about that centre
+  (parallel-axis merged, :func:`bs_pin.lumped.merged_mass_properties`) are carried by
+  rigidly linked point masses (:func:`equivalent_point_masses`), because OpenSees nodal mass
+  is diagonal and would drop the products of inertia of an off-centre workpiece.
+
+M and K are read back from OpenSees (``GimmeMCK`` + ``printA``); the modes come from
+``eigen`` and are mass-normalised here with that M. The default is ARPACK (``genBandArpack``,
+n_modes < n_dofs). ``fullGenLapack`` returns every mode of a small model but needs care: its
+vectors are not mass-orthonormal (OpenSees issue #184), and on the feed axis roundoff turns
+degenerate y/z screw pairs high in the spectrum into complex eigenvalues that OpenSees
+reports as -|lambda| and sorts first, so ``eigen('-fullGenLapack', n)`` returns garbage for
+small n (see :func:`run_eigen` for the work-around).
+
+What the engine checks showed (tests/test_fe.py): ``elasticBeamColumn -cMass`` in OpenSeesPy
+3.7 includes the torsional rotary inertia rho J per length (a clamped-free shaft gives
+f = sqrt(G/rho)/(4L) within 0.03 % at 20 elements), so no nodal rotary mass is added. The
+default lumped mass (no -cMass) has no rotational mass at all: a torsion-only model then has a
+singular mass matrix. -cMass omits the bending rotary inertia rho I (Euler-Bernoulli): a
+relative error of order (pi r / l)^2 / 2, about 0.05 % for the first lateral screw mode.
+
+What the comparison shows on the reference machine (scripts/fe_check.py): the feed mode is
+1.8-3.7 % below the lumped one over the stroke, both supports, almost all of it because the
+screw is flexible up to the nut centre here and rigid over the nut block there (``rigid_nut``
+brings it to 0.0-0.4 %). The lateral screw modes are another matter: the three-block model's
+lowest (rigid block rocking on the bearing tilt spring, ~44 Hz at s = 0.9 m) has no FE
+counterpart; the FE's lowest lateral mode is ~124 Hz.
+
+OpenSees keeps one global domain: every call wipes it before and after, so this module is not
+thread-safe.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ModelError
+from .layout import COMPONENTS, GROUND, Body, Bushing, Layout
+from .lumped import merged_mass_properties, point_transfer
+from .machine import Screw
+
+DEFAULT_ELEMENTS_PER_METRE = 40.0
+DEFAULT_N_MODES = 20
+SOLVERS = ("fullGenLapack", "genBandArpack")
+NUT_BODY = "screw_nut"
+TABLE_BODY = "table"
+VECXZ = (0.0, 0.0, 1.0)  # beam local z = world z, so local y = world y: Iy, Iz are world-aligned
+POINT_TOL = 1e-9  # [m] two points closer than this are the same node position
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class SharedPoint:
+    """A point whose 6 motions the FE result reports, and the lumped body it belongs to."""
+
+    name: str  # "bearing_1", "screw_left_centre", "nut_screw", ..., "table"
+    body: str  # layout body the point is a material point of
+    point_world: tuple[float, float, float]  # [m]
+
+
+@dataclass(frozen=True)
+class FeResult:
+    """Modes of the FE model.
+
+    Attributes:
+        frequencies_hz: [Hz] ascending, ``n_modes`` of them.
+        shapes: mass-normalised mode values at the shared points, shape (6 x points, n_modes),
+            rows labelled by ``labels``: [m] translations and [rad] rotations per sqrt(kg).
+        labels: (point name, component) of each row of ``shapes``.
+        points: the shared points (:func:`shared_points`): on the screw axis bearing 1
+            (x = 0), the centres of the screw bodies but the nut block, the nut point (x = s)
+            and bearing 2 (x = L); then the table's master node at the moving centre of gravity.
+        table_x: the mass-normalised table-x entry of each mode [m/sqrt(kg)].
+        feed_mode: index of the mode with the largest |table_x| (MODEL.md's feed mode).
+        n_dofs: free equations of the FE model.
+        n_elements: screw beam elements.
+        eigen_residual: max over modes of |K phi - omega^2 M phi| / |K phi| with OpenSees' own
+            M and K: a check that the eigen solution and the read-back matrices agree.
+        nut_model: always ``"diagonal"``: zeroLength cannot express the lead coupling.
+    """
+
+    frequencies_hz: np.ndarray
+    shapes: np.ndarray
+    labels: list[tuple[str, str]]
+    points: tuple[SharedPoint, ...]
+    table_x: np.ndarray
+    feed_mode: int
+    n_dofs: int
+    n_elements: int
+    eigen_residual: float
+    nut_model: str = "diagonal"
+
+    @property
+    def feed_frequency_hz(self) -> float:
+        """[Hz] frequency of the feed mode."""
+        return float(self.frequencies_hz[self.feed_mode])
+
+
+# ----------------------------------------------------------------- pure geometry / mass
+@dataclass(frozen=True)
+class ScrewSection:
+    """A uniform piece of the screw (one screw body of the layout): x range [m], A [m^2],
+    I [m^4], mass per length [kg/m]."""
+
+    body: str
+    x0: float
+    x1: float
+    area: float
+    second_moment: float
+    mass_per_length: float
+
+
+def screw_sections(layout: Layout, screw: Screw) -> list[ScrewSection]:
+    """The screw bodies of the layout (3 blocks, or N rigid elements) as beam sections in x order.
+
+    d and rho A come from the layout's parts (d = dims[0], rho A = mass / length); d must
+    agree with ``screw`` (whose E and G the beam uses), else the caller passed another machine.
+    The bodies must tile the screw without gaps.
+    """
+    sections = []
+    for body in (b for b in layout.bodies if b.kind == "screw"):
+        part = body.parts[0]
+        diameter, length = part.dims[0], part.dims[1]
+        centre = part.centre_world[0]
+        if not math.isclose(diameter, screw.diameter, rel_tol=1e-9):
+            raise ModelError(f"layout screw diameter {diameter!r} m differs from the given screw's "
+                             f"{screw.diameter!r} m: pass the machine the layout was built from")
+        sections.append(ScrewSection(body.name, centre - length / 2.0, centre + length / 2.0,
+                                     math.pi * diameter**2 / 4.0, math.pi * diameter**4 / 64.0,
+                                     part.mass / length))
+    sections.sort(key=lambda sec: sec.x0)
+    if any(abs(a.x1 - b.x0) > POINT_TOL for a, b in zip(sections[:-1], sections[1:])):
+        raise ModelError("the layout's screw bodies leave gaps along x: not one continuous screw")
+    return sections
+
+
+def screw_stations(sections: list[ScrewSection], stroke: float,
+                   elements_per_metre: float) -> np.ndarray:
+    """Node x positions [m]: every section end and centre and the nut centre, each interval
+    split into ceil(length x elements_per_metre) equal elements (at least one)."""
+    keys = sorted({sections[0].x0, stroke, *(s.x1 for s in sections),
+                   *((s.x0 + s.x1) / 2.0 for s in sections)})
+    xs = [keys[0]]
+    for a, b in zip(keys[:-1], keys[1:]):
+        n = max(1, math.ceil((b - a) * elements_per_metre - 1e-9))
+        xs.extend(a + (b - a) * np.arange(1, n) / n)
+        xs.append(b)  # the key point itself, not a + (b - a) with its rounding
+    return np.array(xs)
+
+
+def equivalent_point_masses(mass: float, inertia: np.ndarray) -> list[tuple[float, np.ndarray]]:
+    """Point masses (m_i, r_i) about the centre with the body's mass, first and second moments.
+
+    The second-moment tensor S = sum m r r^T = tr(I)/2 E - I is split on its eigenvectors e_k
+    (S_k >= 0 for a physical inertia): a pair m/4 at +-a_k e_k gives 2 (m/8) a_k^2 = S_k with
+    a_k = sqrt(4 S_k / m), and m/4 stays at the centre. Then sum m_i = m, sum m_i r_i = 0 and
+    sum m_i (|r_i|^2 E - r_i r_i^T) = I exactly, products of inertia included.
+    """
+    second = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    values, vectors = np.linalg.eigh(0.5 * (second + second.T))
+    if values.min() < -1e-12 * max(values.max(), 1e-300):
+        raise ModelError("inertia tensor violates the triangle inequality: not a rigid body")
+    points = [(mass / 4.0, np.zeros(3))]
+    for value, axis in zip(np.clip(values, 0.0, None), vectors.T):
+        arm = math.sqrt(4.0 * value / mass) * axis
+        points += [(mass / 8.0, arm), (mass / 8.0, -arm)]
+    return points
+
+
+def shared_points(layout: Layout, sections: list[ScrewSection]) -> tuple[SharedPoint, ...]:
+    """Points on the screw axis, in x order: bearing 1, the centre of every screw body but the
+    nut block, the nut point (x = s), bearing 2; then the table's moving centre of gravity.
+
+    With the paper's three blocks: bearing_1, screw_left_centre, nut_screw,
+    screw_right_centre, bearing_2, table. The block centres are the lumped model's own screw
+    coordinates; without them a MAC cannot tell the screw's lateral modes apart (bearings and
+    nut barely move in them).
+    """
+    first, last = sections[0], sections[-1]
+    axis = [SharedPoint("bearing_1", first.body, (first.x0, 0.0, 0.0)),
+            SharedPoint("nut_screw", NUT_BODY, (layout.stroke, 0.0, 0.0)),
+            SharedPoint("bearing_2", last.body, (last.x1, 0.0, 0.0))]
+    axis += [SharedPoint(f"{sec.body}_centre", sec.body, ((sec.x0 + sec.x1) / 2.0, 0.0, 0.0))
+             for sec in sections if sec.body != NUT_BODY]
+    axis.sort(key=lambda p: p.point_world[0])
+    table = SharedPoint("table", TABLE_BODY, tuple(layout.body(TABLE_BODY).reference_world))
+    return tuple(axis) + (table,)
+
+
+def check_fe_layout(layout: Layout) -> None:
+    """The FE model knows screw bodies (one named screw_nut), one table, no lead coupling."""
+    names = {b.name for b in layout.bodies}
+    others = [b.name for b in layout.bodies if b.kind != "screw" and b.name != TABLE_BODY]
+    if NUT_BODY not in names or TABLE_BODY not in names or others:
+        raise ModelError(f"the FE model expects screw bodies including {NUT_BODY!r} and one "
+                         f"{TABLE_BODY!r} body, got {sorted(names)}")
+    for b in layout.bushings:
+        if b.lead:
+            raise ModelError(f"bushing {b.name!r} is lead-coupled (nut.model = 'lead'): an OpenSees "
+                             "zeroLength spring is diagonal and cannot express it; use "
+                             "nut.model = 'diagonal' (with nut.torsion > 0) on both sides")
+
+
+# ----------------------------------------------------------------- OpenSees construction
+class _Tags:
+    """Consecutive integer tags for OpenSees objects of one kind."""
+
+    def __init__(self) -> None:
+        self.last = 0
+
+    def next(self) -> int:
+        self.last += 1
+        return self.last
+
+
+@dataclass
+class _Model:
+    """Tags of the OpenSees objects that the result is read from."""
+
+    screw_nodes: dict[float, int] = field(default_factory=dict)  # x [m] -> node
+    master: int = 0  # table master node
+    slaves: set[int] = field(default_factory=set)  # nodes whose equations are a master's
+    table_points: dict[tuple[float, ...], int] = field(default_factory=dict)
+    n_elements: int = 0
+    nodes: _Tags = field(default_factory=_Tags)
+    elements: _Tags = field(default_factory=_Tags)
+    materials: _Tags = field(default_factory=_Tags)
+
+
+def _node(ops, m: _Model, xyz) -> int:
+    tag = m.nodes.next()
+    ops.node(tag, *(float(v) for v in xyz))
+    return tag
+
+
+def _add_screw(ops, m: _Model, sections: list[ScrewSection], stations: np.ndarray,
+               screw: Screw) -> None:
+    """Beam elements between consecutive stations, each with its section's properties.
+
+    The polar constant J = 2I (solid circle); -cMass gives the consistent mass matrix, its
+    torsional part rho J = rho A (J/A) per length included (checked in tests/test_fe.py).
+    """
+    ops.geomTransf("Linear", 1, *VECXZ)
+    for x in stations:
+        m.screw_nodes[float(x)] = _node(ops, m, (x, 0.0, 0.0))
+    for a, b in zip(stations[:-1], stations[1:]):
+        sec = next(s for s in sections if s.x0 - POINT_TOL <= (a + b) / 2.0 <= s.x1 + POINT_TOL)
+        i_ = sec.second_moment
+        ops.element("elasticBeamColumn", m.elements.next(), m.screw_nodes[float(a)],
+                    m.screw_nodes[float(b)], sec.area, screw.youngs_modulus, screw.shear_modulus,
+                    2.0 * i_, i_, i_, 1, "-mass", sec.mass_per_length, "-cMass")
+        m.n_elements += 1
+
+
+def _add_table(ops, m: _Model, table: Body) -> None:
+    """Master node at the moving centre of gravity; mass and inertia as linked point masses."""
+    mass, centre, inertia = merged_mass_properties(table)
+    m.master = _node(ops, m, centre)
+    for point_mass, arm in equivalent_point_masses(mass, inertia):
+        tag = _node(ops, m, centre + arm)
+        ops.mass(tag, point_mass, point_mass, point_mass, 0.0, 0.0, 0.0)
+        ops.rigidLink("beam", m.master, tag)
+        m.slaves.add(tag)
+
+
+def _table_node(ops, m: _Model, point) -> int:
+    """The table's material point at ``point``: a slave node rigidly linked to the master."""
+    key = tuple(round(float(v), 12) for v in point)
+    if key not in m.table_points:
+        tag = _node(ops, m, point)
+        ops.rigidLink("beam", m.master, tag)
+        m.slaves.add(tag)
+        m.table_points[key] = tag
+    return m.table_points[key]
+
+
+def _screw_node(m: _Model, point) -> int:
+    x, y, z = point
+    hit = [tag for xs, tag in m.screw_nodes.items() if abs(xs - x) <= POINT_TOL]
+    if not hit or abs(y) > POINT_TOL or abs(z) > POINT_TOL:
+        raise ModelError(f"spring point {tuple(point)} is not a node on the screw axis")
+    return hit[0]
+
+
+def _end_node(ops, m: _Model, body: str, point) -> int:
+    """The node of ``body`` at ``point``: a new fixed node for the ground."""
+    if body == GROUND:
+        tag = _node(ops, m, point)
+        ops.fix(tag, 1, 1, 1, 1, 1, 1)
+        return tag
+    if body == TABLE_BODY:
+        return _table_node(ops, m, point)
+    return _screw_node(m, point)
+
+
+def _add_spring(ops, m: _Model, bushing: Bushing) -> None:
+    """A zeroLength element (world axes) with the bushing's non-zero stiffnesses."""
+    dirs = [i + 1 for i, k in enumerate(bushing.stiffness) if k != 0.0]
+    if not dirs:
+        return
+    mats = []
+    for d in dirs:
+        mats.append(m.materials.next())
+        ops.uniaxialMaterial("Elastic", mats[-1], float(bushing.stiffness[d - 1]))
+    a = _end_node(ops, m, bushing.body_a, bushing.point_world)
+    b = _end_node(ops, m, bushing.body_b, bushing.point_world)
+    ops.element("zeroLength", m.elements.next(), a, b, "-mat", *mats, "-dir", *dirs)
+
+
+def _stiffen_nut(ops, m: _Model, nut: ScrewSection, stroke: float) -> None:
+    """Make the screw inside the nut rigid: its nodes follow the nut-centre node.
+
+    This is the lumped model's assumption (the screw_nut block is rigid over l_n); the
+    beam elements inside keep their mass and lose their (now unused) flexibility.
+    """
+    centre = _screw_node(m, (stroke, 0.0, 0.0))
+    for x, tag in m.screw_nodes.items():
+        if tag != centre and nut.x0 - POINT_TOL <= x <= nut.x1 + POINT_TOL:
+            ops.rigidLink("beam", centre, tag)
+            m.slaves.add(tag)
+
+
+def _build(ops, layout: Layout, sections: list[ScrewSection], screw: Screw,
+           elements_per_metre: float, rigid_nut: bool) -> _Model:
+    m = _Model()
+    ops.model("basic", "-ndm", 3, "-ndf", 6)
+    _add_screw(ops, m, sections, screw_stations(sections, layout.stroke, elements_per_metre), screw)
+    if rigid_nut:
+        _stiffen_nut(ops, m, next(sec for sec in sections if sec.body == NUT_BODY), layout.stroke)
+    _add_table(ops, m, layout.body(TABLE_BODY))
+    for bushing in layout.bushings:
+        if bushing.kind != "segment":  # the beam replaces the lumped cantilever springs
+            _add_spring(ops, m, bushing)
+    return m
+
+
+# ----------------------------------------------------------------- OpenSees solution
+def _read_matrix(ops, m_factor: float, k_factor: float) -> np.ndarray:
+    """m_factor M + k_factor K of the free equations, via the GimmeMCK integrator."""
+    ops.integrator("GimmeMCK", m_factor, 0.0, k_factor)
+    ops.analysis("Transient")
+    ops.analyze(1, 0.0)
+    n = ops.systemSize()
+    return np.array(ops.printA("-ret")).reshape(n, n)
+
+
+def system_matrices(ops) -> tuple[np.ndarray, np.ndarray]:
+    """(M, K) of the current OpenSees domain, rigid links condensed by Transformation."""
+    ops.constraints("Transformation")
+    ops.numberer("Plain")
+    ops.system("FullGeneral")
+    ops.algorithm("Linear")
+    mass = _read_matrix(ops, 1.0, 0.0)
+    stiffness = _read_matrix(ops, 0.0, 1.0)
+    return 0.5 * (mass + mass.T), 0.5 * (stiffness + stiffness.T)
+
+
+def run_eigen(ops, n_modes: int, n_dofs: int, solver: str) -> tuple[np.ndarray, list[int]]:
+    """(omega^2 [rad^2/s^2], 1-based OpenSees mode numbers) of the lowest ``n_modes`` modes.
+
+    ARPACK (genBandArpack) returns them in order, mass-orthonormal, but needs
+    n_modes < n_dofs. fullGenLapack (LAPACK dggev on the dense pencil) is asked for all modes:
+    OpenSees' FullGenEigenSolver reports an eigenvalue that roundoff made complex (a split
+    degenerate pair, e.g. the y/z screw modes far up the spectrum) as -|lambda| and sorts
+    those first, so the positive ones are taken in ascending order, and a complex one below
+    the highest mode kept is an error. Its console banner goes to /dev/null.
+    """
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, not {solver!r}")
+    if solver == "genBandArpack":
+        if n_modes >= n_dofs:
+            raise ModelError(f"ARPACK needs n_modes < n_dofs = {n_dofs}; use fullGenLapack")
+        values = np.array(ops.eigen("-genBandArpack", n_modes))
+        return values, list(range(1, n_modes + 1))
+    ops.logFile(os.devnull, "-noEcho")
+    try:
+        values = np.array(ops.eigen("-fullGenLapack", n_dofs))
+    finally:
+        ops.logFile(os.devnull)  # echo on the console again (the log file itself is void)
+    real = [i for i in np.argsort(values) if values[i] > 0.0][:n_modes]
+    complex_ = -values[values < 0.0]
+    if real and complex_.size and complex_.min() <= values[real[-1]]:
+        raise ModelError("fullGenLapack returned a complex eigenvalue among the modes asked for")
+    return values[real], [int(i) + 1 for i in real]
+
+
+def equation_vector(ops, mode: int, owners: list[int], n_dofs: int) -> np.ndarray:
+    """Eigenvector ``mode`` (1-based) in equation numbering, from the nodes that own equations.
+
+    Slave nodes report the master's equation numbers but their own (transformed) motion, so
+    only non-slave nodes may fill the vector; every equation must be filled.
+    """
+    v = np.full(n_dofs, np.nan)
+    for tag in owners:
+        for eq, value in zip(ops.nodeDOFs(tag), ops.nodeEigenvector(tag, mode)):
+            if eq >= 0:
+                v[eq] = value
+    if np.isnan(v).any():
+        raise ModelError("an equation of the FE model belongs to no node (constraint mapping)")
+    return v
+
+
+def _residual(m: np.ndarray, k: np.ndarray, omega2: float, v: np.ndarray) -> float:
+    kv = k @ v
+    return float(np.linalg.norm(kv - omega2 * (m @ v)) / max(np.linalg.norm(kv), 1e-300))
+
+
+# ----------------------------------------------------------------- entry point
+def fe_modes(layout: Layout, screw: Screw,
+             elements_per_metre: float = DEFAULT_ELEMENTS_PER_METRE,
+             n_modes: int = DEFAULT_N_MODES, solver: str = "genBandArpack",
+             rigid_nut: bool = False) -> FeResult:
+    """Natural frequencies and shared-point mode shapes of the FE feed axis.
+
+    Args:
+        layout: ``build_layout(machine, stroke, support, workpiece)`` with nut.model = "diagonal".
+        screw: the machine's screw (E and G [Pa]; d and rho are read from the layout and
+            checked against it).
+        elements_per_metre: screw mesh density [1/m]; each interval between the section ends
+            and the nut centre gets ceil(length x density) elements.
+        n_modes: modes to return (fullGenLapack: at most the number of equations).
+        solver: ``"genBandArpack"`` (n_modes < n_dofs) or ``"fullGenLapack"`` (dense, all modes).
+        rigid_nut: make the screw rigid over the screw_nut block (the nut length l_n with the
+            paper's three blocks), as the lumped model does (default False: the beam is
+            flexible up to the nut centre, where the nut spring acts). A diagnostic that
+            separates that assumption from the cantilever idealisation.
+    """
+    import openseespy.opensees as ops  # OpenSees is imported only when the FE model is used
+
+    check_fe_layout(layout)
+    if not elements_per_metre > 0:
+        raise ValueError(f"elements_per_metre must be > 0, not {elements_per_metre!r}")
+    sections = screw_sections(layout, screw)
+    points = shared_points(layout, sections)
+    ops.wipe()
+    try:
+        model = _build(ops, layout, sections, screw, elements_per_metre, rigid_nut)
+        mass, stiffness = system_matrices(ops)
+        n_dofs = mass.shape[0]
+        omega2, numbers = run_eigen(ops, n_modes, n_dofs, solver)
+        owners = [t for t in model.screw_nodes.values() if t not in model.slaves] + [model.master]
+        point_nodes = [model.master if p.body == TABLE_BODY else _screw_node(model, p.point_world)
+                       for p in points]
+        shapes, residual = [], 0.0
+        for j, w2 in zip(numbers, omega2):
+            v = equation_vector(ops, j, owners, n_dofs)
+            scale = 1.0 / math.sqrt(float(v @ mass @ v))  # phi^T M phi = 1
+            residual = max(residual, _residual(mass, stiffness, float(w2), v))
+            shapes.append(scale * np.concatenate([ops.nodeEigenvector(t, j) for t in point_nodes]))
+    finally:
+        ops.wipe()
+    shapes_arr = np.array(shapes).T
+    labels = [(p.name, c) for p in points for c in COMPONENTS]
+    table_x = shapes_arr[labels.index((TABLE_BODY, "x"))]
+    frequencies = np.sqrt(np.clip(omega2, 0.0, None)) / (2.0 * math.pi)
+    return FeResult(frequencies, shapes_arr, labels, points, table_x,
+                    int(np.argmax(np.abs(table_x))), n_dofs, model.n_elements, residual)
+
+
+# ----------------------------------------------------------------- engine check
+def beam_frequencies(screw: Screw, length: float, n_elements: int,
+                     left: tuple[int, ...], right: tuple[int, ...],
+                     active: tuple[int, ...] = (1, 1, 1, 1, 1, 1), n_modes: int = 6) -> np.ndarray:
+    """[Hz] lowest frequencies of a uniform screw beam alone, built exactly as in
+    :func:`fe_modes` (same element, section and mass), for textbook checks.
+
+    Args:
+        screw: d, rho, E, G of the beam; ``length`` [m] along x from 0.
+        n_elements: equal beam elements.
+        left, right: 6 fixity flags (1 = fixed) of the end nodes, (ux, uy, uz, rx, ry, rz).
+        active: 6 flags of the motions kept free at every node (0 = fixed everywhere), to
+            isolate one family: e.g. (0, 0, 0, 1, 0, 0) leaves torsion alone, so its mass
+            must come from the element's torsional rotary inertia or the pencil is singular.
+    """
+    import openseespy.opensees as ops
+
+    area = math.pi * screw.diameter**2 / 4.0
+    section = ScrewSection("beam", 0.0, length, area, math.pi * screw.diameter**4 / 64.0,
+                           screw.density * area)
+    stations = np.linspace(0.0, length, n_elements + 1)
+    ops.wipe()
+    try:
+        m = _Model()
+        ops.model("basic", "-ndm", 3, "-ndf", 6)
+        _add_screw(ops, m, [section], stations, screw)
+        tags = list(m.screw_nodes.values())
+        for i, tag in enumerate(tags):
+            end = left if i == 0 else right if i == len(tags) - 1 else (0,) * 6
+            ops.fix(tag, *(int(e or not a) for e, a in zip(end, active)))
+        n_dofs = system_matrices(ops)[0].shape[0]
+        omega2, _ = run_eigen(ops, min(n_modes, n_dofs - 1), n_dofs, "genBandArpack")
+    finally:
+        ops.wipe()
+    return np.sqrt(omega2) / (2.0 * math.pi)
+
+
+# ----------------------------------------------------------------- comparison helpers
+def lumped_point_shapes(layout: Layout, shapes: np.ndarray, labels: list[tuple[str, str]],
+                        points: tuple[SharedPoint, ...]) -> np.ndarray:
+    """Lumped/multibody mode shapes (columns, coordinates ``labels`` = (body, component))
+    evaluated at the FE shared points: (u_P, theta) = T_body(P) q_body, so both models'
+    shapes have the same rows and can be paired by MAC."""
+    index = {label: i for i, label in enumerate(labels)}
+    rows = []
+    for p in points:
+        body = layout.body(p.body)
+        centre = merged_mass_properties(body)[1]
+        q = shapes[[index[(p.body, c)] for c in COMPONENTS]]
+        rows.append(point_transfer(centre, np.asarray(p.point_world)) @ q)
+    return np.vstack(rows)
+
+
+def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Modal assurance criterion MAC_ij = |a_i . b_j|^2 / (|a_i|^2 |b_j|^2) of two shape sets
+    (columns). Rows mix metres and radians: the values are a pairing aid, not a metric."""
+    num = np.abs(a.T @ b) ** 2
+    return num / np.outer(np.sum(a * a, axis=0), np.sum(b * b, axis=0))

@@ -1,0 +1,202 @@
+"""The OpenSeesPy FE model: the engine against textbook beams, then the feed axis against the
+lumped model (MODEL.md finding 7: within 10 %).
+
+Both sides use nut.model = "diagonal": an OpenSees zeroLength spring cannot express the lead
+coupling. nut.torsion = k_ax (p / 2 pi)^2, the torsional restraint the lead-coupled nut gives.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+try:
+    import openseespy.opensees  # noqa: F401
+except (ImportError, OSError) as err:  # OSError: libblas3 / liblapack3 missing
+    pytest.skip(f"openseespy unavailable ({err}); pip install openseespy and "
+                "apt-get install libblas3 liblapack3", allow_module_level=True)
+
+from bs_pin import fe
+from bs_pin.analysis import analyse
+from bs_pin.errors import ModelError
+from bs_pin.layout import Workpiece, build_layout
+from bs_pin.lumped import merged_mass_properties
+from bs_pin.machine import SUPPORTS, Machine
+
+TEXTBOOK = 0.01  # engine checks: within 1 % of Blevins / Rao
+PAPER = 0.10  # the paper's lumped-vs-FE criterion
+STROKES = np.round(np.arange(0.2, 1.3001, 0.1), 10)  # 12 positions over the whole travel
+CLAMPED, FREE = (1,) * 6, (0,) * 6
+
+
+@pytest.fixture(scope="module")
+def diagonal(machine: Machine) -> Machine:
+    torsion = machine.nut.axial * (machine.screw.lead / (2.0 * math.pi)) ** 2
+    return dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, model="diagonal",
+                                                                torsion=torsion))
+
+
+# ------------------------------------------------------------------ engine vs textbook
+def beam_constants(machine: Machine, length: float = 1.5) -> dict[str, float]:
+    s = machine.screw
+    area, second = math.pi * s.diameter**2 / 4.0, math.pi * s.diameter**4 / 64.0
+    return {"L": length, "c": math.sqrt(s.youngs_modulus * second / (s.density * area)),
+            "bar": math.sqrt(s.youngs_modulus / s.density), "shaft": math.sqrt(s.shear_modulus / s.density)}
+
+
+def test_clamped_free_bending_matches_textbook(machine: Machine) -> None:
+    """f1 = (beta L)^2 / (2 pi L^2) sqrt(EI / rho A), beta L = 1.8751 (Blevins table 8-1), in y and z."""
+    k = beam_constants(machine)
+    f = fe.beam_frequencies(machine.screw, k["L"], 20, CLAMPED, FREE, (0, 1, 1, 0, 1, 1), 4)
+    expected = 1.8751**2 / (2 * math.pi * k["L"] ** 2) * k["c"]
+    assert f[:2] == pytest.approx([expected, expected], rel=TEXTBOOK)
+
+
+def test_pinned_pinned_bending_matches_textbook(machine: Machine) -> None:
+    """f1 = pi^2 / (2 pi L^2) sqrt(EI / rho A): bending in the x-y plane alone."""
+    k = beam_constants(machine)
+    f = fe.beam_frequencies(machine.screw, k["L"], 20, (1, 1, 1, 1, 0, 0), (0, 1, 1, 0, 0, 0),
+                            (0, 1, 0, 0, 0, 1), 3)
+    assert f[0] == pytest.approx(math.pi / (2 * k["L"] ** 2) * k["c"], rel=TEXTBOOK)
+
+
+def test_clamped_free_axial_matches_textbook(machine: Machine) -> None:
+    """f1 = sqrt(E / rho) / (4 L) (Rao, longitudinal bar)."""
+    k = beam_constants(machine)
+    f = fe.beam_frequencies(machine.screw, k["L"], 20, CLAMPED, FREE, (1, 0, 0, 0, 0, 0), 3)
+    assert f[0] == pytest.approx(k["bar"] / (4 * k["L"]), rel=TEXTBOOK)
+
+
+def test_cmass_includes_torsional_rotary_inertia(machine: Machine) -> None:
+    """f1 = sqrt(G / rho) / (4 L) for a circular shaft (Rao): only torsion is left free, so the
+    whole mass of the problem is -cMass's rho J per length; without it M would be singular."""
+    k = beam_constants(machine)
+    f = fe.beam_frequencies(machine.screw, k["L"], 20, CLAMPED, FREE, (0, 0, 0, 1, 0, 0), 3)
+    assert f[0] == pytest.approx(k["shaft"] / (4 * k["L"]), rel=TEXTBOOK)
+
+
+def test_full_beam_contains_the_torsion_mode(machine: Machine) -> None:
+    """With all 6 motions free the torsion frequency is still in the spectrum (no spurious
+    massless rotation pushes it away)."""
+    k = beam_constants(machine)
+    f = fe.beam_frequencies(machine.screw, k["L"], 20, CLAMPED, FREE, n_modes=16)
+    assert np.min(np.abs(f / (k["shaft"] / (4 * k["L"])) - 1.0)) < TEXTBOOK
+
+
+# ------------------------------------------------------------------ building blocks
+def test_point_masses_reproduce_mass_centre_and_full_inertia(diagonal: Machine) -> None:
+    """An off-centre workpiece gives the table products of inertia; the point masses keep them."""
+    layout = build_layout(diagonal, 0.7, "fixed-fixed", Workpiece(40.0, (0.2, -0.1), 0.15))
+    mass, _, inertia = merged_mass_properties(layout.body("table"))
+    assert np.abs(inertia - np.diag(np.diag(inertia))).max() > 1e-3  # the test has teeth
+    points = fe.equivalent_point_masses(mass, inertia)
+    assert sum(m for m, _ in points) == pytest.approx(mass, rel=1e-14)
+    assert np.allclose(sum(m * r for m, r in points), 0.0, atol=1e-12)
+    rebuilt = sum(m * (r @ r * np.eye(3) - np.outer(r, r)) for m, r in points)
+    assert np.allclose(rebuilt, inertia, rtol=1e-12, atol=1e-12 * np.abs(inertia).max())
+
+
+def test_lead_coupled_nut_is_refused(machine: Machine) -> None:
+    assert machine.nut.model == "lead"
+    with pytest.raises(ModelError, match="lead"):
+        fe.fe_modes(build_layout(machine, 0.9), machine.screw)
+
+
+def test_eigen_is_consistent_and_solvers_agree(diagonal: Machine) -> None:
+    """ARPACK and fullGenLapack (with its complex-eigenvalue work-around) give the same modes,
+    and both satisfy K phi = omega^2 M phi with the M, K read back from OpenSees."""
+    layout = build_layout(diagonal, 0.9, "fixed-floating")
+    arpack = fe.fe_modes(layout, diagonal.screw, n_modes=12)
+    lapack = fe.fe_modes(layout, diagonal.screw, n_modes=12, solver="fullGenLapack")
+    assert lapack.frequencies_hz == pytest.approx(arpack.frequencies_hz, rel=1e-7)
+    assert max(arpack.eigen_residual, lapack.eigen_residual) < 1e-6
+    assert abs(lapack.table_x[arpack.feed_mode]) == pytest.approx(abs(arpack.table_x[arpack.feed_mode]), rel=1e-6)
+    assert np.all(np.diff(arpack.frequencies_hz) >= 0)
+
+
+def test_fe_does_not_depend_on_the_lumped_discretisation(diagonal: Machine) -> None:
+    """The FE screw is the beam: a layout with 20 rigid screw elements gives the same FE modes."""
+    three = fe.fe_modes(build_layout(diagonal, 0.63, "fixed-fixed"), diagonal.screw, n_modes=8)
+    refined = fe.fe_modes(build_layout(diagonal, 0.63, "fixed-fixed", segments=20), diagonal.screw,
+                          n_modes=8)
+    assert refined.frequencies_hz == pytest.approx(three.frequencies_hz, rel=1e-5)
+
+
+@pytest.mark.parametrize("support", SUPPORTS)
+def test_mesh_convergence(diagonal: Machine, support: str) -> None:
+    """Doubling the element count moves the first 10 FE frequencies by less than 0.1 %."""
+    layout = build_layout(diagonal, 0.9, support)
+    coarse = fe.fe_modes(layout, diagonal.screw, elements_per_metre=40.0, n_modes=10)
+    fine = fe.fe_modes(layout, diagonal.screw, elements_per_metre=80.0, n_modes=10)
+    assert fine.n_elements >= 2 * coarse.n_elements - 2
+    assert np.max(np.abs(coarse.frequencies_hz / fine.frequencies_hz - 1.0)) < 1e-3
+
+
+# ------------------------------------------------------------------ feed axis vs lumped
+@pytest.fixture(scope="module")
+def sweep(diagonal: Machine) -> dict[str, np.ndarray]:
+    """Feed-mode frequency [Hz] over the stroke: lumped, FE, FE with a rigid nut block."""
+    out: dict[str, np.ndarray] = {}
+    for support in SUPPORTS:
+        rows = []
+        for s in STROKES:
+            layout = build_layout(diagonal, float(s), support)
+            rows.append((analyse(layout, "lumped").feed_frequency_hz,
+                         fe.fe_modes(layout, diagonal.screw, n_modes=8).feed_frequency_hz,
+                         fe.fe_modes(layout, diagonal.screw, n_modes=8,
+                                     rigid_nut=True).feed_frequency_hz))
+        out[support] = np.array(rows)
+    return out
+
+
+@pytest.mark.parametrize("support", SUPPORTS)
+def test_feed_mode_fe_within_paper_criterion_of_lumped(sweep, support: str) -> None:
+    """Measured on the reference machine: FE below lumped by 1.8-3.7 % (fixed-floating at
+    s = 0.2 m the worst), the screw inside the nut being flexible in FE and rigid in lumped."""
+    lumped, fe_hz, _ = sweep[support].T
+    error = fe_hz / lumped - 1.0
+    assert np.max(np.abs(error)) < PAPER
+    assert np.all(error < 0.0)
+
+
+@pytest.mark.parametrize("support", SUPPORTS)
+def test_rigid_nut_block_explains_the_difference(sweep, support: str) -> None:
+    """With the screw rigid over the nut, as the lumped model has it, FE and lumped agree within
+    0.5 %: the cantilever idealisation itself is accurate for the feed mode (what is left is the
+    screw's distributed mass, measured 0.0-0.4 %)."""
+    lumped, _, rigid = sweep[support].T
+    assert np.max(np.abs(rigid / lumped - 1.0)) < 0.005
+
+
+def test_fe_reproduces_the_stroke_findings(sweep) -> None:
+    """Findings 1-3 from the FE side: fixed-fixed dips inside the stroke, fixed-floating falls
+    monotonically, fixed-fixed is higher everywhere."""
+    ff, fl = sweep["fixed-fixed"][:, 1], sweep["fixed-floating"][:, 1]
+    assert 0 < int(np.argmin(ff)) < len(ff) - 1
+    assert np.all(np.diff(fl) < 0)
+    assert np.all(ff > fl)
+
+
+def test_workpiece_off_centre_feed_mode(diagonal: Machine) -> None:
+    """With a workpiece off-centre (products of inertia) FE still meets the paper's criterion,
+    and with a rigid nut block it matches the lumped model within 0.5 %."""
+    layout = build_layout(diagonal, 0.9, "fixed-fixed", Workpiece(60.0, (0.25, 0.15), 0.15))
+    lumped = analyse(layout, "lumped").feed_frequency_hz
+    assert fe.fe_modes(layout, diagonal.screw).feed_frequency_hz / lumped - 1.0 == pytest.approx(0.0, abs=PAPER)
+    rigid = fe.fe_modes(layout, diagonal.screw, rigid_nut=True).feed_frequency_hz
+    assert rigid / lumped - 1.0 == pytest.approx(0.0, abs=0.005)
+
+
+def test_feed_modes_pair_by_mac(diagonal: Machine) -> None:
+    """The FE feed mode and the lumped feed mode are the same shape at the shared points."""
+    layout = build_layout(diagonal, 0.9, "fixed-fixed")
+    result = fe.fe_modes(layout, diagonal.screw, n_modes=12)
+    lumped = analyse(layout, "lumped")
+    at_points = fe.lumped_point_shapes(layout, lumped.modes.shapes, lumped.system.labels, result.points)
+    assert at_points.shape[0] == result.shapes.shape[0] == 6 * len(result.points)
+    mac = fe.mac_matrix(result.shapes, at_points)
+    assert int(np.argmax(mac[result.feed_mode])) == lumped.feed_mode
+    assert mac[result.feed_mode, lumped.feed_mode] > 0.9
