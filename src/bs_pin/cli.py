@@ -127,6 +127,22 @@ def _out_dir(args: argparse.Namespace) -> Path:
     return out
 
 
+def _add_sweep_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--path", choices=("fast", "multibody", "lumped"), default="fast",
+                   help="fast: one Pinocchio model, batched solves (default); multibody: URDF + "
+                        "Pinocchio per configuration; lumped: the hand-derived model")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="processes for the fast path (same results, same order as 1)")
+
+
+def _sweep_options(args: argparse.Namespace):
+    from .studies import Sweep
+
+    if args.jobs < 1:
+        raise BsPinError(f"--jobs = {args.jobs}: must be a positive integer")
+    return Sweep(path=args.path, jobs=args.jobs)
+
+
 def cmd_study(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -134,6 +150,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     from .io_files import save_figure
 
     machine, out = _machine(args), _out_dir(args)
+    how = _sweep_options(args)
     both = studies.SUPPORT_PAIR
     if args.grid is not None and (args.grid[0] < 2 or args.grid[1] < 2):
         raise BsPinError(f"--grid = {args.grid}: needs at least 2 x 2 points")
@@ -146,20 +163,22 @@ def cmd_study(args: argparse.Namespace) -> int:
     with bar:
         if args.study == "stroke":
             strokes = np.linspace(machine.stroke.min, machine.stroke.max, args.points)
-            data = [studies.stroke_sweep(machine, s, strokes, progress=tick) for s in both]
+            data = [studies.stroke_sweep(machine, s, strokes, how=how, progress=tick) for s in both]
             report.write_stroke_csv(out / "stroke.csv", data)
             fig = plots.stroke_figure(data)
         elif args.study == "mass":
             data = [studies.mass_sweep(machine, s, np.linspace(0.0, 150.0, args.points),
-                                       stroke_m=args.stroke, progress=tick) for s in both]
+                                       stroke_m=args.stroke, how=how, progress=tick) for s in both]
             report.write_mass_csv(out / "mass.csv", data)
             fig = plots.mass_figure(data, studies.SENSITIVITY_MASSES_KG)
         elif args.study == "position":
-            data = [studies.position_study(machine, s, stroke_m=args.stroke, progress=tick) for s in both]
+            data = [studies.position_study(machine, s, stroke_m=args.stroke, how=how, progress=tick)
+                    for s in both]
             report.write_position_csv(out / "position.csv", data)
             fig = plots.position_figure(data)
         else:
-            data = [studies.surface_map(machine, s, nu, nv, stroke_m=args.stroke, progress=tick) for s in both]
+            data = [studies.surface_map(machine, s, nu, nv, stroke_m=args.stroke, how=how, progress=tick)
+                    for s in both]
             report.write_map_csv(out / "map.csv", data)
             fig = plots.map_figure(data, machine)
     save_figure(fig, out / f"{args.study}.png")
@@ -175,7 +194,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     total = studies.count_configurations(23, 31, (25, 19))
     bar, tick = _progress_bar(total, "report")
     with bar:
-        results = studies.run_paper_studies(machine, progress=tick)
+        results = studies.run_paper_studies(machine, how=_sweep_options(args), progress=tick)
     rows = crosscheck(machine)
     report.write_report(out, machine, results, rows)
     findings = json.loads((out / "findings.json").read_text())
@@ -223,11 +242,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="nut position for the mass, position and map studies [m] (default 0.9)")
     p.add_argument("--grid", type=int, nargs=2, metavar=("NU", "NV"),
                    help="map resolution along u (x) and v (y) (default 25 19)")
+    _add_sweep_options(p)
     p.set_defaults(func=cmd_study)
 
     p = sub.add_parser("report", help="the main job: every study, statistics, findings, cross-check")
     _add_machine(p)
     p.add_argument("--out", default="report", metavar="DIR", help="output folder (default: report)")
+    _add_sweep_options(p)
     p.set_defaults(func=cmd_report)
 
     from .cli_frf import add_frf_parser

@@ -203,14 +203,22 @@ class FastSweeper:
     def _solve_chunk(self, m: np.ndarray, k: np.ndarray, keep_shapes: bool) -> SweepResult:
         n, nv = m.shape[0], self.nv
         nb = nv // 6
-        blocks = m.reshape(n, nb, 6, nb, 6)[:, np.arange(nb), :, np.arange(nb), :]  # (nb, n, 6, 6)
+        # M's blocks are m E3 (translations) and a 3 x 3 inertia: L^-1 = E3 / sqrt(m) and the
+        # inverse Cholesky factor of the inertia.
+        rot = m.reshape(n, nb, 6, nb, 6)[:, np.arange(nb), 3:, np.arange(nb), 3:]  # (nb, n, 3, 3)
+        masses = np.diagonal(m, axis1=1, axis2=2)[:, 0::6].T  # (nb, n)
         try:
-            l_inv = np.linalg.inv(np.linalg.cholesky(blocks))
+            if np.any(masses <= 0):
+                raise np.linalg.LinAlgError
+            l_rot = np.linalg.inv(np.linalg.cholesky(rot))
         except np.linalg.LinAlgError:
             raise ModelError("a mass matrix of the sweep is not positive definite") from None
         l_full = np.zeros((n, nv, nv))  # block-diagonal L^-1
+        scale = 1.0 / np.sqrt(masses)
         for i in range(nb):
-            l_full[:, 6 * i:6 * i + 6, 6 * i:6 * i + 6] = l_inv[i]
+            c = 6 * i
+            l_full[:, c, c] = l_full[:, c + 1, c + 1] = l_full[:, c + 2, c + 2] = scale[i]
+            l_full[:, c + 3:c + 6, c + 3:c + 6] = l_rot[i]
         l_full_t = np.swapaxes(l_full, 1, 2)
         a = l_full @ k @ l_full_t  # symmetric to round-off; LAPACK's eigh reads one triangle
         # The table-x coordinate is a translation: its row of L^-1 is e_t / sqrt(m_t), so
@@ -289,3 +297,76 @@ def _slice(batch: LayoutBatch, i: int, j: int) -> LayoutBatch:
     springs = tuple(replace(b, point=b.point[i:j], stiffness=b.stiffness[i:j]) for b in batch.bushings)
     return replace(batch, strokes=batch.strokes[i:j], parts=parts, bushings=springs,
                    workpieces=batch.workpieces[i:j])
+
+
+# ----------------------------------------------------------------- sweeps, in parallel too
+_SWEEPERS: dict[tuple, FastSweeper] = {}  # one per process: the Pinocchio model is built once
+
+
+def sweeper_for(machine: Machine, support: str, segments: int, side: float | None) -> FastSweeper:
+    """The (cached) sweeper of this machine, support, screw and workpiece side."""
+    key = (machine, support, segments, side)
+    if key not in _SWEEPERS:
+        _SWEEPERS[key] = FastSweeper(machine, support, segments, side)
+    return _SWEEPERS[key]
+
+
+def _side(workpieces) -> float | None:
+    sides = {w.side for w in workpieces if w is not None}
+    if len(sides) > 1:
+        raise ValueError("one sweep takes one workpiece side")
+    return sides.pop() if sides else None
+
+
+def _solve_part(args) -> SweepResult:
+    machine, support, segments, side, strokes, workpieces, shapes = args
+    sweeper = sweeper_for(machine, support, segments, side)
+    return sweeper.solve(sweeper.layouts(strokes, workpieces), shapes)
+
+
+def _join(results: list[SweepResult]) -> SweepResult:
+    if len(results) == 1:
+        return results[0]
+    names = ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m", "shapes", "mass")
+    return SweepResult(*(np.concatenate([getattr(r, f) for r in results])
+                         if getattr(results[0], f) is not None else None for f in names))
+
+
+def sweep(machine: Machine, support: str, strokes, workpieces=None, segments: int = 3,
+          shapes: bool = False, jobs: int = 1, progress=None) -> SweepResult:
+    """Solve many configurations on the fast path, in order, on ``jobs`` processes.
+
+    ``progress`` (optional) is called once per configuration as chunks finish.
+    """
+    strokes = list(np.atleast_1d(np.asarray(strokes, dtype=float)))
+    workpieces = list(workpieces) if workpieces is not None else [None] * len(strokes)
+    if len(workpieces) != len(strokes):
+        raise ValueError(f"{len(workpieces)} workpieces for {len(strokes)} strokes")
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        from .errors import BsPinError
+
+        raise BsPinError(f"--jobs = {jobs!r}: must be a positive integer")
+    side = _side(workpieces)
+    step = max(1, min(CHUNK, -(-len(strokes) // (4 * jobs)) if jobs > 1 else CHUNK))
+    tasks = [(machine, support, segments, side, strokes[i:i + step], workpieces[i:i + step], shapes)
+             for i in range(0, len(strokes), step)]
+    results = []
+    if jobs == 1:
+        iterator = map(_solve_part, tasks)
+        pool = None
+    else:
+        import multiprocessing
+
+        pool = multiprocessing.get_context("fork").Pool(jobs)
+        iterator = pool.imap(_solve_part, tasks)  # imap keeps the order of the tasks
+    try:
+        for task, result in zip(tasks, iterator):
+            results.append(result)
+            if progress is not None:
+                for _ in task[4]:
+                    progress()
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
+    return _join(results)

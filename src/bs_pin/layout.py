@@ -386,6 +386,27 @@ def _constant(n: int, values) -> np.ndarray:
     return np.tile(np.asarray(values, dtype=float), (n, 1))
 
 
+def _check_workpieces(machine: Machine, workpieces: list[Workpiece | None]) -> None:
+    """check_workpiece on each, with a vectorised pass first (a sweep has thousands)."""
+    present = [wp for wp in workpieces if wp is not None]
+    if not present:
+        return
+    try:
+        values = np.array([(wp.mass, wp.side, wp.at[0], wp.at[1]) for wp in present], dtype=float)
+        half_l, half_w = machine.table.size[0] / 2.0, machine.table.size[1] / 2.0
+        sides = values[:, 1]
+        fine = bool(np.all(np.isfinite(values)) and np.all(values[:, :2] > 0)
+                    and np.all(sides <= 2.0 * min(half_l, half_w))
+                    and np.all(np.abs(values[:, 2]) + sides / 2.0 <= half_l + 1e-12)
+                    and np.all(np.abs(values[:, 3]) + sides / 2.0 <= half_w + 1e-12)
+                    and all(type(wp.mass) in (float, int, np.float64) for wp in present))
+    except (TypeError, ValueError, IndexError):
+        fine = False
+    if not fine:  # find the first bad one and say what is wrong with it
+        for wp in present:
+            check_workpiece(machine, wp)
+
+
 def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
                        workpieces: list[Workpiece | None] | None = None,
                        segments: int = PAPER_SEGMENTS) -> LayoutBatch:
@@ -406,9 +427,7 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
     workpieces = list(workpieces) if workpieces is not None else [None] * n
     if len(workpieces) != n:
         raise ValueError(f"{len(workpieces)} workpieces for {n} strokes")
-    for wp in workpieces:
-        if wp is not None:
-            check_workpiece(machine, wp)
+    _check_workpieces(machine, workpieces)
     span, ln = machine.screw.span, machine.nut.length
     x_left, x_right = s - ln / 2.0, s + ln / 2.0
     bad = (x_left <= 0.0) | (x_right >= span)

@@ -53,7 +53,19 @@ def _link_frame(model: pin.Model, link: str, where: str) -> int:
     return model.getFrameId(link, pin.FrameType.BODY)
 
 
-def _add_point_frame(model: pin.Model, data: pin.Data, link: str, name: str,
+def _rest_placements(model: pin.Model) -> list[pin.SE3]:
+    """oMi of every joint at the neutral configuration, without building a Data.
+
+    At q0 = neutral every joint's own motion is the identity (zero angle, zero travel, unit
+    quaternion), so oMi = oM(parent) * jointPlacement.
+    """
+    placements = [pin.SE3.Identity()]
+    for j in range(1, model.njoints):
+        placements.append(placements[model.parents[j]] * model.jointPlacements[j])
+    return placements
+
+
+def _add_point_frame(model: pin.Model, rest: list[pin.SE3], link: str, name: str,
                      point_world: np.ndarray, where: str) -> int | None:
     """Add a frame named ``name`` on ``link`` at a world point at rest; None for a grounded link."""
     parent_frame = model.frames[_link_frame(model, link, where)]
@@ -64,7 +76,7 @@ def _add_point_frame(model: pin.Model, data: pin.Data, link: str, name: str,
         # addFrame would silently hand back the existing frame: refuse instead.
         raise UrdfError(f"{where}: frame name {name!r} already exists in the model")
     # jMf = (oMi)^-1 oMf with oMf = (I, P): world-aligned at rest, origin at P.
-    placement = data.oMi[joint].inverse() * pin.SE3(np.eye(3), np.asarray(point_world, dtype=float))
+    placement = rest[joint].inverse() * pin.SE3(np.eye(3), np.asarray(point_world, dtype=float))
     frame = pin.Frame(name, joint, _link_frame(model, link, where), placement,
                       pin.FrameType.OP_FRAME)
     frame_id = model.addFrame(frame, False)
@@ -99,8 +111,7 @@ def load_multibody(urdf_text: str) -> MultibodyModel:
     if model.nv == 0:
         raise UrdfError("URDF has no degrees of freedom (no moving joint)")
     q0 = pin.neutral(model)
-    data = model.createData()
-    pin.forwardKinematics(model, data, q0)
+    rest = _rest_placements(model)
     frames: list[tuple[int | None, int | None]] = []
     for b in springs.bushings:
         ends = []
@@ -108,17 +119,17 @@ def load_multibody(urdf_text: str) -> MultibodyModel:
             if link == GROUND and not model.existFrame(GROUND, pin.FrameType.BODY):
                 ends.append(None)
                 continue
-            ends.append(_add_point_frame(model, data, link, f"{FRAME_PREFIX}_{b.name}_{side}",
+            ends.append(_add_point_frame(model, rest, link, f"{FRAME_PREFIX}_{b.name}_{side}",
                                          np.asarray(b.point_world), f"URDF bushing {b.name!r}"))
         frames.append((ends[0], ends[1]))
     load_frame = None
     if springs.load is not None:
-        load_frame = _add_point_frame(model, data, springs.load.body, f"{FRAME_PREFIX}_load",
+        load_frame = _add_point_frame(model, rest, springs.load.body, f"{FRAME_PREFIX}_load",
                                       np.asarray(springs.load.point_world), "URDF <bs_pin:load>")
         if load_frame is None:
             raise UrdfError(f"URDF <bs_pin:load>: body={springs.load.body!r} is fixed to the ground, "
                             "a load there moves nothing; put it on a moving link")
-    data = model.createData()  # frames were added: data must be rebuilt
+    data = model.createData()  # once, after the frames: Pinocchio's Data costs ~nv^3 to build
     return MultibodyModel(model, data, q0, springs, frames, load_frame, _dof_labels(model))
 
 

@@ -15,11 +15,41 @@ from .layout import Workpiece, build_layout
 from .machine import Machine
 
 Progress = Optional[Callable[[], None]]  # called once per analysed configuration
+STUDY_PATHS = ("fast", "multibody", "lumped")
 
 
 def _tick(progress: Progress) -> None:
     if progress is not None:
         progress()
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """How a study computes: ``path`` "fast" (one Pinocchio model, batched; the default),
+    "multibody" (URDF + Pinocchio per configuration) or "lumped"; ``jobs`` processes for the
+    fast path; ``segments`` rigid screw bodies (3: the paper's model)."""
+
+    path: str = "fast"
+    jobs: int = 1
+    segments: int = 3
+
+
+DEFAULT = Sweep()
+
+
+def feed_frequencies(machine: Machine, support: str, strokes, workpieces, how: Sweep = DEFAULT,
+                     progress: Progress = None) -> np.ndarray:
+    """Feed-mode frequency [Hz] of each (stroke, workpiece) configuration."""
+    if how.path == "fast":
+        from .fast import sweep
+
+        return sweep(machine, support, strokes, workpieces, how.segments, jobs=how.jobs,
+                     progress=progress).feed_frequency_hz
+    out = []
+    for s, wp in zip(strokes, workpieces):
+        out.append(analyse(build_layout(machine, float(s), support, wp, how.segments), how.path).feed_frequency_hz)
+        _tick(progress)
+    return np.array(out)
 
 
 @dataclass(frozen=True)
@@ -36,20 +66,29 @@ class StrokeSweep:
 
 def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = None,
                  workpiece: Workpiece | None = None, n_lowest: int = 4,
-                 path: str = "multibody", progress: Progress = None) -> StrokeSweep:
+                 how: Sweep = DEFAULT, progress: Progress = None) -> StrokeSweep:
     """Sweep the nut over the stroke (default: 23 points over [stroke.min, stroke.max])."""
     if strokes_m is None:
         strokes_m = np.linspace(machine.stroke.min, machine.stroke.max, 23)
+    strokes_m = np.asarray(strokes_m, dtype=float)
+    if how.path == "fast":
+        from .fast import sweep, sweeper_for
+
+        result = sweep(machine, support, strokes_m, [workpiece] * len(strokes_m), how.segments,
+                       shapes=True, jobs=how.jobs, progress=progress)
+        side = workpiece.side if workpiece is not None else None
+        kinds = sweeper_for(machine, support, how.segments, side).mode_kinds(result, n_lowest)
+        return StrokeSweep(support, strokes_m, result.static_stiffness_n_per_m, result.feed_frequency_hz,
+                           result.frequencies_hz[:, :n_lowest], kinds)
     k, f, low, kinds = [], [], [], []
     for s in strokes_m:
-        result = analyse(build_layout(machine, float(s), support, workpiece), path)
-        k.append(result.static_stiffness_n_per_m)
-        f.append(result.feed_frequency_hz)
-        low.append(result.modes.frequencies_hz[:n_lowest])
-        kinds.append([result.mode_info(j).kind for j in range(n_lowest)])
+        one = analyse(build_layout(machine, float(s), support, workpiece, how.segments), how.path)
+        k.append(one.static_stiffness_n_per_m)
+        f.append(one.feed_frequency_hz)
+        low.append(one.modes.frequencies_hz[:n_lowest])
+        kinds.append([one.mode_info(j).kind for j in range(n_lowest)])
         _tick(progress)
-    return StrokeSweep(support, np.asarray(strokes_m, dtype=float), np.array(k), np.array(f),
-                       np.array(low), kinds)
+    return StrokeSweep(support, strokes_m, np.array(k), np.array(f), np.array(low), kinds)
 
 
 # ------------------------------------------------------------------- workpiece mass
@@ -67,24 +106,16 @@ class MassSweep:
     feed_frequency_hz: np.ndarray
 
 
-def _feed_frequency(machine: Machine, stroke: float, support: str, workpiece: Workpiece | None,
-                    path: str, progress: Progress = None) -> float:
-    f = analyse(build_layout(machine, stroke, support, workpiece), path).feed_frequency_hz
-    _tick(progress)
-    return f
-
-
 def mass_sweep(machine: Machine, support: str, masses_kg: np.ndarray | None = None,
-               stroke_m: float = PAPER_STROKE_M, path: str = "multibody",
+               stroke_m: float = PAPER_STROKE_M, how: Sweep = DEFAULT,
                progress: Progress = None) -> MassSweep:
     """Workpiece mass 0..150 kg at the table centre (mass 0: no workpiece), nut at ``stroke_m``."""
     if masses_kg is None:
         masses_kg = np.linspace(0.0, 150.0, 31)
     side = machine.workpiece.side
-    f = [_feed_frequency(machine, stroke_m, support,
-                         Workpiece(float(m), (0.0, 0.0), side) if m > 0 else None, path, progress)
-         for m in masses_kg]
-    return MassSweep(support, stroke_m, np.asarray(masses_kg, dtype=float), np.array(f))
+    workpieces = [Workpiece(float(m), (0.0, 0.0), side) if m > 0 else None for m in masses_kg]
+    f = feed_frequencies(machine, support, [stroke_m] * len(workpieces), workpieces, how, progress)
+    return MassSweep(support, stroke_m, np.asarray(masses_kg, dtype=float), f)
 
 
 # --------------------------------------------------------------- workpiece position
@@ -108,13 +139,13 @@ class PositionStudy:
 
 def position_study(machine: Machine, support: str,
                    positions_m: tuple[tuple[float, float], ...] = PAPER_POSITIONS_M,
-                   stroke_m: float = PAPER_STROKE_M, path: str = "multibody",
+                   stroke_m: float = PAPER_STROKE_M, how: Sweep = DEFAULT,
                    progress: Progress = None) -> PositionStudy:
     """The machine's workpiece cube at each table-plane position (default: the paper's five)."""
     wp = machine.workpiece
-    f = [_feed_frequency(machine, stroke_m, support, Workpiece(wp.mass, p, wp.side), path, progress)
-         for p in positions_m]
-    return PositionStudy(support, stroke_m, tuple(positions_m), np.array(f))
+    workpieces = [Workpiece(wp.mass, tuple(p), wp.side) for p in positions_m]
+    f = feed_frequencies(machine, support, [stroke_m] * len(workpieces), workpieces, how, progress)
+    return PositionStudy(support, stroke_m, tuple(positions_m), f)
 
 
 # ------------------------------------------------------------------- surface map
@@ -135,19 +166,15 @@ def placement_bounds(machine: Machine, side: float) -> tuple[float, float]:
 
 
 def surface_map(machine: Machine, support: str, nu: int = 25, nv: int = 19,
-                stroke_m: float = PAPER_STROKE_M, path: str = "multibody",
+                stroke_m: float = PAPER_STROKE_M, how: Sweep = DEFAULT,
                 progress: Progress = None) -> SurfaceMap:
     """The machine's workpiece over an nu x nv grid of the admissible table surface."""
     wp = machine.workpiece
     umax, vmax = placement_bounds(machine, wp.side)
     u, v = np.linspace(-umax, umax, nu), np.linspace(-vmax, vmax, nv)
-    f = np.empty((nv, nu))
-    for i, vi in enumerate(v):
-        for j, uj in enumerate(u):
-            f[i, j] = _feed_frequency(machine, stroke_m, support,
-                                      Workpiece(wp.mass, (float(uj), float(vi)), wp.side), path,
-                                      progress)
-    return SurfaceMap(support, stroke_m, u, v, f)
+    workpieces = [Workpiece(wp.mass, (float(uj), float(vi)), wp.side) for vi in v for uj in u]
+    f = feed_frequencies(machine, support, [stroke_m] * len(workpieces), workpieces, how, progress)
+    return SurfaceMap(support, stroke_m, u, v, f.reshape(nv, nu))
 
 
 # ------------------------------------------------------------------- sensitivity
@@ -182,14 +209,14 @@ def sensitivity(masses_kg: np.ndarray, f0_hz: float, f_hz: np.ndarray, table_mas
 
 def mass_sensitivity(machine: Machine, stroke_m: float = PAPER_STROKE_M,
                      masses_kg: tuple[float, ...] = SENSITIVITY_MASSES_KG,
-                     path: str = "multibody") -> MassSensitivity:
+                     how: Sweep = DEFAULT) -> MassSensitivity:
     """H_a (fixed-fixed), H_b (fixed-floating) at the given masses and their paired t-test."""
     import scipy.stats
 
     masses = np.array((0.0,) + tuple(masses_kg))
     h = {}
     for support in ("fixed-fixed", "fixed-floating"):
-        sweep = mass_sweep(machine, support, masses, stroke_m, path)
+        sweep = mass_sweep(machine, support, masses, stroke_m, how)
         h[support] = sensitivity(masses[1:], sweep.feed_frequency_hz[0], sweep.feed_frequency_hz[1:],
                                  machine.table.mass)
     test = scipy.stats.ttest_rel(h["fixed-fixed"], h["fixed-floating"], alternative="less")
@@ -220,22 +247,22 @@ def count_configurations(stroke_points: int, mass_points: int, map_grid: tuple[i
 
 
 def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: int = 31,
-                      map_grid: tuple[int, int] = (25, 19), path: str = "multibody",
+                      map_grid: tuple[int, int] = (25, 19), how: Sweep = DEFAULT,
                       progress: Progress = None) -> PaperStudies:
     """Stroke sweeps, mass sweeps, the five placements, the surface maps and the sensitivity."""
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, stroke_points)
     masses = np.linspace(0.0, 150.0, mass_points)
     return PaperStudies(
-        stroke={s: stroke_sweep(machine, s, strokes, path=path, progress=progress) for s in SUPPORT_PAIR},
-        mass={s: mass_sweep(machine, s, masses, path=path, progress=progress) for s in SUPPORT_PAIR},
-        position={s: position_study(machine, s, path=path, progress=progress) for s in SUPPORT_PAIR},
-        surface={s: surface_map(machine, s, *map_grid, path=path, progress=progress) for s in SUPPORT_PAIR},
-        mass_sensitivity=_counted_sensitivity(machine, path, progress),
+        stroke={s: stroke_sweep(machine, s, strokes, how=how, progress=progress) for s in SUPPORT_PAIR},
+        mass={s: mass_sweep(machine, s, masses, how=how, progress=progress) for s in SUPPORT_PAIR},
+        position={s: position_study(machine, s, how=how, progress=progress) for s in SUPPORT_PAIR},
+        surface={s: surface_map(machine, s, *map_grid, how=how, progress=progress) for s in SUPPORT_PAIR},
+        mass_sensitivity=_counted_sensitivity(machine, how, progress),
     )
 
 
-def _counted_sensitivity(machine: Machine, path: str, progress: Progress) -> MassSensitivity:
-    result = mass_sensitivity(machine, path=path)
+def _counted_sensitivity(machine: Machine, how: Sweep, progress: Progress) -> MassSensitivity:
+    result = mass_sensitivity(machine, how=how)
     for _ in range(2 * (1 + len(SENSITIVITY_MASSES_KG))):
         _tick(progress)
     return result

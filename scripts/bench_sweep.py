@@ -1,0 +1,135 @@
+"""Benchmark of the sweep paths, measured side by side in one run on the same configurations.
+
+    python scripts/bench_sweep.py [--strokes 1000] [--grid 51] [--repeats 5] [--json]
+    python scripts/bench_sweep.py --segments-scan 3,10,30,100      # cost vs screw refinement
+
+- naive:  regenerate the URDF and rebuild the Pinocchio model for every configuration, then
+          M, K, eigh, static solve (the plain path of the core: analysis.analyse);
+- fast:   the fast path end to end (bs_pin.fast: batch layout, assembly, stacked LAPACK);
+- lapack: scipy.linalg.eigh(K, M) alone on the very same (M, K) pairs, precomputed: the floor.
+
+Configurations: a stroke sweep of ``--strokes`` points and a ``--grid`` x ``--grid`` placement
+map of the machine's workpiece at s = 0.9 m, both supports. naive is timed on a subsample (it
+is ~50x slower) and reported per configuration. Medians of ``--repeats`` runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import sys
+import time
+
+import numpy as np
+import scipy.linalg
+
+from bs_pin.analysis import analyse
+from bs_pin.fast import FastSweeper, sweep
+from bs_pin.layout import Workpiece, build_layout
+from bs_pin.machine import SUPPORTS, reference_machine
+
+
+def configurations(machine, strokes: int, grid: int):
+    """(support, stroke, workpiece) of the stroke sweeps and the placement maps."""
+    wp = machine.workpiece
+    umax = machine.table.size[0] / 2 - wp.side / 2
+    vmax = machine.table.size[1] / 2 - wp.side / 2
+    out = []
+    for support in SUPPORTS:
+        out += [(support, float(s), None) for s in np.linspace(machine.stroke.min, machine.stroke.max, strokes)]
+        out += [(support, 0.9, Workpiece(wp.mass, (float(u), float(v)), wp.side))
+                for u in np.linspace(-umax, umax, grid) for v in np.linspace(-vmax, vmax, grid)]
+    return out
+
+
+def time_it(fn, repeats: int) -> float:
+    runs = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        runs.append(time.perf_counter() - t0)
+    return statistics.median(runs)
+
+
+def run_fast(machine, configs, segments: int = 3) -> None:
+    for support in SUPPORTS:
+        for with_wp in (False, True):
+            group = [(s, w) for sup, s, w in configs if sup == support and (w is not None) == with_wp]
+            if group:
+                sweep(machine, support, [s for s, _ in group], [w for _, w in group], segments)
+
+
+def run_naive(machine, configs, segments: int = 3) -> None:
+    for support, s, wp in configs:
+        analyse(build_layout(machine, s, support, wp, segments))
+
+
+def matrices(machine, configs, segments: int = 3):
+    pairs = []
+    for support in SUPPORTS:
+        for with_wp in (False, True):
+            group = [(s, w) for sup, s, w in configs if sup == support and (w is not None) == with_wp]
+            if not group:
+                continue
+            fs = FastSweeper(machine, support, segments, group[0][1].side if with_wp else None)
+            m, k = fs.matrices(fs.layouts([s for s, _ in group], [w for _, w in group]))
+            pairs += list(zip(m, k))
+    return pairs
+
+
+def measure(machine, configs, repeats: int, segments: int = 3, naive_sample: int = 200) -> dict:
+    pairs = matrices(machine, configs, segments)
+    sample = configs[:: max(1, len(configs) // naive_sample)]
+    run_fast(machine, configs[:50], segments)  # warm-up: Pinocchio models built, caches filled
+    fast = time_it(lambda: run_fast(machine, configs, segments), repeats) / len(configs)
+    lapack = time_it(lambda: [scipy.linalg.eigh(k, m) for m, k in pairs], repeats) / len(pairs)
+    naive = time_it(lambda: run_naive(machine, sample, segments), max(1, repeats // 2)) / len(sample)
+    return {"configs": len(configs), "segments": segments, "naive_s_per_config": naive,
+            "fast_s_per_config": fast, "lapack_s_per_config": lapack}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--strokes", type=int, default=1000)
+    parser.add_argument("--grid", type=int, default=51)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--json", action="store_true", help="print one JSON object only")
+    parser.add_argument("--segments-scan", metavar="N,N,...",
+                        help="time per configuration vs the number of screw bodies (stroke sweep)")
+    args = parser.parse_args()
+    machine = reference_machine()
+    if args.segments_scan:
+        rows = []
+        for n in (int(x) for x in args.segments_scan.split(",")):
+            strokes = max(20, args.strokes // max(1, n // 3))
+            configs = [(s, x, None) for s in SUPPORTS for x in np.linspace(0.2, 1.3, strokes)]
+            rows.append(measure(machine, configs, max(1, args.repeats // 2), n, naive_sample=10))
+        if args.json:
+            print(json.dumps(rows))
+        else:
+            print(f"{'N':>5} {'nv':>5} {'naive [ms]':>11} {'fast [ms]':>10} {'lapack [ms]':>12} {'naive/fast':>11} {'fast/lapack':>12}")
+            for r in rows:
+                print(f"{r['segments']:>5} {6 * (r['segments'] + 1):>5} {1e3 * r['naive_s_per_config']:>11.3f} "
+                      f"{1e3 * r['fast_s_per_config']:>10.3f} {1e3 * r['lapack_s_per_config']:>12.3f} "
+                      f"{r['naive_s_per_config'] / r['fast_s_per_config']:>11.1f} "
+                      f"{r['fast_s_per_config'] / r['lapack_s_per_config']:>12.2f}")
+        return 0
+    result = measure(machine, configurations(machine, args.strokes, args.grid), args.repeats)
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"machine: {platform.processor() or platform.machine()}, python {sys.version.split()[0]}, "
+          f"numpy {np.__version__}, scipy {scipy.__version__}")
+    print(f"{result['configs']} configurations ({args.strokes}-point stroke sweep + {args.grid}x{args.grid} "
+          f"placement map, both supports), median of {args.repeats}")
+    for key in ("naive", "fast", "lapack"):
+        print(f"  {key:<7} {1e6 * result[key + '_s_per_config']:10.1f} us per configuration")
+    print(f"  naive/fast  = {result['naive_s_per_config'] / result['fast_s_per_config']:.1f}x")
+    print(f"  fast/lapack = {result['fast_s_per_config'] / result['lapack_s_per_config']:.2f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
