@@ -196,13 +196,78 @@ def cmd_report(args: argparse.Namespace) -> int:
     with bar:
         results = studies.run_paper_studies(machine, how=_sweep_options(args), progress=tick)
     rows = crosscheck(machine)
-    report.write_report(out, machine, results, rows)
+    extra, fe_error = [], None
+    validation = _report_validation(machine, out) if not args.no_fe else None
+    if validation is not None:
+        extra.append(report.validation_section(validation, "validation-convergence.png"))
+        fe_error = validation.max_feed_error_lumped_vs_fe
+    report.write_report(out, machine, results, rows, extra, fe_error)
     findings = json.loads((out / "findings.json").read_text())
     for f in findings:
         verdict = {True: "holds", False: "DOES NOT HOLD", None: "not evaluated"}[f["holds"]]
         print(f"finding {f['id']}: {verdict} - {f['statement']}")
     print(f"report: {(out / 'index.html').resolve()}")
     return 0
+
+
+def _report_validation(machine: Machine, out: Path):
+    """The FE validation for the report, or None (with a note) when OpenSeesPy is missing."""
+    import numpy as np
+
+    try:
+        import openseespy.opensees  # noqa: F401
+    except ImportError as err:
+        print(f"note: no FE validation in the report (OpenSeesPy unavailable: {err}); "
+              "finding 7 stays not evaluated", file=sys.stderr)
+        return None
+    from .validation import validate
+
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, 5)
+    bar, tick = _progress_bar(4 * len(strokes), "FE validation")
+    with bar:
+        result = validate(machine, strokes, progress=tick)
+    _convergence_png(machine, result, str(out / "validation-convergence.png"))
+    return result
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .report_text import validation_table
+    from .validation import validate, validation_json
+
+    machine = _machine(args)
+    if args.points < 2:
+        raise BsPinError(f"--points = {args.points}: must be at least 2")
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, args.points)
+    bar, tick = _progress_bar(4 * args.points, "validate")
+    with bar:
+        result = validate(machine, strokes, progress=tick)
+    if args.png:
+        _convergence_png(machine, result, args.png)
+    if args.json:
+        print(json.dumps(validation_json(result), indent=2))
+    else:
+        print(validation_table(result))
+        if args.png:
+            print(f"convergence plot: {args.png}")
+    return 0
+
+
+def _convergence_png(machine: Machine, result, path: str) -> None:
+    import matplotlib.pyplot as plt
+
+    from .analysis import analyse
+    from .io_files import save_figure
+    from .layout import build_layout
+    from .plots import convergence_figure
+    from .validation import REFINED_CRITERION, diagonal_nut_machine
+
+    mid = result.rows[len(result.rows) // 8].stroke_m  # where the convergence was decided
+    lumped = analyse(build_layout(diagonal_nut_machine(machine), mid, "fixed-fixed"), "lumped").modes.frequencies_hz
+    fig = convergence_figure(result.convergence, result.fe_reference_hz, lumped, REFINED_CRITERION)
+    save_figure(fig, path)
+    plt.close(fig)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -248,8 +313,17 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="the main job: every study, statistics, findings, cross-check")
     _add_machine(p)
     p.add_argument("--out", default="report", metavar="DIR", help="output folder (default: report)")
+    p.add_argument("--no-fe", action="store_true", help="skip the FE validation (finding 7 not evaluated)")
     _add_sweep_options(p)
     p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("validate", help="3-block lumped vs refined multibody vs OpenSees FE")
+    _add_machine(p)
+    p.add_argument("--points", type=int, default=5, metavar="N", help="stroke positions (default 5)")
+    p.add_argument("--png", metavar="FILE", default="validation-convergence.png",
+                   help="convergence plot (error vs N) (default validation-convergence.png; '' for none)")
+    p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    p.set_defaults(func=cmd_validate)
 
     from .cli_frf import add_frf_parser
     from .cli_place import add_place_parser

@@ -116,3 +116,25 @@ def map_figure(maps: list[SurfaceMap], machine: Machine) -> Figure:
         ax.legend(loc="upper center", ncol=3, fontsize=8, framealpha=0.9)
     fig.tight_layout()
     return fig
+
+
+def convergence_figure(convergence: list[tuple[int, np.ndarray]], fe_hz: np.ndarray,
+                       lumped_hz: np.ndarray, criterion: float) -> Figure:
+    """Refined multibody vs FE: relative error of the first frequencies against N (log-log)."""
+    fig, ax = plt.subplots(figsize=(7, 4.4))
+    n = np.array([c[0] for c in convergence])
+    count = len(fe_hz)
+    errors = np.array([np.abs(f[:count] / fe_hz - 1.0) for _, f in convergence])
+    ax.loglog(n, errors.max(axis=1), "o-", color="tab:blue", label="refined multibody: worst of the first ten")
+    ax.loglog(n, np.median(errors, axis=1), "s--", color="tab:green", label="refined multibody: median of the first ten")
+    ax.axhline(criterion, color="tab:red", ls=":", label=f"criterion {100 * criterion:g} %")
+    paper = float(np.abs(lumped_hz[:count] / fe_hz - 1.0).max())
+    ax.plot([3], [paper], "X", color="tab:orange", ms=10, label=f"paper's 3 blocks: {100 * paper:.0f} %")
+    ax.set(xlabel="screw bodies N", ylabel="relative frequency error vs FE [-]",
+           title="Convergence of the refined screw to the FE beam (ranked frequencies)")
+    ticks = sorted({3, *n.tolist()})
+    ax.set_xticks(ticks, [str(t) for t in ticks])
+    ax.minorticks_off()
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig

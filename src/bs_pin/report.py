@@ -247,3 +247,35 @@ def write_report(out: Path, machine: Machine, studies: PaperStudies, crosscheck_
 
 def finite(values) -> bool:
     return bool(np.all(np.isfinite(np.asarray(values, dtype=float))))
+
+
+def validation_section(v, png: str | None) -> tuple[str, str]:
+    """The report's validation section (Markdown) from a :class:`bs_pin.validation.Validation`."""
+    from .validation import FEED_CRITERION, REFINED_CRITERION
+
+    rows = [[r.support, f"{r.stroke_m:.2f}", f"{r.workpiece_kg:g}", f"{r.fe_feed_hz:.2f}", f"{r.lumped_feed_hz:.2f}",
+             f"{100 * r.feed_error_lumped:.2f} %", f"{r.refined_feed_hz:.2f}", f"{r.fe_flexible_nut_feed_hz:.2f}",
+             f"{100 * r.refined_errors.max():.2f} %", f"{100 * r.lumped_errors.max():.0f} %"] for r in v.rows]
+    table = _markdown_table(["support", "s [m]", "workpiece [kg]", "feed FE [Hz]", "feed lumped [Hz]", "error",
+                             f"feed refined N={v.segments} [Hz]", "feed FE, flexible nut [Hz]",
+                             "10 modes: refined vs FE", "10 modes: 3-block vs FE"], rows)
+    feed, refined = v.max_feed_error_lumped_vs_fe, v.max_error_refined_vs_fe_first10
+    text = (f"The paper's three-block lumped model, the refined multibody screw (N = {v.segments} rigid "
+            "bodies, chosen by convergence) and an independent OpenSees finite-element model (beam "
+            "screw, zeroLength springs, rigid table) of the same axis. All three use the diagonal nut "
+            "with k_rx = k_ax (p/2π)², because a zeroLength spring cannot express the lead coupling; "
+            "the FE reference keeps the screw rigid over the nut like the lumped models (the "
+            "flexible-nut FE column is the sensitivity to that choice). Modes are paired by MAC at the "
+            "bearings, screw block centres, nut point and table.\n\n"
+            f"Feed mode, lumped vs FE: worst {100 * feed:.2f} % "
+            f"({'within' if feed < FEED_CRITERION else 'outside'} the paper's {100 * FEED_CRITERION:g} %). "
+            f"First ten paired modes, refined vs FE: worst {100 * refined:.2f} % "
+            f"({'within' if refined < REFINED_CRITERION else 'outside'} {100 * REFINED_CRITERION:g} %). "
+            f"First ten modes, three-block vs FE: worst {100 * v.max_error_lumped_vs_fe_first10:.0f} % — "
+            "**the three-block model does not describe the screw's lateral modes** (rigid blocks rocking on "
+            "cantilever springs, low MAC); use it for the feed mode, and `--segments N` for the rest.\n\n"
+            + table)
+    if png:
+        text += f"\n\n![convergence]({png})\n\n*Refined multibody vs FE: error of the first ten frequencies " \
+                "against the number of screw bodies N.*"
+    return "Validation against finite elements (finding 7)", text

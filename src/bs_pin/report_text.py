@@ -82,3 +82,34 @@ def crosscheck_table(rows: list[Comparison], tolerance: float) -> str:
     lines.append(f"{verdict}: largest relative difference {worst:.2e} over {len(rows)} "
                  f"configurations (tolerance {tolerance:.0e})")
     return "\n".join(lines)
+
+
+def validation_table(v) -> str:
+    """`bs-pin validate`: each configuration's feed mode, and the first ten paired modes."""
+    from .validation import FEED_CRITERION, REFINED_CRITERION
+
+    lines = ["Validation: paper's 3-block lumped model and the refined multibody screw vs the OpenSees "
+             "FE beam model.",
+             "All three use nut.model = diagonal with nut.torsion = k_ax (p/2pi)^2 (an FE zeroLength "
+             "spring cannot express the lead coupling).",
+             f"Refined screw: N = {v.segments} bodies (first ten frequencies within 1 % of the previous N). "
+             "Modes paired by MAC at bearings, screw block centres, nut point and table.", "",
+             f"{'support':<15}{'s[m]':>5}{'wp[kg]':>7} | {'feed: FE':>8}{'lumped':>8}{'err':>7}{'refined':>9}"
+             f"{'FE flex':>9} | {'10 modes: refined err':>21}{'minMAC':>7}{'lumped err':>11}{'minMAC':>7}"]
+    for r in v.rows:
+        lines.append(f"{r.support:<15}{r.stroke_m:>5.2f}{r.workpiece_kg:>7.1f} | {r.fe_feed_hz:>8.2f}"
+                     f"{r.lumped_feed_hz:>8.2f}{100 * r.feed_error_lumped:>6.2f}%{r.refined_feed_hz:>9.2f}"
+                     f"{r.fe_flexible_nut_feed_hz:>9.2f} | {100 * r.refined_errors.max():>20.2f}%"
+                     f"{r.refined_mac.min():>7.2f}{100 * r.lumped_errors.max():>10.0f}%{r.lumped_mac.min():>7.2f}")
+    feed, refined = v.max_feed_error_lumped_vs_fe, v.max_error_refined_vs_fe_first10
+    lines += ["",
+              f"feed mode, paper's lumped vs FE: worst {100 * feed:.2f} % "
+              f"({'PASS' if feed < FEED_CRITERION else 'FAIL'}, criterion {100 * FEED_CRITERION:g} %)",
+              f"first ten modes, refined multibody vs FE: worst {100 * refined:.2f} % "
+              f"({'PASS' if refined < REFINED_CRITERION else 'FAIL'}, criterion {100 * REFINED_CRITERION:g} %)",
+              f"first ten modes, paper's 3-block lumped vs FE: worst {100 * v.max_error_lumped_vs_fe_first10:.0f} % "
+              "- the three-block model does NOT describe the screw's lateral (bending) modes: its lowest "
+              "modes are rigid screw blocks rocking on the bearing tilt springs and the 3EI/l^3 cantilever "
+              "springs, far from the beam's bending modes (low MAC). Use it for the feed mode only; use "
+              "--segments N for the lateral modes."]
+    return "\n".join(lines)

@@ -1,0 +1,236 @@
+"""Three-way validation of the lumped idealisation: the paper's three-block model, the refined
+rigid-finite-element multibody model and the OpenSees FE model (MODEL.md finding 7).
+
+- All three use ``nut.model = "diagonal"`` with ``nut.torsion = k_ax (p/2 pi)^2``: an OpenSees
+  zeroLength spring cannot express the lead coupling, and this torsion is the restraint the
+  lead-coupled nut gives the screw (:func:`diagonal_nut_machine`).
+- The FE reference keeps the screw rigid over the nut block (``rigid_nut``), the nut
+  idealisation all the lumped models share; the FE with a flexible screw under the nut is
+  reported beside it as a sensitivity (it is 2-4 % lower on the feed mode).
+- Modes are paired by the modal assurance criterion on the shared points (bearings, screw
+  block centres, the nut point on the screw, the table's centre of gravity), one-to-one by
+  :func:`scipy.optimize.linear_sum_assignment`, not by rank.
+- The refined model's N is chosen by convergence: the smallest N of the sequence whose first
+  ten frequencies move less than ``CONVERGENCE_TOL`` from the previous N.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .analysis import Analysis, analyse
+from .layout import COMPONENTS, Layout, Workpiece, build_layout
+from .lumped import merged_mass_properties, point_transfer
+from .machine import SUPPORTS, Machine
+
+CONVERGENCE_TOL = 1e-2  # relative change of the first ten frequencies between refinements
+SEGMENT_SEQUENCE = (5, 9, 17, 33, 65)
+COMPARED_MODES = 10
+FEED_CRITERION = 0.10  # the paper's: lumped feed mode within 10 % of FE
+REFINED_CRITERION = 0.02  # refined multibody vs FE, first ten paired modes
+
+
+def diagonal_nut_machine(machine: Machine) -> Machine:
+    """The machine with the paper's diagonal nut and k_rx = k_ax (p / 2 pi)^2 [N*m/rad]."""
+    torsion = machine.nut.axial * (machine.screw.lead / (2.0 * math.pi)) ** 2
+    return dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, model="diagonal", torsion=torsion))
+
+
+def shapes_at_points(layout: Layout, analysis: Analysis, points) -> np.ndarray:
+    """Mode shapes of a lumped/multibody analysis at world points (rows: 6 per point).
+
+    A point on the screw axis belongs to the screw body whose extent contains it (any N); the
+    table point to the table. (u_P, theta) = T_body(P) q_body.
+    """
+    index = {label: i for i, label in enumerate(analysis.system.labels)}
+    shapes = analysis.modes.shapes
+    rows = []
+    for p in points:
+        body = layout.body("table") if p.body == "table" else _screw_body_at(layout, p.point_world[0])
+        centre = merged_mass_properties(body)[1]
+        q = shapes[[index[(body.name, c)] for c in COMPONENTS]]
+        rows.append(point_transfer(centre, np.asarray(p.point_world)) @ q)
+    return np.vstack(rows)
+
+
+def _screw_body_at(layout: Layout, x: float):
+    for body in layout.bodies:
+        part = body.parts[0]
+        if body.kind == "screw" and part.centre_world[0] - part.dims[1] / 2 - 1e-12 <= x <= \
+                part.centre_world[0] + part.dims[1] / 2 + 1e-12:
+            return body
+    raise ValueError(f"no screw body at x = {x}")
+
+
+def pair_modes(reference: np.ndarray, other: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """For the first ``count`` reference modes: the index of the paired other mode and the MAC."""
+    from scipy.optimize import linear_sum_assignment
+
+    from .fe import mac_matrix
+
+    mac = mac_matrix(reference[:, :count], other)
+    rows, cols = linear_sum_assignment(-mac)
+    order = np.argsort(rows)
+    return cols[order], mac[rows[order], cols[order]]
+
+
+@dataclass(frozen=True)
+class ValidationRow:
+    """One configuration: the first FE modes and their partners in the two lumped models."""
+
+    stroke_m: float
+    support: str
+    workpiece_kg: float
+    fe_hz: np.ndarray
+    lumped_hz: np.ndarray
+    lumped_mac: np.ndarray
+    refined_hz: np.ndarray
+    refined_mac: np.ndarray
+    fe_feed_hz: float
+    fe_flexible_nut_feed_hz: float
+    lumped_feed_hz: float
+    refined_feed_hz: float
+
+    @property
+    def feed_error_lumped(self) -> float:
+        return abs(self.lumped_feed_hz / self.fe_feed_hz - 1.0)
+
+    @property
+    def refined_errors(self) -> np.ndarray:
+        return np.abs(self.refined_hz / self.fe_hz - 1.0)
+
+    @property
+    def lumped_errors(self) -> np.ndarray:
+        return np.abs(self.lumped_hz / self.fe_hz - 1.0)
+
+
+def converged_segments(machine: Machine, stroke: float, support: str,
+                       sequence: tuple[int, ...] = SEGMENT_SEQUENCE) -> tuple[int, list[tuple[int, np.ndarray]]]:
+    """The smallest N whose first ten frequencies moved < CONVERGENCE_TOL from the previous N,
+    and the frequencies of every N tried (for the convergence plot)."""
+    from .fast import sweep
+
+    history: list[tuple[int, np.ndarray]] = []
+    for n in sequence:
+        f = sweep(machine, support, [stroke], None, n).frequencies_hz[0]
+        history.append((n, f[:COMPARED_MODES]))
+        if len(history) > 1 and np.max(np.abs(history[-1][1] / history[-2][1] - 1.0)) < CONVERGENCE_TOL:
+            return n, history
+    return sequence[-1], history
+
+
+def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpiece | None,
+                     segments: int) -> list[tuple[Layout, Analysis]]:
+    """The refined multibody model at every stroke: one Pinocchio model, batched (fast path)."""
+    from .analysis import System, analyse_system
+    from .fast import sweeper_for
+
+    sweeper = sweeper_for(machine, support, segments, workpiece.side if workpiece else None)
+    batch = sweeper.layouts(strokes, [workpiece] * len(strokes))
+    mass, stiffness = sweeper.matrices(batch)
+    out = []
+    for i in range(len(strokes)):
+        load = np.zeros(sweeper.nv)
+        load[sweeper.table_x] = 1.0  # unit x force at the table's moving centre of gravity
+        system = System(mass[i], stiffness[i], load, sweeper.labels)
+        kinds = {name: kind for name, kind in zip(batch.body_names, batch.body_kinds)}
+        out.append((batch.at(i), analyse_system(system, kinds)))
+    return out
+
+
+def validate_configuration(machine: Machine, stroke: float, support: str, workpiece: Workpiece | None,
+                           refined: tuple[Layout, Analysis], fe_elements_per_metre: float = 40.0) -> ValidationRow:
+    """FE vs the paper's lumped model vs the refined multibody model at one configuration."""
+    from . import fe
+
+    paper = build_layout(machine, stroke, support, workpiece)
+    reference = fe.fe_modes(paper, machine.screw, fe_elements_per_metre, n_modes=COMPARED_MODES + 10,
+                            rigid_nut=True)
+    flexible = fe.fe_modes(paper, machine.screw, fe_elements_per_metre, n_modes=COMPARED_MODES + 2)
+    lumped = analyse(paper, "lumped")
+    refined_layout, refined_analysis = refined
+    li, lm = pair_modes(reference.shapes, shapes_at_points(paper, lumped, reference.points), COMPARED_MODES)
+    ri, rm = pair_modes(reference.shapes, shapes_at_points(refined_layout, refined_analysis, reference.points),
+                        COMPARED_MODES)
+    return ValidationRow(stroke, support, workpiece.mass if workpiece else 0.0,
+                         reference.frequencies_hz[:COMPARED_MODES],
+                         lumped.modes.frequencies_hz[li], lm, refined_analysis.modes.frequencies_hz[ri], rm,
+                         reference.feed_frequency_hz, flexible.feed_frequency_hz,
+                         lumped.feed_frequency_hz, refined_analysis.feed_frequency_hz)
+
+
+@dataclass(frozen=True)
+class Validation:
+    rows: list[ValidationRow]
+    segments: int
+    convergence: list[tuple[int, np.ndarray]]
+    fe_reference_hz: np.ndarray  # FE frequencies at the convergence configuration
+
+    @property
+    def max_feed_error_lumped_vs_fe(self) -> float:
+        return max(r.feed_error_lumped for r in self.rows)
+
+    @property
+    def max_error_refined_vs_fe_first10(self) -> float:
+        return float(max(r.refined_errors.max() for r in self.rows))
+
+    @property
+    def max_error_lumped_vs_fe_first10(self) -> float:
+        return float(max(r.lumped_errors.max() for r in self.rows))
+
+
+def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None) -> Validation:
+    """The whole validation over the stroke, both supports, without and with the workpiece."""
+    from . import fe
+
+    m = diagonal_nut_machine(machine)
+    if strokes is None:
+        strokes = np.linspace(m.stroke.min, m.stroke.max, 5)
+    mid = float(strokes[len(strokes) // 2])
+    segments, history = converged_segments(m, mid, "fixed-fixed")
+    wp = Workpiece(m.workpiece.mass, (0.0, 0.0), m.workpiece.side)
+    rows = []
+    for support in SUPPORTS:
+        for workpiece in (None, wp):
+            refined = refined_analyses(m, strokes, support, workpiece, segments)
+            for s, one in zip(strokes, refined):
+                rows.append(validate_configuration(m, float(s), support, workpiece, one))
+                if progress is not None:
+                    progress()
+    reference = fe.fe_modes(build_layout(m, mid, "fixed-fixed"), m.screw, n_modes=COMPARED_MODES + 10,
+                            rigid_nut=True).frequencies_hz[:COMPARED_MODES]
+    return Validation(rows, segments, history, reference)
+
+
+def validation_json(v: Validation) -> dict:
+    """The JSON of ``bs-pin validate --json``."""
+    rows = []
+    for r in v.rows:
+        rows.append({
+            "stroke_m": r.stroke_m, "support": r.support, "workpiece_kg": r.workpiece_kg,
+            "fe_hz": r.fe_hz.tolist(), "lumped_hz": r.lumped_hz.tolist(), "lumped_mac": r.lumped_mac.tolist(),
+            "refined_hz": r.refined_hz.tolist(), "refined_mac": r.refined_mac.tolist(),
+            "feed_hz": {"fe": r.fe_feed_hz, "fe_flexible_nut": r.fe_flexible_nut_feed_hz,
+                        "lumped": r.lumped_feed_hz, "refined": r.refined_feed_hz},
+            "feed_error_lumped_vs_fe": r.feed_error_lumped,
+            "max_error_refined_vs_fe_first10": float(r.refined_errors.max()),
+            "max_error_lumped_vs_fe_first10": float(r.lumped_errors.max()),
+        })
+    return {
+        "nut_model": "diagonal (nut.torsion = k_ax (p/2pi)^2) on all three models: OpenSees zeroLength "
+                     "cannot express the lead coupling",
+        "fe_reference": "OpenSees elasticBeamColumn screw, rigid over the nut block like the lumped models",
+        "segments": v.segments,
+        "convergence": [{"segments": n, "frequencies_hz": f.tolist()} for n, f in v.convergence],
+        "rows": rows,
+        "max_feed_error_lumped_vs_fe": v.max_feed_error_lumped_vs_fe,
+        "max_error_refined_vs_fe_first10": v.max_error_refined_vs_fe_first10,
+        "max_error_lumped_vs_fe_first10": v.max_error_lumped_vs_fe_first10,
+        "criteria": {"feed_lumped_vs_fe": FEED_CRITERION, "refined_vs_fe_first10": REFINED_CRITERION},
+        "feed_holds": v.max_feed_error_lumped_vs_fe < FEED_CRITERION,
+        "refined_holds": v.max_error_refined_vs_fe_first10 < REFINED_CRITERION,
+    }
