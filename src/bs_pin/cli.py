@@ -328,8 +328,11 @@ def build_parser() -> argparse.ArgumentParser:
     from .cli_frf import add_frf_parser
     from .cli_place import add_place_parser
 
+    from .cli_view import add_view_parser
+
     add_frf_parser(sub, _add_configuration)
     add_place_parser(sub, _add_machine)
+    add_view_parser(sub, _add_configuration)
     return parser
 
 

@@ -1,0 +1,445 @@
+"""The mode viewer: what the animation moves, what the browser shows, and the command line.
+
+(a) The exported animation, read back from the static page, moves every body by exactly the
+    twist a sin(2 pi t / T) phi_body (pin.integrate is the exponential map), and the amplitude
+    rule holds on the drawn geometry.
+(b) Headless Chromium draws the static page offline: machine colours present, two instants differ.
+(c) The live meshcat server on 127.0.0.1 serves the same scene to headless Chromium.
+(d) Bad input through the command line ends with exit code 2.
+
+Browser tests need /usr/bin/chromium and /usr/bin/chromedriver (Debian chromium, chromium-driver)
+and the selenium package. Set BS_PIN_VIEWER_SCREENSHOT=docs/viewer-screenshot.png to save the
+static page's screenshot there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import io
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import umsgpack
+
+from bs_pin import cli, viewer
+from bs_pin.cli_view import add_view_parser, select_modes
+from bs_pin.errors import BsPinError
+from bs_pin.layout import SCREW_RGBA, TABLE_RGBA, build_layout
+from bs_pin.machine import reference_machine
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMEDRIVER = Path("/usr/bin/chromedriver")
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--window-size=1200,800"]
+needs_chromium = pytest.mark.skipif(not CHROMIUM.exists(),
+                                    reason="/usr/bin/chromium is missing (Debian package chromium)")
+STROKE = 0.9
+# XML namespace names appear in three.js as identifiers; nothing fetches them
+NAMESPACE_URIS = {"http://www.w3.org/1999/xhtml", "http://www.w3.org/2000/svg"}
+
+
+# ----------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def vm() -> viewer.ViewModel:
+    return viewer.build_view_model(build_layout(reference_machine(), STROKE))
+
+
+@pytest.fixture(scope="module")
+def feed_page(vm, tmp_path_factory) -> tuple[Path, viewer.ModeView]:
+    """The static page of the feed mode, written by the library (a meshcat server is started)."""
+    view = viewer.mode_view(vm, vm.analysis.feed_mode)
+    path = tmp_path_factory.mktemp("view") / "feed.html"
+    assert viewer.write_pages(vm, [view], path, all_modes=False) == [path]
+    return path, view
+
+
+def page_commands(page: str) -> list[dict]:
+    """The meshcat commands embedded in a static page (msgpack in base64 data: URLs)."""
+    blobs = re.findall(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"\)', page)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def track_poses(clip: dict) -> tuple[list[int], list[pin.SE3]]:
+    """(key frames, poses) of one node's clip: its ``.position`` and ``.quaternion`` tracks."""
+    tracks = {t["name"]: t["keys"] for t in clip["tracks"]}
+    frames = [key["time"] for key in tracks[".position"]]
+    assert frames == [key["time"] for key in tracks[".quaternion"]]
+    poses = []
+    for p, q in zip(tracks[".position"], tracks[".quaternion"]):
+        x, y, z, w = q["value"]  # three.js order
+        poses.append(pin.SE3(pin.Quaternion(w, x, y, z).matrix(), np.asarray(p["value"], dtype=float)))
+    return frames, poses
+
+
+# ------------------------------------------------------------- (a) the animation data
+def test_page_animation_moves_each_body_by_its_mode_shape(vm, feed_page):
+    path, view = feed_page
+    page = path.read_text(encoding="utf-8")
+    animations = [c for c in page_commands(page) if c["type"] == "set_animation"]
+    assert len(animations) == 1
+    clips = {a["path"]: a["clip"] for a in animations[0]["animations"]}
+    model, labels = vm.multibody.model, vm.analysis.system.labels
+    # an independent geometry model from the same URDF text: the placements of visuals on bodies
+    geometry = pin.buildGeomFromUrdfString(model, vm.urdf_text, pin.GeometryType.VISUAL)
+    checked = set()
+    for obj in geometry.geometryObjects:
+        node = f"/meshcat/{viewer.ROOT}/visuals/{obj.name}"
+        if node not in clips:  # the URDF's fixed-colour markers are replaced by energy markers
+            continue
+        body = labels[model.joints[obj.parentJoint].idx_v][0]
+        frames, poses = track_poses(clips[node])
+        fps, period = clips[node]["fps"], (frames[-1] - frames[0]) / clips[node]["fps"]
+        assert period == pytest.approx(viewer.DEFAULT_PERIOD_S)
+        joint_poses = [m * obj.placement.inverse() for m in poses]  # world pose of the body frame
+        np.testing.assert_allclose(joint_poses[0].translation,
+                                   vm.layout.body(body).reference_world, atol=1e-12)
+        phi = np.concatenate(viewer.body_motion(labels, view.shape, body))
+        u, theta = view.amplitude * phi[:3], view.amplitude * phi[3:]
+        for k, m in zip(frames, joint_poses):
+            s = np.sin(2 * np.pi * k / (fps * period))
+            # pin.integrate of a free-flyer is M0 exp6(v): the pose is exactly that of the twist
+            # s a phi_body (linear, angular; world axes at rest). The screw turns by whole radians
+            # in the lead-coupled feed mode, so poses are compared, not log6 (it wraps at pi).
+            expected = joint_poses[0] * pin.exp6(pin.Motion(s * u, s * theta))
+            scale = np.linalg.norm(u) + 1e-300
+            np.testing.assert_allclose(m.translation - joint_poses[0].translation,
+                                       expected.translation - joint_poses[0].translation,
+                                       rtol=1e-6, atol=1e-9 * scale)
+            np.testing.assert_allclose(m.rotation, expected.rotation, rtol=1e-6, atol=1e-9)
+            if np.linalg.norm(s * theta) < 1.0:  # below the branch cut: the twist itself
+                np.testing.assert_allclose(pin.log6(joint_poses[0].inverse() * m).vector,
+                                           s * np.concatenate([u, theta]), rtol=1e-6,
+                                           atol=1e-9 * np.abs(np.concatenate([u, theta])).max())
+            # the translation itself is s a u up to the exponential map's coupling term:
+            # |V(w) - E| <= |w|/2 + |w|^2/6 for a rotation vector w
+            shift, w = m.translation - joint_poses[0].translation, np.linalg.norm(s * theta)
+            assert np.linalg.norm(shift - s * u) <= (w / 2 + w**2 / 6) * np.linalg.norm(s * u) + 1e-12
+        checked.add(body)
+    assert checked == {b.name for b in vm.layout.bodies}
+
+
+def test_amplitude_rule_on_the_drawn_geometry(vm, feed_page):
+    """Over the drawn period, the largest displacement of the drawn solids' box corners and
+    cylinder end centres is 5 % of the span."""
+    path, view = feed_page
+    clips = {a["path"]: a["clip"] for c in page_commands(path.read_text(encoding="utf-8"))
+             if c["type"] == "set_animation" for a in c["animations"]}
+    peak = 0.0
+    for obj in vm.visual_model.geometryObjects:
+        frames, poses = track_poses(clips[f"/meshcat/{viewer.ROOT}/visuals/{obj.name}"])
+        geom = obj.geometry
+        if type(geom).__name__ == "Box":
+            half = np.asarray(geom.halfSide)
+            corners = [half * (sx, sy, sz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+        else:  # a cylinder along its local z: the centres of its two ends
+            corners = [np.array([0.0, 0.0, z]) for z in (-geom.halfLength, geom.halfLength)]
+        rest = poses[frames.index(0)]
+        for moved in poses:
+            peak = max(peak, max(np.linalg.norm(moved.act(c) - rest.act(c)) for c in corners))
+    span = reference_machine().screw.span
+    assert view.peak_displacement_m == pytest.approx(viewer.DEFAULT_FRACTION * span, rel=1e-12)
+    assert peak == pytest.approx(viewer.DEFAULT_FRACTION * span, rel=1e-9)
+
+
+def test_given_amplitude_is_the_factor_on_the_mass_normalised_shape(vm):
+    auto = viewer.mode_view(vm, 0)
+    given = viewer.mode_view(vm, 0, amplitude=0.25)
+    assert given.amplitude == 0.25 and given.amplitude_given and not auto.amplitude_given
+    assert given.peak_displacement_m == pytest.approx(
+        viewer.peak_displacement(vm.layout, vm.analysis.system.labels, auto.shape, 0.25), rel=1e-15)
+    assert "given: --amplitude" in given.amplitude_text()
+    np.testing.assert_allclose(auto.shape @ vm.analysis.system.mass @ auto.shape, 1.0, rtol=1e-10)
+
+
+def test_strain_energy_shares(vm):
+    for j in range(6):
+        view = viewer.mode_view(vm, j)
+        omega = 2 * np.pi * view.frequency_hz
+        total = sum(s.energy for s in view.shares)
+        assert total == pytest.approx(0.5 * omega**2, rel=1e-9)  # 1/2 phi^T K phi, phi^T M phi = 1
+        assert sum(s.share for s in view.shares) == pytest.approx(1.0, rel=1e-12)
+        assert [s.name for s in view.shares] == [b.name for b in vm.layout.bushings]
+        table = viewer.share_table(view)
+        for s in view.shares:
+            assert s.rgb == viewer.share_rgb(s.share, view.scale_max)
+            assert re.search(rf"^{s.name}\s.*{100 * s.share:.2f}%\s+{viewer.rgb_hex(s.rgb)}$", table, re.M)
+    feed = viewer.mode_view(vm, vm.analysis.feed_mode)  # the axial mode loads the axial springs
+    by_name = {s.name: s.share for s in feed.shares}
+    assert by_name["nut"] + by_name["segment_1"] + by_name["segment_2"] > 0.5
+    top = max(feed.shares, key=lambda s: s.share)  # the scale ends at the largest share
+    assert top.share == feed.scale_max and top.rgb == viewer.SCALE_STOPS[-1][1]
+    assert viewer.share_rgb(0.0, 0.3) == viewer.SCALE_STOPS[0][1]
+    assert viewer.share_rgb(0.15, 0.3) == viewer.SCALE_STOPS[1][1]
+
+
+def test_index_page_links_one_page_per_mode(vm, tmp_path):
+    views = [viewer.mode_view(vm, j) for j in range(3)]
+    written = viewer.write_pages(vm, views, tmp_path / "modes.html", all_modes=True)
+    assert [p.name for p in written] == ["modes.html", "modes-mode-01.html", "modes-mode-02.html",
+                                         "modes-mode-03.html"]
+    index = written[0].read_text(encoding="utf-8")
+    for view, page in zip(views, written[1:]):
+        assert f'href="{page.name}"' in index and f"{view.frequency_hz:.2f} Hz" in index
+        assert view.title() in page.read_text(encoding="utf-8")
+    assert 'href="modes-mode-02.html">next' in written[1].read_text(encoding="utf-8")
+
+
+def test_static_page_fetches_nothing_from_the_network(feed_page):
+    page = feed_page[0].read_text(encoding="utf-8")
+    assert set(re.findall(r"https?://[^\s\"'<>()]+", page)) <= NAMESPACE_URIS
+    assert not re.search(r"""(?:src|href)\s*=\s*["']?(?:https?:)?//""", page)
+    assert "viewer.connect(" not in page  # no websocket to a server either
+
+
+# ---------------------------------------------------------------------- browser helpers
+def chrome(tmp_path: Path):
+    """A headless Chromium driven by chromedriver, with a fresh profile."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.options import Options
+    from selenium.webdriver.chrome.service import Service
+
+    options = Options()
+    options.binary_location = str(CHROMIUM)
+    for flag in CHROMIUM_FLAGS + [f"--user-data-dir={tmp_path / 'chromium-profile'}"]:
+        options.add_argument(flag)
+    return webdriver.Chrome(options=options, service=Service(str(CHROMEDRIVER)))
+
+
+def wait_for_animation(driver, timeout_s: float = 20.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    script = ("return (typeof viewer !== 'undefined' && viewer.animator) ? "
+              "viewer.animator.actions.length : -1")
+    while driver.execute_script(script) <= 0:
+        assert time.monotonic() < deadline, "the page never loaded its animation"
+        time.sleep(0.1)
+
+
+def screenshot_at(driver, t_s: float) -> np.ndarray:
+    """RGB pixels of the page with the animation held at time ``t_s`` [s]."""
+    from PIL import Image
+
+    driver.execute_script(f"viewer.animator.pause(); viewer.animator.seek({t_s});")
+    time.sleep(0.4)  # a few animation frames: the seek is rendered
+    return np.asarray(Image.open(io.BytesIO(driver.get_screenshot_as_png())).convert("RGB"))
+
+
+def colour_pixels(image: np.ndarray, rgba, mask: np.ndarray | None = None) -> int:
+    """Pixels that are the colour ``rgba`` under some shading: p = k c, 0.6 <= k <= 1.3, within
+    5/255 per pixel. Neutral greys never match the screw's bluish grey this way (residual
+    >= 0.085 x grey level), so background, floor lines and text do not count."""
+    c = np.asarray(rgba[:3]) * 255.0
+    p = image.astype(float)
+    k = (p @ c) / (c @ c)
+    residual = np.linalg.norm(p - k[..., None] * c, axis=-1)
+    hits = (residual < 5.0) & (k >= 0.6) & (k <= 1.3)
+    if mask is not None:
+        hits &= mask
+    return int(hits.sum())
+
+
+def outside_info_box(driver, shape) -> np.ndarray:
+    """Mask of the pixels not under the page's information box (its text is grey)."""
+    mask = np.ones(shape[:2], dtype=bool)
+    rect = driver.execute_script(
+        "var e = document.getElementById('bs-pin-info'); if (!e) return null;"
+        "var r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom];")
+    if rect:
+        x0, y0, x1, y1 = (int(round(v)) for v in rect)
+        mask[max(y0, 0):y1 + 1, max(x0, 0):x1 + 1] = False
+    return mask
+
+
+def assert_machine_drawn(image: np.ndarray, mask: np.ndarray) -> None:
+    assert image.shape[0] > 300 and image.shape[1] > 400
+    distinct = len(np.unique(image.reshape(-1, 3), axis=0))
+    assert distinct > 50, f"a blank page ({distinct} colours)"
+    screw, table = colour_pixels(image, SCREW_RGBA, mask), colour_pixels(image, TABLE_RGBA, mask)
+    assert screw > 300, f"screw grey: {screw} pixels"
+    assert table > 5000, f"table blue: {table} pixels"
+
+
+# ---------------------------------------------------------------- (b) the static page
+@needs_chromium
+def test_static_page_in_headless_chromium_offline(feed_page, tmp_path):
+    path, view = feed_page
+    driver = chrome(tmp_path)
+    try:
+        driver.execute_cdp_cmd("Network.enable", {})
+        driver.execute_cdp_cmd("Network.emulateNetworkConditions",
+                               {"offline": True, "latency": 0, "downloadThroughput": -1,
+                                "uploadThroughput": -1})
+        driver.get(path.resolve().as_uri())
+        wait_for_animation(driver)
+        # it plays by itself: the animation clock advances
+        assert driver.execute_script("return viewer.animator.playing")
+        t0 = driver.execute_script("return viewer.animator.time")
+        time.sleep(0.5)
+        assert driver.execute_script("return viewer.animator.time") != t0
+        period = viewer.DEFAULT_PERIOD_S
+        first, second = screenshot_at(driver, period / 4), screenshot_at(driver, 3 * period / 4)
+        mask = outside_info_box(driver, first.shape)
+        fetched = driver.execute_script(
+            "return performance.getEntriesByType('resource').map(e => e.name)")
+    finally:
+        driver.quit()
+    assert all(not name.startswith(("http:", "https:", "ws:", "wss:")) for name in fetched), fetched
+    assert_machine_drawn(first, mask)
+    assert_machine_drawn(second, mask)
+    changed = np.abs(first.astype(int) - second.astype(int)).sum(axis=-1) > 30
+    assert changed.sum() > 2000, f"the two instants look the same ({changed.sum()} pixels changed)"
+    target = os.environ.get("BS_PIN_VIEWER_SCREENSHOT")
+    if target:
+        from PIL import Image
+
+        Image.fromarray(first).save(target)
+
+
+# --------------------------------------------------------------------- (c) the live server
+@needs_chromium
+def test_live_server_in_headless_chromium(vm, tmp_path):
+    view = viewer.mode_view(vm, vm.analysis.feed_mode)
+    with viewer.meshcat_server() as vis:
+        server = vis.window.server_proc
+        assert vis.url().startswith("http://127.0.0.1:")
+        names = viewer.load_scene(vis, vm)
+        viewer.show_mode(vis, vm, view, names)
+        driver = chrome(tmp_path)
+        try:
+            driver.get(vis.url())
+            wait_for_animation(driver)
+            image = screenshot_at(driver, viewer.DEFAULT_PERIOD_S / 4)
+        finally:
+            driver.quit()
+    assert server.poll() is not None, "the meshcat server outlived its context"
+    assert_machine_drawn(image, np.ones(image.shape[:2], dtype=bool))
+
+
+# ------------------------------------------------------------------- (d) the command line
+def view_wired() -> bool:
+    parser = cli.build_parser()
+    return any(isinstance(a, argparse._SubParsersAction) and "view" in a.choices for a in parser._actions)
+
+
+def run_cli(argv: list[str]) -> int:
+    """bs-pin with ``view``: cli.main once it is wired, else the same parser and error path."""
+    if view_wired():
+        return cli.main(argv)
+    parser = cli._Parser(prog="bs-pin")
+    add_view_parser(parser.add_subparsers(dest="command", required=True), cli._add_configuration)
+    try:
+        args = parser.parse_args(argv)
+        return args.func(args)
+    except BsPinError as err:
+        print(f"bs-pin: error: {err}", file=sys.stderr)
+        return cli.EXIT_BAD_INPUT
+
+
+@pytest.mark.parametrize("mode", ["0", "25", "-1", "two"])
+def test_bad_mode_index_exits_2(mode, capsys):
+    assert run_cli(["view", "--stroke", str(STROKE), "--mode", mode, "--no-browser"]) == 2
+    err = capsys.readouterr().err
+    assert "--mode" in err and mode in err and "1..24" in err and "feed" in err and "all" in err
+
+
+@pytest.mark.parametrize("argv", [["--stroke", "2.0"], ["--stroke", "0.9", "--fraction", "0"],
+                                  ["--stroke", "0.9", "--amplitude", "nan"],
+                                  ["--stroke", "0.9", "--count", "0", "--mode", "all"]])
+def test_bad_configuration_exits_2(argv, capsys):
+    assert run_cli(["view", *argv, "--no-browser", "--html", "unused.html"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("bs-pin: error: ") and "Traceback" not in err
+    assert not Path("unused.html").exists()
+
+
+def test_unreachable_server_exits_2(capsys):
+    assert run_cli(["view", "--stroke", str(STROKE), "--no-browser", "--duration-s", "1",
+                    "--zmq-url", "no-such-transport://x"]) == 2
+    assert "--zmq-url = 'no-such-transport://x': no meshcat server answers" in capsys.readouterr().err
+
+
+def test_help_states_the_viewer_defaults():
+    from bs_pin import cli_view
+
+    assert float(cli_view.FRACTION_HELP) == viewer.DEFAULT_FRACTION
+    assert float(cli_view.PERIOD_HELP) == viewer.DEFAULT_PERIOD_S
+
+
+def test_select_modes():
+    assert select_modes("feed", 24, 4, 10) == [4]
+    assert select_modes("ALL", 24, 4, 30) == list(range(24))
+    assert select_modes("3", 24, 4, 10) == [2]
+    with pytest.raises(BsPinError, match=r"--mode = 25: must be feed, all or a mode number 1\.\.24"):
+        select_modes("25", 24, 4, 10)
+
+
+def test_html_through_the_cli(tmp_path, capsys):
+    out = tmp_path / "mode2.html"
+    assert run_cli(["view", "--stroke", "0.5", "--support", "fixed-floating", "--mode", "2",
+                    "--no-browser", "--html", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "mode 2:" in printed and "nut" in printed and f"wrote {out}" in printed
+    assert "mode 2:" in out.read_text(encoding="utf-8")
+
+
+def test_no_browser_without_a_display(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert viewer.can_open_browser() is (sys.platform in ("darwin", "win32"))
+
+
+def test_live_run_for_a_set_time_ends_its_server(capsys):
+    assert run_cli(["view", "--stroke", str(STROKE), "--no-browser", "--duration-s", "0.5"]) == 0
+    printed = capsys.readouterr().out
+    url = re.search(r"meshcat viewer: (http://127\.0\.0\.1:\d+/static/)", printed).group(1)
+    assert "feed mode" in printed
+    with pytest.raises(OSError):  # the server is gone with the command
+        urllib.request.urlopen(url, timeout=2)
+
+
+LIVE_SCRIPT = """
+import sys
+sys.argv[0] = "bs-pin"
+from tests.test_viewer import run_cli
+sys.exit(run_cli(sys.argv[1:]))
+"""
+
+
+def test_live_ctrl_c_ends_cleanly():
+    proc = subprocess.Popen([sys.executable, "-c", LIVE_SCRIPT, "view", "--stroke", str(STROKE),
+                             "--no-browser"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=Path(__file__).resolve().parents[1])
+    try:
+        line = proc.stdout.readline()
+        url = re.search(r"(http://127\.0\.0\.1:\d+/static/)", line).group(1)
+        assert urllib.request.urlopen(url, timeout=5).status == 200
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err
+    assert "stopped" in out and "Traceback" not in err
+    with pytest.raises(OSError):
+        urllib.request.urlopen(url, timeout=2)
+
+
+def test_live_on_a_given_server_leaves_it_running(capsys):
+    with viewer.meshcat_server() as vis:
+        server = vis.window.server_proc
+        assert run_cli(["view", "--stroke", str(STROKE), "--no-browser", "--duration-s", "0.3",
+                        "--zmq-url", vis.window.zmq_url]) == 0
+        assert server.poll() is None, "bs-pin view ended a server it had not started"
+        assert vis.url() in capsys.readouterr().out
