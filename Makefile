@@ -1,17 +1,28 @@
 # Set-up and jobs for a fresh machine. Everything the project needs is installed from here.
-PYTHON ?= python3
+# Everything goes into a virtual environment of the project's own (.venv), so a fresh machine
+# gets exactly what these files install and nothing installed by hand leaks in.
+SYSTEM_PYTHON ?= python3
+VENV ?= .venv
+PYTHON := $(VENV)/bin/python
 PIP := $(PYTHON) -m pip
+BS_PIN := $(VENV)/bin/bs-pin
 REPORT_DIR ?= report
 
 # Debian packages: headless Chromium for the viewer tests, BLAS/LAPACK runtime for OpenSeesPy.
 DEBIAN_PACKAGES := chromium chromium-driver libblas3 liblapack3
 
-.PHONY: install install-all system-deps run test urdf-models
+.PHONY: install install-all system-deps venv run test urdf-models bench
 
-install:
+$(PYTHON):
+	$(SYSTEM_PYTHON) -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+
+venv: $(PYTHON)
+
+install: $(PYTHON)
 	$(PIP) install -q -e .
 
-install-all: system-deps
+install-all: system-deps $(PYTHON)
 	$(PIP) install -q -e ".[all]"
 
 system-deps:
@@ -22,9 +33,11 @@ system-deps:
 	fi
 
 # The main job on the embedded reference machine: every study, the findings, the cross-check.
-run: install
-	bs-pin report --out $(REPORT_DIR)
-	@echo "open $(REPORT_DIR)/index.html"
+# (OpenSeesPy, for the FE validation in the report, needs the Debian BLAS/LAPACK runtime.)
+run: system-deps $(PYTHON)
+	$(PIP) install -q -e ".[fe]"
+	$(BS_PIN) report --out $(REPORT_DIR)
+	@echo "the report is $(REPORT_DIR)/index.html"
 
 test: install-all
 	$(PYTHON) -m pytest -q
@@ -32,3 +45,7 @@ test: install-all
 # Regenerate the committed URDF files of models/urdf/ (a test fails when they drift).
 urdf-models: install
 	$(PYTHON) scripts/generate_urdf_models.py
+
+# Side-by-side timings of the naive, fast and bare-LAPACK paths (see docs/performance.md).
+bench: install
+	$(PYTHON) scripts/bench_sweep.py
