@@ -37,6 +37,9 @@ def test_report_writes_every_file(report_dir: Path) -> None:
     for png in ("stroke.png", "mass.png", "position.png", "map.png"):
         assert f"src='{png}'" in page
     assert "Findings" in page and "paired t-test" in page.lower()
+    pages = sorted(report_dir.glob("mode-feed-*.html"))
+    assert len(pages) == 6 and all(f"href='{p.name}'" in page for p in pages)
+    assert "Validation against finite elements" in page and "validation-convergence.png" in page
 
 
 def test_findings_one_to_six_hold_and_seven_is_not_hard_coded(report_dir: Path) -> None:

@@ -197,6 +197,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         results = studies.run_paper_studies(machine, how=_sweep_options(args), progress=tick)
     rows = crosscheck(machine)
     extra, fe_error = [], None
+    if not args.no_viewer:
+        extra.append(report.mode_pages_section(report.write_mode_pages(out, machine)))
     validation = _report_validation(machine, out) if not args.no_fe else None
     if validation is not None:
         extra.append(report.validation_section(validation, "validation-convergence.png"))
@@ -314,6 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_machine(p)
     p.add_argument("--out", default="report", metavar="DIR", help="output folder (default: report)")
     p.add_argument("--no-fe", action="store_true", help="skip the FE validation (finding 7 not evaluated)")
+    p.add_argument("--no-viewer", action="store_true", help="skip the animated mode pages")
     _add_sweep_options(p)
     p.set_defaults(func=cmd_report)
 

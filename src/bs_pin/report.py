@@ -279,3 +279,38 @@ def validation_section(v, png: str | None) -> tuple[str, str]:
         text += f"\n\n![convergence]({png})\n\n*Refined multibody vs FE: error of the first ten frequencies " \
                 "against the number of screw bodies N.*"
     return "Validation against finite elements (finding 7)", text
+
+
+MODE_PAGE_STROKES = ("min", "mid", "max")
+
+
+def write_mode_pages(out: Path, machine: Machine) -> list[tuple[str, float, str, float]]:
+    """Self-contained meshcat pages of the feed mode at three strokes, both supports.
+
+    Returns (support, stroke [m], page file, feed frequency [Hz]) of each page written.
+    """
+    from . import viewer
+    from .layout import build_layout
+
+    strokes = (machine.stroke.min, 0.5 * (machine.stroke.min + machine.stroke.max), machine.stroke.max)
+    written = []
+    with viewer.meshcat_server() as vis:  # one server for every page
+        for support in ("fixed-fixed", "fixed-floating"):
+            for stroke in strokes:
+                vm = viewer.build_view_model(build_layout(machine, stroke, support))
+                view = viewer.mode_view(vm, vm.analysis.feed_mode)
+                vis.delete()
+                names = viewer.load_scene(vis, vm)
+                name = f"mode-feed-{support}-s{stroke:.2f}.html"
+                atomic_write_text(out / name, viewer.static_page(vis, vm, view, names))
+                written.append((support, stroke, name, view.frequency_hz))
+    return written
+
+
+def mode_pages_section(pages: list[tuple[str, float, str, float]]) -> tuple[str, str]:
+    rows = [[support, f"{stroke:.2f}", f"[{freq:.2f} Hz]({name})"] for support, stroke, name, freq in pages]
+    return ("Mode shapes in the browser",
+            "The feed mode animated (meshcat, slow motion; springs coloured by their share of the mode's "
+            "strain energy). Each page is self-contained and works offline. Any other mode: "
+            "`bs-pin view --stroke S --support X --mode N --html FILE`.\n\n"
+            + _markdown_table(["support", "stroke [m]", "feed mode"], rows))
