@@ -101,3 +101,75 @@ def analyse(layout: Layout, path: str = "multibody") -> Analysis:
     """Analyse one configuration of the feed axis."""
     kinds = {b.name: b.kind for b in layout.bodies}
     return analyse_system(build_system(layout, path), kinds)
+
+
+def free_directions(system: System) -> list[list[tuple[str, str, float]]]:
+    """The rigid-body modes of (K, M) (``modal.RIGID_TOL``): for each, the coordinates
+    (body, component, kinetic-energy share) carrying at least 10 % of it, largest first."""
+    modes = modal.solve_modes(system.mass, system.stiffness)
+    out = []
+    for j in np.flatnonzero(modes.rigid):
+        share = modal.energy_fractions(system.mass, modes.shapes[:, j])
+        order = np.argsort(-share)
+        out.append([(*system.labels[i], float(share[i])) for i in order if share[i] >= 0.1])
+    return out
+
+
+def check_restrained(layout: Layout) -> None:
+    """Refuse a feed axis with a body free to move (a zero stiffness where one is needed).
+
+    Raises :class:`~bs_pin.errors.ModelError` naming the body and direction, and the springs
+    that act on it with a zero stiffness in that direction.
+    """
+    from .errors import ModelError
+    from .layout import COMPONENTS
+
+    free = free_directions(lumped_system(layout))
+    if not free:
+        return
+    body, component, _ = free[0][0]
+    others = sorted({b for b, _, _ in free[0][1:]} - {body})
+    zero = [b.name for b in layout.bushings if body in (b.body_a, b.body_b)
+            and b.stiffness[COMPONENTS.index(component)] == 0.0]
+    along = f" (together with {', '.join(others)})" if others else ""
+    if not zero:
+        raise ModelError(f"{body} moves along {component}{along} in a mode whose eigenvalue is below "
+                         f"{modal.RIGID_TOL:g} of the highest: the stiffness ratios of the machine are too "
+                         "extreme to resolve it in double precision; bring the largest and smallest "
+                         "stiffnesses closer together")
+    raise ModelError(f"{body} is free to move along {component}{along} (a rigid-body mode at 0 Hz): "
+                     f"the springs on it with zero {component} stiffness are {', '.join(zero)}; "
+                     "give one of them (or its machine parameter) a positive stiffness")
+
+
+CONDITION_WARNING = 1e8  # lambda_max / lambda_min of (K, M) above which the lowest modes lose half their digits
+
+
+def conditioning_warning(layout: Layout) -> str | None:
+    """A warning when the eigenvalue spread of (K, M) exceeds CONDITION_WARNING, naming the
+    springs behind it: the one storing most strain energy in the highest mode and the one
+    storing most in the lowest (their stiffness ratio is what spreads the spectrum)."""
+    from .lumped import _centres, deflection_matrix
+
+    system = lumped_system(layout)
+    modes = analyse_system(system).modes
+    omega2 = (2 * np.pi * modes.frequencies_hz) ** 2
+    elastic = np.flatnonzero(~modes.rigid)
+    if len(elastic) < 2 or omega2[elastic[-1]] / omega2[elastic[0]] <= CONDITION_WARNING:
+        return None
+    centres = _centres(layout)
+
+    def dominant(j: int) -> str:
+        energies = []
+        for b in layout.bushings:
+            d = deflection_matrix(layout, centres, b.body_a, b.body_b, b.point_world, b.lead) @ modes.shapes[:, j]
+            parts = np.asarray(b.stiffness) * d * d
+            k = int(np.argmax(parts))
+            energies.append((float(parts[k]), f"{b.name} k_{('x', 'y', 'z', 'rx', 'ry', 'rz')[k]} = {b.stiffness[k]:.3g}"))
+        return max(energies)[1]
+
+    spread = omega2[elastic[-1]] / omega2[elastic[0]]
+    return (f"ill-conditioned model: eigenvalue spread {spread:.2e} > {CONDITION_WARNING:.0e}, the lowest "
+            f"eigenvalues are only accurate to about {spread * np.finfo(float).eps:.0e} relative; the highest mode "
+            f"is held by {dominant(elastic[-1])}, the lowest by {dominant(elastic[0])}: their stiffness ratio "
+            "causes it")

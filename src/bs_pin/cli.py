@@ -32,7 +32,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _machine(args: argparse.Namespace) -> Machine:
-    return load_machine(args.machine) if args.machine else reference_machine()
+    """The machine of --machine (or the embedded one), refused if a body of it is left free."""
+    from .analysis import check_restrained
+
+    machine = load_machine(args.machine) if args.machine else reference_machine()
+    mid = 0.5 * (machine.stroke.min + machine.stroke.max)
+    for support in SUPPORTS:
+        check_restrained(build_layout(machine, mid, support))
+    return machine
 
 
 def _add_machine(p: argparse.ArgumentParser) -> None:
@@ -66,18 +73,29 @@ def _layout(args: argparse.Namespace) -> Layout:
         workpiece = Workpiece(args.workpiece_mass, tuple(args.workpiece_at or (0.0, 0.0)),
                               args.workpiece_side if args.workpiece_side is not None
                               else machine.workpiece.side)
-    return build_layout(machine, args.stroke, args.support, workpiece, args.segments)
+    from .analysis import check_restrained, conditioning_warning
+
+    layout = build_layout(machine, args.stroke, args.support, workpiece, args.segments)
+    check_restrained(layout)
+    warning = conditioning_warning(layout)
+    if warning:
+        print(f"bs-pin: warning: {warning}", file=sys.stderr)
+    return layout
 
 
 # ------------------------------------------------------------------------------ urdf
 def cmd_urdf(args: argparse.Namespace) -> int:
     from .urdf import layout_to_urdf
 
+    from .io_files import atomic_write_text, check_output
+
+    if args.output != "-":
+        check_output(args.output, args.force, "-o")
     text = layout_to_urdf(_layout(args))
     if args.output == "-":
         sys.stdout.write(text)
     else:
-        Path(args.output).write_text(text, encoding="utf-8")
+        atomic_write_text(args.output, text)
         print(f"wrote {args.output}", file=sys.stderr)
     return 0
 
@@ -120,9 +138,12 @@ def _progress_bar(total: int, label: str):
 
 
 def _out_dir(args: argparse.Namespace) -> Path:
+    """The output folder; says so when files already in it will be replaced."""
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise BsPinError(f"--out = {str(out)!r}: must be a folder (a file of that name exists)")
+    if out.is_dir() and any(out.iterdir()):
+        print(f"note: {out} is not empty: files of the same name in it are replaced", file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)
     return out
 
@@ -282,6 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("urdf", help="write the URDF of one configuration")
     _add_configuration(p)
     p.add_argument("-o", "--output", required=True, metavar="FILE", help="output file ('-': stdout)")
+    p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
     p.set_defaults(func=cmd_urdf)
 
     p = sub.add_parser("modes", help="natural frequencies, mode kinds and static stiffness")

@@ -65,6 +65,9 @@ def cmd_frf(args: argparse.Namespace) -> int:
                  for d in directions]
     # with --json, stdout holds the JSON object only: notes about files go to stderr
     notes = sys.stderr if args.json else sys.stdout
+    for flag, path in (("--csv", args.csv), ("--png", args.png)):
+        if path and Path(path).exists():
+            print(f"note: {flag} {path} exists and is replaced", file=notes)
     if args.csv:
         write_csv(Path(args.csv), responses)
         print(f"wrote {args.csv}", file=notes)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 from typing import Any, Callable
 
@@ -95,6 +96,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     _positive(args.period_s, "--period-s", "[s]")
     if args.html is not None and Path(args.html).is_dir():
         raise BsPinError(f"--html = {args.html!r}: must be a file name (a folder of that name exists)")
+    if args.html is not None and Path(args.html).exists():
+        print(f"note: --html {args.html} exists and is replaced", file=sys.stderr)
     layout = _layout(args)
     vm = viewer.build_view_model(layout)
     n = vm.analysis.modes.frequencies_hz.size

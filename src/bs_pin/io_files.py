@@ -13,6 +13,18 @@ from pathlib import Path
 from typing import Iterable, Sequence
 
 
+def check_output(path: str | Path, force: bool, flag: str) -> Path:
+    """An output path that may be written: refuse to replace an existing file unless forced."""
+    from .errors import BsPinError
+
+    path = Path(path)
+    if path.is_dir():
+        raise BsPinError(f"{flag} = {str(path)!r}: is a folder; give a file name")
+    if path.exists() and not force:
+        raise BsPinError(f"{flag} = {str(path)!r}: the file exists; pass --force to overwrite it")
+    return path
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically (temp file + rename)."""
     path = Path(path)

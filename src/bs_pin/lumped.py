@@ -80,13 +80,27 @@ def deflection_matrix(layout: Layout, centres, body_a: str, body_b: str, point,
 
 
 def stiffness_matrix(layout: Layout) -> np.ndarray:
-    """K = sum D^T diag(k) D over every spring of the layout [N/m, N, N*m/rad]."""
+    """K = sum D^T diag(k) D over every spring of the layout [N/m, N, N*m/rad].
+
+    D has non-zero 6 x 6 blocks only in the columns of the spring's two bodies, so each spring
+    adds D_i^T diag(k) D_j to four 6 x 6 blocks of K (i, j its bodies).
+    """
     centres = _centres(layout)
     n = DOF_PER_BODY * len(layout.bodies)
     k_total = np.zeros((n, n))
     for b in layout.bushings:
-        d = deflection_matrix(layout, centres, b.body_a, b.body_b, b.point_world, b.lead)
-        k_total += d.T @ np.diag(b.stiffness) @ d
+        blocks = []
+        for name, sign in ((b.body_b, 1.0), (b.body_a, -1.0)):
+            if name == GROUND:
+                continue
+            i, centre = centres[name]
+            t = sign * point_transfer(centre, b.point_world)
+            if b.lead:
+                t[0] += b.lead * t[3]
+            blocks.append((slice(DOF_PER_BODY * i, DOF_PER_BODY * (i + 1)), t))
+        for rows, ti in blocks:
+            for cols, tj in blocks:
+                k_total[rows, cols] += ti.T @ np.diag(b.stiffness) @ tj
     return 0.5 * (k_total + k_total.T)
 
 

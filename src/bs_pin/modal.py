@@ -2,7 +2,7 @@
 
 Modes solve the generalised symmetric eigenproblem K phi = omega^2 M phi with phi mass-
 normalised (phi^T M phi = 1); f = omega / 2 pi [Hz], ascending. An eigenvalue below
-``RIGID_TOL`` x the largest one is a rigid-body (free) mode: reported as 0 Hz and flagged,
+``RIGID_TOL`` (1e-12) x the largest one is a rigid-body (free) mode: reported as 0 Hz and flagged,
 never as NaN or as a tiny imaginary frequency.
 """
 
@@ -16,7 +16,8 @@ import scipy.linalg
 
 from .errors import ModelError
 
-RIGID_TOL = 1e-10  # eigenvalue / largest eigenvalue below which a mode counts as rigid
+RIGID_TOL = 1e-12  # eigenvalue / largest eigenvalue below which a mode counts as rigid: below
+# it an eigenvalue is within a few hundred round-offs (eps * lambda_max) of zero
 
 
 @dataclass(frozen=True)
