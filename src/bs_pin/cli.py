@@ -47,9 +47,9 @@ def _add_machine(p: argparse.ArgumentParser) -> None:
                    help="machine TOML file (default: the embedded reference machine)")
 
 
-def _add_configuration(p: argparse.ArgumentParser) -> None:
+def _add_configuration(p: argparse.ArgumentParser, stroke_required: bool = True) -> None:
     _add_machine(p)
-    p.add_argument("--stroke", type=float, required=True, metavar="S",
+    p.add_argument("--stroke", type=float, required=stroke_required, metavar="S",
                    help="nut-centre position x [m], within [stroke.min, stroke.max]")
     p.add_argument("--support", choices=SUPPORTS, default="fixed-fixed",
                    help="bearing arrangement (default: fixed-fixed)")
@@ -102,17 +102,30 @@ def cmd_urdf(args: argparse.Namespace) -> int:
 
 # ----------------------------------------------------------------------------- modes
 def cmd_modes(args: argparse.Namespace) -> int:
-    from .analysis import analyse
-    from .report_text import modes_json, modes_table
+    from .analysis import analyse, analyse_system, multibody_system
+    from .report_text import configuration_json, describe, modes_json, modes_table
 
     if args.count < 1:
         raise BsPinError(f"--count = {args.count}: must be a positive integer")
-    layout = _layout(args)
-    result = analyse(layout, args.path)
-    if args.json:
-        print(json.dumps(modes_json(layout, result, args.count), indent=2))
+    if args.urdf is not None:  # any URDF with bushing elements: the generic engine
+        try:
+            text = Path(args.urdf).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise BsPinError(f"--urdf = {args.urdf!r}: must be a readable UTF-8 file ({err})") from None
+        system = multibody_system(text)
+        kinds = {body: ("screw" if body.startswith("screw") else "table") for body, _ in system.labels}
+        result = analyse_system(system, kinds)
+        title, meta = f"URDF {args.urdf}", {"urdf": args.urdf}
     else:
-        print(modes_table(layout, result, args.count))
+        if args.stroke is None:
+            raise BsPinError("--stroke S is required (or --urdf FILE)")
+        layout = _layout(args)
+        result = analyse(layout, args.path)
+        title, meta = describe(layout), configuration_json(layout)
+    if args.json:
+        print(json.dumps(modes_json(meta, result, args.count), indent=2))
+    else:
+        print(modes_table(title, result, args.count))
     return 0
 
 
@@ -307,7 +320,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_urdf)
 
     p = sub.add_parser("modes", help="natural frequencies, mode kinds and static stiffness")
-    _add_configuration(p)
+    _add_configuration(p, stroke_required=False)
+    p.add_argument("--urdf", metavar="FILE",
+                   help="analyse this URDF (any robot with bs_pin:bushing elements) instead of a machine")
     p.add_argument("--count", type=int, default=10, metavar="N", help="modes to list (default 10)")
     p.add_argument("--path", choices=("multibody", "lumped"), default="multibody",
                    help="which model computes (default: multibody, through the URDF)")
@@ -362,11 +377,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    import warnings
+
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
         func: Callable[[argparse.Namespace], int] = args.func
-        return func(args)
+        with warnings.catch_warnings():
+            # numpy's overflow notes on absurd inputs: every result is checked for finiteness and
+            # such input ends in a clear error, so the notes are noise on the terminal
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return func(args)
     except BsPinError as err:
         print(f"bs-pin: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

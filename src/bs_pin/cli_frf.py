@@ -93,10 +93,10 @@ def _dominant_mode(result: Analysis, layout: Layout, r: frf.FrequencyResponse) -
 
 def frf_summary(layout: Layout, result: Analysis, responses: list[frf.FrequencyResponse]) -> str:
     """A readable table: per direction static stiffness, |H(0)| check, minimum and where."""
-    from .report_text import _describe
+    from .report_text import describe
 
     f = responses[0].frequencies_hz
-    lines = [_describe(layout),
+    lines = [describe(layout),
              f"modal damping zeta = {responses[0].zeta:g}, {len(f)} frequencies "
              f"{f[0]:.3g}-{f[-1]:.4g} Hz, feed mode {_mode_text(result, result.feed_mode)}",
              "",
@@ -159,7 +159,7 @@ def write_png(path: Path, responses: list[frf.FrequencyResponse], result: Analys
 
     matplotlib.use("Agg")  # files only: never needs a display
     import matplotlib.pyplot as plt
-    from .report_text import _describe
+    from .report_text import describe
 
     fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(9.0, 7.5), constrained_layout=True)
     f = responses[0].frequencies_hz
@@ -191,7 +191,7 @@ def write_png(path: Path, responses: list[frf.FrequencyResponse], result: Analys
         ax.grid(True, which="major", lw=0.4, alpha=0.6)
         ax.grid(True, which="minor", lw=0.3, alpha=0.2)
         ax.legend(fontsize=8, loc=corner, framealpha=0.9)
-    top.set_title(f"{_describe(layout)}\nat the table's centre of gravity, modal damping "
+    top.set_title(f"{describe(layout)}\nat the table's centre of gravity, modal damping "
                   f"zeta = {responses[0].zeta:g}", fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)

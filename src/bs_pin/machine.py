@@ -256,8 +256,9 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
 
     for key in raw:
         if key not in TOP_LEVEL:
-            raise ConfigError(key, raw[key] if not isinstance(raw[key], dict) else "[table]",
-                              _suggest(key, TOP_LEVEL), where("", key))
+            if isinstance(raw[key], dict):  # an unknown [table]
+                raise ConfigError(f"[{key}]", "(a table)", _suggest(key, TOP_LEVEL), where("", key))
+            raise ConfigError(key, raw[key], _suggest(key, TOP_LEVEL), where("", key))
     if "name" not in raw:
         raise ConfigError("name", None, "missing key: a non-empty string is required",
                           where("", None))
@@ -301,7 +302,7 @@ def _line_of_top(text: str | None, key: str | None) -> int | None:
     if text is None or key is None:
         return None
     for number, line in enumerate(text.splitlines(), start=1):
-        if re.match(rf"^\s*\[?{re.escape(key)}\]?\s*(=|$)", line):
+        if re.match(rf"^\s*\[?{re.escape(key)}\]?\s*(=|#|$)", line):
             return number
     return None
 

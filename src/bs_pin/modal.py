@@ -32,7 +32,8 @@ class Modes:
 def check_mass_matrix(m: np.ndarray) -> None:
     """M must be finite, symmetric and positive definite."""
     if not np.all(np.isfinite(m)):
-        raise ModelError("mass matrix has non-finite entries")
+        raise ModelError("mass matrix has non-finite entries: a machine value is too large (or small) "
+                         "to compute with in double precision")
     if not np.allclose(m, m.T, rtol=1e-12, atol=1e-12 * np.abs(m).max()):
         raise ModelError("mass matrix is not symmetric")
     try:
@@ -45,7 +46,8 @@ def solve_modes(m: np.ndarray, k: np.ndarray) -> Modes:
     """All modes of (M, K)."""
     check_mass_matrix(m)
     if not np.all(np.isfinite(k)):
-        raise ModelError("stiffness matrix has non-finite entries")
+        raise ModelError("stiffness matrix has non-finite entries: a machine value is too large (or "
+                         "small) to compute with in double precision")
     eigenvalues, shapes = scipy.linalg.eigh(k, m)
     scale = max(float(np.abs(eigenvalues).max()), np.finfo(float).tiny)
     rigid = eigenvalues <= RIGID_TOL * scale

@@ -20,15 +20,16 @@ def _dominant(by_body: dict[str, float], share: float = 0.2) -> str:
     return ", ".join(names or [f"{ranked[0][0]} {100 * ranked[0][1]:.0f}%"])
 
 
-def _describe(layout: Layout) -> str:
+def describe(layout: Layout) -> str:
+    """One line naming the configuration."""
     wp = layout.workpiece
     work = f"workpiece {wp.mass:g} kg at ({wp.at[0]:g}, {wp.at[1]:g}) m" if wp else "no workpiece"
     return f"{layout.machine_name}, stroke {layout.stroke:g} m, {layout.support}, {work}"
 
 
-def modes_table(layout: Layout, result: Analysis, count: int) -> str:
+def modes_table(title: str, result: Analysis, count: int) -> str:
     """A readable table of the first ``count`` modes, feed mode marked."""
-    lines = [_describe(layout),
+    lines = [title,
              f"static axial stiffness at the table: {result.static_stiffness_n_per_m / 1e6:.2f} N/um",
              f"feed mode: #{result.feed_mode + 1} at {result.feed_frequency_hz:.2f} Hz",
              "",
@@ -47,9 +48,16 @@ def modes_table(layout: Layout, result: Analysis, count: int) -> str:
     return "\n".join(lines)
 
 
-def modes_json(layout: Layout, result: Analysis, count: int) -> dict[str, Any]:
-    """The JSON object of ``bs-pin modes --json``."""
+def configuration_json(layout: Layout) -> dict[str, Any]:
+    """What a layout is, for JSON outputs."""
     wp = layout.workpiece
+    return {"machine": layout.machine_name, "stroke_m": layout.stroke, "support": layout.support,
+            "segments": layout.segments,
+            "workpiece": ({"mass_kg": wp.mass, "at_m": list(wp.at), "side_m": wp.side} if wp else None)}
+
+
+def modes_json(meta: dict[str, Any], result: Analysis, count: int) -> dict[str, Any]:
+    """The JSON object of ``bs-pin modes --json``: ``meta`` and the modal results."""
     modes = []
     for j in range(min(count, len(result.modes.frequencies_hz))):
         info = result.mode_info(j)
@@ -58,8 +66,7 @@ def modes_json(layout: Layout, result: Analysis, count: int) -> dict[str, Any]:
                       "energy_fractions": info.energy_by_body,
                       "energy_fractions_by_kind": info.energy_by_kind})
     return {
-        "machine": layout.machine_name, "stroke_m": layout.stroke, "support": layout.support,
-        "workpiece": ({"mass_kg": wp.mass, "at_m": list(wp.at), "side_m": wp.side} if wp else None),
+        **meta,
         "frequencies_hz": [float(f) for f in result.modes.frequencies_hz],
         "feed_mode_index": result.feed_mode + 1,
         "feed_mode_hz": result.feed_frequency_hz,

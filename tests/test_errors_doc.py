@@ -1,0 +1,73 @@
+"""docs/errors.md is a contract: every row's command, run as written, prints that message.
+
+A row's "machine change" column edits the reference machine TOML (``[section] old → new``,
+several joined by ``; ``); ``{machine}`` is that edited file, ``{tmp}`` a scratch folder holding
+the broken URDF files that :func:`write_fixtures` makes.
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+from bs_pin.cli import main
+from bs_pin.layout import build_layout
+from bs_pin.machine import reference_machine
+from bs_pin.urdf import layout_to_urdf
+
+DOC = Path(__file__).resolve().parent.parent / "docs" / "errors.md"
+REFERENCE_TOML = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")
+
+
+def patch(text: str, change: str) -> str:
+    """Apply ``[section] old → new`` edits (``(deleted)`` removes the text)."""
+    for one in filter(None, change.split("; ")):
+        section, old, new = re.match(r"^\[(\w+)\] (.*) → (.*)$", one).groups()
+        start = text.index(old) if old == f"[{section}]" else text.index(f"[{section}]")
+        i = text.index(old, start)
+        text = text[:i] + ("" if new == "(deleted)" else new) + text[i + len(old):]
+    return text
+
+
+def write_fixtures(tmp: Path) -> None:
+    """The broken URDF files and the existing output file the table's rows use."""
+    urdf = layout_to_urdf(build_layout(reference_machine(), 0.9))
+    (tmp / "no-bushing.urdf").write_text(re.sub(r"\s*<bs_pin:bushing .*?</bs_pin:bushing>", "", urdf, flags=re.S))
+    (tmp / "broken.urdf").write_text(urdf[:500])
+    (tmp / "missing-link.urdf").write_text(urdf.replace('body_a="screw_nut" body_b="table"',
+                                                        'body_a="screw_nut" body_b="carriage"'))
+    (tmp / "bad-number.urdf").write_text(urdf.replace('translational="800000000.0 ', 'translational="8e8x ', 1))
+    (tmp / "existing.urdf").write_text("an existing file")
+
+
+def rows() -> list[tuple[str, str, str, int, str]]:
+    out = []
+    for line in DOC.read_text(encoding="utf-8").splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split(" | ")]
+        if len(cells) == 5 and cells[2].startswith("`bs-pin "):
+            what, change, command, code, message = cells
+            out.append((what, change.strip("`"), command.strip("`")[len("bs-pin "):], int(code), message.strip("`")))
+    return out
+
+
+def run(command: str, change: str, tmp: Path, capsys) -> tuple[int, str]:
+    write_fixtures(tmp)
+    machine = tmp / "machine.toml"
+    machine.write_text(patch(REFERENCE_TOML, change))
+    code = main(shlex.split(command.format(machine=machine, tmp=tmp)))
+    err = capsys.readouterr().err.strip()
+    return code, err.replace(str(machine), "{machine}").replace(str(tmp), "{tmp}")
+
+
+def test_the_table_lists_every_kind_of_error() -> None:
+    assert len(rows()) >= 30
+
+
+@pytest.mark.parametrize("what, change, command, code, message", rows(), ids=[r[0] for r in rows()])
+def test_each_documented_message_is_what_the_user_gets(what, change, command, code, message, tmp_path, capsys) -> None:
+    got_code, got = run(command, change, tmp_path, capsys)
+    assert (got_code, got) == (code, message.replace("\\|", "|"))
