@@ -110,7 +110,7 @@ MACHINE_CASES = [
                  ("unknown key", "did you mean 'youngs_modulus'?"), id="unknown-key-close-match"),
     pytest.param(add_top('nmae = "x"'), "nmae",
                  ("= 'x'", "did you mean 'name'?", "Valid keys: name, screw, nut"), id="unknown-top-level-key"),
-    pytest.param(rename("screw", None, "scerw"), "scerw",
+    pytest.param(rename("screw", None, "scerw"), "[scerw]",
                  ("unknown key", "did you mean 'screw'?", "Valid keys: name, screw"), id="unknown-section"),
     # missing keys and sections
     pytest.param(drop("nut", "axial"), "nut.axial",

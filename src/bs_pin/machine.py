@@ -122,11 +122,19 @@ def _number(field: str, value: Any, allowed: str = "must be a finite number") ->
     return float(value)
 
 
+MAGNITUDE_RANGE = (1e-12, 1e15)  # |x| of any non-zero machine value, SI units
+
+
 def _bounded(allowed: str, ok: Callable[[float], bool]) -> Rule:
     def rule(field: str, value: Any) -> float:
         x = _number(field, value, allowed)
         if not ok(x):
             raise ConfigError(field, value, allowed)
+        lo, hi = MAGNITUDE_RANGE
+        if x != 0.0 and not lo <= abs(x) <= hi:
+            # no feed axis needs it, and squares and cubes of it would overflow double precision
+            raise ConfigError(field, value, f"is out of the range bs_pin computes with: {lo:g} <= |value| "
+                              f"<= {hi:g} in SI units (or exactly 0 where zero is allowed)")
         return x
 
     return rule
