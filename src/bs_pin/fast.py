@@ -191,8 +191,8 @@ class FastSweeper:
     def solve(self, batch: LayoutBatch, shapes: bool = False) -> SweepResult:
         """Modes, feed mode and static stiffness of every configuration of a batch."""
         n = len(batch.strokes)
-        outs = [self._solve_chunk(*self.matrices(_slice(batch, i, min(i + CHUNK, n))), shapes)
-                for i in range(0, n, CHUNK)]
+        chunks = [batch] if n <= CHUNK else [_slice(batch, i, min(i + CHUNK, n)) for i in range(0, n, CHUNK)]
+        outs = [self._solve_chunk(*self.matrices(chunk), shapes) for chunk in chunks]
         if len(outs) == 1:
             return outs[0]
         join = (lambda name: np.concatenate([getattr(o, name) for o in outs])
