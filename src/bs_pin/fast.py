@@ -213,14 +213,15 @@ class FastSweeper:
             l_rot = np.linalg.inv(np.linalg.cholesky(rot))
         except np.linalg.LinAlgError:
             raise ModelError("a mass matrix of the sweep is not positive definite") from None
-        l_full = np.zeros((n, nv, nv))  # block-diagonal L^-1
-        scale = 1.0 / np.sqrt(masses)
-        for i in range(nb):
-            c = 6 * i
-            l_full[:, c, c] = l_full[:, c + 1, c + 1] = l_full[:, c + 2, c + 2] = scale[i]
-            l_full[:, c + 3:c + 6, c + 3:c + 6] = l_rot[i]
-        l_full_t = np.swapaxes(l_full, 1, 2)
-        a = l_full @ k @ l_full_t  # symmetric to round-off; LAPACK's eigh reads one triangle
+        blocks = np.zeros((n, nb, 6, 6))  # the 6 x 6 diagonal blocks of L^-1
+        scale = 1.0 / np.sqrt(masses)  # (nb, n)
+        for i in range(3):
+            blocks[:, :, i, i] = scale.T
+        blocks[:, :, 3:, 3:] = np.swapaxes(l_rot, 0, 1)
+        # A = L^-1 K L^-T block by block: O(nv^2) work, not the O(nv^3) of full products
+        a = (blocks @ k.reshape(n, nb, 6, nv)).reshape(n, nv, nb, 6)
+        a = (np.swapaxes(a, 1, 2) @ np.swapaxes(blocks, 2, 3))  # (n, nb, nv, 6)
+        a = np.ascontiguousarray(np.swapaxes(a, 1, 2).reshape(n, nv, nv))  # symmetric to round-off
         # The table-x coordinate is a translation: its row of L^-1 is e_t / sqrt(m_t), so
         # L^-1 g = e_t / sqrt(m_t) and the static deflection there is (A^-1)_tt / m_t.
         t = self.table_x
@@ -233,7 +234,7 @@ class FastSweeper:
         static = m[:, t, t] / x[:, t]
         if keep_shapes:
             eigenvalues, y = np.linalg.eigh(a)
-            phi = l_full_t @ y
+            phi = (np.swapaxes(blocks, 2, 3) @ y.reshape(n, nb, 6, nv)).reshape(n, nv, nv)  # L^-T y
             feed = np.argmax(np.abs(phi[:, t, :]), axis=1)
         else:
             eigenvalues = np.linalg.eigvalsh(a)
