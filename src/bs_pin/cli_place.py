@@ -11,7 +11,6 @@ import json
 from typing import Any, Callable
 
 from . import frf, placement
-from .analysis import PATHS
 from .machine import SUPPORTS
 
 
@@ -44,9 +43,9 @@ def add_place_parser(subparsers: Any, add_machine: Callable[[argparse.ArgumentPa
                    help=f"modal damping ratio for --objective dynamic-stiffness (default {frf.DEFAULT_ZETA})")
     p.add_argument("--grid", type=int, default=placement.DEFAULT_GRID, metavar="N",
                    help=f"grid points per table axis, >= 2 (default {placement.DEFAULT_GRID})")
-    p.add_argument("--path", choices=PATHS, default=placement.DEFAULT_PATH,
-                   help=f"which model computes (default: {placement.DEFAULT_PATH}, the faster; "
-                        "the two agree to ~1e-12)")
+    p.add_argument("--path", choices=placement.PLACEMENT_PATHS, default=placement.DEFAULT_PATH,
+                   help=f"which model computes (default: {placement.DEFAULT_PATH}; the paths agree "
+                        "to 1e-9)")
     p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     p.set_defaults(func=cmd_place)
     return p

@@ -38,9 +38,12 @@ OBJECTIVES = ("frequency", "dynamic-stiffness")
 UNITS = {"frequency": "Hz", "dynamic-stiffness": "N/m"}
 DEFAULT_GRID = 11
 DEFAULT_STROKE_POINTS = 5
-# the lumped path agrees with the multibody one to ~1e-12 (bs-pin crosscheck) and is ~8x
-# faster: a search evaluates hundreds of configurations
-DEFAULT_PATH = "lumped"
+# "fast": the feed-mode frequency over all the strokes of one placement in one batch on the
+# fast path (bs_pin.fast, equal to the plain paths to 1e-9); the dynamic-stiffness objective
+# needs the modal shapes of each configuration and takes the lumped path then (equal to the
+# multibody path to ~1e-12, bs-pin crosscheck).
+DEFAULT_PATH = "fast"
+PLACEMENT_PATHS = ("fast", "lumped", "multibody")
 
 
 @dataclass(frozen=True)
@@ -117,10 +120,15 @@ def objective_value(machine: Machine, at_m: tuple[float, float], strokes_m: tupl
                     zeta: float = frf.DEFAULT_ZETA, path: str = DEFAULT_PATH) -> float:
     """J(u, v) = min over strokes of the objective with the cube centred at ``at_m`` [m]."""
     workpiece = Workpiece(mass_kg, (float(at_m[0]), float(at_m[1])), side_m)
+    if objective == "frequency" and path == "fast":
+        from .studies import Sweep, feed_frequencies
+
+        return float(feed_frequencies(machine, support, list(strokes_m), [workpiece] * len(strokes_m),
+                                      Sweep("fast")).min())
     values = []
     for s in strokes_m:
         layout = build_layout(machine, s, support, workpiece)
-        result = analyse(layout, path)
+        result = analyse(layout, "lumped" if path == "fast" else path)
         if objective == "frequency":
             values.append(result.feed_frequency_hz)
         else:
@@ -144,7 +152,7 @@ def best_placement(machine: Machine, mass_kg: float, strokes_m: tuple[float, ...
         side_m: [m] cube side (default: ``machine.workpiece.side``).
         grid: points per table axis (>= 2).
         zeta: modal damping ratio for "dynamic-stiffness".
-        path: "lumped" (default, fast) or "multibody".
+        path: "fast" (default), "lumped" or "multibody" (see DEFAULT_PATH).
         refine: run the local refinement after the grid.
     """
     check_objective(objective)
