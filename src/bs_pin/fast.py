@@ -125,10 +125,20 @@ class FastSweeper:
         # Small models: all springs' deflections as one matrix D (6S x nv), K = D^T diag(k) D in one
         # product per configuration (a BLAS call beats many 6 x 6 products); large models: blocks.
         self.dense = self.nv <= DENSE_MAX_DOF
-        n_springs = len(self.reference.bushings)
-        self.d_index = np.array([[(6 * spring[e] + i) * self.nv + 6 * blk[e] + j for i in range(6) for j in range(6)]
-                                 for e in range(len(spring))]).ravel()
-        self.d_rows = 6 * n_springs
+        # Rows of D whose stiffness is zero in the machine (the coupling's five, a guide's four,
+        # ...) carry no energy: D keeps only the others (about half of them).
+        k_ref = np.concatenate([b.stiffness[0] for b in self.reference.bushings])
+        self.rows_kept = np.flatnonzero(k_ref != 0.0)
+        self.rows_dropped = np.flatnonzero(k_ref == 0.0)
+        rank = {g: r for r, g in enumerate(self.rows_kept)}
+        d_index, src_index = [], []
+        for e in range(len(spring)):
+            for i in range(6):
+                if 6 * spring[e] + i in rank:
+                    d_index += [rank[6 * spring[e] + i] * self.nv + 6 * blk[e] + j for j in range(6)]
+                    src_index += [36 * e + 6 * i + j for j in range(6)]
+        self.d_index, self.d_src = np.array(d_index), np.array(src_index)
+        self.d_rows = len(self.rows_kept)
 
     def _prepare_mass(self) -> None:
         """Where each body's mass and rotary inertia go in M (flat indices)."""
@@ -174,11 +184,12 @@ class FastSweeper:
         jac[:, :, :3, 3:] -= _skew_batch(shift)
         jac[:, :, 0, :] += self.end_lead[:, None] * jac[:, :, 3, :]  # the nut's thread
         jac *= self.end_sign[:, None, None]
-        if self.dense:
+        flat_k = stiffness.reshape(n, -1)
+        if self.dense and not np.any(flat_k[:, self.rows_dropped]):
             d = np.zeros((n, self.d_rows * nv))
-            d[:, self.d_index] = jac.reshape(n, -1)  # ends of one spring share its 6 rows: no overlap
+            d[:, self.d_index] = jac.reshape(n, -1)[:, self.d_src]  # ends of one spring share its rows
             d = d.reshape(n, self.d_rows, nv)
-            k = np.swapaxes(d, 1, 2) @ (stiffness.reshape(n, -1, 1) * d)
+            k = np.swapaxes(d, 1, 2) @ (flat_k[:, self.rows_kept, None] * d)
         else:
             weighted = stiffness[:, self.end_spring, :, None] * jac
             pair = np.swapaxes(jac[:, self.pair_first], 2, 3) @ weighted[:, self.pair_second]  # (n, P, 6, 6)
