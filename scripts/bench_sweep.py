@@ -105,7 +105,7 @@ def main() -> int:
         for n in (int(x) for x in args.segments_scan.split(",")):
             strokes = max(20, args.strokes // max(1, n // 3))
             configs = [(s, x, None) for s in SUPPORTS for x in np.linspace(0.2, 1.3, strokes)]
-            rows.append(measure(machine, configs, max(1, args.repeats // 2), n, naive_sample=10))
+            rows.append(measure(machine, configs, max(1, args.repeats // 2), n, naive_sample=10 if n <= 30 else 3))
         if args.json:
             print(json.dumps(rows))
         else:
