@@ -131,7 +131,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 # ------------------------------------------------------------------------ crosscheck
 def cmd_crosscheck(args: argparse.Namespace) -> int:
-    from .crosscheck import TOLERANCE, crosscheck
+    from .crosscheck import crosscheck
     from .report_text import crosscheck_table
 
     if args.points < 2:

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ModelError
-from .layout import GROUND, LayoutBatch, Workpiece, build_layout, build_layout_batch
+from .layout import GROUND, LayoutBatch, Workpiece, build_layout_batch
 from .machine import Machine
 from .modal import RIGID_TOL, kind_of_coordinate
 from .urdf import layout_to_urdf

@@ -12,8 +12,6 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from . import plots
 from .crosscheck import TOLERANCE, Comparison
 from .findings import decide_findings
@@ -243,10 +241,6 @@ def write_report(out: Path, machine: Machine, studies: PaperStudies, crosscheck_
     atomic_write_text(out / "index.md", markdown_document(title, sections))
     atomic_write_text(out / "index.html", html_document(title, sections))
     return files
-
-
-def finite(values) -> bool:
-    return bool(np.all(np.isfinite(np.asarray(values, dtype=float))))
 
 
 def validation_section(v, png: str | None) -> tuple[str, str]:

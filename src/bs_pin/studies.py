@@ -15,7 +15,6 @@ from .layout import Workpiece, build_layout
 from .machine import Machine
 
 Progress = Optional[Callable[[], None]]  # called once per analysed configuration
-STUDY_PATHS = ("fast", "multibody", "lumped")
 
 
 def _tick(progress: Progress) -> None:
