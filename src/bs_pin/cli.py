@@ -85,9 +85,8 @@ def _layout(args: argparse.Namespace) -> Layout:
 
 # ------------------------------------------------------------------------------ urdf
 def cmd_urdf(args: argparse.Namespace) -> int:
-    from .urdf import layout_to_urdf
-
     from .io_files import atomic_write_text, check_output
+    from .urdf import layout_to_urdf
 
     if args.output != "-":
         check_output(args.output, args.force, "-o")

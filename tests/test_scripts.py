@@ -1,0 +1,53 @@
+"""The scripts are examples a user runs: each one runs, and says what it should."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
+
+
+def run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_bench_json_has_the_contract_keys_and_sane_ratios() -> None:
+    out = run(str(SCRIPTS / "bench_sweep.py"), "--strokes", "40", "--grid", "5", "--repeats", "1", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert set(data) >= {"configs", "naive_s_per_config", "fast_s_per_config", "lapack_s_per_config"}
+    assert data["configs"] == 2 * (40 + 25)
+    assert data["fast_s_per_config"] < data["naive_s_per_config"]
+
+
+def test_committed_urdf_models_are_current() -> None:
+    out = run(str(SCRIPTS / "generate_urdf_models.py"), "--check")
+    assert out.returncode == 0, out.stderr
+
+
+def test_profile_script_names_the_eigensolver() -> None:
+    out = run(str(SCRIPTS / "profile_sweep.py"), "--strokes", "200")
+    assert out.returncode == 0, out.stderr
+    assert "per configuration" in out.stdout and "eig" in out.stdout
+
+
+def test_robot_demo_runs() -> None:
+    from .test_robot_generic import MISSING
+
+    if MISSING:
+        pytest.skip(MISSING)
+    out = run(str(SCRIPTS / "robot_demo.py"))
+    assert out.returncode == 0, out.stderr
+    assert "Hz" in out.stdout
+
+
+def test_fe_check_runs() -> None:
+    pytest.importorskip("openseespy.opensees", reason="OpenSeesPy is not installed (make test installs it)")
+    out = run(str(SCRIPTS / "fe_check.py"))
+    assert out.returncode == 0, out.stderr
+    assert "feed-mode frequency" in out.stdout
