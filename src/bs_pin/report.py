@@ -122,6 +122,15 @@ def _fmt(x: float, digits: int = 4) -> str:
     return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}g}"
 
 
+def _value_text(value) -> str:
+    """A machine value as a reader wants it: 2.06e+11, not 206000000000.0."""
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_value_text(v) for v in value) + "]"
+    return str(value)
+
+
 def _markdown_table(header: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -134,8 +143,8 @@ def report_sections(machine: Machine, studies: PaperStudies, findings: list[dict
     """(title, Markdown body) of every report section."""
     sections: list[tuple[str, str]] = []
     params = machine_to_dict(machine)
-    rows = [[f"{section}.{key}", str(value)] for section, table in params.items() if isinstance(table, dict)
-            for key, value in table.items()]
+    rows = [[f"{section}.{key}", _value_text(value)] for section, table in params.items()
+            if isinstance(table, dict) for key, value in table.items()]
     sections.append(("Machine", f"Machine `{machine.name}` (SI units: m, kg, N/m, N·m/rad, Pa, kg/m³).\n\n"
                      + _markdown_table(["parameter", "value"], rows)))
     body = []
