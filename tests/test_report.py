@@ -111,3 +111,15 @@ def test_study_command_writes_csv_and_png(tmp_path: Path) -> None:
     rows = read_csv(tmp_path / "map.csv")
     assert len(rows) == 2 * 4 * 3 and (tmp_path / "map.png").stat().st_size > 1000
     assert main(["study", "map", "--out", str(tmp_path), "--grid", "1", "3"]) == 2
+
+
+def test_every_html_table_row_has_as_many_cells_as_its_header(report_dir: Path) -> None:
+    """Cells holding a "|" (|H_a| > |H_b|) must not split into extra columns."""
+    import re
+
+    page = (report_dir / "index.html").read_text()
+    for table in re.findall(r"<table>(.*?)</table>", page, flags=re.S):
+        rows = re.findall(r"<tr>(.*?)</tr>", table, flags=re.S)
+        width = rows[0].count("<th>")
+        assert all(row.count("<td>") == width for row in rows[1:]), table[:200]
+    assert "|H_a| &gt; |H_b|" in page

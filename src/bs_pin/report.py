@@ -132,9 +132,18 @@ def _value_text(value) -> str:
 
 
 def _markdown_table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
+    """A pipe table; a "|" inside a cell (|H_a|) is escaped so it does not split the cell."""
+    def line(cells: list[str]) -> str:
+        return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
+
+    return "\n".join([line(header), "|" + "---|" * len(header)] + [line(r) for r in rows])
+
+
+def _cells(line: str) -> list[str]:
+    """The cells of a pipe-table line, honouring escaped pipes."""
+    import re
+
+    return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
 
 
 def report_sections(machine: Machine, studies: PaperStudies, findings: list[dict],
@@ -224,8 +233,8 @@ def _markdown_to_html(body: str) -> str:
         if not lines:
             continue
         if lines[0].startswith("|"):
-            header = [c.strip() for c in lines[0].strip("|").split("|")]
-            rows = [[c.strip() for c in line.strip("|").split("|")] for line in lines[2:]]
+            header = _cells(lines[0])
+            rows = [_cells(line) for line in lines[2:]]
             out.append("<table><tr>" + "".join(f"<th>{_inline(h)}</th>" for h in header) + "</tr>"
                        + "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in rows)
                        + "</table>")
