@@ -263,7 +263,7 @@ def camera_framing(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
     """(target, camera offset from it) [m] framing the whole axis, span and table.
 
     The offset is along ``VIEW_DIRECTION`` at the distance where the bounding sphere of the
-    scene would fill the vertical field of view ``CAMERA_FOV_DEG`` 1.25 times: the axis is long
+    scene would fill the vertical field of view ``CAMERA_FOV_DEG`` 1.05 times: the axis is long
     and flat, a landscape window shows all of it. The target is the scene centre moved a little
     to the screen's left, so the scene sits right of a static page's information box.
     """
@@ -272,7 +272,7 @@ def camera_framing(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
     direction = np.asarray(VIEW_DIRECTION) / np.linalg.norm(VIEW_DIRECTION)
     right = np.cross(-direction, (0.0, 0.0, 1.0))
     target = (low + high) / 2.0 - 0.15 * radius * right / np.linalg.norm(right)
-    distance = 0.8 * radius / math.sin(math.radians(CAMERA_FOV_DEG) / 2.0)
+    distance = 0.95 * radius / math.sin(math.radians(CAMERA_FOV_DEG) / 2.0)
     return target, distance * direction
 
 
