@@ -59,9 +59,7 @@ def _add_configuration(p: argparse.ArgumentParser, stroke_required: bool = True)
                    help="workpiece centre from the table centre in the table plane [m] (default 0 0)")
     p.add_argument("--workpiece-side", type=float, metavar="M",
                    help="workpiece cube side [m] (default: workpiece.side of the machine)")
-    p.add_argument("--segments", type=int, default=3, metavar="N",
-                   help="rigid screw bodies: 3 = the paper's three-block screw (default); "
-                        "N >= 4 = refined rigid-finite-element screw")
+    _add_segments(p)
 
 
 def _layout(args: argparse.Namespace) -> Layout:
@@ -135,7 +133,7 @@ def cmd_crosscheck(args: argparse.Namespace) -> int:
 
     if args.points < 2:
         raise BsPinError(f"--points = {args.points}: must be at least 2")
-    rows = crosscheck(_machine(args), args.points)
+    rows = crosscheck(_machine(args), args.points, args.segments)
     print(crosscheck_table(rows, args.tolerance))
     return 0 if max(r.worst for r in rows) <= args.tolerance else EXIT_CHECK_FAILED
 
@@ -160,20 +158,29 @@ def _out_dir(args: argparse.Namespace) -> Path:
     return out
 
 
+def _add_segments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--segments", type=int, default=3, metavar="N",
+                   help="rigid screw bodies: 3 = the paper's three-block screw (default); "
+                        "N >= 4 = refined rigid-finite-element screw")
+
+
 def _add_sweep_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--path", choices=("fast", "multibody", "lumped"), default="fast",
                    help="fast: one Pinocchio model, batched solves (default); multibody: URDF + "
                         "Pinocchio per configuration; lumped: the hand-derived model")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="processes for the fast path (same results, same order as 1)")
+    _add_segments(p)
 
 
 def _sweep_options(args: argparse.Namespace):
     from .studies import Sweep
 
+    from .layout import check_segments
+
     if args.jobs < 1:
         raise BsPinError(f"--jobs = {args.jobs}: must be a positive integer")
-    return Sweep(path=args.path, jobs=args.jobs)
+    return Sweep(path=args.path, jobs=args.jobs, segments=check_segments(args.segments))
 
 
 def cmd_study(args: argparse.Namespace) -> int:
@@ -332,6 +339,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_machine(p)
     p.add_argument("--points", type=int, default=7, metavar="N", help="stroke positions (default 7)")
     p.add_argument("--tolerance", type=float, default=1e-9, help="largest relative difference allowed")
+    _add_segments(p)
     p.set_defaults(func=cmd_crosscheck)
 
     p = sub.add_parser("study", help="one of the paper's studies: CSV + PNG")

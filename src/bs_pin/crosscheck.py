@@ -79,7 +79,7 @@ def crosscheck_configurations(machine: Machine, points: int = 7) -> list[tuple[f
     return [(float(s), support, wp) for support in SUPPORTS for wp in workpieces for s in strokes]
 
 
-def crosscheck(machine: Machine, points: int = 7) -> list[Comparison]:
+def crosscheck(machine: Machine, points: int = 7, segments: int = 3) -> list[Comparison]:
     """Compare both paths over the stroke, both supports, with and without workpiece."""
-    return [compare_layout(build_layout(machine, s, support, wp))
+    return [compare_layout(build_layout(machine, s, support, wp, segments))
             for s, support, wp in crosscheck_configurations(machine, points)]

@@ -48,11 +48,10 @@ def stroke_figure(sweeps: list[StrokeSweep]) -> Figure:
                        for sw in sweeps if sw.support in SUPPORT_STYLE]
     kind_handles = [Line2D([], [], ls="", marker=KIND_MARKERS.get(k, "x"), color="0.2", mfc="none", label=k)
                     for k in KIND_MARKERS if k in kinds_seen]
-    first = axes[2].legend(handles=support_handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0),
-                           title="support")
-    axes[2].add_artist(first)
-    axes[2].legend(handles=kind_handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 0.62),
-                   title="mode kind")
+    # one legend (a second one added with add_artist escapes the tight bounding box)
+    axes[2].legend(handles=support_handles + kind_handles, fontsize=8, loc="upper left",
+                   bbox_to_anchor=(1.01, 1.0), title="support (colour),\nmode kind (marker)",
+                   title_fontsize=8)
     for ax in axes[:2]:
         ax.legend(fontsize=8)
     fig.tight_layout()
