@@ -4,12 +4,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 
 import pytest
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from bs_pin.layout import Workpiece
 from bs_pin.machine import SUPPORTS, Machine, reference_machine
+
+# CI runs the same examples every time (a red CI must be reproducible); locally each run explores
+# new ones. CI=true is set by the CI runner.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.load_profile("ci" if os.environ.get("CI") == "true" else "default")
 
 STIFFNESS_FIELDS = {
     "nut": ("axial", "radial", "tilt", "torsion"),
