@@ -203,13 +203,7 @@ class FastSweeper:
         """Modes, feed mode and static stiffness of every configuration of a batch."""
         n = len(batch.strokes)
         chunks = [batch] if n <= CHUNK else [_slice(batch, i, min(i + CHUNK, n)) for i in range(0, n, CHUNK)]
-        outs = [self._solve_chunk(*self.matrices(chunk), shapes) for chunk in chunks]
-        if len(outs) == 1:
-            return outs[0]
-        join = (lambda name: np.concatenate([getattr(o, name) for o in outs])
-                if getattr(outs[0], name) is not None else None)
-        return SweepResult(*(join(f) for f in ("frequencies_hz", "feed_mode", "feed_frequency_hz",
-                                                "static_stiffness_n_per_m", "shapes", "mass")))
+        return _join([self._solve_chunk(*self.matrices(chunk), shapes) for chunk in chunks])
 
     def _solve_chunk(self, m: np.ndarray, k: np.ndarray, keep_shapes: bool) -> SweepResult:
         n, nv = m.shape[0], self.nv
@@ -337,6 +331,7 @@ def _solve_part(args) -> SweepResult:
 
 
 def _join(results: list[SweepResult]) -> SweepResult:
+    """Results of consecutive chunks as one, in order."""
     if len(results) == 1:
         return results[0]
     names = ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m", "shapes", "mass")
