@@ -11,21 +11,13 @@ Usage: python scripts/fe_check.py [--machine FILE] [--stroke 0.9]
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import math
 
 import numpy as np
 
 from bs_pin import analysis, fe
+from bs_pin.validation import diagonal_nut_machine
 from bs_pin.layout import build_layout
 from bs_pin.machine import SUPPORTS, Machine, load_machine, reference_machine
-
-
-def diagonal_nut(machine: Machine) -> Machine:
-    """The machine with the paper's diagonal nut, k_rx = k_ax (p / 2 pi)^2 [N*m/rad]."""
-    torsion = machine.nut.axial * (machine.screw.lead / (2.0 * math.pi)) ** 2
-    return dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, model="diagonal",
-                                                                torsion=torsion))
 
 
 def stroke_table(machine: Machine, strokes: np.ndarray) -> None:
@@ -68,7 +60,7 @@ def main() -> None:
     parser.add_argument("--machine", help="machine TOML (default: the reference machine)")
     parser.add_argument("--stroke", type=float, default=0.9, help="stroke of the mode table [m]")
     args = parser.parse_args()
-    machine = diagonal_nut(load_machine(args.machine) if args.machine else reference_machine())
+    machine = diagonal_nut_machine(load_machine(args.machine) if args.machine else reference_machine())
     stroke_table(machine, np.linspace(machine.stroke.min, machine.stroke.max, 12))
     for support in SUPPORTS:
         mode_table(machine, args.stroke, support)
