@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import lumped, modal
-from .layout import Layout, dof_labels
+from .layout import COMPONENTS, Layout, dof_labels
 from .urdf import layout_to_urdf
 
 PATHS = ("multibody", "lumped")
@@ -103,10 +103,9 @@ def analyse(layout: Layout, path: str = "multibody") -> Analysis:
     return analyse_system(build_system(layout, path), kinds)
 
 
-def free_directions(system: System) -> list[list[tuple[str, str, float]]]:
+def free_directions(system: System, modes: modal.Modes) -> list[list[tuple[str, str, float]]]:
     """The rigid-body modes of (K, M) (``modal.RIGID_TOL``): for each, the coordinates
     (body, component, kinetic-energy share) carrying at least 10 % of it, largest first."""
-    modes = modal.solve_modes(system.mass, system.stiffness)
     out = []
     for j in np.flatnonzero(modes.rigid):
         share = modal.energy_fractions(system.mass, modes.shapes[:, j])
@@ -115,16 +114,30 @@ def free_directions(system: System) -> list[list[tuple[str, str, float]]]:
     return out
 
 
+def _lumped_modes(layout: Layout) -> tuple[System, modal.Modes]:
+    system = lumped_system(layout)
+    return system, modal.solve_modes(system.mass, system.stiffness)
+
+
 def check_restrained(layout: Layout) -> None:
-    """Refuse a feed axis with a body free to move (a zero stiffness where one is needed).
+    """Refuse a feed axis with a body free to move (a zero stiffness where one is needed)."""
+    _refuse_free_bodies(layout, *_lumped_modes(layout))
 
-    Raises :class:`~bs_pin.errors.ModelError` naming the body and direction, and the springs
-    that act on it with a zero stiffness in that direction.
-    """
+
+def check_layout(layout: Layout) -> str | None:
+    """:func:`check_restrained` and :func:`conditioning_warning` on one eigen-solve: raises for
+    a free body, returns the ill-conditioning warning or None."""
+    system, modes = _lumped_modes(layout)
+    _refuse_free_bodies(layout, system, modes)
+    return _conditioning_warning(layout, modes)
+
+
+def _refuse_free_bodies(layout: Layout, system: System, modes: modal.Modes) -> None:
+    """Raises :class:`~bs_pin.errors.ModelError` naming the free body and direction, and the
+    springs that act on it with a zero stiffness in that direction."""
     from .errors import ModelError
-    from .layout import COMPONENTS
 
-    free = free_directions(lumped_system(layout))
+    free = free_directions(system, modes)
     if not free:
         return
     body, component, _ = free[0][0]
@@ -149,10 +162,12 @@ def conditioning_warning(layout: Layout) -> str | None:
     """A warning when the eigenvalue spread of (K, M) exceeds CONDITION_WARNING, naming the
     springs behind it: the one storing most strain energy in the highest mode and the one
     storing most in the lowest (their stiffness ratio is what spreads the spectrum)."""
+    return _conditioning_warning(layout, _lumped_modes(layout)[1])
+
+
+def _conditioning_warning(layout: Layout, modes: modal.Modes) -> str | None:
     from .lumped import _centres, deflection_matrix
 
-    system = lumped_system(layout)
-    modes = analyse_system(system).modes
     omega2 = (2 * np.pi * modes.frequencies_hz) ** 2
     elastic = np.flatnonzero(~modes.rigid)
     if len(elastic) < 2 or omega2[elastic[-1]] / omega2[elastic[0]] <= CONDITION_WARNING:
@@ -165,7 +180,7 @@ def conditioning_warning(layout: Layout) -> str | None:
             d = deflection_matrix(layout, centres, b.body_a, b.body_b, b.point_world, b.lead) @ modes.shapes[:, j]
             parts = np.asarray(b.stiffness) * d * d
             k = int(np.argmax(parts))
-            energies.append((float(parts[k]), f"{b.name} k_{('x', 'y', 'z', 'rx', 'ry', 'rz')[k]} = {b.stiffness[k]:.3g}"))
+            energies.append((float(parts[k]), f"{b.name} k_{COMPONENTS[k]} = {b.stiffness[k]:.3g}"))
         return max(energies)[1]
 
     spread = omega2[elastic[-1]] / omega2[elastic[0]]

@@ -71,11 +71,10 @@ def _layout(args: argparse.Namespace) -> Layout:
         workpiece = Workpiece(args.workpiece_mass, tuple(args.workpiece_at or (0.0, 0.0)),
                               args.workpiece_side if args.workpiece_side is not None
                               else machine.workpiece.side)
-    from .analysis import check_restrained, conditioning_warning
+    from .analysis import check_layout
 
     layout = build_layout(machine, args.stroke, args.support, workpiece, args.segments)
-    check_restrained(layout)
-    warning = conditioning_warning(layout)
+    warning = check_layout(layout)
     if warning:
         print(f"bs-pin: warning: {warning}", file=sys.stderr)
     return layout
