@@ -51,3 +51,16 @@ def test_help_runs_for_every_command() -> None:
     for command in ([], ["urdf"], ["modes"], ["crosscheck"]):
         run = subprocess.run([sys.executable, "-m", "bs_pin.cli", *command, "--help"], capture_output=True, text=True)
         assert run.returncode == 0 and "usage: bs-pin" in run.stdout
+
+
+def test_an_ill_conditioned_machine_is_warned_about_with_the_springs_named(capsys, tmp_path) -> None:
+    from importlib import resources
+
+    text = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text()
+    machine = tmp_path / "stiff-guides.toml"
+    machine.write_text(text.replace("normal = 8.0e8", "normal = 1.0e15", 1))
+    assert main(["modes", "--machine", str(machine), "--stroke", "0.9", "--count", "1"]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("bs-pin: warning: ill-conditioned model") and "guide_1 k_z = 1e+15" in err
+    assert main(["modes", "--stroke", "0.9", "--count", "1"]) == 0
+    assert "warning" not in capsys.readouterr().err  # the reference machine is well conditioned
