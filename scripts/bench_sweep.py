@@ -26,9 +26,9 @@ import numpy as np
 import scipy.linalg
 
 from bs_pin.analysis import analyse
-from bs_pin.fast import FastSweeper, sweep
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import SUPPORTS, reference_machine
+from bs_pin.sweep import FastSweeper, sweep
 
 
 def configurations(machine, strokes: int, grid: int):

@@ -14,10 +14,11 @@ import argparse
 
 import numpy as np
 
-from bs_pin import analysis, fe
-from bs_pin.validation import diagonal_nut_machine
+from bs_pin import analysis
+from bs_pin.engines import fe
 from bs_pin.layout import build_layout
 from bs_pin.machine import SUPPORTS, Machine, load_machine, reference_machine
+from bs_pin.studies.validation import diagonal_nut_machine
 
 
 def stroke_table(machine: Machine, strokes: np.ndarray) -> None:

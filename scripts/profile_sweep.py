@@ -11,8 +11,8 @@ import pstats
 
 import numpy as np
 
-from bs_pin.fast import sweep
 from bs_pin.machine import reference_machine
+from bs_pin.sweep import sweep
 
 
 def main() -> None:

@@ -15,7 +15,8 @@ import sys
 import numpy as np
 import scipy.linalg
 
-from bs_pin import analysis, robots
+from bs_pin import analysis
+from bs_pin.engines import robots
 from bs_pin.errors import BsPinError
 
 ARMS = {"ur5": "ur_description/urdf/ur5_robot.urdf", "ur10": "ur_description/urdf/ur10_robot.urdf"}

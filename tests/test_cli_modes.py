@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from bs_pin.analysis import analyse
-from bs_pin.cli import main
+from bs_pin.cli.main import main
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import Machine
 

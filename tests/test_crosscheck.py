@@ -6,10 +6,15 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 
 from bs_pin.analysis import analyse_system, build_system
-from bs_pin.cli import main
-from bs_pin.crosscheck import TOLERANCE, compare_layout, crosscheck, relative_difference
+from bs_pin.cli.main import main
 from bs_pin.layout import build_layout
 from bs_pin.machine import Machine
+from bs_pin.studies.crosscheck import (
+    TOLERANCE,
+    compare_layout,
+    crosscheck,
+    relative_difference,
+)
 
 from .conftest import configurations
 

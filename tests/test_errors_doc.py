@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from bs_pin.cli import main
+from bs_pin.cli.main import main
 from bs_pin.layout import build_layout
 from bs_pin.machine import reference_machine
 from bs_pin.urdf import layout_to_urdf

@@ -8,10 +8,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from bs_pin.analysis import analyse, build_system
-from bs_pin.fast import FastSweeper, sweep
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import Machine
-from bs_pin.studies import Sweep, mass_sweep, stroke_sweep, surface_map
+from bs_pin.studies.paper import Sweep, mass_sweep, stroke_sweep, surface_map
+from bs_pin.sweep import FastSweeper, sweep
 
 from .conftest import configurations
 
@@ -81,7 +81,7 @@ def test_a_sweeper_without_workpiece_refuses_one(machine: Machine) -> None:
 
 
 def test_bad_jobs_is_a_clear_error(capsys, tmp_path) -> None:
-    from bs_pin.cli import main
+    from bs_pin.cli.main import main
 
     assert main(["study", "position", "--jobs", "0", "--out", str(tmp_path / "out")]) == 2
     assert "--jobs = 0" in capsys.readouterr().err

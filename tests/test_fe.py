@@ -19,11 +19,11 @@ except (ImportError, OSError) as err:  # OSError: libblas3 / liblapack3 missing
     pytest.skip(f"openseespy unavailable ({err}); pip install openseespy and "
                 "apt-get install libblas3 liblapack3", allow_module_level=True)
 
-from bs_pin import fe
 from bs_pin.analysis import analyse
+from bs_pin.engines import fe
+from bs_pin.engines.lumped import merged_mass_properties
 from bs_pin.errors import ModelError
 from bs_pin.layout import Workpiece, build_layout
-from bs_pin.lumped import merged_mass_properties
 from bs_pin.machine import SUPPORTS, Machine
 
 TEXTBOOK = 0.01  # engine checks: within 1 % of Blevins / Rao

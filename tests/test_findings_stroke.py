@@ -7,9 +7,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from bs_pin.findings import everywhere_greater, has_interior_minimum, strictly_decreasing
 from bs_pin.machine import Machine
-from bs_pin.studies import stroke_sweep
+from bs_pin.studies.findings import (
+    everywhere_greater,
+    has_interior_minimum,
+    strictly_decreasing,
+)
+from bs_pin.studies.paper import stroke_sweep
 
 
 @pytest.fixture(scope="module")

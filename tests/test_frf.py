@@ -13,10 +13,11 @@ from typing import Callable, Sequence
 import numpy as np
 import pytest
 
-from bs_pin import cli, frf
+from bs_pin import frf
 from bs_pin.analysis import analyse
-from bs_pin.cli_frf import add_frf_parser
-from bs_pin.cli_place import add_place_parser
+from bs_pin.cli import main as cli
+from bs_pin.cli.frf import add_frf_parser
+from bs_pin.cli.place import add_place_parser
 from bs_pin.errors import BsPinError, ModelError
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import SUPPORTS, Machine

@@ -15,10 +15,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from bs_pin.analysis import analyse, analyse_system, multibody_system
-from bs_pin.cli import main
+from bs_pin.cli.main import main
 from bs_pin.errors import BsPinError, ConfigError
 from bs_pin.layout import build_layout
-from bs_pin.machine import SCHEMA, machine_from_dict, machine_from_toml, machine_to_dict, reference_machine
+from bs_pin.machine import (
+    SCHEMA,
+    machine_from_dict,
+    machine_from_toml,
+    machine_to_dict,
+    reference_machine,
+)
 from bs_pin.urdf import layout_to_urdf
 
 FIELD_CASES, TOML_CASES, URDF_CASES, CLI_CASES = 300, 300, 200, 100

@@ -18,8 +18,14 @@ from typing import Callable
 import pytest
 
 from bs_pin.analysis import multibody_system
-from bs_pin.cli import main
-from bs_pin.errors import BsPinError, ConfigError, StrokeError, UrdfError, WorkpieceError
+from bs_pin.cli.main import main
+from bs_pin.errors import (
+    BsPinError,
+    ConfigError,
+    StrokeError,
+    UrdfError,
+    WorkpieceError,
+)
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import Machine, load_machine, reference_machine
 from bs_pin.urdf import layout_to_urdf, read_springs

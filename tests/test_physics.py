@@ -10,8 +10,18 @@ import pinocchio as pin
 import pytest
 
 from bs_pin.analysis import analyse, analyse_system, build_system, multibody_system
-from bs_pin.layout import (GROUND, Body, Bushing, Layout, LoadPoint, Part, Workpiece,
-                           box_inertia, build_layout, cylinder_x_inertia)
+from bs_pin.layout import (
+    GROUND,
+    Body,
+    Bushing,
+    Layout,
+    LoadPoint,
+    Part,
+    Workpiece,
+    box_inertia,
+    build_layout,
+    cylinder_x_inertia,
+)
 from bs_pin.machine import SUPPORTS, Machine
 
 from .conftest import scale_masses, scale_stiffnesses

@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from bs_pin import placement
 from bs_pin.errors import BsPinError, WorkpieceError
 from bs_pin.machine import SUPPORTS, Machine
+from bs_pin.studies import placement
 
 from .test_frf import run_cli
 

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from bs_pin.analysis import analyse
-from bs_pin.cli import main
-from bs_pin.crosscheck import TOLERANCE, compare_layout
+from bs_pin.cli.main import main
 from bs_pin.errors import ConfigError
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import Machine
+from bs_pin.studies.crosscheck import TOLERANCE, compare_layout
 from bs_pin.urdf import layout_to_urdf, read_springs
 
 from .test_physics import axial_only, series

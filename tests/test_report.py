@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from bs_pin.cli import main
-from bs_pin.findings import decide_findings
+from bs_pin.cli.main import main
 from bs_pin.machine import Machine
-from bs_pin.studies import run_paper_studies
+from bs_pin.studies.findings import decide_findings
+from bs_pin.studies.paper import run_paper_studies
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from bs_pin import analysis, robots
+from bs_pin import analysis
+from bs_pin.engines import robots
 from bs_pin.errors import BsPinError, UrdfError
 from bs_pin.urdf import read_springs
 

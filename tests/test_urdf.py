@@ -11,7 +11,7 @@ import pytest
 import yourdfpy
 
 from bs_pin.analysis import lumped_system, multibody_system
-from bs_pin.cli import main
+from bs_pin.cli.main import main
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import Machine
 from bs_pin.urdf import layout_to_urdf, read_springs

@@ -9,10 +9,16 @@ import pytest
 
 pytest.importorskip("openseespy.opensees", reason="OpenSeesPy is not installed (make test installs it)")
 
-from bs_pin.cli import main  # noqa: E402
+from bs_pin.cli.main import main  # noqa: E402
 from bs_pin.machine import Machine  # noqa: E402
-from bs_pin.validation import (FEED_CRITERION, REFINED_CRITERION, diagonal_nut_machine,  # noqa: E402
-                               pair_modes, validate, validation_json)
+from bs_pin.studies.validation import (  # noqa: E402
+    FEED_CRITERION,
+    REFINED_CRITERION,
+    diagonal_nut_machine,
+    pair_modes,
+    validate,
+    validation_json,
+)
 
 
 @pytest.fixture(scope="module")

@@ -31,11 +31,12 @@ import pinocchio as pin
 import pytest
 import umsgpack
 
-from bs_pin import cli, viewer
-from bs_pin.cli_view import add_view_parser, select_modes
+from bs_pin.cli import main as cli
+from bs_pin.cli.view import add_view_parser, select_modes
 from bs_pin.errors import BsPinError
 from bs_pin.layout import SCREW_RGBA, TABLE_RGBA, build_layout
 from bs_pin.machine import reference_machine
+from bs_pin.viewer import core as viewer
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")
@@ -369,7 +370,7 @@ def test_unreachable_server_exits_2(capsys):
 
 
 def test_help_states_the_viewer_defaults():
-    from bs_pin import cli_view
+    from bs_pin.cli import view as cli_view
 
     assert float(cli_view.FRACTION_HELP) == viewer.DEFAULT_FRACTION
     assert float(cli_view.PERIOD_HELP) == viewer.DEFAULT_PERIOD_S

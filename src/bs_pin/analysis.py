@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import lumped, modal
+from . import modal
+from .engines import lumped
 from .layout import COMPONENTS, Layout, dof_labels
 from .urdf import layout_to_urdf
 
@@ -68,7 +69,7 @@ class Analysis:
 
 def multibody_system(urdf_text: str) -> System:
     """(M, K, load) of any URDF with bushing elements, through Pinocchio."""
-    from . import multibody  # Pinocchio is imported only when this path is used
+    from .engines import multibody  # Pinocchio is imported only when this path is used
 
     mb = multibody.load_multibody(urdf_text)
     return System(multibody.mass_matrix(mb), multibody.stiffness_matrix(mb),
@@ -166,7 +167,7 @@ def conditioning_warning(layout: Layout) -> str | None:
 
 
 def _conditioning_warning(layout: Layout, modes: modal.Modes) -> str | None:
-    from .lumped import _centres, deflection_matrix
+    from .engines.lumped import _centres, deflection_matrix
 
     omega2 = (2 * np.pi * modes.frequencies_hz) ** 2
     elastic = np.flatnonzero(~modes.rigid)

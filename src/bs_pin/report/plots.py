@@ -11,11 +11,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.ticker import ScalarFormatter  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
+from matplotlib.ticker import ScalarFormatter  # noqa: E402
 
-from .machine import Machine  # noqa: E402
-from .studies import MassSweep, PositionStudy, StrokeSweep, SurfaceMap  # noqa: E402
+from ..machine import Machine  # noqa: E402
+from ..studies.paper import MassSweep, PositionStudy, StrokeSweep, SurfaceMap  # noqa: E402
 
 SUPPORT_STYLE = {"fixed-fixed": dict(color="tab:blue", marker="o"),
                  "fixed-floating": dict(color="tab:orange", marker="s")}

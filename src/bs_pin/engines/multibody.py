@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import UrdfError
-from .layout import COMPONENTS, GROUND
-from .urdf import UrdfSprings, read_springs
+from ..errors import UrdfError
+from ..layout import COMPONENTS, GROUND
+from ..urdf import UrdfSprings, read_springs
 
 FRAME_PREFIX = "bs_pin"
 

@@ -34,12 +34,12 @@ from typing import Any, Callable, Iterator, Sequence
 import numpy as np
 import pinocchio as pin
 
-from .analysis import Analysis, analyse
-from .errors import BsPinError
-from .io_files import atomic_write_text
-from .layout import Layout
-from .multibody import MultibodyModel, load_multibody, relative_jacobians
-from .urdf import layout_to_urdf
+from ..analysis import Analysis, analyse
+from ..engines.multibody import MultibodyModel, load_multibody, relative_jacobians
+from ..errors import BsPinError
+from ..io_files import atomic_write_text
+from ..layout import Layout
+from ..urdf import layout_to_urdf
 
 DEFAULT_FRACTION = 0.05  # peak displacement / screw span of the automatic amplitude
 DEFAULT_PERIOD_S = 2.0  # [s] one oscillation on screen

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .layout import GROUND, Body, Layout
+from ..layout import GROUND, Body, Layout
 
 DOF_PER_BODY = 6
 

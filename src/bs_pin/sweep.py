@@ -66,7 +66,7 @@ class FastSweeper:
 
     def __init__(self, machine: Machine, support: str = "fixed-fixed", segments: int = 3,
                  workpiece_side: float | None = None):
-        from . import multibody  # Pinocchio: once, here
+        from .engines import multibody  # Pinocchio: once, here
 
         self.machine, self.support, self.segments = machine, support, segments
         self.workpiece_side = workpiece_side

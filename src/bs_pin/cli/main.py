@@ -12,9 +12,9 @@ import sys
 from pathlib import Path
 from typing import Callable, Sequence
 
-from .errors import BsPinError
-from .layout import Layout, Workpiece, build_layout
-from .machine import SUPPORTS, Machine, load_machine, reference_machine
+from ..errors import BsPinError
+from ..layout import Layout, Workpiece, build_layout
+from ..machine import SUPPORTS, Machine, load_machine, reference_machine
 
 EXIT_BAD_INPUT = 2
 EXIT_CHECK_FAILED = 1
@@ -33,7 +33,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _machine(args: argparse.Namespace) -> Machine:
     """The machine of --machine (or the embedded one), refused if a body of it is left free."""
-    from .analysis import check_restrained
+    from ..analysis import check_restrained
 
     machine = load_machine(args.machine) if args.machine else reference_machine()
     mid = 0.5 * (machine.stroke.min + machine.stroke.max)
@@ -71,7 +71,7 @@ def _layout(args: argparse.Namespace) -> Layout:
         workpiece = Workpiece(args.workpiece_mass, tuple(args.workpiece_at or (0.0, 0.0)),
                               args.workpiece_side if args.workpiece_side is not None
                               else machine.workpiece.side)
-    from .analysis import check_layout
+    from ..analysis import check_layout
 
     layout = build_layout(machine, args.stroke, args.support, workpiece, args.segments)
     warning = check_layout(layout)
@@ -82,8 +82,8 @@ def _layout(args: argparse.Namespace) -> Layout:
 
 # ------------------------------------------------------------------------------ urdf
 def cmd_urdf(args: argparse.Namespace) -> int:
-    from .io_files import atomic_write_text, check_output
-    from .urdf import layout_to_urdf
+    from ..io_files import atomic_write_text, check_output
+    from ..urdf import layout_to_urdf
 
     if args.output != "-":
         check_output(args.output, args.force, "-o")
@@ -98,8 +98,8 @@ def cmd_urdf(args: argparse.Namespace) -> int:
 
 # ----------------------------------------------------------------------------- modes
 def cmd_modes(args: argparse.Namespace) -> int:
-    from .analysis import analyse, analyse_system, multibody_system
-    from .report_text import configuration_json, describe, modes_json, modes_table
+    from ..analysis import analyse, analyse_system, multibody_system
+    from ..report.text import configuration_json, describe, modes_json, modes_table
 
     if args.count < 1:
         raise BsPinError(f"--count = {args.count}: must be a positive integer")
@@ -127,8 +127,8 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 # ------------------------------------------------------------------------ crosscheck
 def cmd_crosscheck(args: argparse.Namespace) -> int:
-    from .crosscheck import crosscheck
-    from .report_text import crosscheck_table
+    from ..report.text import crosscheck_table
+    from ..studies.crosscheck import crosscheck
 
     if args.points < 2:
         raise BsPinError(f"--points = {args.points}: must be at least 2")
@@ -173,9 +173,8 @@ def _add_sweep_options(p: argparse.ArgumentParser) -> None:
 
 
 def _sweep_options(args: argparse.Namespace):
-    from .studies import Sweep
-
-    from .layout import check_segments
+    from ..layout import check_segments
+    from ..studies.paper import Sweep
 
     if args.jobs < 1:
         raise BsPinError(f"--jobs = {args.jobs}: must be a positive integer")
@@ -185,8 +184,10 @@ def _sweep_options(args: argparse.Namespace):
 def cmd_study(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from . import plots, report, studies
-    from .io_files import save_figure
+    from ..io_files import save_figure
+    from ..report import build as report
+    from ..report import plots
+    from ..studies import paper as studies
 
     machine, out = _machine(args), _out_dir(args)
     how = _sweep_options(args)
@@ -226,8 +227,9 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from . import report, studies
-    from .crosscheck import crosscheck
+    from ..report import build as report
+    from ..studies import paper as studies
+    from ..studies.crosscheck import crosscheck
 
     machine, out = _machine(args), _out_dir(args)
     total = studies.count_configurations(23, 31, (25, 19))
@@ -261,7 +263,7 @@ def _report_validation(machine: Machine, out: Path):
         print(f"note: no FE validation in the report (OpenSeesPy unavailable: {err}); "
               "finding 7 stays not evaluated", file=sys.stderr)
         return None
-    from .validation import validate
+    from ..studies.validation import validate
 
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, 5)
     bar, tick = _progress_bar(4 * len(strokes), "FE validation")
@@ -274,8 +276,8 @@ def _report_validation(machine: Machine, out: Path):
 def cmd_validate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .report_text import validation_table
-    from .validation import validate, validation_json
+    from ..report.text import validation_table
+    from ..studies.validation import validate, validation_json
 
     machine = _machine(args)
     if args.points < 2:
@@ -298,11 +300,11 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def _convergence_png(machine: Machine, result, path: str) -> None:
     import matplotlib.pyplot as plt
 
-    from .analysis import analyse
-    from .io_files import save_figure
-    from .layout import build_layout
-    from .plots import convergence_figure
-    from .validation import REFINED_CRITERION, diagonal_nut_machine
+    from ..analysis import analyse
+    from ..io_files import save_figure
+    from ..layout import build_layout
+    from ..report.plots import convergence_figure
+    from ..studies.validation import REFINED_CRITERION, diagonal_nut_machine
 
     mid = result.rows[len(result.rows) // 8].stroke_m  # where the convergence was decided
     lumped = analyse(build_layout(diagonal_nut_machine(machine), mid, "fixed-fixed"), "lumped").modes.frequencies_hz
@@ -371,10 +373,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     p.set_defaults(func=cmd_validate)
 
-    from .cli_frf import add_frf_parser
-    from .cli_place import add_place_parser
-
-    from .cli_view import add_view_parser
+    from .frf import add_frf_parser
+    from .place import add_place_parser
+    from .view import add_view_parser
 
     add_frf_parser(sub, _add_configuration)
     add_place_parser(sub, _add_machine)

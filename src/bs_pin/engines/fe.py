@@ -58,10 +58,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ModelError
-from .layout import COMPONENTS, GROUND, Body, Bushing, Layout
+from ..errors import ModelError
+from ..layout import COMPONENTS, GROUND, Body, Bushing, Layout
+from ..machine import Screw
 from .lumped import merged_mass_properties, point_transfer
-from .machine import Screw
 
 DEFAULT_ELEMENTS_PER_METRE = 40.0
 DEFAULT_N_MODES = 20

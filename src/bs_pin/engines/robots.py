@@ -22,10 +22,10 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from .analysis import System
-from .errors import BsPinError, UrdfError
-from .layout import Bushing
-from .urdf import NAMESPACE, _bushing_element, _vec, read_springs
+from ..analysis import System
+from ..errors import BsPinError, UrdfError
+from ..layout import Bushing
+from ..urdf import NAMESPACE, _bushing_element, _vec, read_springs
 
 DISTRIBUTION = "example-robot-data"
 ROBOTS_DIR = "share/example-robot-data/robots"

@@ -15,9 +15,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from . import frf
-from .analysis import PATHS, Analysis
-from .layout import Layout
+from .. import frf
+from ..analysis import PATHS, Analysis
+from ..layout import Layout
 
 MICRO = 1e6  # [N/m] per [N/um]: stiffnesses are printed in N/um, the catalogue unit
 
@@ -50,8 +50,8 @@ def add_frf_parser(subparsers: Any, add_configuration: Callable[[argparse.Argume
 
 
 def cmd_frf(args: argparse.Namespace) -> int:
-    from .analysis import analyse
-    from .cli import _layout  # lazy: cli imports this module
+    from ..analysis import analyse
+    from .main import _layout  # lazy: cli imports this module
 
     # flags first, so a bad one is reported before any model is built
     zeta = frf.check_damping_ratio(args.zeta, "--zeta")
@@ -93,7 +93,7 @@ def _dominant_mode(result: Analysis, layout: Layout, r: frf.FrequencyResponse) -
 
 def frf_summary(layout: Layout, result: Analysis, responses: list[frf.FrequencyResponse]) -> str:
     """A readable table: per direction static stiffness, |H(0)| check, minimum and where."""
-    from .report_text import describe
+    from ..report.text import describe
 
     f = responses[0].frequencies_hz
     lines = [describe(layout),
@@ -159,7 +159,8 @@ def write_png(path: Path, responses: list[frf.FrequencyResponse], result: Analys
 
     matplotlib.use("Agg")  # files only: never needs a display
     import matplotlib.pyplot as plt
-    from .report_text import describe
+
+    from ..report.text import describe
 
     fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(9.0, 7.5), constrained_layout=True)
     f = responses[0].frequencies_hz

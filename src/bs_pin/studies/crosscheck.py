@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .analysis import analyse_system, build_system
-from .layout import Layout, Workpiece, build_layout
-from .machine import SUPPORTS, Machine
+from ..analysis import analyse_system, build_system
+from ..layout import Layout, Workpiece, build_layout
+from ..machine import SUPPORTS, Machine
 
 TOLERANCE = 1e-9
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from .analysis import Analysis
-from .crosscheck import Comparison
-from .layout import Layout
+from ..analysis import Analysis
+from ..layout import Layout
+from ..studies.crosscheck import Comparison
 
 
 def _dominant(by_body: dict[str, float], share: float = 0.2) -> str:
@@ -93,7 +93,7 @@ def crosscheck_table(rows: list[Comparison], tolerance: float) -> str:
 
 def validation_table(v) -> str:
     """`bs-pin validate`: each configuration's feed mode, and the first ten paired modes."""
-    from .validation import FEED_CRITERION, REFINED_CRITERION
+    from ..studies.validation import FEED_CRITERION, REFINED_CRITERION
 
     lines = ["Validation: paper's 3-block lumped model and the refined multibody screw vs the OpenSees "
              "FE beam model.",

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any, Callable
 
-from .errors import BsPinError
+from ..errors import BsPinError
 
 DEFAULT_COUNT = 10
 # viewer.DEFAULT_FRACTION and viewer.DEFAULT_PERIOD_S, as the help says them: the viewer (and
@@ -84,8 +84,8 @@ def select_modes(spec: str, n: int, feed: int, count: int) -> list[int]:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    from . import viewer
-    from .cli import _layout  # lazy: cli imports this module
+    from ..viewer import core as viewer
+    from .main import _layout  # lazy: cli imports this module
 
     # flags first, so a bad one is reported before any model is built or server started
     if args.count < 1:

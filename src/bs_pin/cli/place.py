@@ -10,8 +10,9 @@ import argparse
 import json
 from typing import Any, Callable
 
-from . import frf, placement
-from .machine import SUPPORTS
+from .. import frf
+from ..machine import SUPPORTS
+from ..studies import placement
 
 
 def add_place_parser(subparsers: Any, add_machine: Callable[[argparse.ArgumentParser], None]
@@ -52,8 +53,8 @@ def add_place_parser(subparsers: Any, add_machine: Callable[[argparse.ArgumentPa
 
 
 def cmd_place(args: argparse.Namespace) -> int:
-    from .cli import _machine  # lazy: cli imports this module
-    from .layout import check_stroke
+    from ..layout import check_stroke
+    from .main import _machine  # lazy: cli imports this module
 
     frf.check_damping_ratio(args.zeta, "--zeta")
     placement.check_grid(args.grid, "--grid")

@@ -28,11 +28,11 @@ from typing import Callable
 import numpy as np
 import scipy.optimize
 
-from . import frf
-from .analysis import analyse
-from .errors import BsPinError
-from .layout import Workpiece, build_layout, check_workpiece
-from .machine import Machine
+from .. import frf
+from ..analysis import analyse
+from ..errors import BsPinError
+from ..layout import Workpiece, build_layout, check_workpiece
+from ..machine import Machine
 
 OBJECTIVES = ("frequency", "dynamic-stiffness")
 UNITS = {"frequency": "Hz", "dynamic-stiffness": "N/m"}
@@ -121,7 +121,7 @@ def objective_value(machine: Machine, at_m: tuple[float, float], strokes_m: tupl
     """J(u, v) = min over strokes of the objective with the cube centred at ``at_m`` [m]."""
     workpiece = Workpiece(mass_kg, (float(at_m[0]), float(at_m[1])), side_m)
     if objective == "frequency" and path == "fast":
-        from .studies import Sweep, feed_frequencies
+        from .paper import Sweep, feed_frequencies
 
         return float(feed_frequencies(machine, support, list(strokes_m), [workpiece] * len(strokes_m),
                                       Sweep("fast")).min())

@@ -12,13 +12,19 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..io_files import atomic_write_text, save_figure, write_csv
+from ..machine import Machine, machine_to_dict
+from ..studies.crosscheck import TOLERANCE, Comparison
+from ..studies.findings import decide_findings
+from ..studies.paper import (
+    SENSITIVITY_MASSES_KG,
+    MassSweep,
+    PaperStudies,
+    PositionStudy,
+    StrokeSweep,
+    SurfaceMap,
+)
 from . import plots
-from .crosscheck import TOLERANCE, Comparison
-from .findings import decide_findings
-from .io_files import atomic_write_text, save_figure, write_csv
-from .machine import Machine, machine_to_dict
-from .studies import (SENSITIVITY_MASSES_KG, MassSweep, PaperStudies, PositionStudy,
-                      StrokeSweep, SurfaceMap)
 
 
 # ------------------------------------------------------------------------- CSV files
@@ -263,7 +269,7 @@ def write_report(out: Path, machine: Machine, studies: PaperStudies, crosscheck_
 
 def validation_section(v, png: str | None) -> tuple[str, str]:
     """The report's validation section (Markdown) from a :class:`bs_pin.validation.Validation`."""
-    from .validation import FEED_CRITERION, REFINED_CRITERION
+    from ..studies.validation import FEED_CRITERION, REFINED_CRITERION
 
     rows = [[r.support, f"{r.stroke_m:.2f}", f"{r.workpiece_kg:g}", f"{r.fe_feed_hz:.2f}", f"{r.lumped_feed_hz:.2f}",
              f"{100 * r.feed_error_lumped:.2f} %", f"{r.refined_feed_hz:.2f}", f"{r.fe_flexible_nut_feed_hz:.2f}",
@@ -301,8 +307,8 @@ def write_mode_pages(out: Path, machine: Machine) -> list[tuple[str, float, str,
 
     Returns (support, stroke [m], page file, feed frequency [Hz]) of each page written.
     """
-    from . import viewer
-    from .layout import build_layout
+    from ..layout import build_layout
+    from ..viewer import core as viewer
 
     strokes = (machine.stroke.min, 0.5 * (machine.stroke.min + machine.stroke.max), machine.stroke.max)
     written = []

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .analysis import Analysis, analyse
-from .layout import COMPONENTS, Layout, Workpiece, build_layout
-from .lumped import merged_mass_properties, point_transfer
-from .machine import SUPPORTS, Machine
+from ..analysis import Analysis, analyse
+from ..engines.lumped import merged_mass_properties, point_transfer
+from ..layout import COMPONENTS, Layout, Workpiece, build_layout
+from ..machine import SUPPORTS, Machine
 
 CONVERGENCE_TOL = 1e-2  # relative change of the first ten frequencies between refinements
 SEGMENT_SEQUENCE = (5, 9, 17, 33, 65)
@@ -70,7 +70,7 @@ def pair_modes(reference: np.ndarray, other: np.ndarray, count: int) -> tuple[np
     """For the first ``count`` reference modes: the index of the paired other mode and the MAC."""
     from scipy.optimize import linear_sum_assignment
 
-    from .fe import mac_matrix
+    from ..engines.fe import mac_matrix
 
     mac = mac_matrix(reference[:, :count], other)
     rows, cols = linear_sum_assignment(-mac)
@@ -112,7 +112,7 @@ def converged_segments(machine: Machine, stroke: float, support: str,
                        sequence: tuple[int, ...] = SEGMENT_SEQUENCE) -> tuple[int, list[tuple[int, np.ndarray]]]:
     """The smallest N whose first ten frequencies moved < CONVERGENCE_TOL from the previous N,
     and the frequencies of every N tried (for the convergence plot)."""
-    from .fast import sweep
+    from ..sweep import sweep
 
     history: list[tuple[int, np.ndarray]] = []
     for n in sequence:
@@ -126,8 +126,8 @@ def converged_segments(machine: Machine, stroke: float, support: str,
 def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpiece | None,
                      segments: int) -> list[tuple[Layout, Analysis]]:
     """The refined multibody model at every stroke: one Pinocchio model, batched (fast path)."""
-    from .analysis import System, analyse_system
-    from .fast import sweeper_for
+    from ..analysis import System, analyse_system
+    from ..sweep import sweeper_for
 
     sweeper = sweeper_for(machine, support, segments, workpiece.side if workpiece else None)
     batch = sweeper.layouts(strokes, [workpiece] * len(strokes))
@@ -145,7 +145,7 @@ def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpie
 def validate_configuration(machine: Machine, stroke: float, support: str, workpiece: Workpiece | None,
                            refined: tuple[Layout, Analysis], fe_elements_per_metre: float = 40.0) -> ValidationRow:
     """FE vs the paper's lumped model vs the refined multibody model at one configuration."""
-    from . import fe
+    from ..engines import fe
 
     paper = build_layout(machine, stroke, support, workpiece)
     reference = fe.fe_modes(paper, machine.screw, fe_elements_per_metre, n_modes=COMPARED_MODES + 10,
@@ -185,7 +185,7 @@ class Validation:
 
 def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None) -> Validation:
     """The whole validation over the stroke, both supports, without and with the workpiece."""
-    from . import fe
+    from ..engines import fe
 
     m = diagonal_nut_machine(machine)
     if strokes is None:
