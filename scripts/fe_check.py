@@ -18,6 +18,7 @@ from bs_pin import analysis
 from bs_pin.engines import fe
 from bs_pin.layout import build_layout
 from bs_pin.machine import SUPPORTS, Machine, load_machine, reference_machine
+from bs_pin.studies import validation
 from bs_pin.studies.validation import diagonal_nut_machine
 
 
@@ -39,9 +40,9 @@ def mode_table(machine: Machine, stroke: float, support: str, n: int = 10) -> No
     layout = build_layout(machine, stroke, support)
     result = fe.fe_modes(layout, machine.screw, n_modes=max(n, 12))
     lumped = analysis.analyse(layout, "lumped")
-    at_points = fe.lumped_point_shapes(layout, lumped.modes.shapes, lumped.system.labels,
+    at_points = validation.shapes_at_points(layout, lumped.modes.shapes, lumped.system.labels,
                                        result.points)
-    mac = fe.mac_matrix(result.shapes, at_points)
+    mac = validation.mac_matrix(result.shapes, at_points)
     print(f"\nFE modes at s = {stroke} m, {support} ({result.n_elements} beam elements, "
           f"{result.n_dofs} equations, eigen residual {result.eigen_residual:.1e})")
     print(f"{'#':>2s} {'FE [Hz]':>9s} {'|table x|':>9s} {'dominant':>22s}  "

@@ -25,6 +25,7 @@ from bs_pin.engines.lumped import merged_mass_properties
 from bs_pin.errors import ModelError
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import SUPPORTS, Machine
+from bs_pin.studies import validation
 
 TEXTBOOK = 0.01  # engine checks: within 1 % of Blevins / Rao
 PAPER = 0.10  # the paper's lumped-vs-FE criterion
@@ -195,8 +196,8 @@ def test_feed_modes_pair_by_mac(diagonal: Machine) -> None:
     layout = build_layout(diagonal, 0.9, "fixed-fixed")
     result = fe.fe_modes(layout, diagonal.screw, n_modes=12)
     lumped = analyse(layout, "lumped")
-    at_points = fe.lumped_point_shapes(layout, lumped.modes.shapes, lumped.system.labels, result.points)
+    at_points = validation.shapes_at_points(layout, lumped.modes.shapes, lumped.system.labels, result.points)
     assert at_points.shape[0] == result.shapes.shape[0] == 6 * len(result.points)
-    mac = fe.mac_matrix(result.shapes, at_points)
+    mac = validation.mac_matrix(result.shapes, at_points)
     assert int(np.argmax(mac[result.feed_mode])) == lumped.feed_mode
     assert mac[result.feed_mode, lumped.feed_mode] > 0.9

@@ -14,26 +14,10 @@ import numpy as np
 from . import modal
 from .engines import lumped
 from .layout import COMPONENTS, Layout, dof_labels
+from .modal import System
 from .urdf import layout_to_urdf
 
 PATHS = ("multibody", "lumped")
-
-
-@dataclass(frozen=True)
-class System:
-    """Mass and stiffness matrices, the static load vector and the coordinate labels."""
-
-    mass: np.ndarray
-    stiffness: np.ndarray
-    load: np.ndarray
-    labels: list[tuple[str, str]]
-
-    def permuted_to(self, labels: list[tuple[str, str]]) -> "System":
-        """The same system with its coordinates reordered to ``labels``."""
-        index = {label: i for i, label in enumerate(self.labels)}
-        p = np.array([index[label] for label in labels])
-        return System(self.mass[np.ix_(p, p)], self.stiffness[np.ix_(p, p)], self.load[p],
-                      list(labels))
 
 
 @dataclass(frozen=True)
@@ -167,22 +151,18 @@ def conditioning_warning(layout: Layout) -> str | None:
 
 
 def _conditioning_warning(layout: Layout, modes: modal.Modes) -> str | None:
-    from .engines.lumped import _centres, deflection_matrix
-
     omega2 = (2 * np.pi * modes.frequencies_hz) ** 2
     elastic = np.flatnonzero(~modes.rigid)
     if len(elastic) < 2 or omega2[elastic[-1]] / omega2[elastic[0]] <= CONDITION_WARNING:
         return None
-    centres = _centres(layout)
+    deflections = lumped.deflection_matrices(layout)
+    stiffnesses = [b.stiffness for b in layout.bushings]
 
     def dominant(j: int) -> str:
-        energies = []
-        for b in layout.bushings:
-            d = deflection_matrix(layout, centres, b.body_a, b.body_b, b.point_world, b.lead) @ modes.shapes[:, j]
-            parts = np.asarray(b.stiffness) * d * d
-            k = int(np.argmax(parts))
-            energies.append((float(parts[k]), f"{b.name} k_{COMPONENTS[k]} = {b.stiffness[k]:.3g}"))
-        return max(energies)[1]
+        energies = modal.spring_component_energies(deflections, stiffnesses, modes.shapes[:, j])
+        spring, component = np.unravel_index(int(np.argmax(energies)), energies.shape)
+        b = layout.bushings[spring]
+        return f"{b.name} k_{COMPONENTS[component]} = {b.stiffness[component]:.3g}"
 
     spread = omega2[elastic[-1]] / omega2[elastic[0]]
     return (f"ill-conditioned model: eigenvalue spread {spread:.2e} > {CONDITION_WARNING:.0e}, the lowest "

@@ -19,6 +19,7 @@ import numpy as np
 
 from .errors import ConfigError, StrokeError, WorkpieceError
 from .machine import Machine, check_support, is_finite_number
+from .rigid import box_principal, circular_section, cylinder_x_principal
 
 GROUND = "world"
 COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")
@@ -126,26 +127,32 @@ class Layout:
 
 
 # ----------------------------------------------------------------------------- inertias
-def cylinder_x_principal(mass, diameter, length) -> tuple:
-    """Solid cylinder along x about its centre [kg*m^2]: Ixx = m d^2/8, Iyy = Izz = m(d^2/16 + l^2/12)."""
-    axial = mass * diameter**2 / 8.0
-    transverse = mass * (diameter**2 / 16.0 + length**2 / 12.0)
-    return axial, transverse, transverse
-
-
-def box_principal(mass, lx, ly, lz) -> tuple:
-    """Solid box about its centre [kg*m^2]: Ixx = m(ly^2 + lz^2)/12, and cyclically."""
-    return mass * (ly**2 + lz**2) / 12.0, mass * (lx**2 + lz**2) / 12.0, mass * (lx**2 + ly**2) / 12.0
-
-
 def cylinder_x_inertia(mass: float, diameter: float, length: float) -> np.ndarray:
-    """3x3 form of :func:`cylinder_x_principal`."""
+    """3x3 form of :func:`bs_pin.rigid.cylinder_x_principal` [kg*m^2]."""
     return np.diag(cylinder_x_principal(mass, diameter, length))
 
 
 def box_inertia(mass: float, lx: float, ly: float, lz: float) -> np.ndarray:
-    """3x3 form of :func:`box_principal`."""
+    """3x3 form of :func:`bs_pin.rigid.box_principal` [kg*m^2]."""
     return np.diag(box_principal(mass, lx, ly, lz))
+
+
+def body_kind(name: str) -> str:
+    """``"screw"`` for a screw body (its name starts with ``screw``), else ``"table"``: the one
+    rule that tells a screw body from the table, for layouts and for URDFs read back."""
+    return "screw" if name.startswith("screw") else "table"
+
+
+def marker_radius(layout: "Layout") -> float:
+    """[m] the drawn radius of a spring marker: a little thicker than the screw (2 cm without one)."""
+    diameters = [p.dims[0] for b in layout.bodies for p in b.parts if p.shape == "cylinder_x"]
+    return 0.6 * max(diameters) if diameters else 0.02
+
+
+def workpiece_bounds(machine: Machine, side: float) -> tuple[float, float]:
+    """Largest |u|, |v| [m] of the centre of a cube of ``side`` [m] that keeps it on the table:
+    (L/2 - a/2, W/2 - a/2) for a table of length L and width W."""
+    return machine.table.size[0] / 2.0 - side / 2.0, machine.table.size[1] / 2.0 - side / 2.0
 
 
 def centre_of_gravity(parts: tuple[Part, ...]) -> tuple[float, float, float]:
@@ -226,12 +233,11 @@ def cantilever_stiffness(machine: Machine, length):
     ``length`` may be an array [m]; so are the six stiffnesses then.
     """
     s = machine.screw
-    area = math.pi * s.diameter**2 / 4.0
-    second_moment = math.pi * s.diameter**4 / 64.0
+    area, second_moment, polar = circular_section(s.diameter)
     e, g = s.youngs_modulus, s.shear_modulus
     bending = 3.0 * e * second_moment / length**3
     tilt = e * second_moment / length
-    return (e * area / length, bending, bending, g * 2.0 * second_moment / length, tilt, tilt)
+    return (e * area / length, bending, bending, g * polar / length, tilt, tilt)
 
 
 def rfe_stiffness(machine: Machine, length):
@@ -241,12 +247,11 @@ def rfe_stiffness(machine: Machine, length):
     circle (Cowper), nu = E/2G - 1.
     """
     s = machine.screw
-    area = math.pi * s.diameter**2 / 4.0
-    second_moment = math.pi * s.diameter**4 / 64.0
+    area, second_moment, polar = circular_section(s.diameter)
     e, g = s.youngs_modulus, s.shear_modulus
     nu = e / (2.0 * g) - 1.0
     shear = 6.0 * (1.0 + nu) / (7.0 + 6.0 * nu) * g * area / length
-    return (e * area / length, shear, shear, g * 2.0 * second_moment / length,
+    return (e * area / length, shear, shear, g * polar / length,
             e * second_moment / length, e * second_moment / length)
 
 
@@ -480,7 +485,7 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
         bushings.append(BushingBatch(f"guide_{i}", "guide", GROUND, "table", point,
                                      _constant(n, (0.0, g.lateral, g.normal, 0.0, 0.0, 0.0))))
     names = tuple(p.name for p in parts if p.body == p.name)
-    kinds = tuple("table" if name == "table" else "screw" for name in names)
+    kinds = tuple(body_kind(name) for name in names)
     return LayoutBatch(machine.name, support, segments, s, names, kinds, tuple(parts), tuple(bushings),
                        tuple(workpieces))
 

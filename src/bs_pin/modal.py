@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.linalg
@@ -18,6 +19,45 @@ from .errors import ModelError
 
 RIGID_TOL = 1e-12  # eigenvalue / largest eigenvalue below which a mode counts as rigid: below
 # it an eigenvalue is within a few hundred round-offs (eps * lambda_max) of zero
+
+Label = tuple[str, str]  # (body, component) of one coordinate
+
+
+@dataclass(frozen=True)
+class System:
+    """What every engine builds: mass matrix M [kg, kg*m^2], stiffness matrix K [N/m, N,
+    N*m/rad], the generalised force g of the unit static load, and the coordinate labels
+    (body, component), in the engine's own coordinate order.
+
+    Every observable is defined from these: the feed mode is the mode with the largest
+    |g . phi|, the static stiffness along the load is 1 / (g^T K^-1 g).
+    """
+
+    mass: np.ndarray
+    stiffness: np.ndarray
+    load: np.ndarray
+    labels: list[Label]
+
+    def permuted_to(self, labels: Sequence[Label]) -> "System":
+        """The same system with its coordinates reordered to ``labels``."""
+        index = {label: i for i, label in enumerate(self.labels)}
+        p = np.array([index[label] for label in labels])
+        return System(self.mass[np.ix_(p, p)], self.stiffness[np.ix_(p, p)], self.load[p],
+                      list(labels))
+
+
+def rigid_mask(eigenvalues: np.ndarray) -> np.ndarray:
+    """Which eigenvalues (last axis: one spectrum; leading axes: a batch) are rigid-body modes:
+    lambda <= RIGID_TOL x the spectrum's largest |lambda|."""
+    scale = np.maximum(np.abs(eigenvalues).max(axis=-1, keepdims=True), np.finfo(float).tiny)
+    return eigenvalues <= RIGID_TOL * scale
+
+
+def frequencies_from_eigenvalues(eigenvalues: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(f [Hz], rigid flags) of eigenvalues omega^2 [rad^2/s^2]: f = sqrt(omega^2) / 2 pi, and
+    exactly 0 Hz for a rigid-body mode (never NaN or an imaginary frequency)."""
+    rigid = rigid_mask(eigenvalues)
+    return np.sqrt(np.where(rigid, 0.0, eigenvalues)) / (2.0 * np.pi), rigid
 
 
 @dataclass(frozen=True)
@@ -50,11 +90,10 @@ def solve_modes(m: np.ndarray, k: np.ndarray) -> Modes:
                          "small) to compute with in double precision")
     eigenvalues, shapes = scipy.linalg.eigh(k, m)
     scale = max(float(np.abs(eigenvalues).max()), np.finfo(float).tiny)
-    rigid = eigenvalues <= RIGID_TOL * scale
     if np.any(eigenvalues < -1e-8 * scale):
         raise ModelError("stiffness matrix is not positive semidefinite (a negative stiffness?)")
-    omega_squared = np.where(rigid, 0.0, eigenvalues)
-    return Modes(np.sqrt(omega_squared) / (2.0 * np.pi), shapes, rigid)
+    frequencies, rigid = frequencies_from_eigenvalues(eigenvalues)
+    return Modes(frequencies, shapes, rigid)
 
 
 def feed_mode_index(modes: Modes, load: np.ndarray) -> int:
@@ -73,7 +112,7 @@ def static_compliance(k: np.ndarray, load: np.ndarray) -> float:
     except np.linalg.LinAlgError:
         pass
     eigenvalues, vectors = np.linalg.eigh(k)
-    free = eigenvalues <= RIGID_TOL * max(float(np.abs(eigenvalues).max()), np.finfo(float).tiny)
+    free = rigid_mask(eigenvalues)
     shares = vectors.T @ load
     if np.any(np.abs(shares[free]) > 1e-9 * np.linalg.norm(load)):
         return math.inf
@@ -107,12 +146,54 @@ def kind_of_coordinate(body_kind: str, component: str) -> str:
     return "table rocking"
 
 
-def classify(fractions: np.ndarray, labels: list[tuple[str, str]],
-             body_kinds: dict[str, str]) -> tuple[str, dict[str, float], dict[str, float]]:
-    """(kind, energy fraction per kind, energy fraction per body) of one mode."""
+def coordinate_kinds(labels: Sequence[Label], body_kinds: Mapping[str, str]) -> list[str]:
+    """:func:`kind_of_coordinate` of every coordinate (a body of unknown kind counts as a table)."""
+    return [kind_of_coordinate(body_kinds.get(body, "table"), comp) for body, comp in labels]
+
+
+def kind_energies(energy: np.ndarray, kinds: Sequence[str]) -> np.ndarray:
+    """Energy per mode kind: ``energy`` (..., nv, m) per coordinate and mode -> (..., len(MODE_KINDS), m)."""
+    masks = np.array([[kd == kind for kd in kinds] for kind in MODE_KINDS], dtype=float)
+    return np.einsum("kd,...dm->...km", masks, energy)
+
+
+def mode_kinds(energy: np.ndarray, kinds: Sequence[str]) -> np.ndarray:
+    """The kind of each mode: the one holding the largest share of its kinetic energy.
+
+    ``energy`` (..., nv, m): each coordinate's share phi_i (M phi)_i of each of m modes (a
+    leading batch axis is allowed); ``kinds`` from :func:`coordinate_kinds`. Returns (..., m)
+    kind names (ties go to the first of ``MODE_KINDS``).
+    """
+    return np.asarray(MODE_KINDS, dtype=object)[np.argmax(kind_energies(energy, kinds), axis=-2)]
+
+
+def classify(fractions: np.ndarray, labels: Sequence[Label],
+             body_kinds: Mapping[str, str]) -> tuple[str, dict[str, float], dict[str, float]]:
+    """(kind, energy fraction per kind, energy fraction per body) of one mode (the kind as
+    :func:`mode_kinds` picks it)."""
     by_kind = {kind: 0.0 for kind in MODE_KINDS}
     by_body: dict[str, float] = {}
-    for fraction, (body, comp) in zip(fractions, labels):
-        by_kind[kind_of_coordinate(body_kinds.get(body, "table"), comp)] += float(fraction)
+    for fraction, kind, (body, _) in zip(fractions, coordinate_kinds(labels, body_kinds), labels):
+        by_kind[kind] += float(fraction)
         by_body[body] = by_body.get(body, 0.0) + float(fraction)
     return max(by_kind, key=lambda kind: by_kind[kind]), by_kind, by_body
+
+
+def spring_component_energies(deflections: Sequence[np.ndarray], stiffnesses: Sequence[Sequence[float]],
+                              shape: np.ndarray) -> np.ndarray:
+    """Strain energy 1/2 k_c (D phi)_c^2 of each spring (rows) and component c (columns) in the
+    mode shape ``phi`` [J at unit modal amplitude]; D (6 x nv) is the spring's deflection matrix."""
+    return np.array([0.5 * np.asarray(k, dtype=float) * (d @ shape) ** 2
+                     for d, k in zip(deflections, stiffnesses)]).reshape(len(deflections), 6)
+
+
+def spring_energies(deflections: Sequence[np.ndarray], stiffnesses: Sequence[Sequence[float]],
+                    shape: np.ndarray) -> np.ndarray:
+    """1/2 (D phi)^T diag(k) (D phi) of each spring [J at unit modal amplitude]."""
+    return spring_component_energies(deflections, stiffnesses, shape).sum(axis=1)
+
+
+def energy_shares(energies: np.ndarray) -> np.ndarray:
+    """Each spring's fraction of the total; all zero when there is no strain energy (rigid mode)."""
+    total = float(energies.sum())
+    return energies / total if total > 0.0 else np.zeros_like(energies)

@@ -20,7 +20,7 @@ and everything else is taken from the same :class:`~bs_pin.layout.Layout`:
 - table (+ workpiece): one rigid body. A massless master node at the moving centre of
   gravity, rigidly linked (``rigidLink beam``, Transformation handler) to a slave node at the
   nut point and at every guide point. Its mass and full 3x3 inertia about that centre
-  (parallel-axis merged, :func:`bs_pin.lumped.merged_mass_properties`) are carried by
+  (parallel-axis merged, :func:`bs_pin.rigid.merge_mass`) are carried by
   rigidly linked point masses (:func:`equivalent_point_masses`), because OpenSees nodal mass
   is diagonal and would drop the products of inertia of an off-centre workpiece.
 
@@ -61,7 +61,7 @@ import numpy as np
 from ..errors import ModelError
 from ..layout import COMPONENTS, GROUND, Body, Bushing, Layout
 from ..machine import Screw
-from .lumped import merged_mass_properties, point_transfer
+from ..rigid import merge_mass
 
 DEFAULT_ELEMENTS_PER_METRE = 40.0
 DEFAULT_N_MODES = 20
@@ -278,7 +278,8 @@ def _add_screw(ops, m: _Model, sections: list[ScrewSection], stations: np.ndarra
 
 def _add_table(ops, m: _Model, table: Body) -> None:
     """Master node at the moving centre of gravity; mass and inertia as linked point masses."""
-    mass, centre, inertia = merged_mass_properties(table)
+    mass, centre, inertia = merge_mass([p.mass for p in table.parts], [p.centre_world for p in table.parts],
+                                       [p.inertia_about_centre for p in table.parts])
     m.master = _node(ops, m, centre)
     for point_mass, arm in equivalent_point_masses(mass, inertia):
         tag = _node(ops, m, centre + arm)
@@ -516,26 +517,3 @@ def beam_frequencies(screw: Screw, length: float, n_elements: int,
     finally:
         ops.wipe()
     return np.sqrt(omega2) / (2.0 * math.pi)
-
-
-# ----------------------------------------------------------------- comparison helpers
-def lumped_point_shapes(layout: Layout, shapes: np.ndarray, labels: list[tuple[str, str]],
-                        points: tuple[SharedPoint, ...]) -> np.ndarray:
-    """Lumped/multibody mode shapes (columns, coordinates ``labels`` = (body, component))
-    evaluated at the FE shared points: (u_P, theta) = T_body(P) q_body, so both models'
-    shapes have the same rows and can be paired by MAC."""
-    index = {label: i for i, label in enumerate(labels)}
-    rows = []
-    for p in points:
-        body = layout.body(p.body)
-        centre = merged_mass_properties(body)[1]
-        q = shapes[[index[(p.body, c)] for c in COMPONENTS]]
-        rows.append(point_transfer(centre, np.asarray(p.point_world)) @ q)
-    return np.vstack(rows)
-
-
-def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Modal assurance criterion MAC_ij = |a_i . b_j|^2 / (|a_i|^2 |b_j|^2) of two shape sets
-    (columns). Rows mix metres and radians: the values are a pairing aid, not a metric."""
-    num = np.abs(a.T @ b) ** 2
-    return num / np.outer(np.sum(a * a, axis=0), np.sum(b * b, axis=0))

@@ -22,31 +22,16 @@ from __future__ import annotations
 import numpy as np
 
 from ..layout import GROUND, Body, Layout
+from ..rigid import merge_mass, point_transfer
 
 DOF_PER_BODY = 6
 
 
-def skew(r: np.ndarray) -> np.ndarray:
-    """[r]x such that [r]x v = r x v."""
-    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-
-
 def merged_mass_properties(body: Body) -> tuple[float, np.ndarray, np.ndarray]:
     """(m, c, I about c) of a body and the parts fixed to it: eq. 11 and 12 of the paper."""
-    mass = sum(p.mass for p in body.parts)
-    centre = sum(p.mass * np.asarray(p.centre_world, dtype=float) for p in body.parts) / mass
-    inertia = np.zeros((3, 3))
-    for p in body.parts:
-        d = np.asarray(p.centre_world, dtype=float) - centre
-        inertia += np.asarray(p.inertia_about_centre) + p.mass * (d @ d * np.eye(3) - np.outer(d, d))
-    return mass, centre, inertia
-
-
-def point_transfer(centre: np.ndarray, point: np.ndarray) -> np.ndarray:
-    """T(P): small motion (u_P, theta) of material point P from the body's (u_c, theta)."""
-    t = np.eye(6)
-    t[:3, 3:] = -skew(np.asarray(point, dtype=float) - centre)
-    return t
+    parts = body.parts
+    return merge_mass([p.mass for p in parts], [p.centre_world for p in parts],
+                      [p.inertia_about_centre for p in parts])
 
 
 def mass_matrix(layout: Layout) -> np.ndarray:
@@ -61,7 +46,8 @@ def mass_matrix(layout: Layout) -> np.ndarray:
     return m
 
 
-def _centres(layout: Layout) -> dict[str, tuple[int, np.ndarray]]:
+def body_centres(layout: Layout) -> dict[str, tuple[int, np.ndarray]]:
+    """Body name -> (its index in the layout, its centre of gravity c_i [m])."""
     return {b.name: (i, merged_mass_properties(b)[1]) for i, b in enumerate(layout.bodies)}
 
 
@@ -79,13 +65,20 @@ def deflection_matrix(layout: Layout, centres, body_a: str, body_b: str, point,
     return d
 
 
+def deflection_matrices(layout: Layout) -> list[np.ndarray]:
+    """D (6 x n) of every spring of the layout, in layout order (delta = D q)."""
+    centres = body_centres(layout)
+    return [deflection_matrix(layout, centres, b.body_a, b.body_b, b.point_world, b.lead)
+            for b in layout.bushings]
+
+
 def stiffness_matrix(layout: Layout) -> np.ndarray:
     """K = sum D^T diag(k) D over every spring of the layout [N/m, N, N*m/rad].
 
     D has non-zero 6 x 6 blocks only in the columns of the spring's two bodies, so each spring
     adds D_i^T diag(k) D_j to four 6 x 6 blocks of K (i, j its bodies).
     """
-    centres = _centres(layout)
+    centres = body_centres(layout)
     n = DOF_PER_BODY * len(layout.bodies)
     k_total = np.zeros((n, n))
     for b in layout.bushings:
@@ -106,6 +99,6 @@ def stiffness_matrix(layout: Layout) -> np.ndarray:
 
 def load_vector(layout: Layout) -> np.ndarray:
     """Generalised force of a unit force along the load direction at the load point."""
-    centres = _centres(layout)
+    centres = body_centres(layout)
     d = deflection_matrix(layout, centres, GROUND, layout.load.body, layout.load.point_world)
     return np.asarray(layout.load.direction) @ d[:3]

@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from ..analysis import System
 from ..errors import BsPinError, UrdfError
 from ..layout import Bushing
+from ..modal import System
 from ..urdf import NAMESPACE, _bushing_element, _vec, read_springs
 
 DISTRIBUTION = "example-robot-data"

@@ -19,13 +19,15 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
 from ..analysis import Analysis, analyse
-from ..engines.lumped import merged_mass_properties, point_transfer
+from ..engines.lumped import merged_mass_properties
 from ..layout import COMPONENTS, Layout, Workpiece, build_layout
 from ..machine import SUPPORTS, Machine
+from ..rigid import point_transfer
 
 CONVERGENCE_TOL = 1e-2  # relative change of the first ten frequencies between refinements
 SEGMENT_SEQUENCE = (5, 9, 17, 33, 65)
@@ -40,14 +42,16 @@ def diagonal_nut_machine(machine: Machine) -> Machine:
     return dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, model="diagonal", torsion=torsion))
 
 
-def shapes_at_points(layout: Layout, analysis: Analysis, points) -> np.ndarray:
-    """Mode shapes of a lumped/multibody analysis at world points (rows: 6 per point).
+def shapes_at_points(layout: Layout, shapes: np.ndarray, labels: Sequence[tuple[str, str]],
+                     points) -> np.ndarray:
+    """Mode shapes (columns; coordinates ``labels`` = (body, component)) of a lumped or
+    multibody model at world points (rows: 6 per point), so that two models' shapes have the
+    same rows and can be paired by MAC.
 
-    A point on the screw axis belongs to the screw body whose extent contains it (any N); the
-    table point to the table. (u_P, theta) = T_body(P) q_body.
+    A point of the table (``point.body == "table"``) belongs to the table; a point on the screw
+    axis to the screw body whose extent contains it (any N). (u_P, theta) = T_body(P) q_body.
     """
-    index = {label: i for i, label in enumerate(analysis.system.labels)}
-    shapes = analysis.modes.shapes
+    index = {label: i for i, label in enumerate(labels)}
     rows = []
     for p in points:
         body = layout.body("table") if p.body == "table" else _screw_body_at(layout, p.point_world[0])
@@ -66,11 +70,16 @@ def _screw_body_at(layout: Layout, x: float):
     raise ValueError(f"no screw body at x = {x}")
 
 
+def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Modal assurance criterion MAC_ij = |a_i . b_j|^2 / (|a_i|^2 |b_j|^2) of two shape sets
+    (columns). Rows mix metres and radians: the values are a pairing aid, not a metric."""
+    num = np.abs(a.T @ b) ** 2
+    return num / np.outer(np.sum(a * a, axis=0), np.sum(b * b, axis=0))
+
+
 def pair_modes(reference: np.ndarray, other: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
     """For the first ``count`` reference modes: the index of the paired other mode and the MAC."""
     from scipy.optimize import linear_sum_assignment
-
-    from ..engines.fe import mac_matrix
 
     mac = mac_matrix(reference[:, :count], other)
     rows, cols = linear_sum_assignment(-mac)
@@ -126,7 +135,8 @@ def converged_segments(machine: Machine, stroke: float, support: str,
 def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpiece | None,
                      segments: int) -> list[tuple[Layout, Analysis]]:
     """The refined multibody model at every stroke: one Pinocchio model, batched (fast path)."""
-    from ..analysis import System, analyse_system
+    from ..analysis import analyse_system
+    from ..modal import System
     from ..sweep import sweeper_for
 
     sweeper = sweeper_for(machine, support, segments, workpiece.side if workpiece else None)
@@ -153,8 +163,9 @@ def validate_configuration(machine: Machine, stroke: float, support: str, workpi
     flexible = fe.fe_modes(paper, machine.screw, fe_elements_per_metre, n_modes=COMPARED_MODES + 2)
     lumped = analyse(paper, "lumped")
     refined_layout, refined_analysis = refined
-    li, lm = pair_modes(reference.shapes, shapes_at_points(paper, lumped, reference.points), COMPARED_MODES)
-    ri, rm = pair_modes(reference.shapes, shapes_at_points(refined_layout, refined_analysis, reference.points),
+    li, lm = pair_modes(reference.shapes, shapes_at_points(paper, lumped.modes.shapes, lumped.system.labels, reference.points), COMPARED_MODES)
+    ri, rm = pair_modes(reference.shapes, shapes_at_points(refined_layout, refined_analysis.modes.shapes,
+                                                           refined_analysis.system.labels, reference.points),
                         COMPARED_MODES)
     return ValidationRow(stroke, support, workpiece.mass if workpiece else 0.0,
                          reference.frequencies_hz[:COMPARED_MODES],
