@@ -55,7 +55,14 @@ def multibody_system(urdf_text: str) -> System:
     """(M, K, load) of any URDF with bushing elements, through Pinocchio."""
     from .engines import multibody  # Pinocchio is imported only when this path is used
 
-    mb = multibody.load_multibody(urdf_text)
+    return system_of_multibody(multibody.load_multibody(urdf_text))
+
+
+def system_of_multibody(mb) -> System:
+    """(M, K, load) of an already built :class:`bs_pin.engines.multibody.MultibodyModel`
+    (building one costs ~nv^3: reuse it)."""
+    from .engines import multibody
+
     return System(multibody.mass_matrix(mb), multibody.stiffness_matrix(mb),
                   multibody.load_vector(mb), mb.dof_labels)
 

@@ -191,7 +191,7 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     machine, out = _machine(args), _out_dir(args)
     how = _sweep_options(args)
-    both = studies.SUPPORT_PAIR
+    both = SUPPORTS
     if args.grid is not None and (args.grid[0] < 2 or args.grid[1] < 2):
         raise BsPinError(f"--grid = {args.grid}: needs at least 2 x 2 points")
     if args.points < 3:

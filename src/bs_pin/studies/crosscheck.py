@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis import analyse_system, build_system
-from ..layout import Layout, Workpiece, build_layout
+from ..layout import Layout, Workpiece, build_layout, workpiece_bounds
 from ..machine import SUPPORTS, Machine
 
 TOLERANCE = 1e-9
@@ -72,8 +72,7 @@ def compare_layout(layout: Layout) -> Comparison:
 def crosscheck_configurations(machine: Machine, points: int = 7) -> list[tuple[float, str, Workpiece | None]]:
     """Strokes over the whole travel, both supports, without and with workpieces."""
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, points)
-    half_l = machine.table.size[0] / 2 - machine.workpiece.side / 2
-    half_w = machine.table.size[1] / 2 - machine.workpiece.side / 2
+    half_l, half_w = workpiece_bounds(machine, machine.workpiece.side)
     workpieces = [None, Workpiece(machine.workpiece.mass, (0.0, 0.0), machine.workpiece.side),
                   Workpiece(machine.workpiece.mass, (0.6 * half_l, -0.6 * half_w), machine.workpiece.side)]
     return [(float(s), support, wp) for support in SUPPORTS for wp in workpieces for s in strokes]

@@ -11,8 +11,8 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..analysis import analyse
-from ..layout import Workpiece, build_layout
-from ..machine import Machine
+from ..layout import Workpiece, build_layout, workpiece_bounds
+from ..machine import SUPPORTS, Machine
 
 Progress = Optional[Callable[[], None]]  # called once per analysed configuration
 
@@ -159,17 +159,12 @@ class SurfaceMap:
     feed_frequency_hz: np.ndarray
 
 
-def placement_bounds(machine: Machine, side: float) -> tuple[float, float]:
-    """Largest |u|, |v| [m] of a cube centre that keeps the cube on the table."""
-    return machine.table.size[0] / 2.0 - side / 2.0, machine.table.size[1] / 2.0 - side / 2.0
-
-
 def surface_map(machine: Machine, support: str, nu: int = 25, nv: int = 19,
                 stroke_m: float = PAPER_STROKE_M, how: Sweep = DEFAULT,
                 progress: Progress = None) -> SurfaceMap:
     """The machine's workpiece over an nu x nv grid of the admissible table surface."""
     wp = machine.workpiece
-    umax, vmax = placement_bounds(machine, wp.side)
+    umax, vmax = workpiece_bounds(machine, wp.side)
     u, v = np.linspace(-umax, umax, nu), np.linspace(-vmax, vmax, nv)
     workpieces = [Workpiece(wp.mass, (float(uj), float(vi)), wp.side) for vi in v for uj in u]
     f = feed_frequencies(machine, support, [stroke_m] * len(workpieces), workpieces, how, progress)
@@ -224,9 +219,6 @@ def mass_sensitivity(machine: Machine, stroke_m: float = PAPER_STROKE_M,
 
 
 # ------------------------------------------------------------------- all of them
-SUPPORT_PAIR = ("fixed-fixed", "fixed-floating")
-
-
 @dataclass(frozen=True)
 class PaperStudies:
     """Every study of the paper, both supports (keys of each dict: the support)."""
@@ -252,10 +244,10 @@ def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: in
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, stroke_points)
     masses = np.linspace(0.0, 150.0, mass_points)
     return PaperStudies(
-        stroke={s: stroke_sweep(machine, s, strokes, how=how, progress=progress) for s in SUPPORT_PAIR},
-        mass={s: mass_sweep(machine, s, masses, how=how, progress=progress) for s in SUPPORT_PAIR},
-        position={s: position_study(machine, s, how=how, progress=progress) for s in SUPPORT_PAIR},
-        surface={s: surface_map(machine, s, *map_grid, how=how, progress=progress) for s in SUPPORT_PAIR},
+        stroke={s: stroke_sweep(machine, s, strokes, how=how, progress=progress) for s in SUPPORTS},
+        mass={s: mass_sweep(machine, s, masses, how=how, progress=progress) for s in SUPPORTS},
+        position={s: position_study(machine, s, how=how, progress=progress) for s in SUPPORTS},
+        surface={s: surface_map(machine, s, *map_grid, how=how, progress=progress) for s in SUPPORTS},
         mass_sensitivity=_counted_sensitivity(machine, how, progress),
     )
 

@@ -31,7 +31,7 @@ import scipy.optimize
 from .. import frf
 from ..analysis import analyse
 from ..errors import BsPinError
-from ..layout import Workpiece, build_layout, check_workpiece
+from ..layout import Workpiece, build_layout, check_workpiece, workpiece_bounds
 from ..machine import Machine
 
 OBJECTIVES = ("frequency", "dynamic-stiffness")
@@ -102,9 +102,8 @@ def check_grid(points: int, name: str = "grid") -> int:
 
 
 def placement_bounds(machine: Machine, side_m: float) -> tuple[tuple[float, float], tuple[float, float]]:
-    """((-u_max, u_max), (-v_max, v_max)) [m]: u_max = L/2 - a/2, v_max = W/2 - a/2."""
-    length, width = machine.table.size[0], machine.table.size[1]
-    u_max, v_max = (length - side_m) / 2.0, (width - side_m) / 2.0
+    """((-u_max, u_max), (-v_max, v_max)) [m] from :func:`bs_pin.layout.workpiece_bounds`."""
+    u_max, v_max = workpiece_bounds(machine, side_m)
     return (-u_max, u_max), (-v_max, v_max)
 
 
