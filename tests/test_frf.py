@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
-import sys
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 import pytest
@@ -16,8 +14,6 @@ import pytest
 from bs_pin import frf
 from bs_pin.analysis import analyse
 from bs_pin.cli import main as cli
-from bs_pin.cli.frf import add_frf_parser
-from bs_pin.cli.place import add_place_parser
 from bs_pin.errors import BsPinError, ModelError
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import SUPPORTS, Machine
@@ -28,32 +24,9 @@ PATHS = ("multibody", "lumped")
 
 
 # --------------------------------------------------------------------- CLI test harness
-def _subcommands(parser: argparse.ArgumentParser) -> set[str]:
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            return set(action.choices)
-    return set()
-
-
 def run_cli(argv: Sequence[str]) -> int:
-    """``bs-pin argv`` as ``cli.main`` runs it, through ``cli.main`` once frf/place are wired in.
-
-    Until then: a throwaway parser built with the add_* functions and a copy of main()'s
-    error handling (BsPinError -> one line on stderr, exit 2).
-    """
-    if {"frf", "place"} <= _subcommands(cli.build_parser()):
-        return cli.main(list(argv))
-    parser = argparse.ArgumentParser(prog="bs-pin")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    add_frf_parser(sub, cli._add_configuration)
-    add_place_parser(sub, cli._add_machine)
-    try:
-        args = parser.parse_args(list(argv))
-        func: Callable[[argparse.Namespace], int] = args.func
-        return func(args)
-    except BsPinError as err:
-        print(f"bs-pin: error: {err}", file=sys.stderr)
-        return cli.EXIT_BAD_INPUT
+    """``bs-pin argv`` as ``cli.main`` runs it."""
+    return cli.main(list(argv))
 
 
 # ------------------------------------------------------------------------- the library

@@ -14,7 +14,6 @@ static page's screenshot there.
 
 from __future__ import annotations
 
-import argparse
 import base64
 import io
 import os
@@ -32,7 +31,7 @@ import pytest
 import umsgpack
 
 from bs_pin.cli import main as cli
-from bs_pin.cli.view import add_view_parser, select_modes
+from bs_pin.cli.view import select_modes
 from bs_pin.errors import BsPinError
 from bs_pin.layout import SCREW_RGBA, TABLE_RGBA, build_layout
 from bs_pin.machine import reference_machine
@@ -327,23 +326,9 @@ def test_live_server_in_headless_chromium(vm, tmp_path):
 
 
 # ------------------------------------------------------------------- (d) the command line
-def view_wired() -> bool:
-    parser = cli.build_parser()
-    return any(isinstance(a, argparse._SubParsersAction) and "view" in a.choices for a in parser._actions)
-
-
 def run_cli(argv: list[str]) -> int:
-    """bs-pin with ``view``: cli.main once it is wired, else the same parser and error path."""
-    if view_wired():
-        return cli.main(argv)
-    parser = cli._Parser(prog="bs-pin")
-    add_view_parser(parser.add_subparsers(dest="command", required=True), cli._add_configuration)
-    try:
-        args = parser.parse_args(argv)
-        return args.func(args)
-    except BsPinError as err:
-        print(f"bs-pin: error: {err}", file=sys.stderr)
-        return cli.EXIT_BAD_INPUT
+    """``bs-pin argv`` as ``cli.main`` runs it."""
+    return cli.main(argv)
 
 
 @pytest.mark.parametrize("mode", ["0", "25", "-1", "two"])

@@ -13,7 +13,9 @@ import numpy as np
 
 from . import modal
 from .engines import lumped
-from .layout import COMPONENTS, Layout, dof_labels
+from .errors import ModelError
+from .layout import COMPONENTS, Layout, build_layout, dof_labels
+from .machine import SUPPORTS, Machine
 from .modal import System
 from .urdf import layout_to_urdf
 
@@ -111,6 +113,15 @@ def _lumped_modes(layout: Layout) -> tuple[System, modal.Modes]:
     return system, modal.solve_modes(system.mass, system.stiffness)
 
 
+def check_machine(machine: Machine) -> Machine:
+    """A machine whose bodies are all held, under each support: the layout at mid-stroke of
+    each is screened by :func:`check_restrained` (a free body raises ModelError naming it)."""
+    mid = 0.5 * (machine.stroke.min + machine.stroke.max)
+    for support in SUPPORTS:
+        check_restrained(build_layout(machine, mid, support))
+    return machine
+
+
 def check_restrained(layout: Layout) -> None:
     """Refuse a feed axis with a body free to move (a zero stiffness where one is needed)."""
     _refuse_free_bodies(layout, *_lumped_modes(layout))
@@ -127,8 +138,6 @@ def check_layout(layout: Layout) -> str | None:
 def _refuse_free_bodies(layout: Layout, system: System, modes: modal.Modes) -> None:
     """Raises :class:`~bs_pin.errors.ModelError` naming the free body and direction, and the
     springs that act on it with a zero stiffness in that direction."""
-    from .errors import ModelError
-
     free = free_directions(system, modes)
     if not free:
         return

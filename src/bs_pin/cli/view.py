@@ -1,8 +1,4 @@
-"""``bs-pin view``: mode shapes animated in the browser (meshcat). I/O only; the scene is ``viewer``.
-
-Wire-up in ``cli.build_parser``: ``add_view_parser(sub, _add_configuration)``. The handler
-imports ``cli._layout`` lazily, because ``cli`` imports this module.
-"""
+"""``bs-pin view``: mode shapes animated in the browser (meshcat). I/O only; the scene is ``viewer``."""
 
 from __future__ import annotations
 
@@ -10,9 +6,10 @@ import argparse
 import math
 import sys
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from ..errors import BsPinError
+from . import options
 
 DEFAULT_COUNT = 10
 # viewer.DEFAULT_FRACTION and viewer.DEFAULT_PERIOD_S, as the help says them: the viewer (and
@@ -20,16 +17,14 @@ DEFAULT_COUNT = 10
 FRACTION_HELP, PERIOD_HELP = "0.05", "2"
 
 
-def add_view_parser(subparsers: Any, add_configuration: Callable[[argparse.ArgumentParser], None]
-                    ) -> argparse.ArgumentParser:
-    """Register ``view`` on ``subparsers``; ``add_configuration`` adds --machine/--stroke/...."""
+def register(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "view", help="animate a mode shape in the browser (meshcat), live or as a static page",
         description="Animates q(t) = q0 (+) a sin(2 pi t / T) phi of a mode of the multibody model, "
                     "in slow motion, with each spring drawn as a marker coloured by its share of the "
                     "mode's strain energy. Live: serves it on 127.0.0.1 until Ctrl-C. --html: writes a "
                     "self-contained page that works offline.")
-    add_configuration(p)
+    options.add_configuration(p)
     p.add_argument("--mode", default="feed", metavar="feed|N|all",
                    help="which mode: the feed mode (default), number N (1 = lowest), or all of the "
                         "first --count modes (an index page with --html; in turn when live)")
@@ -54,7 +49,7 @@ def add_view_parser(subparsers: Any, add_configuration: Callable[[argparse.Argum
     p.add_argument("--zmq-url", metavar="URL",
                    help="use the meshcat server at this ZMQ URL (e.g. tcp://127.0.0.1:6000) instead "
                         "of starting one on 127.0.0.1")
-    p.set_defaults(func=cmd_view)
+    p.set_defaults(func=run)
     return p
 
 
@@ -83,13 +78,13 @@ def select_modes(spec: str, n: int, feed: int, count: int) -> list[int]:
     return [number - 1]
 
 
-def cmd_view(args: argparse.Namespace) -> int:
-    from ..viewer import core as viewer
-    from .main import _layout  # lazy: cli imports this module
+def run(args: argparse.Namespace) -> int:
+    from ..viewer import (
+        core as viewer,  # Pinocchio and meshcat: only when the command runs
+    )
 
     # flags first, so a bad one is reported before any model is built or server started
-    if args.count < 1:
-        raise BsPinError(f"--count = {args.count}: must be a positive integer")
+    options.check_count(args.count, "--count", 1)
     _positive(args.amplitude, "--amplitude", "[kg^0.5 m]")
     _positive(args.fraction, "--fraction", "[-]", upper=1.0)
     _positive(args.duration_s, "--duration-s", "[s]")
@@ -98,7 +93,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         raise BsPinError(f"--html = {args.html!r}: must be a file name (a folder of that name exists)")
     if args.html is not None and Path(args.html).exists():
         print(f"note: --html {args.html} exists and is replaced", file=sys.stderr)
-    layout = _layout(args)
+    layout = options.layout_from_args(args)
     vm = viewer.build_view_model(layout)
     n = vm.analysis.modes.frequencies_hz.size
     indices = select_modes(args.mode, n, vm.analysis.feed_mode, args.count)

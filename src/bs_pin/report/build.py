@@ -12,6 +12,9 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
+from ..frf import FrequencyResponse
 from ..io_files import atomic_write_text, save_figure, write_csv
 from ..machine import Machine, machine_to_dict
 from ..studies.crosscheck import TOLERANCE, Comparison
@@ -24,6 +27,7 @@ from ..studies.paper import (
     StrokeSweep,
     SurfaceMap,
 )
+from ..studies.validation import FEED_CRITERION, REFINED_CRITERION, Validation
 from . import plots
 
 
@@ -67,6 +71,18 @@ def write_crosscheck_csv(path: Path, rows: list[Comparison]) -> Path:
 
 
 # ------------------------------------------------------------------------ JSON files
+def write_frf_csv(path: Path, responses: list[FrequencyResponse]) -> Path:
+    """One row per frequency: f [Hz], then per direction |X/F| [m/N], phase [deg], |F/X| [N/m]."""
+    header = ["frequency_hz"]
+    columns: list[np.ndarray] = [responses[0].frequencies_hz]
+    for r in responses:
+        header += [f"receptance_m_per_n_{r.direction}", f"phase_deg_{r.direction}",
+                   f"dynamic_stiffness_n_per_m_{r.direction}"]
+        columns += [np.abs(r.receptance_m_per_n), np.degrees(np.angle(r.receptance_m_per_n)),
+                    r.dynamic_stiffness_n_per_m]
+    return write_csv(path, header, ([float(v) for v in row] for row in np.column_stack(columns)))
+
+
 def sensitivity_json(studies: PaperStudies) -> dict:
     """The contents of ``sensitivity.json`` (paper Tables 8-11)."""
     ms = studies.mass_sensitivity
@@ -115,11 +131,8 @@ def write_study_files(out: Path, studies: PaperStudies, machine: Machine) -> Rep
                 f"Feed-mode frequency over the table surface with the {machine.workpiece.mass:g} kg "
                 "cube centred at each point; black: table outline, red: nut, star: highest."),
     }
-    import matplotlib.pyplot as plt
-
     for key, (fig, caption) in figures.items():
         save_figure(fig, out / f"{key}.png")
-        plt.close(fig)
         files.figures[key] = (f"{key}.png", caption)
     return files
 
@@ -267,10 +280,14 @@ def write_report(out: Path, machine: Machine, studies: PaperStudies, crosscheck_
     return files
 
 
-def validation_section(v, png: str | None) -> tuple[str, str]:
-    """The report's validation section (Markdown) from a :class:`bs_pin.validation.Validation`."""
-    from ..studies.validation import FEED_CRITERION, REFINED_CRITERION
+def write_convergence_png(v: Validation, path: str | Path) -> Path:
+    """The convergence plot of a validation (error vs N, the paper's N = 3 marked), as PNG."""
+    return save_figure(plots.convergence_figure(v.convergence, v.fe_reference_hz, v.lumped_reference_hz,
+                                                REFINED_CRITERION), path)
 
+
+def validation_section(v: Validation, png: str | None) -> tuple[str, str]:
+    """The report's validation section (Markdown) from a :class:`bs_pin.validation.Validation`."""
     rows = [[r.support, f"{r.stroke_m:.2f}", f"{r.workpiece_kg:g}", f"{r.fe_feed_hz:.2f}", f"{r.lumped_feed_hz:.2f}",
              f"{100 * r.feed_error_lumped:.2f} %", f"{r.refined_feed_hz:.2f}", f"{r.fe_flexible_nut_feed_hz:.2f}",
              f"{100 * r.refined_errors.max():.2f} %", f"{100 * r.lumped_errors.max():.0f} %"] for r in v.rows]

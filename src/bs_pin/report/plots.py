@@ -1,31 +1,47 @@
-"""Figures of the studies (matplotlib, Agg backend). Each function returns a Figure; the
-caller saves it (``io_files.save_figure``). Axes carry units, every curve has a legend entry.
+"""Figures of the studies. Each function returns a matplotlib Figure; the caller saves it
+(``io_files.save_figure``). Axes carry units, every curve has a legend entry.
+
+The figures are made with matplotlib's object API (``Figure``, no pyplot): no backend is chosen
+and no global style is set, so importing this module changes nothing for the user's own plots,
+and the figures never need a display.
 """
 
 from __future__ import annotations
 
-import matplotlib
+from typing import Any
 
-matplotlib.use("Agg")  # no display on the machines this runs on
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
-from matplotlib.ticker import ScalarFormatter  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Rectangle
+from matplotlib.ticker import ScalarFormatter
 
-from ..machine import Machine  # noqa: E402
-from ..studies.paper import MassSweep, PositionStudy, StrokeSweep, SurfaceMap  # noqa: E402
+from ..analysis import Analysis
+from ..frf import FrequencyResponse
+from ..layout import Layout
+from ..machine import Machine
+from ..studies.paper import MassSweep, PositionStudy, StrokeSweep, SurfaceMap
+from .text import MICRO, describe
 
 SUPPORT_STYLE = {"fixed-fixed": dict(color="tab:blue", marker="o"),
                  "fixed-floating": dict(color="tab:orange", marker="s")}
 KIND_MARKERS = {"axial": "o", "lateral y": "^", "lateral z": "v", "torsion": "D", "table rocking": "s"}
-plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3})
+GRID_ALPHA = 0.3
+
+
+def subplots(nrows: int = 1, ncols: int = 1, figsize: tuple[float, float] = (7, 4.4),
+             constrained_layout: bool = False, **kwargs: Any) -> tuple[Figure, Any]:
+    """A Figure and its axes, the house style (a light grid) set on each axes, not globally."""
+    fig = Figure(figsize=figsize, constrained_layout=constrained_layout)
+    axes = fig.subplots(nrows, ncols, **kwargs)
+    for ax in np.atleast_1d(axes).ravel():
+        ax.grid(True, alpha=GRID_ALPHA)
+    return fig, axes
 
 
 def stroke_figure(sweeps: list[StrokeSweep]) -> Figure:
     """Static axial stiffness, feed-mode frequency and the lowest modes over the stroke."""
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    fig, axes = subplots(1, 3, figsize=(15, 4.4))
     for sw in sweeps:
         style = SUPPORT_STYLE.get(sw.support, {})
         axes[0].plot(sw.strokes_m, sw.static_stiffness_n_per_m / 1e6, label=sw.support, ms=4, **style)
@@ -60,7 +76,7 @@ def stroke_figure(sweeps: list[StrokeSweep]) -> Figure:
 
 def mass_figure(sweeps: list[MassSweep], sensitivity_masses: tuple[float, ...] = ()) -> Figure:
     """Feed-mode frequency vs workpiece mass, both supports (paper Fig. 10)."""
-    fig, ax = plt.subplots(figsize=(7, 4.4))
+    fig, ax = subplots(figsize=(7, 4.4))
     for sw in sweeps:
         ax.plot(sw.masses_kg, sw.feed_frequency_hz, label=sw.support, ms=3,
                 **SUPPORT_STYLE.get(sw.support, {}))
@@ -75,7 +91,7 @@ def mass_figure(sweeps: list[MassSweep], sensitivity_masses: tuple[float, ...] =
 
 def position_figure(studies: list[PositionStudy]) -> Figure:
     """Feed-mode frequency at the five placements, one panel per support (paper Table 11)."""
-    fig, axes = plt.subplots(1, len(studies), figsize=(6 * len(studies), 4.2), squeeze=False)
+    fig, axes = subplots(1, len(studies), figsize=(6 * len(studies), 4.2), squeeze=False)
     for ax, st in zip(axes[0], studies):
         labels = [f"({u:+.2f}, {v:+.2f})" for u, v in st.positions_m]
         color = SUPPORT_STYLE.get(st.support, {}).get("color")
@@ -94,7 +110,7 @@ def position_figure(studies: list[PositionStudy]) -> Figure:
 
 def map_figure(maps: list[SurfaceMap], machine: Machine) -> Figure:
     """Feed-mode frequency over the table surface with the table outline and the nut (Fig. 11)."""
-    fig, axes = plt.subplots(1, len(maps), figsize=(6.6 * len(maps), 4.8), squeeze=False)
+    fig, axes = subplots(1, len(maps), figsize=(6.6 * len(maps), 4.8), squeeze=False)
     length, width = machine.table.size[0], machine.table.size[1]
     ox, oy = machine.table.nut_offset
     for ax, mp in zip(axes[0], maps):
@@ -120,7 +136,7 @@ def map_figure(maps: list[SurfaceMap], machine: Machine) -> Figure:
 def convergence_figure(convergence: list[tuple[int, np.ndarray]], fe_hz: np.ndarray,
                        lumped_hz: np.ndarray, criterion: float) -> Figure:
     """Refined multibody vs FE: relative error of the first frequencies against N (log-log)."""
-    fig, ax = plt.subplots(figsize=(7, 4.4))
+    fig, ax = subplots(figsize=(7, 4.4))
     n = np.array([c[0] for c in convergence])
     count = len(fe_hz)
     errors = np.array([np.abs(f[:count] / fe_hz - 1.0) for _, f in convergence])
@@ -136,4 +152,42 @@ def convergence_figure(convergence: list[tuple[int, np.ndarray]], fe_hz: np.ndar
     ax.minorticks_off()
     ax.legend(fontsize=8)
     fig.tight_layout()
+    return fig
+
+
+def frf_figure(responses: list[FrequencyResponse], result: Analysis, layout: Layout) -> Figure:
+    """|X/F| [m/N] and |F/X| [N/m] over f [Hz] on two log-log panels, natural frequencies marked."""
+    fig = Figure(figsize=(9.0, 7.5), constrained_layout=True)
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    f = responses[0].frequencies_hz
+    labelled = False
+    for j, fj in enumerate(result.modes.frequencies_hz):
+        if not f[0] <= fj <= f[-1]:
+            continue
+        feed = j == result.feed_mode
+        label = f"feed mode #{j + 1}: {fj:.1f} Hz" if feed else (None if labelled else "natural frequencies")
+        labelled = labelled or not feed
+        for ax in (top, bottom):
+            ax.axvline(fj, color="tab:red" if feed else "0.45", lw=1.3 if feed else 0.7,
+                       ls="--" if feed else ":", zorder=0, label=label if ax is top else None)
+    for r, colour in zip(responses, ("tab:blue", "tab:green", "tab:purple")):
+        top.loglog(f, np.abs(r.receptance_m_per_n), color=colour, lw=1.5, label=f"|X/F| along {r.direction}")
+        bottom.loglog(f, r.dynamic_stiffness_n_per_m, color=colour, lw=1.5,
+                      label=f"|F/X| along {r.direction}")
+        bottom.axhline(r.static_stiffness_n_per_m, color=colour, lw=0.8, ls="-.",
+                       label=f"static {r.direction}: {r.static_stiffness_n_per_m / MICRO:.1f} N/um")
+        bottom.plot([r.min_frequency_hz], [r.min_dynamic_stiffness_n_per_m], "o", color=colour, ms=6,
+                    label=f"min {r.direction}: {r.min_dynamic_stiffness_n_per_m / MICRO:.2f} N/um "
+                          f"at {r.min_frequency_hz:.1f} Hz")
+    top.set_ylabel("receptance |X/F| [m/N]")
+    bottom.set_ylabel("dynamic stiffness |F/X| [N/m]")
+    bottom.set_xlabel("frequency f [Hz]")
+    bottom.set_xlim(f[0], f[-1])
+    # the corners left empty by the curves: below the receptance plateau, below the mass line
+    for ax, corner in ((top, "lower left"), (bottom, "lower right")):
+        ax.grid(True, which="major", lw=0.4, alpha=0.6)
+        ax.grid(True, which="minor", lw=0.3, alpha=0.2)
+        ax.legend(fontsize=8, loc=corner, framealpha=0.9)
+    top.set_title(f"{describe(layout)}\nat the table's centre of gravity, modal damping "
+                  f"zeta = {responses[0].zeta:g}", fontsize=10)
     return fig

@@ -5,9 +5,13 @@ from __future__ import annotations
 import re
 from typing import Any
 
+from .. import frf
 from ..analysis import Analysis
 from ..layout import Layout
+from ..studies import placement
 from ..studies.crosscheck import Comparison
+
+MICRO = 1e6  # [N/m] per [N/um]: stiffnesses are printed in N/um, the catalogue unit
 
 
 def _dominant(by_body: dict[str, float], share: float = 0.2) -> str:
@@ -120,3 +124,94 @@ def validation_table(v) -> str:
               "springs, far from the beam's bending modes (low MAC). Use it for the feed mode only; use "
               "--segments N for the lateral modes."]
     return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------------ frf
+def _mode_text(result: Analysis, j: int) -> str:
+    return f"#{j + 1} {result.modes.frequencies_hz[j]:.2f} Hz {result.mode_info(j).kind}"
+
+
+def _dominant_mode(result: Analysis, layout: Layout, r: frf.FrequencyResponse) -> int:
+    load = frf.table_load_vector(result.system, layout, r.direction)
+    return frf.dominant_mode(result.modes, load, r.min_frequency_hz, r.zeta)
+
+
+def frf_summary(layout: Layout, result: Analysis, responses: list[frf.FrequencyResponse]) -> str:
+    """A readable table: per direction static stiffness, |H(0)| check, minimum and where."""
+    f = responses[0].frequencies_hz
+    lines = [describe(layout),
+             f"modal damping zeta = {responses[0].zeta:g}, {len(f)} frequencies "
+             f"{f[0]:.3g}-{f[-1]:.4g} Hz, feed mode {_mode_text(result, result.feed_mode)}",
+             "",
+             f"{'dir':<4}{'static [N/um]':>14}{'|H(0)|k-1':>11}{'min |F/X| [N/um]':>18}"
+             f"{'at [Hz]':>10}{'min/static':>11}  dominant mode there"]
+    for r in responses:
+        lines.append(f"{r.direction:<4}{r.static_stiffness_n_per_m / MICRO:>14.2f}"
+                     f"{r.static_check_relative_difference:>11.1e}"
+                     f"{r.min_dynamic_stiffness_n_per_m / MICRO:>18.3f}{r.min_frequency_hz:>10.2f}"
+                     f"{r.min_dynamic_stiffness_n_per_m / r.static_stiffness_n_per_m:>11.4f}  "
+                     f"{_mode_text(result, _dominant_mode(result, layout, r))}")
+    return "\n".join(lines)
+
+
+def frf_json(layout: Layout, result: Analysis, responses: list[frf.FrequencyResponse]) -> dict[str, Any]:
+    """The JSON object of ``bs-pin frf --json`` (summary numbers; curves go to --csv)."""
+    wp = layout.workpiece
+    f = responses[0].frequencies_hz
+    return {
+        "machine": layout.machine_name, "stroke_m": layout.stroke, "support": layout.support,
+        "workpiece": ({"mass_kg": wp.mass, "at_m": list(wp.at), "side_m": wp.side} if wp else None),
+        "zeta": responses[0].zeta,
+        "f_min_hz": float(f[0]), "f_max_hz": float(f[-1]), "points": len(f),
+        "natural_frequencies_hz": [float(v) for v in result.modes.frequencies_hz],
+        "feed_mode_index": result.feed_mode + 1,
+        "feed_mode_hz": result.feed_frequency_hz,
+        "directions": {r.direction: {
+            "static_stiffness_n_per_m": r.static_stiffness_n_per_m,
+            "receptance_at_zero_m_per_n": r.receptance_at_zero_m_per_n,
+            "static_check_relative_difference": r.static_check_relative_difference,
+            "min_dynamic_stiffness_n_per_m": r.min_dynamic_stiffness_n_per_m,
+            "min_at_hz": r.min_frequency_hz,
+            "min_over_static": r.min_dynamic_stiffness_n_per_m / r.static_stiffness_n_per_m,
+            "dominant_mode_index": _dominant_mode(result, layout, r) + 1,
+        } for r in responses},
+    }
+
+
+# ---------------------------------------------------------------------------- place
+def _format(value: float, unit: str) -> str:
+    # frequencies in Hz, stiffnesses in the catalogue unit N/um
+    return f"{value:.3f} Hz" if unit == "Hz" else f"{value / 1e6:.3f} N/um"
+
+
+def place_summary(result: placement.Placement) -> str:
+    """The best position, its value and its margin over the table centre."""
+    strokes = (f"stroke {result.strokes_m[0]:g} m" if len(result.strokes_m) == 1 else
+               f"worst case over {len(result.strokes_m)} strokes "
+               f"{result.strokes_m[0]:g}-{result.strokes_m[-1]:g} m")
+    (u_lo, u_hi), (v_lo, v_hi) = result.bounds_m
+    what = {"frequency": "feed-mode frequency",
+            "dynamic-stiffness": "minimum dynamic stiffness along x"}[result.objective]
+    u, v = result.best_at_m
+    return "\n".join([
+        f"{result.mass_kg:g} kg cube of side {result.side_m:g} m, {result.support}, {strokes}",
+        f"maximising the {what}; centres searched: u in [{u_lo:g}, {u_hi:g}] m, "
+        f"v in [{v_lo:g}, {v_hi:g}] m ({len(result.grid_u_m)} x {len(result.grid_v_m)} grid + refinement)",
+        f"  best   (u, v) = ({u:+.4f}, {v:+.4f}) m   {_format(result.best_value, result.unit)}",
+        f"  centre (u, v) = ({0.0:+.4f}, {0.0:+.4f}) m   {_format(result.centre_value, result.unit)}",
+        f"  margin over the centre: {_format(result.margin, result.unit)} "
+        f"({result.margin_percent:+.3f} %)",
+    ])
+
+
+def place_json(result: placement.Placement) -> dict[str, Any]:
+    """The JSON object of ``bs-pin place --json``; values in SI ([Hz] or [N/m])."""
+    return {
+        "objective": result.objective, "unit": result.unit, "support": result.support,
+        "strokes_m": list(result.strokes_m), "mass_kg": result.mass_kg, "side_m": result.side_m,
+        "bounds_m": {"u": list(result.bounds_m[0]), "v": list(result.bounds_m[1])},
+        "best_at_m": list(result.best_at_m), "best_value": result.best_value,
+        "centre_value": result.centre_value, "margin": result.margin,
+        "margin_percent": result.margin_percent,
+        "grid_points": [len(result.grid_u_m), len(result.grid_v_m)],
+    }

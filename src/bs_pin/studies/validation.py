@@ -180,6 +180,7 @@ class Validation:
     segments: int
     convergence: list[tuple[int, np.ndarray]]
     fe_reference_hz: np.ndarray  # FE frequencies at the convergence configuration
+    lumped_reference_hz: np.ndarray  # the paper's 3-block model there (the convergence plot's N = 3)
 
     @property
     def max_feed_error_lumped_vs_fe(self) -> float:
@@ -214,7 +215,8 @@ def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None)
                     progress()
     reference = fe.fe_modes(build_layout(m, mid, "fixed-fixed"), m.screw, n_modes=COMPARED_MODES + 10,
                             rigid_nut=True).frequencies_hz[:COMPARED_MODES]
-    return Validation(rows, segments, history, reference)
+    lumped = analyse(build_layout(m, mid, "fixed-fixed"), "lumped").modes.frequencies_hz
+    return Validation(rows, segments, history, reference, lumped)
 
 
 def validation_json(v: Validation) -> dict:

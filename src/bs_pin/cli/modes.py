@@ -1,0 +1,50 @@
+"""``bs-pin modes``: natural frequencies, mode kinds, the feed mode and the static stiffness."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from ..analysis import PATHS, analyse, analyse_system, multibody_system
+from ..errors import BsPinError
+from ..layout import body_kind
+from ..report.text import configuration_json, describe, modes_json, modes_table
+from . import options
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("modes", help="natural frequencies, mode kinds and static stiffness")
+    options.add_configuration(p, stroke_required=False)
+    p.add_argument("--urdf", metavar="FILE",
+                   help="analyse this URDF (any robot with bs_pin:bushing elements) instead of a machine")
+    p.add_argument("--count", type=int, default=10, metavar="N", help="modes to list (default 10)")
+    p.add_argument("--path", choices=PATHS, default="multibody",
+                   help="which model computes (default: multibody, through the URDF)")
+    p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    options.check_count(args.count, "--count", 1)
+    if args.urdf is not None:  # any URDF with bushing elements: the generic engine
+        try:
+            text = Path(args.urdf).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise BsPinError(f"--urdf = {args.urdf!r}: must be a readable UTF-8 file ({err})") from None
+        system = multibody_system(text)
+        result = analyse_system(system, {body: body_kind(body) for body, _ in system.labels})
+        title, meta = f"URDF {args.urdf}", {"urdf": args.urdf}
+    else:
+        if args.stroke is None:
+            raise BsPinError("--stroke S is required (or --urdf FILE)")
+        layout = options.layout_from_args(args)
+        result = analyse(layout, args.path)
+        title, meta = describe(layout), configuration_json(layout)
+    if args.json:
+        print(json.dumps(modes_json(meta, result, args.count), indent=2))
+    else:
+        print(modes_table(title, result, args.count))
+    return 0

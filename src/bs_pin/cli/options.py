@@ -1,0 +1,130 @@
+"""The arguments several commands share, and turning them into library objects.
+
+Every command module adds its arguments with these functions, so one concept has one spelling
+(``--machine``, ``--stroke``, ``--support``, ``--workpiece-*``, ``--segments``, ``--jobs``) and
+one check. Bad input raises :class:`bs_pin.errors.BsPinError`; ``cli.main`` prints it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any, Callable
+
+from ..analysis import check_layout, check_machine
+from ..errors import BsPinError
+from ..layout import Layout, Workpiece, build_layout, check_segments
+from ..machine import SUPPORTS, Machine, load_machine, reference_machine
+from ..studies.paper import Sweep
+
+SWEEP_PATHS = ("fast", "multibody", "lumped")
+
+
+# ------------------------------------------------------------------------ arguments
+def add_machine(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--machine", metavar="FILE",
+                   help="machine TOML file (default: the embedded reference machine)")
+
+
+def add_segments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--segments", type=int, default=3, metavar="N",
+                   help="rigid screw bodies: 3 = the paper's three-block screw (default); "
+                        "N >= 4 = refined rigid-finite-element screw")
+
+
+def add_support(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--support", choices=SUPPORTS, default="fixed-fixed",
+                   help="bearing arrangement (default: fixed-fixed)")
+
+
+def add_configuration(p: argparse.ArgumentParser, stroke_required: bool = True) -> None:
+    """--machine, --stroke, --support, --workpiece-mass/-at/-side and --segments."""
+    add_machine(p)
+    p.add_argument("--stroke", type=float, required=stroke_required, metavar="S",
+                   help="nut-centre position x [m], within [stroke.min, stroke.max]")
+    add_support(p)
+    p.add_argument("--workpiece-mass", type=float, metavar="KG",
+                   help="workpiece cube mass [kg] (0 or absent: no workpiece)")
+    p.add_argument("--workpiece-at", type=float, nargs=2, metavar=("U", "V"),
+                   help="workpiece centre from the table centre in the table plane [m] (default 0 0)")
+    p.add_argument("--workpiece-side", type=float, metavar="M",
+                   help="workpiece cube side [m] (default: workpiece.side of the machine)")
+    add_segments(p)
+
+
+def add_sweep_options(p: argparse.ArgumentParser) -> None:
+    """--path, --jobs and --segments of the commands that sweep many configurations."""
+    p.add_argument("--path", choices=SWEEP_PATHS, default="fast",
+                   help="fast: one Pinocchio model, batched solves (default); multibody: URDF + "
+                        "Pinocchio per configuration; lumped: the hand-derived model")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="processes for the fast path (same results, same order as 1)")
+    add_segments(p)
+
+
+def add_out(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument("--out", default=default, metavar="DIR", help=f"output folder (default: {default})")
+
+
+# ------------------------------------------------------------------ library objects
+def machine_from_args(args: argparse.Namespace) -> Machine:
+    """The machine of --machine (or the embedded one), refused if a body of it is left free."""
+    return check_machine(load_machine(args.machine) if args.machine else reference_machine())
+
+
+def workpiece_from_args(args: argparse.Namespace, machine: Machine) -> Workpiece | None:
+    """The workpiece of --workpiece-mass/-at/-side (None without a mass, or with mass 0)."""
+    if args.workpiece_mass is None and (args.workpiece_at is not None or args.workpiece_side is not None):
+        raise BsPinError("--workpiece-at/--workpiece-side need --workpiece-mass KG")
+    if args.workpiece_mass is None or args.workpiece_mass == 0:
+        return None
+    return Workpiece(args.workpiece_mass, tuple(args.workpiece_at or (0.0, 0.0)),
+                     args.workpiece_side if args.workpiece_side is not None else machine.workpiece.side)
+
+
+def layout_from_args(args: argparse.Namespace) -> Layout:
+    """The configuration of the arguments of :func:`add_configuration`; an ill-conditioning
+    warning is printed on stderr."""
+    machine = machine_from_args(args)
+    workpiece = workpiece_from_args(args, machine)
+    layout = build_layout(machine, args.stroke, args.support, workpiece, args.segments)
+    warning = check_layout(layout)
+    if warning:
+        print(f"bs-pin: warning: {warning}", file=sys.stderr)
+    return layout
+
+
+def sweep_from_args(args: argparse.Namespace) -> Sweep:
+    """How a study sweeps (--path, --jobs, --segments)."""
+    if args.jobs < 1:
+        raise BsPinError(f"--jobs = {args.jobs}: must be a positive integer")
+    return Sweep(path=args.path, jobs=args.jobs, segments=check_segments(args.segments))
+
+
+def check_count(value: int, flag: str, minimum: int, what: str = "") -> int:
+    """An integer option of at least ``minimum``."""
+    if value < minimum:
+        allowed = "must be a positive integer" if minimum == 1 else f"must be at least {minimum}"
+        raise BsPinError(f"{flag} = {value}: {allowed}{what}")
+    return value
+
+
+# ---------------------------------------------------------------------------- output
+def out_dir(args: argparse.Namespace) -> Path:
+    """The --out folder; says so when files already in it will be replaced."""
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise BsPinError(f"--out = {str(out)!r}: must be a folder (a file of that name exists)")
+    if out.is_dir() and any(out.iterdir()):
+        print(f"note: {out} is not empty: files of the same name in it are replaced", file=sys.stderr)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def progress_bar(total: int, label: str) -> tuple[Any, Callable[[], None]]:
+    """A tqdm bar on stderr (silent when stderr is not a terminal) and its tick function."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=label, unit="config", file=sys.stderr, disable=None, leave=False)
+    return bar, (lambda: bar.update(1))

@@ -1,0 +1,73 @@
+"""``bs-pin report``: the main job, every study of the paper with its findings, in one folder."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..machine import Machine
+from ..studies import paper
+from ..studies.crosscheck import crosscheck
+from ..studies.validation import Validation, validate
+from . import options
+
+VERDICTS = {True: "holds", False: "DOES NOT HOLD", None: "not evaluated"}
+CONVERGENCE_PNG = "validation-convergence.png"
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("report", help="the main job: every study, statistics, findings, cross-check")
+    options.add_machine(p)
+    options.add_out(p, "report")
+    p.add_argument("--no-fe", action="store_true", help="skip the FE validation (finding 7 not evaluated)")
+    p.add_argument("--no-viewer", action="store_true", help="skip the animated mode pages")
+    options.add_sweep_options(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..report import build  # matplotlib and the viewer: only when a report is made
+
+    machine, out = options.machine_from_args(args), options.out_dir(args)
+    total = paper.count_configurations(23, 31, (25, 19))
+    bar, tick = options.progress_bar(total, "report")
+    with bar:
+        results = paper.run_paper_studies(machine, how=options.sweep_from_args(args), progress=tick)
+    rows = crosscheck(machine)
+    extra, fe_error = [], None
+    if not args.no_viewer:
+        extra.append(build.mode_pages_section(build.write_mode_pages(out, machine)))
+    validation = _validation(machine, out) if not args.no_fe else None
+    if validation is not None:
+        extra.append(build.validation_section(validation, CONVERGENCE_PNG))
+        fe_error = validation.max_feed_error_lumped_vs_fe
+    build.write_report(out, machine, results, rows, extra, fe_error)
+    findings = json.loads((out / "findings.json").read_text())
+    for f in findings:
+        print(f"finding {f['id']}: {VERDICTS[f['holds']]} - {f['statement']}")
+    print(f"report: {(out / 'index.html').resolve()}")
+    return 0
+
+
+def _validation(machine: Machine, out: Path) -> Validation | None:
+    """The FE validation for the report, or None (with a note) when OpenSeesPy is missing."""
+    try:
+        import openseespy.opensees  # noqa: F401
+    except ImportError as err:
+        print(f"note: no FE validation in the report (OpenSeesPy unavailable: {err}); "
+              "finding 7 stays not evaluated", file=sys.stderr)
+        return None
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, 5)
+    bar, tick = options.progress_bar(4 * len(strokes), "FE validation")
+    with bar:
+        result = validate(machine, strokes, progress=tick)
+    from ..report import build
+
+    build.write_convergence_png(result, out / CONVERGENCE_PNG)
+    return result

@@ -1,0 +1,72 @@
+"""``bs-pin study``: one of the paper's studies, as CSV + PNG."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from ..errors import BsPinError
+from ..io_files import save_figure
+from ..machine import SUPPORTS
+from ..studies import paper
+from . import options
+
+STUDIES = ("stroke", "mass", "position", "map")
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("study", help="one of the paper's studies: CSV + PNG")
+    p.add_argument("study", choices=STUDIES,
+                   help="stroke sweep, workpiece mass, five placements, or the table-surface map")
+    options.add_machine(p)
+    options.add_out(p, "study")
+    p.add_argument("--points", type=int, default=23, metavar="N",
+                   help="points of the stroke or mass sweep (default 23)")
+    p.add_argument("--stroke", type=float, default=paper.PAPER_STROKE_M, metavar="S",
+                   help="nut position for the mass, position and map studies [m] "
+                        f"(default {paper.PAPER_STROKE_M:g})")
+    p.add_argument("--grid", type=int, nargs=2, metavar=("NU", "NV"),
+                   help="map resolution along u (x) and v (y) (default 25 19)")
+    options.add_sweep_options(p)
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..report import build, plots  # matplotlib: only when a figure is drawn
+
+    machine, out = options.machine_from_args(args), options.out_dir(args)
+    how = options.sweep_from_args(args)
+    if args.grid is not None and (args.grid[0] < 2 or args.grid[1] < 2):
+        raise BsPinError(f"--grid = {args.grid}: needs at least 2 x 2 points")
+    options.check_count(args.points, "--points", 3)
+    nu, nv = args.grid or (25, 19)
+    totals = {"stroke": args.points, "mass": args.points, "position": len(paper.PAPER_POSITIONS_M),
+              "map": nu * nv}
+    bar, tick = options.progress_bar(len(SUPPORTS) * totals[args.study], f"study {args.study}")
+    with bar:
+        if args.study == "stroke":
+            strokes = np.linspace(machine.stroke.min, machine.stroke.max, args.points)
+            data = [paper.stroke_sweep(machine, s, strokes, how=how, progress=tick) for s in SUPPORTS]
+            build.write_stroke_csv(out / "stroke.csv", data)
+            fig = plots.stroke_figure(data)
+        elif args.study == "mass":
+            data = [paper.mass_sweep(machine, s, np.linspace(0.0, 150.0, args.points),
+                                     stroke_m=args.stroke, how=how, progress=tick) for s in SUPPORTS]
+            build.write_mass_csv(out / "mass.csv", data)
+            fig = plots.mass_figure(data, paper.SENSITIVITY_MASSES_KG)
+        elif args.study == "position":
+            data = [paper.position_study(machine, s, stroke_m=args.stroke, how=how, progress=tick)
+                    for s in SUPPORTS]
+            build.write_position_csv(out / "position.csv", data)
+            fig = plots.position_figure(data)
+        else:
+            data = [paper.surface_map(machine, s, nu, nv, stroke_m=args.stroke, how=how, progress=tick)
+                    for s in SUPPORTS]
+            build.write_map_csv(out / "map.csv", data)
+            fig = plots.map_figure(data, machine)
+    save_figure(fig, out / f"{args.study}.png")
+    print(f"wrote {out / (args.study + '.csv')} and {out / (args.study + '.png')}")
+    return 0

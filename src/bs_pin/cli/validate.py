@@ -1,0 +1,44 @@
+"""``bs-pin validate``: the paper's lumped model and the refined multibody model against FE."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+import numpy as np
+
+from ..report.text import validation_table
+from ..studies.validation import validate, validation_json
+from . import options
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("validate", help="3-block lumped vs refined multibody vs OpenSees FE")
+    options.add_machine(p)
+    p.add_argument("--points", type=int, default=5, metavar="N", help="stroke positions (default 5)")
+    p.add_argument("--png", metavar="FILE", default="validation-convergence.png",
+                   help="convergence plot (error vs N) (default validation-convergence.png; '' for none)")
+    p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    machine = options.machine_from_args(args)
+    options.check_count(args.points, "--points", 2)
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, args.points)
+    bar, tick = options.progress_bar(4 * args.points, "validate")
+    with bar:
+        result = validate(machine, strokes, progress=tick)
+    if args.png:
+        from ..report import build  # matplotlib: only when a figure is drawn
+
+        build.write_convergence_png(result, args.png)
+    if args.json:
+        print(json.dumps(validation_json(result), indent=2))
+    else:
+        print(validation_table(result))
+        if args.png:
+            print(f"convergence plot: {args.png}")
+    return 0
