@@ -5,7 +5,7 @@
 
 - naive:  regenerate the URDF and rebuild the Pinocchio model for every configuration, then
           M, K, eigh, static solve (the plain path of the core: analysis.analyse);
-- fast:   the fast path end to end (bs_pin.fast: batch layout, assembly, stacked LAPACK);
+- fast:   the fast path end to end (bs_pin.batch: batch layout, assembly, stacked LAPACK);
 - lapack: scipy.linalg.eigh(K, M) alone on the very same (M, K) pairs, precomputed: the floor.
 
 Configurations: a stroke sweep of ``--strokes`` points and a ``--grid`` x ``--grid`` placement
@@ -28,7 +28,7 @@ import scipy.linalg
 from bs_pin.analysis import analyse
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import SUPPORTS, reference_machine
-from bs_pin.sweep import FastSweeper, sweep
+from bs_pin.batch import FastSweeper, sweep
 
 
 def configurations(machine, strokes: int, grid: int):

@@ -12,7 +12,7 @@ import pstats
 import numpy as np
 
 from bs_pin.machine import reference_machine
-from bs_pin.sweep import sweep
+from bs_pin.batch import sweep
 
 
 def main() -> None:

@@ -11,7 +11,7 @@ from bs_pin.analysis import analyse, build_system
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import Machine
 from bs_pin.studies.paper import Sweep, mass_sweep, stroke_sweep, surface_map
-from bs_pin.sweep import FastSweeper, sweep
+from bs_pin.batch import FastSweeper, sweep
 
 from .conftest import configurations
 

@@ -262,7 +262,7 @@ def test_unreadable_machine_file(tmp_path: Path, make: Callable[[Path], Path],
                                  fragments: tuple[str, ...]) -> None:
     path = make(tmp_path)
     with pytest.raises(ConfigError) as info:
-        load_machine(path)
+        load_machine(path, "--machine")  # the command line names the path by its flag
     assert info.value.field == "--machine"
     assert_message(info.value, (f"--machine = {str(path)!r}",) + fragments)
 

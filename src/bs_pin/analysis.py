@@ -14,7 +14,7 @@ import numpy as np
 from . import modal
 from .engines import lumped
 from .errors import ModelError
-from .layout import COMPONENTS, Layout, build_layout, dof_labels
+from .layout import COMPONENTS, Layout, body_kind, build_layout, dof_labels
 from .machine import SUPPORTS, Machine
 from .modal import System
 from .urdf import layout_to_urdf
@@ -24,6 +24,9 @@ PATHS = ("multibody", "lumped")
 
 @dataclass(frozen=True)
 class ModeInfo:
+    """One mode described: ``index`` counts from 0 (``number`` = index + 1 is what the command
+    line prints); kinetic-energy fractions per body and per kind of motion sum to 1."""
+
     index: int
     frequency_hz: float
     kind: str
@@ -31,10 +34,29 @@ class ModeInfo:
     energy_by_body: dict[str, float]
     energy_by_kind: dict[str, float]
 
+    @property
+    def number(self) -> int:
+        """The mode's number, counted from 1 (as ``bs-pin modes`` lists it)."""
+        return self.index + 1
+
 
 @dataclass(frozen=True)
 class Analysis:
-    """Modes and static stiffness of one configuration."""
+    """Modes and static stiffness of one configuration.
+
+    Mode *indices* count from 0 (they index :attr:`frequencies_hz` and the columns of
+    :attr:`shapes`); mode *numbers* count from 1 (what ``bs-pin`` prints, ``--mode N``):
+    ``feed_mode`` is an index, ``feed_mode_number`` = ``feed_mode + 1``.
+
+    Attributes:
+        system: M [kg, kg*m^2], K [N/m, N, N*m/rad], the load vector g and the labels.
+        modes: All modes, ascending: frequencies [Hz], mass-normalised shapes (phi^T M phi = 1,
+            columns), rigid-mode flags.
+        feed_mode: 0-based index of the feed mode, the mode with the largest |g . phi|.
+        static_stiffness_n_per_m: [N/m] 1 / (g^T K^-1 g), the static stiffness along the load
+            (a unit force along x at the table's centre of gravity: the axial stiffness).
+        body_kinds: ``"screw"`` or ``"table"`` of each body (for the mode kinds).
+    """
 
     system: System
     modes: modal.Modes
@@ -44,9 +66,46 @@ class Analysis:
 
     @property
     def feed_frequency_hz(self) -> float:
+        """[Hz] the feed mode's natural frequency (same as :attr:`feed_mode_hz`)."""
         return float(self.modes.frequencies_hz[self.feed_mode])
 
+    @property
+    def feed_mode_hz(self) -> float:
+        """[Hz] the feed mode's natural frequency."""
+        return self.feed_frequency_hz
+
+    @property
+    def feed_mode_number(self) -> int:
+        """The feed mode's number, counted from 1 (as ``bs-pin modes`` prints it)."""
+        return self.feed_mode + 1
+
+    @property
+    def static_axial_stiffness_n_per_m(self) -> float:
+        """[N/m] static stiffness along the load at the table (divide by 1e6 for N/um)."""
+        return self.static_stiffness_n_per_m
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """[Hz] every natural frequency, ascending (0 for a rigid-body mode)."""
+        return self.modes.frequencies_hz
+
+    @property
+    def shapes(self) -> np.ndarray:
+        """Mass-normalised mode shapes, one column per mode (index from 0); row i is the
+        coordinate :attr:`labels` [i] in [m] or [rad] per [kg^0.5]."""
+        return self.modes.shapes
+
+    @property
+    def labels(self) -> list[tuple[str, str]]:
+        """(body, component) of every coordinate, component one of x, y, z, rx, ry, rz."""
+        return self.system.labels
+
+    def shape_of(self, index: int) -> dict[tuple[str, str], float]:
+        """Mode ``index`` (0-based) as {(body, component): value}."""
+        return {label: float(v) for label, v in zip(self.labels, self.modes.shapes[:, index])}
+
     def mode_info(self, j: int) -> ModeInfo:
+        """Frequency, kind and energy fractions of mode index ``j`` (0-based)."""
         fractions = modal.energy_fractions(self.system.mass, self.modes.shapes[:, j])
         kind, by_kind, by_body = modal.classify(fractions, self.system.labels, self.body_kinds)
         return ModeInfo(j, float(self.modes.frequencies_hz[j]), kind, bool(self.modes.rigid[j]),
@@ -92,9 +151,33 @@ def analyse_system(system: System, body_kinds: dict[str, str] | None = None) -> 
 
 
 def analyse(layout: Layout, path: str = "multibody") -> Analysis:
-    """Analyse one configuration of the feed axis."""
+    """Analyse one configuration of the feed axis: all modes, the feed mode, the static stiffness.
+
+    Args:
+        layout: The configuration, from :func:`bs_pin.build_layout`.
+        path: ``"multibody"`` (layout -> URDF text -> Pinocchio's CRBA and frame Jacobians; the
+            default) or ``"lumped"`` (the hand-derived equations). They agree to ~1e-12.
+
+    Example:
+        >>> import bs_pin
+        >>> layout = bs_pin.build_layout(bs_pin.reference_machine(), 0.75)
+        >>> result = bs_pin.analyse(layout)
+        >>> round(result.feed_mode_hz, 2), result.feed_mode_number
+        (140.07, 5)
+    """
     kinds = {b.name: b.kind for b in layout.bodies}
     return analyse_system(build_system(layout, path), kinds)
+
+
+def analyse_urdf(urdf_text: str) -> Analysis:
+    """Analyse any URDF whose springs are ``bs_pin:bushing`` elements (and whose static load is
+    a ``bs_pin:load`` element), through Pinocchio: the generic engine, not only feed axes.
+
+    Links whose names start with ``screw`` count as screw bodies for the mode kinds, every
+    other link as a table-like body.
+    """
+    system = multibody_system(urdf_text)
+    return analyse_system(system, {body: body_kind(body) for body, _ in system.labels})
 
 
 def free_directions(system: System, modes: modal.Modes) -> list[list[tuple[str, str, float]]]:

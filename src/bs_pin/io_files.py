@@ -12,16 +12,19 @@ import tempfile
 from pathlib import Path
 from typing import Iterable, Sequence
 
+from .errors import BsPinError
 
-def check_output(path: str | Path, force: bool, flag: str) -> Path:
-    """An output path that may be written: refuse to replace an existing file unless forced."""
-    from .errors import BsPinError
 
+def check_output(path: str | Path, force: bool, flag: str, force_flag: str = "force=True") -> Path:
+    """An output path that may be written: refuse to replace an existing file unless forced.
+
+    ``flag`` names the path in a message, ``force_flag`` what would allow the replacement.
+    """
     path = Path(path)
     if path.is_dir():
         raise BsPinError(f"{flag} = {str(path)!r}: is a folder; give a file name")
     if path.exists() and not force:
-        raise BsPinError(f"{flag} = {str(path)!r}: the file exists; pass --force to overwrite it")
+        raise BsPinError(f"{flag} = {str(path)!r}: the file exists; pass {force_flag} to overwrite it")
     return path
 
 

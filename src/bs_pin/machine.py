@@ -352,15 +352,15 @@ def check_consistency(m: Machine) -> None:
                           f"{min(m.table.size[0], m.table.size[1])!r} m")
 
 
-def load_machine(path: str | Path) -> Machine:
-    """Load and validate a machine TOML file."""
+def load_machine(path: str | Path, name: str = "path") -> Machine:
+    """Load and validate a machine TOML file (``name``: what to call the path in an error)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as err:
-        raise ConfigError("--machine", str(path), f"must be a readable file ({err.strerror})") from None
+        raise ConfigError(name, str(path), f"must be a readable file ({err.strerror})") from None
     except UnicodeDecodeError as err:
-        raise ConfigError("--machine", str(path), f"must be a UTF-8 text file ({err.reason} at "
+        raise ConfigError(name, str(path), f"must be a UTF-8 text file ({err.reason} at "
                           f"byte {err.start})") from None
     return machine_from_toml(text, source=str(path))
 

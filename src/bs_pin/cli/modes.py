@@ -7,9 +7,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ..analysis import PATHS, analyse, analyse_system, multibody_system
+from ..analysis import PATHS, analyse, analyse_urdf
 from ..errors import BsPinError
-from ..layout import body_kind
 from ..report.text import configuration_json, describe, modes_json, modes_table
 from . import options
 
@@ -34,8 +33,7 @@ def run(args: argparse.Namespace) -> int:
             text = Path(args.urdf).read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as err:
             raise BsPinError(f"--urdf = {args.urdf!r}: must be a readable UTF-8 file ({err})") from None
-        system = multibody_system(text)
-        result = analyse_system(system, {body: body_kind(body) for body, _ in system.labels})
+        result = analyse_urdf(text)
         title, meta = f"URDF {args.urdf}", {"urdf": args.urdf}
     else:
         if args.stroke is None:

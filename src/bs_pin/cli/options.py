@@ -70,7 +70,7 @@ def add_out(p: argparse.ArgumentParser, default: str) -> None:
 # ------------------------------------------------------------------ library objects
 def machine_from_args(args: argparse.Namespace) -> Machine:
     """The machine of --machine (or the embedded one), refused if a body of it is left free."""
-    return check_machine(load_machine(args.machine) if args.machine else reference_machine())
+    return check_machine(load_machine(args.machine, "--machine") if args.machine else reference_machine())
 
 
 def workpiece_from_args(args: argparse.Namespace, machine: Machine) -> Workpiece | None:

@@ -22,7 +22,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     if args.output != "-":
-        check_output(args.output, args.force, "-o")
+        check_output(args.output, args.force, "-o", "--force")
     text = layout_to_urdf(options.layout_from_args(args))
     if args.output == "-":
         sys.stdout.write(text)

@@ -25,7 +25,7 @@ import yourdfpy
 from ..errors import BsPinError, UrdfError
 from ..layout import Bushing
 from ..modal import System
-from ..urdf import NAMESPACE, _bushing_element, _vec, read_springs
+from ..urdf import NAMESPACE, bushing_element, read_springs, vector_text
 
 DISTRIBUTION = "example-robot-data"
 ROBOTS_DIR = "share/example-robot-data/robots"
@@ -106,15 +106,15 @@ def add_joint_bushings(urdf_text: str, k_rot: float, k_trans: float, load_link: 
     for joint in robot.robot.joints:
         if joint.type in ROTARY:
             origin = robot.get_transform(joint.parent) @ _origin(joint)
-            lines += _bushing_element(Bushing(joint.name, "joint", joint.parent, joint.child,
+            lines += bushing_element(Bushing(joint.name, "joint", joint.parent, joint.child,
                                               tuple(origin[:3, 3]), k))  # type: ignore[arg-type]
     if not lines:
         raise UrdfError("URDF has no revolute joint: there is nowhere to put a joint bushing")
     link = load_link or _end_link(robot)
     if link not in robot.link_map:
         raise UrdfError(f"load_link={link!r} is not a link of the URDF")
-    lines.append(f'  <bs_pin:load body="{link}" xyz="{_vec(robot.get_transform(link)[:3, 3])}" '
-                 f'direction="{_vec(load_direction)}" frame="world" unit="m"/>')
+    lines.append(f'  <bs_pin:load body="{link}" xyz="{vector_text(robot.get_transform(link)[:3, 3])}" '
+                 f'direction="{vector_text(load_direction)}" frame="world" unit="m"/>')
     out = _with_elements(urdf_text, lines)
     read_springs(out)  # checks every value written (a negative stiffness, a zero direction)
     return out

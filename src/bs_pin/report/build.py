@@ -9,6 +9,7 @@ from __future__ import annotations
 import html
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -160,8 +161,6 @@ def _markdown_table(header: list[str], rows: list[list[str]]) -> str:
 
 def _cells(line: str) -> list[str]:
     """The cells of a pipe-table line, honouring escaped pipes."""
-    import re
-
     return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
 
 
@@ -234,8 +233,6 @@ def html_document(title: str, sections: list[tuple[str, str]]) -> str:
 
 
 def _inline(text: str) -> str:
-    import re
-
     text = html.escape(text, quote=False)
     text = re.sub(r"\[([^\]]+)\]\(([^)]+)\)", r"<a href='\2'>\1</a>", text)
     text = re.sub(r"`([^`]+)`", r"<code>\1</code>", text)
@@ -244,8 +241,6 @@ def _inline(text: str) -> str:
 
 def _markdown_to_html(body: str) -> str:
     """The small Markdown subset the report uses: paragraphs, pipe tables, images."""
-    import re
-
     out = []
     for block in body.split("\n\n"):
         lines = block.strip().splitlines()

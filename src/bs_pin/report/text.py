@@ -10,6 +10,7 @@ from ..analysis import Analysis
 from ..layout import Layout
 from ..studies import placement
 from ..studies.crosscheck import Comparison
+from ..studies.validation import FEED_CRITERION, REFINED_CRITERION, Validation
 
 MICRO = 1e6  # [N/m] per [N/um]: stiffnesses are printed in N/um, the catalogue unit
 
@@ -65,14 +66,15 @@ def modes_json(meta: dict[str, Any], result: Analysis, count: int) -> dict[str, 
     modes = []
     for j in range(min(count, len(result.modes.frequencies_hz))):
         info = result.mode_info(j)
-        modes.append({"index": j + 1, "frequency_hz": info.frequency_hz, "kind": info.kind,
+        modes.append({"index": j + 1, "number": j + 1, "frequency_hz": info.frequency_hz, "kind": info.kind,
                       "rigid": info.rigid, "feed": j == result.feed_mode,
                       "energy_fractions": info.energy_by_body,
                       "energy_fractions_by_kind": info.energy_by_kind})
     return {
         **meta,
         "frequencies_hz": [float(f) for f in result.modes.frequencies_hz],
-        "feed_mode_index": result.feed_mode + 1,
+        "feed_mode_index": result.feed_mode + 1,  # a number (from 1), as "index" of each mode: kept as it was
+        "feed_mode_number": result.feed_mode_number,
         "feed_mode_hz": result.feed_frequency_hz,
         "static_axial_stiffness_n_per_m": result.static_stiffness_n_per_m,
         "modes": modes,
@@ -95,10 +97,8 @@ def crosscheck_table(rows: list[Comparison], tolerance: float) -> str:
     return "\n".join(lines)
 
 
-def validation_table(v) -> str:
+def validation_table(v: Validation) -> str:
     """`bs-pin validate`: each configuration's feed mode, and the first ten paired modes."""
-    from ..studies.validation import FEED_CRITERION, REFINED_CRITERION
-
     lines = ["Validation: paper's 3-block lumped model and the refined multibody screw vs the OpenSees "
              "FE beam model.",
              "All three use nut.model = diagonal with nut.torsion = k_ax (p/2pi)^2 (an FE zeroLength "
@@ -165,6 +165,7 @@ def frf_json(layout: Layout, result: Analysis, responses: list[frf.FrequencyResp
         "f_min_hz": float(f[0]), "f_max_hz": float(f[-1]), "points": len(f),
         "natural_frequencies_hz": [float(v) for v in result.modes.frequencies_hz],
         "feed_mode_index": result.feed_mode + 1,
+        "feed_mode_number": result.feed_mode_number,
         "feed_mode_hz": result.feed_frequency_hz,
         "directions": {r.direction: {
             "static_stiffness_n_per_m": r.static_stiffness_n_per_m,
@@ -174,6 +175,7 @@ def frf_json(layout: Layout, result: Analysis, responses: list[frf.FrequencyResp
             "min_at_hz": r.min_frequency_hz,
             "min_over_static": r.min_dynamic_stiffness_n_per_m / r.static_stiffness_n_per_m,
             "dominant_mode_index": _dominant_mode(result, layout, r) + 1,
+            "dominant_mode_number": _dominant_mode(result, layout, r) + 1,
         } for r in responses},
     }
 

@@ -40,7 +40,7 @@ def feed_frequencies(machine: Machine, support: str, strokes, workpieces, how: S
                      progress: Progress = None) -> np.ndarray:
     """Feed-mode frequency [Hz] of each (stroke, workpiece) configuration."""
     if how.path == "fast":
-        from ..sweep import sweep
+        from ..batch import sweep
 
         return sweep(machine, support, strokes, workpieces, how.segments, jobs=how.jobs,
                      progress=progress).feed_frequency_hz
@@ -71,7 +71,7 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
         strokes_m = np.linspace(machine.stroke.min, machine.stroke.max, 23)
     strokes_m = np.asarray(strokes_m, dtype=float)
     if how.path == "fast":
-        from ..sweep import sweep, sweeper_for
+        from ..batch import sweep, sweeper_for
 
         result = sweep(machine, support, strokes_m, [workpiece] * len(strokes_m), how.segments,
                        shapes=True, jobs=how.jobs, progress=progress)

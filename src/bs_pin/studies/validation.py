@@ -24,6 +24,7 @@ from typing import Sequence
 import numpy as np
 
 from ..analysis import Analysis, analyse
+from ..engines import fe
 from ..engines.lumped import merged_mass_properties
 from ..layout import COMPONENTS, Layout, Workpiece, build_layout
 from ..machine import SUPPORTS, Machine
@@ -121,7 +122,7 @@ def converged_segments(machine: Machine, stroke: float, support: str,
                        sequence: tuple[int, ...] = SEGMENT_SEQUENCE) -> tuple[int, list[tuple[int, np.ndarray]]]:
     """The smallest N whose first ten frequencies moved < CONVERGENCE_TOL from the previous N,
     and the frequencies of every N tried (for the convergence plot)."""
-    from ..sweep import sweep
+    from ..batch import sweep
 
     history: list[tuple[int, np.ndarray]] = []
     for n in sequence:
@@ -137,7 +138,7 @@ def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpie
     """The refined multibody model at every stroke: one Pinocchio model, batched (fast path)."""
     from ..analysis import analyse_system
     from ..modal import System
-    from ..sweep import sweeper_for
+    from ..batch import sweeper_for
 
     sweeper = sweeper_for(machine, support, segments, workpiece.side if workpiece else None)
     batch = sweeper.layouts(strokes, [workpiece] * len(strokes))
@@ -155,8 +156,6 @@ def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpie
 def validate_configuration(machine: Machine, stroke: float, support: str, workpiece: Workpiece | None,
                            refined: tuple[Layout, Analysis], fe_elements_per_metre: float = 40.0) -> ValidationRow:
     """FE vs the paper's lumped model vs the refined multibody model at one configuration."""
-    from ..engines import fe
-
     paper = build_layout(machine, stroke, support, workpiece)
     reference = fe.fe_modes(paper, machine.screw, fe_elements_per_metre, n_modes=COMPARED_MODES + 10,
                             rigid_nut=True)
@@ -197,8 +196,6 @@ class Validation:
 
 def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None) -> Validation:
     """The whole validation over the stroke, both supports, without and with the workpiece."""
-    from ..engines import fe
-
     m = diagonal_nut_machine(machine)
     if strokes is None:
         strokes = np.linspace(m.stroke.min, m.stroke.max, 5)
