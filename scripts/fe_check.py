@@ -52,7 +52,7 @@ def mode_table(machine: Machine, stroke: float, support: str, n: int = 10) -> No
         k = int(np.argmax(mac[j]))
         dominant = result.labels[int(np.argmax(np.abs(shape)))]
         feed = " <- feed" if j == result.feed_mode else ""
-        print(f"{j:2d} {result.frequencies_hz[j]:9.2f} {abs(result.table_x[j]):9.4f} "
+        print(f"{j:2d} {result.frequencies_hz[j]:9.2f} {abs(result.load_response[j]):9.4f} "
               f"{'/'.join(dominant):>22s}  {k:11d} {lumped.modes.frequencies_hz[k]:8.2f} "
               f"{mac[j, k]:5.2f} {lumped.mode_info(k).kind:>13s}{feed}")
 

@@ -114,7 +114,7 @@ def test_eigen_is_consistent_and_solvers_agree(diagonal: Machine) -> None:
     lapack = fe.fe_modes(layout, diagonal.screw, n_modes=12, solver="fullGenLapack")
     assert lapack.frequencies_hz == pytest.approx(arpack.frequencies_hz, rel=1e-7)
     assert max(arpack.eigen_residual, lapack.eigen_residual) < 1e-6
-    assert abs(lapack.table_x[arpack.feed_mode]) == pytest.approx(abs(arpack.table_x[arpack.feed_mode]), rel=1e-6)
+    assert abs(lapack.load_response[arpack.feed_mode]) == pytest.approx(abs(arpack.load_response[arpack.feed_mode]), rel=1e-6)
     assert np.all(np.diff(arpack.frequencies_hz) >= 0)
 
 

@@ -61,7 +61,7 @@ import numpy as np
 from ..errors import ModelError
 from ..layout import COMPONENTS, GROUND, Body, Bushing, Layout
 from ..machine import Screw
-from ..rigid import merge_mass
+from ..rigid import merge_mass, point_transfer
 
 DEFAULT_ELEMENTS_PER_METRE = 40.0
 DEFAULT_N_MODES = 20
@@ -94,8 +94,10 @@ class FeResult:
         points: the shared points (:func:`shared_points`): on the screw axis bearing 1
             (x = 0), the centres of the screw bodies but the nut block, the nut point (x = s)
             and bearing 2 (x = L); then the table's master node at the moving centre of gravity.
-        table_x: the mass-normalised table-x entry of each mode [m/sqrt(kg)].
-        feed_mode: index of the mode with the largest |table_x| (MODEL.md's feed mode).
+        load_response: g . phi of each mode, the mass-normalised displacement along the
+            layout's load direction at its load point [m/sqrt(kg)] (the load sits on the table:
+            u_P = u_c + theta x (P - c) from the table's master node c).
+        feed_mode: index of the mode with the largest |load_response| (MODEL.md's feed mode).
         n_dofs: free equations of the FE model.
         n_elements: screw beam elements.
         eigen_residual: max over modes of |K phi - omega^2 M phi| / |K phi| with OpenSees' own
@@ -107,7 +109,7 @@ class FeResult:
     shapes: np.ndarray
     labels: list[tuple[str, str]]
     points: tuple[SharedPoint, ...]
-    table_x: np.ndarray
+    load_response: np.ndarray
     feed_mode: int
     n_dofs: int
     n_elements: int
@@ -476,10 +478,21 @@ def fe_modes(layout: Layout, screw: Screw,
         ops.wipe()
     shapes_arr = np.array(shapes).T
     labels = [(p.name, c) for p in points for c in COMPONENTS]
-    table_x = shapes_arr[labels.index((TABLE_BODY, "x"))]
+    load_response = _load_response(layout, points, shapes_arr)
     frequencies = np.sqrt(np.clip(omega2, 0.0, None)) / (2.0 * math.pi)
-    return FeResult(frequencies, shapes_arr, labels, points, table_x,
-                    int(np.argmax(np.abs(table_x))), n_dofs, model.n_elements, residual)
+    return FeResult(frequencies, shapes_arr, labels, points, load_response,
+                    int(np.argmax(np.abs(load_response))), n_dofs, model.n_elements, residual)
+
+
+def _load_response(layout: Layout, points: tuple[SharedPoint, ...], shapes: np.ndarray) -> np.ndarray:
+    """g . phi of every mode: the table's master-node motion carried to the layout's load point."""
+    load = layout.load
+    if load.body != TABLE_BODY:
+        raise ModelError(f"the FE model takes a static load on the table, not on {load.body!r}")
+    k = next(i for i, p in enumerate(points) if p.body == TABLE_BODY)
+    master = np.asarray(points[k].point_world)
+    transfer = point_transfer(master, load.point_world)[:3]  # (u_P) from (u_c, theta)
+    return np.asarray(load.direction, dtype=float) @ transfer @ shapes[6 * k:6 * k + 6]
 
 
 # ----------------------------------------------------------------- engine check
