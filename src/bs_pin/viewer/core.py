@@ -38,7 +38,8 @@ from ..analysis import Analysis, analyse
 from ..engines.multibody import MultibodyModel, load_multibody, relative_jacobians
 from ..errors import BsPinError
 from ..io_files import atomic_write_text
-from ..layout import Layout
+from ..layout import Layout, marker_radius
+from ..modal import energy_shares, spring_energies
 from ..urdf import layout_to_urdf
 
 DEFAULT_FRACTION = 0.05  # peak displacement / screw span of the automatic amplitude
@@ -202,18 +203,6 @@ def span_of(layout: Layout) -> float:
     return max(ends) - min(ends)
 
 
-def spring_energies(j_rels: Sequence[np.ndarray], stiffnesses: Sequence[Sequence[float]],
-                    shape: np.ndarray) -> np.ndarray:
-    """1/2 (J_rel phi)^T diag(k) (J_rel phi) of each bushing [J per unit modal amplitude^2]."""
-    return np.array([0.5 * float(np.asarray(k) @ (j @ shape) ** 2) for j, k in zip(j_rels, stiffnesses)])
-
-
-def energy_shares(energies: np.ndarray) -> np.ndarray:
-    """Each spring's fraction of the total; all zero when there is no strain energy (rigid mode)."""
-    total = float(energies.sum())
-    return energies / total if total > 0.0 else np.zeros_like(energies)
-
-
 def share_rgb(share: float, scale_max: float = 1.0) -> tuple[float, float, float]:
     """Colour of a strain-energy share on the scale ``SCALE_STOPS`` from 0 to ``scale_max``
     (piecewise linear, clipped)."""
@@ -290,12 +279,6 @@ def marker_offsets(layout: Layout, radius: float) -> dict[str, np.ndarray]:
         seen[key] = n + 1  # type: ignore[index]
         out[b.name] = np.array([0.0, 0.0, 2.2 * radius * n])
     return out
-
-
-def marker_radius(layout: Layout) -> float:
-    """[m] a spring marker: a little thicker than the screw (as the URDF's markers)."""
-    diameters = [p.dims[0] for b in layout.bodies for p in b.parts if p.shape == "cylinder_x"]
-    return 0.6 * max(diameters) if diameters else 0.02
 
 
 # --------------------------------------------------------------------------- the model
