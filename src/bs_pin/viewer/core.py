@@ -34,7 +34,7 @@ from typing import Any, Callable, Iterator, Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..analysis import Analysis, analyse
+from ..analysis import Analysis, analyse_system, system_of_multibody
 from ..engines.multibody import MultibodyModel, load_multibody, relative_jacobians
 from ..errors import BsPinError
 from ..io_files import atomic_write_text
@@ -318,10 +318,10 @@ def build_view_model(layout: Layout) -> ViewModel:
     """Everything drawn about one configuration, from its URDF text through Pinocchio."""
     text = layout_to_urdf(layout)
     mb = load_multibody(text)
-    result = analyse(layout, "multibody")
-    if list(result.system.labels) != list(mb.dof_labels):
-        # the shapes index the velocity vector: a different order would animate the wrong body
-        raise BsPinError("the analysis and the viewer model order their coordinates differently")
+    # the modes come from this very model (not a second one built from the same text), so the
+    # shapes index the velocity vector the animation integrates
+    kinds = {b.name: b.kind for b in layout.bodies}
+    result = analyse_system(system_of_multibody(mb), kinds)
     return ViewModel(layout, text, mb, _solid_visuals(mb.model, text), result, relative_jacobians(mb))
 
 
