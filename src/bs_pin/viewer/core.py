@@ -40,6 +40,7 @@ from ..errors import BsPinError
 from ..io_files import atomic_write_text
 from ..layout import Layout, marker_radius
 from ..modal import energy_shares, spring_energies
+from ..rigid import skew
 from ..urdf import layout_to_urdf
 
 DEFAULT_FRACTION = 0.05  # peak displacement / screw span of the automatic amplitude
@@ -166,10 +167,34 @@ def peak_displacement(layout: Layout, labels: Sequence[tuple[str, str]], shape: 
         u, theta = body_motion(labels, shape, body.name)
         arms = points[body.name] - np.asarray(body.reference_world)
         for s in (1.0, -1.0):
-            m = pin.exp6(pin.Motion(s * amplitude * u, s * amplitude * theta))
-            moved = arms @ m.rotation.T + m.translation
+            rotation, translation = exp6(s * amplitude * u, s * amplitude * theta)
+            moved = arms @ rotation.T + translation
             peak = max(peak, float(np.linalg.norm(moved - arms, axis=1).max()))
     return peak
+
+
+SERIES_BELOW_RAD = 1e-4  # [rad] below it exp6 uses Taylor series (next terms < 1e-27)
+
+
+def exp6(u: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(R, t) of the SE(3) exponential of the twist (linear u [m], angular theta [rad]), world
+    axes: R = I + A W + B W^2, t = (I + B W + C W^2) u with W = [theta]x, A = sin x / x,
+    B = (1 - cos x) / x^2, C = (x - sin x) / x^3, x = |theta| (what ``pin.exp6`` gives).
+
+    B is evaluated as 2 sin^2(x/2) / x^2 and small angles by series: no cancellation, so the
+    amplitude search does not depend on where Pinocchio switches formulas.
+    """
+    w = skew(theta)
+    x2 = float(np.dot(theta, theta))
+    x = math.sqrt(x2)
+    if x < SERIES_BELOW_RAD:
+        a = 1.0 - x2 / 6.0 + x2 * x2 / 120.0
+        b = 0.5 - x2 / 24.0 + x2 * x2 / 720.0
+        c = 1.0 / 6.0 - x2 / 120.0 + x2 * x2 / 5040.0
+    else:
+        a, b, c = math.sin(x) / x, 2.0 * math.sin(x / 2.0) ** 2 / x2, (x - math.sin(x)) / (x2 * x)
+    w2 = w @ w
+    return np.eye(3) + a * w + b * w2, (np.eye(3) + b * w + c * w2) @ np.asarray(u, dtype=float)
 
 
 def auto_amplitude(layout: Layout, labels: Sequence[tuple[str, str]], shape: np.ndarray,
