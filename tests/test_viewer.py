@@ -36,7 +36,8 @@ from bs_pin.cli.view import add_view_parser, select_modes
 from bs_pin.errors import BsPinError
 from bs_pin.layout import SCREW_RGBA, TABLE_RGBA, build_layout
 from bs_pin.machine import reference_machine
-from bs_pin.viewer import core as viewer
+from bs_pin import viewer
+from bs_pin.viewer import scene, shapes
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")
@@ -95,7 +96,7 @@ def test_page_animation_moves_each_body_by_its_mode_shape(vm, feed_page):
     geometry = pin.buildGeomFromUrdfString(model, vm.urdf_text, pin.GeometryType.VISUAL)
     checked = set()
     for obj in geometry.geometryObjects:
-        node = f"/meshcat/{viewer.ROOT}/visuals/{obj.name}"
+        node = f"/meshcat/{scene.ROOT}/visuals/{obj.name}"
         if node not in clips:  # the URDF's fixed-colour markers are replaced by energy markers
             continue
         body = labels[model.joints[obj.parentJoint].idx_v][0]
@@ -105,7 +106,7 @@ def test_page_animation_moves_each_body_by_its_mode_shape(vm, feed_page):
         joint_poses = [m * obj.placement.inverse() for m in poses]  # world pose of the body frame
         np.testing.assert_allclose(joint_poses[0].translation,
                                    vm.layout.body(body).reference_world, atol=1e-12)
-        phi = np.concatenate(viewer.body_motion(labels, view.shape, body))
+        phi = np.concatenate(shapes.body_motion(labels, view.shape, body))
         u, theta = view.amplitude * phi[:3], view.amplitude * phi[3:]
         for k, m in zip(frames, joint_poses):
             s = np.sin(2 * np.pi * k / (fps * period))
@@ -138,7 +139,7 @@ def test_amplitude_rule_on_the_drawn_geometry(vm, feed_page):
              if c["type"] == "set_animation" for a in c["animations"]}
     peak = 0.0
     for obj in vm.visual_model.geometryObjects:
-        frames, poses = track_poses(clips[f"/meshcat/{viewer.ROOT}/visuals/{obj.name}"])
+        frames, poses = track_poses(clips[f"/meshcat/{scene.ROOT}/visuals/{obj.name}"])
         geom = obj.geometry
         if type(geom).__name__ == "Box":
             half = np.asarray(geom.halfSide)
@@ -158,7 +159,7 @@ def test_given_amplitude_is_the_factor_on_the_mass_normalised_shape(vm):
     given = viewer.mode_view(vm, 0, amplitude=0.25)
     assert given.amplitude == 0.25 and given.amplitude_given and not auto.amplitude_given
     assert given.peak_displacement_m == pytest.approx(
-        viewer.peak_displacement(vm.layout, vm.analysis.system.labels, auto.shape, 0.25), rel=1e-15)
+        shapes.peak_displacement(vm.layout, vm.analysis.system.labels, auto.shape, 0.25), rel=1e-15)
     assert "given: --amplitude" in given.amplitude_text()
     np.testing.assert_allclose(auto.shape @ vm.analysis.system.mass @ auto.shape, 1.0, rtol=1e-10)
 
@@ -173,15 +174,15 @@ def test_strain_energy_shares(vm):
         assert [s.name for s in view.shares] == [b.name for b in vm.layout.bushings]
         table = viewer.share_table(view)
         for s in view.shares:
-            assert s.rgb == viewer.share_rgb(s.share, view.scale_max)
-            assert re.search(rf"^{s.name}\s.*{100 * s.share:.2f}%\s+{viewer.rgb_hex(s.rgb)}$", table, re.M)
+            assert s.rgb == shapes.share_rgb(s.share, view.scale_max)
+            assert re.search(rf"^{s.name}\s.*{100 * s.share:.2f}%\s+{shapes.rgb_hex(s.rgb)}$", table, re.M)
     feed = viewer.mode_view(vm, vm.analysis.feed_mode)  # the axial mode loads the axial springs
     by_name = {s.name: s.share for s in feed.shares}
     assert by_name["nut"] + by_name["segment_1"] + by_name["segment_2"] > 0.5
     top = max(feed.shares, key=lambda s: s.share)  # the scale ends at the largest share
-    assert top.share == feed.scale_max and top.rgb == viewer.SCALE_STOPS[-1][1]
-    assert viewer.share_rgb(0.0, 0.3) == viewer.SCALE_STOPS[0][1]
-    assert viewer.share_rgb(0.15, 0.3) == viewer.SCALE_STOPS[1][1]
+    assert top.share == feed.scale_max and top.rgb == shapes.SCALE_STOPS[-1][1]
+    assert shapes.share_rgb(0.0, 0.3) == shapes.SCALE_STOPS[0][1]
+    assert shapes.share_rgb(0.15, 0.3) == shapes.SCALE_STOPS[1][1]
 
 
 def test_index_page_links_one_page_per_mode(vm, tmp_path):

@@ -84,7 +84,7 @@ def select_modes(spec: str, n: int, feed: int, count: int) -> list[int]:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    from ..viewer import core as viewer
+    from .. import viewer
     from .main import _layout  # lazy: cli imports this module
 
     # flags first, so a bad one is reported before any model is built or server started

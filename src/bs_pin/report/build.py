@@ -308,7 +308,7 @@ def write_mode_pages(out: Path, machine: Machine) -> list[tuple[str, float, str,
     Returns (support, stroke [m], page file, feed frequency [Hz]) of each page written.
     """
     from ..layout import build_layout
-    from ..viewer import core as viewer
+    from .. import viewer
 
     strokes = (machine.stroke.min, 0.5 * (machine.stroke.min + machine.stroke.max), machine.stroke.max)
     written = []

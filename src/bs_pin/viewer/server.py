@@ -1,0 +1,115 @@
+"""The live viewer: a meshcat server on 127.0.0.1 (or a given one), the animation served until
+Ctrl-C, SIGTERM or a set duration, and whether a browser window can be opened here.
+
+Only :func:`run_live` prints (through ``say``): the viewer's URL, each mode as it is shown and
+"stopped". A server this process started is always ended on the way out. Units: s.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import itertools
+import math
+import os
+import signal
+import sys
+import threading
+import time
+import webbrowser
+from types import FrameType
+from typing import Callable, Iterator, NoReturn, Sequence
+
+import meshcat
+import zmq
+
+from ..errors import BsPinError
+from .model import ViewModel
+from .scene import load_scene, show_mode
+from .shapes import DEFAULT_PERIOD_S, ModeView, share_table
+
+
+@contextlib.contextmanager
+def meshcat_server(zmq_url: str | None = None) -> Iterator[meshcat.Visualizer]:
+    """A meshcat Visualizer: a new server on 127.0.0.1 (ended on exit) or the one at ``zmq_url``."""
+    if zmq_url is not None:
+        _check_server(zmq_url)
+    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL itself: we print ours
+        vis = meshcat.Visualizer(zmq_url=zmq_url)
+    try:
+        yield vis
+    finally:
+        proc = getattr(vis.window, "server_proc", None)
+        if proc is not None:  # only the server this process started
+            proc.kill()
+            proc.wait()
+
+
+def _check_server(zmq_url: str, timeout_s: float = 3.0) -> None:
+    """Ask the server at ``zmq_url`` for its URL, with a timeout [s]: meshcat's own client would
+    wait for an answer forever."""
+    sock = zmq.Context.instance().socket(zmq.REQ)
+    sock.setsockopt(zmq.LINGER, 0)
+    sock.setsockopt(zmq.RCVTIMEO, round(1000 * timeout_s))
+    try:
+        sock.connect(zmq_url)
+        sock.send(b"url")
+        sock.recv()
+    except zmq.ZMQError as err:
+        raise BsPinError(f"--zmq-url = {zmq_url!r}: no meshcat server answers there within "
+                         f"{timeout_s:g} s ({err})") from None
+    finally:
+        sock.close()
+
+
+def can_open_browser() -> bool:
+    """Whether a browser window can appear here (no display on Linux: no)."""
+    if sys.platform in ("darwin", "win32"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM ends the live loop like Ctrl-C, so the server started here is still ended."""
+    if threading.current_thread() is not threading.main_thread():  # signal.signal would raise
+        yield
+        return
+
+    def interrupt(signum: int, frame: FrameType | None) -> NoReturn:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def run_live(vm: ViewModel, views: Sequence[ModeView], zmq_url: str | None = None,
+             open_browser: bool = False, duration_s: float | None = None,
+             period_s: float = DEFAULT_PERIOD_S, periods_per_mode: int = 3,
+             say: Callable[[str], None] = print) -> int:
+    """Serve the animation until Ctrl-C (or ``duration_s`` [s]); with several modes, show each
+    in turn for ``periods_per_mode`` display periods of ``period_s`` [s], round and round.
+    Returns 0."""
+    try:
+        with _sigterm_as_interrupt(), meshcat_server(zmq_url) as vis:
+            names = load_scene(vis, vm)
+            say(f"meshcat viewer: {vis.url()}   (Ctrl-C to stop)")
+            if open_browser:
+                webbrowser.open(vis.url(), new=2)
+            stop = math.inf if duration_s is None else time.monotonic() + duration_s
+            for view in itertools.cycle(views):
+                show_mode(vis, vm, view, names, period_s)
+                say(f"{view.title()}\n{view.amplitude_text()}\n{share_table(view)}")
+                # the browser loops the clip by itself: here we only wait for the next mode
+                hold = periods_per_mode * period_s if len(views) > 1 else math.inf
+                until = min(time.monotonic() + hold, stop)
+                while time.monotonic() < until:
+                    time.sleep(min(0.05, max(until - time.monotonic(), 0.0)))
+                if time.monotonic() >= stop:
+                    break
+    except KeyboardInterrupt:  # the server is already ended by meshcat_server's exit
+        say("stopped")
+    return 0
