@@ -79,9 +79,7 @@ def select_modes(spec: str, n: int, feed: int, count: int) -> list[int]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..viewer import (
-        core as viewer,  # Pinocchio and meshcat: only when the command runs
-    )
+    from .. import viewer  # Pinocchio and meshcat: only when the command runs
 
     # flags first, so a bad one is reported before any model is built or server started
     options.check_count(args.count, "--count", 1)
