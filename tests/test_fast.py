@@ -8,10 +8,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from bs_pin.analysis import analyse, build_system
+from bs_pin.batch import FastSweeper, sweep
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import Machine
 from bs_pin.studies.paper import Sweep, mass_sweep, stroke_sweep, surface_map
-from bs_pin.batch import FastSweeper, sweep
 
 from .conftest import configurations
 

@@ -30,12 +30,12 @@ import pinocchio as pin
 import pytest
 import umsgpack
 
+from bs_pin import viewer
 from bs_pin.cli import main as cli
 from bs_pin.cli.view import select_modes
 from bs_pin.errors import BsPinError
 from bs_pin.layout import SCREW_RGBA, TABLE_RGBA, build_layout
 from bs_pin.machine import reference_machine
-from bs_pin import viewer
 from bs_pin.viewer import scene, shapes
 
 CHROMIUM = Path("/usr/bin/chromium")

@@ -29,7 +29,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import UrdfError
-from .layout import COMPONENTS, GROUND, Body, Bushing, Layout, LoadPoint, Part
+from .layout import (
+    COMPONENTS,
+    GROUND,
+    Body,
+    Bushing,
+    Layout,
+    LoadPoint,
+    Part,
+    marker_radius,
+)
 
 NAMESPACE = "https://github.com/bs-pin/bs_pin/urdf"
 MARKER_RGBA = (0.15, 0.75, 0.35, 1.0)
@@ -81,9 +90,8 @@ def _shape_geometry(part: Part) -> tuple[str, str]:
 
 
 def _marker_geometry(layout: Layout) -> str:
-    """Spring markers: spheres a little thicker than the screw (or 2 cm without a screw)."""
-    diameters = [p.dims[0] for b in layout.bodies for p in b.parts if p.shape == "cylinder_x"]
-    return f'<sphere radius="{_num(0.6 * max(diameters) if diameters else 0.02)}"/>'
+    """Spring markers: spheres of :func:`bs_pin.layout.marker_radius`."""
+    return f'<sphere radius="{_num(marker_radius(layout))}"/>'
 
 
 def layout_to_urdf(layout: Layout) -> str:

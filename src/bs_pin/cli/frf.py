@@ -46,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
     points = frf.check_points(args.points, "--points")
     f_max = None if args.f_max is None else frf.check_f_max(args.f_max, "--f-max")
     directions = list(dict.fromkeys(args.direction))  # each once, in the order given
+    options.output_file(args.csv, "--csv")
+    options.output_file(args.png, "--png")
     layout = options.layout_from_args(args)
     result = analyse(layout, args.path)
     grid = frf.frequency_grid(result.modes, zeta, f_max, points)
@@ -53,9 +55,6 @@ def run(args: argparse.Namespace) -> int:
                  for d in directions]
     # with --json, stdout holds the JSON object only: notes about files go to stderr
     notes = sys.stderr if args.json else sys.stdout
-    for flag, path in (("--csv", args.csv), ("--png", args.png)):
-        if path and Path(path).exists():
-            print(f"note: {flag} {path} exists and is replaced", file=notes)
     if args.csv or args.png:
         from ..report import build, plots  # matplotlib: only when a file is asked for
 

@@ -11,7 +11,9 @@ never a traceback.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 import warnings
 from typing import Callable, Sequence
 
@@ -21,8 +23,19 @@ from . import crosscheck, frf, modes, place, report, study, urdf, validate, view
 EXIT_OK = 0
 EXIT_CHECK_FAILED = crosscheck.EXIT_CHECK_FAILED  # a check that ran and failed (crosscheck)
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, as a shell reports a process ended by Ctrl-C
+EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
 
 COMMANDS = (urdf, modes, crosscheck, study, report, validate, frf, place, view)  # --help order
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised where the program is, so that every ``finally`` runs (temporary files
+    removed, pools shut down) as for Ctrl-C."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated()
 
 
 class UsageError(BsPinError):
@@ -48,7 +61,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; returns its exit code: 0, 1 (a check failed), 2 (bad input, one line on
+    stderr), 130 (interrupted by Ctrl-C) or 143 (SIGTERM)."""
     parser = build_parser()
+    previous = signal.getsignal(signal.SIGTERM)
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    if in_main_thread:
+        signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         args = parser.parse_args(argv)
         func: Callable[[argparse.Namespace], int] = args.func
@@ -60,6 +79,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BsPinError as err:
         print(f"bs-pin: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("\nbs-pin: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Terminated:
+        print("bs-pin: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ from typing import Any, Callable
 
 from ..analysis import check_layout, check_machine
 from ..errors import BsPinError
+from ..io_files import check_file_output, check_folder_output
 from ..layout import Layout, Workpiece, build_layout, check_segments
 from ..machine import SUPPORTS, Machine, load_machine, reference_machine
 from ..studies.paper import Sweep
@@ -111,14 +112,33 @@ def check_count(value: int, flag: str, minimum: int, what: str = "") -> int:
 
 
 # ---------------------------------------------------------------------------- output
+def output_file(path: str | None, flag: str) -> Path | None:
+    """A file the user asked for, checked before the work starts (its folder exists and is
+    writable); an existing file is replaced, with a note on stderr."""
+    if path is None or path == "":
+        return None
+    checked = check_file_output(path, flag)
+    if checked.exists():
+        print(f"note: {flag} {path} exists and is replaced", file=sys.stderr)
+    return checked
+
+
+def out_folder(args: argparse.Namespace) -> Path:
+    """The --out folder of a command that writes a folder whole (``report``), checked before the
+    work starts: new, empty, or one bs-pin wrote before (it is then replaced whole)."""
+    out = check_folder_output(args.out, "--out")
+    if out.is_dir() and any(out.iterdir()):
+        print(f"note: {out} holds an earlier bs-pin output: it is replaced whole", file=sys.stderr)
+    return out
+
+
 def out_dir(args: argparse.Namespace) -> Path:
-    """The --out folder; says so when files already in it will be replaced."""
+    """The --out folder of a command that adds files to a folder (``study``), checked before the
+    work starts; it is created only when the files are written (no empty folder on a failure)."""
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise BsPinError(f"--out = {str(out)!r}: must be a folder (a file of that name exists)")
-    if out.is_dir() and any(out.iterdir()):
-        print(f"note: {out} is not empty: files of the same name in it are replaced", file=sys.stderr)
-    out.mkdir(parents=True, exist_ok=True)
+    check_folder_output(out, "--out", force=True)
     return out
 
 

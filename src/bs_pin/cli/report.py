@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from ..io_files import staged_folder
 from ..machine import Machine
 from ..studies import paper
 from ..studies.crosscheck import crosscheck
@@ -34,20 +35,24 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from ..report import build  # matplotlib and the viewer: only when a report is made
 
-    machine, out = options.machine_from_args(args), options.out_dir(args)
-    total = paper.count_configurations(23, 31, (25, 19))
-    bar, tick = options.progress_bar(total, "report")
-    with bar:
-        results = paper.run_paper_studies(machine, how=options.sweep_from_args(args), progress=tick)
-    rows = crosscheck(machine)
-    extra, fe_error = [], None
-    if not args.no_viewer:
-        extra.append(build.mode_pages_section(build.write_mode_pages(out, machine)))
-    validation = _validation(machine, out) if not args.no_fe else None
-    if validation is not None:
-        extra.append(build.validation_section(validation, CONVERGENCE_PNG))
-        fe_error = validation.max_feed_error_lumped_vs_fe
-    build.write_report(out, machine, results, rows, extra, fe_error)
+    out = options.out_folder(args)
+    machine, how = options.machine_from_args(args), options.sweep_from_args(args)
+    # the report is written into a fresh sibling folder and swapped in at the end: the folder
+    # is the complete old report or the complete new one, never a mix
+    with staged_folder(out) as stage:
+        total = paper.count_configurations(23, 31, (25, 19))
+        bar, tick = options.progress_bar(total, "report")
+        with bar:
+            results = paper.run_paper_studies(machine, how=how, progress=tick)
+        rows = crosscheck(machine)
+        extra, fe_error = [], None
+        if not args.no_viewer:
+            extra.append(build.mode_pages_section(build.write_mode_pages(stage, machine)))
+        validation = _validation(machine, stage) if not args.no_fe else None
+        if validation is not None:
+            extra.append(build.validation_section(validation, CONVERGENCE_PNG))
+            fe_error = validation.max_feed_error_lumped_vs_fe
+        build.write_report(stage, machine, results, rows, extra, fe_error)
     findings = json.loads((out / "findings.json").read_text())
     for f in findings:
         print(f"finding {f['id']}: {VERDICTS[f['holds']]} - {f['statement']}")

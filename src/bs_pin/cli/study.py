@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 import numpy as np
@@ -37,11 +38,12 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from ..report import build, plots  # matplotlib: only when a figure is drawn
 
-    machine, out = options.machine_from_args(args), options.out_dir(args)
+    out = options.out_dir(args)
     how = options.sweep_from_args(args)
     if args.grid is not None and (args.grid[0] < 2 or args.grid[1] < 2):
         raise BsPinError(f"--grid = {args.grid}: needs at least 2 x 2 points")
     options.check_count(args.points, "--points", 3)
+    machine = options.machine_from_args(args)
     nu, nv = args.grid or (25, 19)
     totals = {"stroke": args.points, "mass": args.points, "position": len(paper.PAPER_POSITIONS_M),
               "map": nu * nv}
@@ -50,23 +52,30 @@ def run(args: argparse.Namespace) -> int:
         if args.study == "stroke":
             strokes = np.linspace(machine.stroke.min, machine.stroke.max, args.points)
             data = [paper.stroke_sweep(machine, s, strokes, how=how, progress=tick) for s in SUPPORTS]
-            build.write_stroke_csv(out / "stroke.csv", data)
+            table = (build.write_stroke_csv, data)
             fig = plots.stroke_figure(data)
         elif args.study == "mass":
             data = [paper.mass_sweep(machine, s, np.linspace(0.0, 150.0, args.points),
                                      stroke_m=args.stroke, how=how, progress=tick) for s in SUPPORTS]
-            build.write_mass_csv(out / "mass.csv", data)
+            table = (build.write_mass_csv, data)
             fig = plots.mass_figure(data, paper.SENSITIVITY_MASSES_KG)
         elif args.study == "position":
             data = [paper.position_study(machine, s, stroke_m=args.stroke, how=how, progress=tick)
                     for s in SUPPORTS]
-            build.write_position_csv(out / "position.csv", data)
+            table = (build.write_position_csv, data)
             fig = plots.position_figure(data)
         else:
             data = [paper.surface_map(machine, s, nu, nv, stroke_m=args.stroke, how=how, progress=tick)
                     for s in SUPPORTS]
-            build.write_map_csv(out / "map.csv", data)
+            table = (build.write_map_csv, data)
             fig = plots.map_figure(data, machine)
+    # the folder is made only now, when there is something to put in it
+    out.mkdir(parents=True, exist_ok=True)
+    for name in (f"{args.study}.csv", f"{args.study}.png"):
+        if (out / name).exists():
+            print(f"note: {out / name} exists and is replaced", file=sys.stderr)
+    write_table, rows = table
+    write_table(out / f"{args.study}.csv", rows)
     save_figure(fig, out / f"{args.study}.png")
     print(f"wrote {out / (args.study + '.csv')} and {out / (args.study + '.png')}")
     return 0

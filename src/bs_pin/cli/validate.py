@@ -17,16 +17,17 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("validate", help="3-block lumped vs refined multibody vs OpenSees FE")
     options.add_machine(p)
     p.add_argument("--points", type=int, default=5, metavar="N", help="stroke positions (default 5)")
-    p.add_argument("--png", metavar="FILE", default="validation-convergence.png",
-                   help="convergence plot (error vs N) (default validation-convergence.png; '' for none)")
+    p.add_argument("--png", metavar="FILE",
+                   help="also write the convergence plot (error vs N) as this PNG file")
     p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    machine = options.machine_from_args(args)
     options.check_count(args.points, "--points", 2)
+    options.output_file(args.png, "--png")
+    machine = options.machine_from_args(args)
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, args.points)
     bar, tick = options.progress_bar(4 * args.points, "validate")
     with bar:

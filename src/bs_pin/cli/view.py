@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -89,8 +88,11 @@ def run(args: argparse.Namespace) -> int:
     _positive(args.period_s, "--period-s", "[s]")
     if args.html is not None and Path(args.html).is_dir():
         raise BsPinError(f"--html = {args.html!r}: must be a file name (a folder of that name exists)")
-    if args.html is not None and Path(args.html).exists():
-        print(f"note: --html {args.html} exists and is replaced", file=sys.stderr)
+    options.output_file(args.html, "--html")
+    if args.zmq_url is not None:
+        from ..viewer.server import check_server
+
+        check_server(args.zmq_url, "--zmq-url")
     layout = options.layout_from_args(args)
     vm = viewer.build_view_model(layout)
     n = vm.analysis.modes.frequencies_hz.size

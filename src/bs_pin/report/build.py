@@ -17,7 +17,7 @@ import numpy as np
 
 from ..frf import FrequencyResponse
 from ..io_files import atomic_write_text, save_figure, write_csv
-from ..machine import Machine, machine_to_dict
+from ..machine import SUPPORTS, Machine, machine_to_dict
 from ..studies.crosscheck import TOLERANCE, Comparison
 from ..studies.findings import decide_findings
 from ..studies.paper import (
@@ -112,7 +112,7 @@ class ReportFiles:
 def write_study_files(out: Path, studies: PaperStudies, machine: Machine) -> ReportFiles:
     """CSV and PNG of every study."""
     files = ReportFiles(out)
-    both = ("fixed-fixed", "fixed-floating")
+    both = SUPPORTS
     write_stroke_csv(out / "stroke.csv", [studies.stroke[s] for s in both])
     write_mass_csv(out / "mass.csv", [studies.mass[s] for s in both])
     write_position_csv(out / "position.csv", [studies.position[s] for s in both])
@@ -319,13 +319,13 @@ def write_mode_pages(out: Path, machine: Machine) -> list[tuple[str, float, str,
 
     Returns (support, stroke [m], page file, feed frequency [Hz]) of each page written.
     """
-    from ..layout import build_layout
     from .. import viewer
+    from ..layout import build_layout
 
     strokes = (machine.stroke.min, 0.5 * (machine.stroke.min + machine.stroke.max), machine.stroke.max)
     written = []
     with viewer.meshcat_server() as vis:  # one server for every page
-        for support in ("fixed-fixed", "fixed-floating"):
+        for support in SUPPORTS:
             for stroke in strokes:
                 vm = viewer.build_view_model(build_layout(machine, stroke, support))
                 view = viewer.mode_view(vm, vm.analysis.feed_mode)

@@ -209,7 +209,7 @@ def mass_sensitivity(machine: Machine, stroke_m: float = PAPER_STROKE_M,
 
     masses = np.array((0.0,) + tuple(masses_kg))
     h = {}
-    for support in ("fixed-fixed", "fixed-floating"):
+    for support in SUPPORTS:
         sweep = mass_sweep(machine, support, masses, stroke_m, how)
         h[support] = sensitivity(masses[1:], sweep.feed_frequency_hz[0], sweep.feed_frequency_hz[1:],
                                  machine.table.mass)

@@ -137,8 +137,8 @@ def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpie
                      segments: int) -> list[tuple[Layout, Analysis]]:
     """The refined multibody model at every stroke: one Pinocchio model, batched (fast path)."""
     from ..analysis import analyse_system
-    from ..modal import System
     from ..batch import sweeper_for
+    from ..modal import System
 
     sweeper = sweeper_for(machine, support, segments, workpiece.side if workpiece else None)
     batch = sweeper.layouts(strokes, [workpiece] * len(strokes))

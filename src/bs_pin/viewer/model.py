@@ -20,8 +20,15 @@ from ..engines.multibody import MultibodyModel, load_multibody, relative_jacobia
 from ..layout import Layout
 from ..modal import energy_shares, spring_energies
 from ..urdf import layout_to_urdf
-from .shapes import (DEFAULT_FRACTION, ModeView, SpringShare, auto_amplitude, peak_displacement,
-                     share_rgb, span_of)
+from .shapes import (
+    DEFAULT_FRACTION,
+    ModeView,
+    SpringShare,
+    auto_amplitude,
+    peak_displacement,
+    share_rgb,
+    span_of,
+)
 
 
 @dataclass

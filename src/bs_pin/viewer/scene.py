@@ -18,8 +18,18 @@ import meshcat
 import numpy as np
 import pinocchio as pin
 from meshcat.animation import Animation
-from meshcat.geometry import (Box, ImageTexture, LineBasicMaterial, LineSegments, MeshBasicMaterial,
-                              MeshLambertMaterial, PerspectiveCamera, PngImage, PointsGeometry, Sphere)
+from meshcat.geometry import (
+    Box,
+    ImageTexture,
+    LineBasicMaterial,
+    LineSegments,
+    MeshBasicMaterial,
+    MeshLambertMaterial,
+    PerspectiveCamera,
+    PngImage,
+    PointsGeometry,
+    Sphere,
+)
 from meshcat.path import Path as MeshcatPath
 from meshcat.transformations import rotation_matrix, translation_matrix
 from PIL import Image, ImageDraw, ImageFont
@@ -27,8 +37,20 @@ from pinocchio.visualize import MeshcatVisualizer
 
 from ..layout import Layout, marker_radius
 from .model import ViewModel
-from .shapes import (CAMERA_FOV_DEG, DEFAULT_PERIOD_S, FPS, VIEW_DIRECTION, ModeView, camera_framing,
-                     frames_per_period, marker_offsets, phase, rgb_int, scene_bounds, share_rgb)
+from .shapes import (
+    CAMERA_FOV_DEG,
+    DEFAULT_PERIOD_S,
+    FPS,
+    VIEW_DIRECTION,
+    ModeView,
+    camera_framing,
+    frames_per_period,
+    marker_offsets,
+    phase,
+    rgb_int,
+    scene_bounds,
+    share_rgb,
+)
 
 ROOT = "bs_pin"  # meshcat node of everything bs_pin draws
 SPRINGS = f"{ROOT}/springs"

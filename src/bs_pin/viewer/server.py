@@ -33,7 +33,7 @@ from .shapes import DEFAULT_PERIOD_S, ModeView, share_table
 def meshcat_server(zmq_url: str | None = None) -> Iterator[meshcat.Visualizer]:
     """A meshcat Visualizer: a new server on 127.0.0.1 (ended on exit) or the one at ``zmq_url``."""
     if zmq_url is not None:
-        _check_server(zmq_url)
+        check_server(zmq_url)
     with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL itself: we print ours
         vis = meshcat.Visualizer(zmq_url=zmq_url)
     try:
@@ -45,9 +45,9 @@ def meshcat_server(zmq_url: str | None = None) -> Iterator[meshcat.Visualizer]:
             proc.wait()
 
 
-def _check_server(zmq_url: str, timeout_s: float = 3.0) -> None:
+def check_server(zmq_url: str, name: str = "zmq_url", timeout_s: float = 3.0) -> None:
     """Ask the server at ``zmq_url`` for its URL, with a timeout [s]: meshcat's own client would
-    wait for an answer forever."""
+    wait for an answer forever. ``name`` is how a message calls the URL."""
     sock = zmq.Context.instance().socket(zmq.REQ)
     sock.setsockopt(zmq.LINGER, 0)
     sock.setsockopt(zmq.RCVTIMEO, round(1000 * timeout_s))
@@ -56,7 +56,7 @@ def _check_server(zmq_url: str, timeout_s: float = 3.0) -> None:
         sock.send(b"url")
         sock.recv()
     except zmq.ZMQError as err:
-        raise BsPinError(f"--zmq-url = {zmq_url!r}: no meshcat server answers there within "
+        raise BsPinError(f"{name} = {zmq_url!r}: no meshcat server answers there within "
                          f"{timeout_s:g} s ({err})") from None
     finally:
         sock.close()
