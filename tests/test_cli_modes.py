@@ -64,3 +64,31 @@ def test_an_ill_conditioned_machine_is_warned_about_with_the_springs_named(capsy
     assert err.startswith("bs-pin: warning: ill-conditioned model") and "guide_1 k_z = 1e+15" in err
     assert main(["modes", "--stroke", "0.9", "--count", "1"]) == 0
     assert "warning" not in capsys.readouterr().err  # the reference machine is well conditioned
+
+
+def test_an_extreme_stiffness_spread_is_not_mistaken_for_a_free_body() -> None:
+    """Issue: nut tilt 1e13 and guides 1e4 gave 'table is free to move along rx' although the
+    soft mode is elastic (1.96 Hz): the springs' geometry (lever arms) holds every motion."""
+    import dataclasses
+
+    from bs_pin.analysis import check_layout, free_motions
+    from bs_pin.errors import ModelError
+    from bs_pin.layout import build_layout
+    from bs_pin.machine import reference_machine
+
+    m = reference_machine()
+    m = dataclasses.replace(m, nut=dataclasses.replace(m.nut, model="diagonal", tilt=1e13),
+                            guides=dataclasses.replace(m.guides, normal=1e4, lateral=1e4))
+    layout = build_layout(m, 0.75)
+    assert free_motions(layout).shape[1] == 0
+    with pytest.raises(ModelError, match="ill-conditioned model: eigenvalue spread 1.0.e\\+14 is too large") as info:
+        check_layout(layout)
+    assert "nut k_ry = 1e+13" in str(info.value) and "k_z = 1e+04" in str(info.value)
+    assert "free to move" not in str(info.value)
+    # a body that is free by geometry is still named as free
+    ref = reference_machine()
+    free = dataclasses.replace(ref, bearing=dataclasses.replace(ref.bearing, radial=0.0),
+                               nut=dataclasses.replace(ref.nut, radial=0.0))
+    assert free_motions(build_layout(free, 0.75)).shape[1] >= 1
+    with pytest.raises(ModelError, match="free to move along"):
+        check_layout(build_layout(free, 0.75))

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg
 
 from . import modal
 from .engines import lumped
@@ -183,12 +184,34 @@ def analyse_urdf(urdf_text: str) -> Analysis:
 def free_directions(system: System, modes: modal.Modes) -> list[list[tuple[str, str, float]]]:
     """The rigid-body modes of (K, M) (``modal.RIGID_TOL``): for each, the coordinates
     (body, component, kinetic-energy share) carrying at least 10 % of it, largest first."""
-    out = []
-    for j in np.flatnonzero(modes.rigid):
-        share = modal.energy_fractions(system.mass, modes.shapes[:, j])
-        order = np.argsort(-share)
-        out.append([(*system.labels[i], float(share[i])) for i in order if share[i] >= 0.1])
-    return out
+    return [_carriers(system, modes.shapes[:, j]) for j in np.flatnonzero(modes.rigid)]
+
+
+def _carriers(system: System, shape: np.ndarray) -> list[tuple[str, str, float]]:
+    share = modal.energy_fractions(system.mass, shape)
+    order = np.argsort(-share)
+    return [(*system.labels[i], float(share[i])) for i in order if share[i] >= 0.1]
+
+
+FREE_TOL = 1e-9  # singular value / largest below which a spring-deflection direction is free
+
+
+def free_motions(layout: Layout) -> np.ndarray:
+    """The motions no spring resists, from the springs' geometry alone (lever arms included,
+    stiffness magnitudes not): the null space of the stacked deflection rows D_(s,c) of every
+    spring component with k_(s,c) > 0. Columns: an orthonormal basis (n x r; r = 0: none).
+
+    Unlike an eigenvalue threshold, this does not mistake a very soft elastic mode of an
+    ill-conditioned machine (a stiffness spread of 1e14) for a free body.
+    """
+    rows = [d[c] for d, b in zip(lumped.deflection_matrices(layout), layout.bushings)
+            for c in range(6) if b.stiffness[c] > 0.0]
+    n = 6 * len(layout.bodies)
+    if not rows:
+        return np.eye(n)
+    _, sigma, vt = np.linalg.svd(np.array(rows))
+    rank = int(np.sum(sigma > FREE_TOL * sigma[0]))
+    return vt[rank:].T
 
 
 def _lumped_modes(layout: Layout) -> tuple[System, modal.Modes]:
@@ -220,22 +243,28 @@ def check_layout(layout: Layout) -> str | None:
 
 def _refuse_free_bodies(layout: Layout, system: System, modes: modal.Modes) -> None:
     """Raises :class:`~bs_pin.errors.ModelError` naming the free body and direction, and the
-    springs that act on it with a zero stiffness in that direction."""
-    free = free_directions(system, modes)
-    if not free:
+    springs that act on it with a zero stiffness in that direction; or, when the modes that
+    look rigid are held by springs after all (:func:`free_motions`), the ill-conditioning that
+    makes them look so, naming the stiff and the soft spring."""
+    n_rigid = int(np.count_nonzero(modes.rigid))
+    if n_rigid == 0:
         return
-    body, component, _ = free[0][0]
-    others = sorted({b for b, _, _ in free[0][1:]} - {body})
+    free = free_motions(layout)
+    if free.shape[1] == 0:
+        raise ModelError(_conditioning_text(layout, modes, "is too large to analyse (its lowest modes fall "
+                                            f"below {modal.RIGID_TOL:g} of the highest and look rigid)")
+                         + "; bring the largest and smallest stiffnesses closer together")
+    if free.shape[1] == n_rigid:
+        carriers = free_directions(system, modes)[0]
+    else:  # some flagged modes are free, others only ill-conditioned: name a free one
+        carriers = _carriers(system, free[:, 0])
+    body, component, _ = carriers[0]
+    others = sorted({b for b, _, _ in carriers[1:]} - {body})
     zero = [b.name for b in layout.bushings if body in (b.body_a, b.body_b)
             and b.stiffness[COMPONENTS.index(component)] == 0.0]
     along = f" (together with {', '.join(others)})" if others else ""
-    if not zero:
-        raise ModelError(f"{body} moves along {component}{along} in a mode whose eigenvalue is below "
-                         f"{modal.RIGID_TOL:g} of the highest: the stiffness ratios of the machine are too "
-                         "extreme to resolve it in double precision; bring the largest and smallest "
-                         "stiffnesses closer together")
     raise ModelError(f"{body} is free to move along {component}{along} (a rigid-body mode at 0 Hz): "
-                     f"the springs on it with zero {component} stiffness are {', '.join(zero)}; "
+                     f"the springs on it with zero {component} stiffness are {', '.join(zero) or 'none'}; "
                      "give one of them (or its machine parameter) a positive stiffness")
 
 
@@ -254,6 +283,17 @@ def _conditioning_warning(layout: Layout, modes: modal.Modes) -> str | None:
     elastic = np.flatnonzero(~modes.rigid)
     if len(elastic) < 2 or omega2[elastic[-1]] / omega2[elastic[0]] <= CONDITION_WARNING:
         return None
+    return _conditioning_text(layout, modes, f"> {CONDITION_WARNING:.0e}") + ": their stiffness ratio causes it"
+
+
+def _conditioning_text(layout: Layout, modes: modal.Modes, verdict: str) -> str:
+    """The eigenvalue spread of (K, M) and the springs behind it: the spring component storing
+    most strain energy in the highest mode and the one storing most in the lowest."""
+    eigenvalues = scipy.linalg.eigh(lumped.stiffness_matrix(layout), lumped.mass_matrix(layout),
+                                    eigvals_only=True) if verdict.startswith("is too") else (
+        (2 * np.pi * modes.frequencies_hz) ** 2)
+    positive = np.flatnonzero(eigenvalues > 0.0)
+    low, high = int(positive[0]), int(np.argmax(eigenvalues))
     deflections = lumped.deflection_matrices(layout)
     stiffnesses = [b.stiffness for b in layout.bushings]
 
@@ -263,8 +303,8 @@ def _conditioning_warning(layout: Layout, modes: modal.Modes) -> str | None:
         b = layout.bushings[spring]
         return f"{b.name} k_{COMPONENTS[component]} = {b.stiffness[component]:.3g}"
 
-    spread = omega2[elastic[-1]] / omega2[elastic[0]]
-    return (f"ill-conditioned model: eigenvalue spread {spread:.2e} > {CONDITION_WARNING:.0e}, the lowest "
-            f"eigenvalues are only accurate to about {spread * np.finfo(float).eps:.0e} relative; the highest mode "
-            f"is held by {dominant(elastic[-1])}, the lowest by {dominant(elastic[0])}: their stiffness ratio "
-            "causes it")
+    spread = eigenvalues[high] / eigenvalues[low]
+    accuracy = (f"the lowest eigenvalues are only accurate to about {spread * np.finfo(float).eps:.0e} relative"
+                if spread * np.finfo(float).eps < 1.0 else "the lowest eigenvalues are lost in round-off")
+    return (f"ill-conditioned model: eigenvalue spread {spread:.2e} {verdict}, {accuracy}; the highest "
+            f"mode is held by {dominant(high)}, the lowest by {dominant(low)}")
