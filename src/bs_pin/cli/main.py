@@ -60,6 +60,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def given_options(parser: argparse.ArgumentParser, command: str, argv: Sequence[str]) -> dict[str, str]:
+    """{dest: the flag as typed} of every option given on the command line (a default is not
+    given): what lets a command refuse a flag that would have no effect."""
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
+    strings = sub._option_string_actions
+    out: dict[str, str] = {}
+    for token in argv[argv.index(command) + 1:] if command in argv else ():
+        if not token.startswith("--") or token == "--":
+            continue
+        name = token.split("=", 1)[0]
+        matches = [name] if name in strings else [o for o in strings if o.startswith(name)]
+        if len(matches) == 1:  # argparse itself refuses an ambiguous prefix
+            out.setdefault(strings[matches[0]].dest, matches[0])
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; returns its exit code: 0, 1 (a check failed), 2 (bad input, one line on
     stderr), 130 (interrupted by Ctrl-C) or 143 (SIGTERM)."""
@@ -69,7 +85,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if in_main_thread:
         signal.signal(signal.SIGTERM, _raise_terminated)
     try:
+        argv = list(sys.argv[1:] if argv is None else argv)
         args = parser.parse_args(argv)
+        args.given = given_options(parser, args.command, argv)
         func: Callable[[argparse.Namespace], int] = args.func
         with warnings.catch_warnings():
             # numpy's overflow notes on absurd inputs: every result is checked for finiteness and

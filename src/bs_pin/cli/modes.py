@@ -29,6 +29,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     options.check_count(args.count, "--count", 1)
     if args.urdf is not None:  # any URDF with bushing elements: the generic engine
+        options.refuse(args, ["machine", "stroke", "support", "workpiece_mass", "workpiece_at", "workpiece_side",
+                              "segments", "path"],
+                       "with --urdf FILE: the URDF is the whole configuration, and it goes through Pinocchio")
         try:
             text = Path(args.urdf).read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as err:

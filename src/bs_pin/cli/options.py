@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 from ..analysis import check_layout, check_machine
 from ..errors import BsPinError
@@ -68,6 +68,17 @@ def add_out(p: argparse.ArgumentParser, default: str) -> None:
     p.add_argument("--out", default=default, metavar="DIR", help=f"output folder (default: {default})")
 
 
+def refuse(args: argparse.Namespace, dests: Sequence[str], because: str) -> None:
+    """A flag given that would have no effect is an error saying why (never silently ignored)."""
+    given = getattr(args, "given", {})
+    for dest in dests:
+        if dest in given:
+            value = getattr(args, dest)
+            shown = " ".join(map(str, value)) if isinstance(value, (list, tuple)) else value
+            shown = "" if value is True else f" = {shown}"
+            raise BsPinError(f"{given[dest]}{shown}: has no effect {because}")
+
+
 # ------------------------------------------------------------------ library objects
 def machine_from_args(args: argparse.Namespace) -> Machine:
     """The machine of --machine (or the embedded one), refused if a body of it is left free."""
@@ -98,6 +109,8 @@ def layout_from_args(args: argparse.Namespace) -> Layout:
 
 def sweep_from_args(args: argparse.Namespace) -> Sweep:
     """How a study sweeps (--path, --jobs, --segments)."""
+    if args.path != "fast":
+        refuse(args, ["jobs"], f"with --path {args.path}: only the fast path runs in processes")
     if args.jobs < 1:
         raise BsPinError(f"--jobs = {args.jobs}: must be a positive integer")
     return Sweep(path=args.path, jobs=args.jobs, segments=check_segments(args.segments))

@@ -7,6 +7,7 @@ import json
 from typing import Any
 
 from .. import frf
+from ..errors import BsPinError
 from ..layout import check_stroke
 from ..report.text import place_json, place_summary
 from ..studies import placement
@@ -20,9 +21,12 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                     "workpiece centre that maximises the objective (worst case over the stroke "
                     "with --whole-stroke).")
     options.add_machine(p)
-    p.add_argument("--mass", type=float, required=True, metavar="KG", help="workpiece cube mass [kg]")
-    p.add_argument("--side", type=float, metavar="M",
+    p.add_argument("--workpiece-mass", type=float, metavar="KG", help="workpiece cube mass [kg] (required)")
+    p.add_argument("--workpiece-side", type=float, metavar="M",
                    help="workpiece cube side [m] (default: workpiece.side of the machine)")
+    # the spellings of release 0.1, kept for one release: the same options as everywhere else
+    p.add_argument("--mass", type=float, dest="workpiece_mass", help=argparse.SUPPRESS)
+    p.add_argument("--side", type=float, dest="workpiece_side", help=argparse.SUPPRESS)
     where = p.add_mutually_exclusive_group()
     where.add_argument("--stroke", type=float, metavar="S",
                        help="one nut-centre position x [m]")
@@ -37,8 +41,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                         "along x [N/m] (default: frequency)")
     p.add_argument("--zeta", type=float, default=frf.DEFAULT_ZETA, metavar="ZETA",
                    help=f"modal damping ratio for --objective dynamic-stiffness (default {frf.DEFAULT_ZETA})")
-    p.add_argument("--grid", type=int, default=placement.DEFAULT_GRID, metavar="N",
-                   help=f"grid points per table axis, >= 2 (default {placement.DEFAULT_GRID})")
+    p.add_argument("--grid", type=int, nargs="+", default=[placement.DEFAULT_GRID], metavar=("NU", "NV"),
+                   help="grid points along u (x) and v (y) of the table, each >= 2 (default "
+                        f"{placement.DEFAULT_GRID} {placement.DEFAULT_GRID}; one number: the same along both)")
     p.add_argument("--path", choices=placement.PLACEMENT_PATHS, default=placement.DEFAULT_PATH,
                    help=f"which model computes (default: {placement.DEFAULT_PATH}; the paths agree "
                         "to 1e-9)")
@@ -48,15 +53,21 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.workpiece_mass is None:
+        raise BsPinError("--workpiece-mass KG is required: the mass of the workpiece to place")
     frf.check_damping_ratio(args.zeta, "--zeta")
-    placement.check_grid(args.grid, "--grid")
+    grid = placement.check_grid(args.grid[0] if len(args.grid) == 1 else args.grid, "--grid")
+    if args.objective == "frequency":
+        options.refuse(args, ["zeta"], "with --objective frequency: damping moves no natural frequency")
+    if args.stroke is not None:
+        options.refuse(args, ["stroke_points"], "with --stroke S: only --whole-stroke takes several strokes")
     machine = options.machine_from_args(args)
     if args.stroke is not None:
         strokes = (check_stroke(machine, args.stroke),)
     else:
         strokes = placement.whole_stroke(machine, args.stroke_points, "--stroke-points")
-    result = placement.best_placement(machine, args.mass, strokes, support=args.support,
-                                      objective=args.objective, side_m=args.side, grid=args.grid,
+    result = placement.best_placement(machine, args.workpiece_mass, strokes, support=args.support,
+                                      objective=args.objective, side_m=args.workpiece_side, grid=grid,
                                       zeta=args.zeta, path=args.path)
     if args.json:
         print(json.dumps(place_json(result), indent=2))

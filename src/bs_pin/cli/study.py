@@ -38,6 +38,12 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from ..report import build, plots  # matplotlib: only when a figure is drawn
 
+    if args.study == "stroke":
+        options.refuse(args, ["stroke"], "on the stroke study: it sweeps the nut over the whole stroke")
+    if args.study in ("position", "map"):
+        options.refuse(args, ["points"], f"on the {args.study} study: --points sets the stroke and mass sweeps")
+    if args.study != "map":
+        options.refuse(args, ["grid"], f"on the {args.study} study: --grid sets the map")
     out = options.out_dir(args)
     how = options.sweep_from_args(args)
     if args.grid is not None and (args.grid[0] < 2 or args.grid[1] < 2):

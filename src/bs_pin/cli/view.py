@@ -81,6 +81,10 @@ def run(args: argparse.Namespace) -> int:
     from .. import viewer  # Pinocchio and meshcat: only when the command runs
 
     # flags first, so a bad one is reported before any model is built or server started
+    if args.mode.strip().lower() != "all":
+        options.refuse(args, ["count"], "without --mode all: one mode is shown")
+    if args.html is not None:
+        options.refuse(args, ["duration_s"], "with --html FILE: a page has no server to stop")
     options.check_count(args.count, "--count", 1)
     _positive(args.amplitude, "--amplitude", "[kg^0.5 m]")
     _positive(args.fraction, "--fraction", "[-]", upper=1.0)

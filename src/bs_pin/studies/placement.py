@@ -96,9 +96,16 @@ def check_objective(objective: str, name: str = "objective") -> str:
     return objective
 
 
-def check_grid(points: int, name: str = "grid") -> int:
-    """Grid points per axis, at least 2 (the two edges of the table)."""
-    return frf.check_count(points, name, 2, " (points per table axis)")
+def check_grid(points: int | tuple[int, int] | list[int], name: str = "grid") -> tuple[int, int]:
+    """Grid points (nu, nv) along the table's u (x) and v (y) axes, each at least 2 (the two
+    edges of the table); one number is the same along both."""
+    if isinstance(points, (tuple, list)):
+        if len(points) != 2:
+            raise BsPinError(f"{name} = {list(points)}: give NU NV, the points along u and v")
+        return (frf.check_count(points[0], name, 2, " (points per table axis)"),
+                frf.check_count(points[1], name, 2, " (points per table axis)"))
+    n = frf.check_count(points, name, 2, " (points per table axis)")
+    return n, n
 
 
 def placement_bounds(machine: Machine, side_m: float) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -137,7 +144,7 @@ def objective_value(machine: Machine, at_m: tuple[float, float], strokes_m: tupl
 
 def best_placement(machine: Machine, mass_kg: float, strokes_m: tuple[float, ...],
                    support: str = "fixed-fixed", objective: str = "frequency",
-                   side_m: float | None = None, grid: int = DEFAULT_GRID,
+                   side_m: float | None = None, grid: int | tuple[int, int] = DEFAULT_GRID,
                    zeta: float = frf.DEFAULT_ZETA, path: str = DEFAULT_PATH,
                    refine: bool = True) -> Placement:
     """Grid search then bounded local refinement of J(u, v) over the admissible rectangle.
@@ -149,13 +156,13 @@ def best_placement(machine: Machine, mass_kg: float, strokes_m: tuple[float, ...
         support: "fixed-fixed" or "fixed-floating".
         objective: "frequency" or "dynamic-stiffness".
         side_m: [m] cube side (default: ``machine.workpiece.side``).
-        grid: points per table axis (>= 2).
+        grid: points per table axis (>= 2), or (nu, nv) along u and v.
         zeta: modal damping ratio for "dynamic-stiffness".
         path: "fast" (default), "lumped" or "multibody" (see DEFAULT_PATH).
         refine: run the local refinement after the grid.
     """
     check_objective(objective)
-    check_grid(grid)
+    nu, nv = check_grid(grid)
     frf.check_damping_ratio(zeta)
     if not strokes_m:
         raise BsPinError("strokes = (): need at least one nut position [m]")
@@ -168,7 +175,7 @@ def best_placement(machine: Machine, mass_kg: float, strokes_m: tuple[float, ...
     def value(at: tuple[float, float]) -> float:
         return objective_value(machine, at, strokes_m, support, mass_kg, side_m, objective, zeta, path)
 
-    grid_u, grid_v = np.linspace(u_lo, u_hi, grid), np.linspace(v_lo, v_hi, grid)
+    grid_u, grid_v = np.linspace(u_lo, u_hi, nu), np.linspace(v_lo, v_hi, nv)
     values = np.array([[value((u, v)) for v in grid_v] for u in grid_u])
     i, j = np.unravel_index(int(np.argmax(values)), values.shape)
     best_at, best = (float(grid_u[i]), float(grid_v[j])), float(values[i, j])

@@ -1,0 +1,154 @@
+"""Outputs and interrupts (issue "never wrong silently, round 2"): every output checked before
+the work, a report folder that is the complete old one or the complete new one, no empty
+folders after a failure, Ctrl-C and SIGTERM ending in one line, and flags that would have no
+effect refused."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from bs_pin.cli.main import main
+from bs_pin.io_files import FOLDER_MARKER
+
+BS_PIN = [sys.executable, "-m", "bs_pin.cli"]
+
+
+def one_error_line(capsys, code: int) -> str:
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert code == 2, captured
+    assert err.count("\n") == 0 and err.startswith("bs-pin: error: ") and "Traceback" not in err, err
+    return err
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["report", "--out", "/proc/nope"], "--out = '/proc/nope': cannot write in '/proc'"),
+    (["frf", "--stroke", "0.9", "--csv", "/proc/x.csv"], "--csv = '/proc/x.csv': cannot write in '/proc'"),
+    (["frf", "--stroke", "0.9", "--png", "/nonexistent/dir/f.png"], "the folder '/nonexistent/dir' does not exist"),
+    (["view", "--stroke", "0.9", "--html", "/proc/v.html", "--no-browser"], "--html = '/proc/v.html'"),
+    (["urdf", "--stroke", "0.9", "-o", "/proc/x.urdf"], "-o = '/proc/x.urdf'"),
+    (["validate", "--png", "/proc/v.png"], "--png = '/proc/v.png'"),
+])
+def test_an_unwritable_output_is_one_line_before_any_work(argv, needle, capsys) -> None:
+    started = time.perf_counter()
+    assert needle in one_error_line(capsys, main(argv))
+    assert time.perf_counter() - started < 5.0  # refused before the models (validate takes a minute)
+
+
+def test_a_file_in_the_way_of_the_report_folder(tmp_path: Path, capsys) -> None:
+    (tmp_path / "afile").write_text("x")
+    err = one_error_line(capsys, main(["report", "--out", str(tmp_path / "afile" / "sub")]))
+    assert "is a file, not a folder" in err
+
+
+@pytest.mark.parametrize("argv", [
+    ["study", "stroke", "--jobs", "0"],
+    ["study", "stroke", "--points", "2"],
+    ["study", "map", "--grid", "1", "5"],
+    ["report", "--jobs", "0", "--no-fe", "--no-viewer"],
+    ["report", "--machine", "/nonexistent.toml"],
+])
+def test_a_failed_run_leaves_no_folder(argv, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "deep" / "out"
+    assert main([*argv, "--out", str(out)]) == 2
+    capsys.readouterr()
+    assert list(tmp_path.iterdir()) == [], list(tmp_path.rglob("*"))
+
+
+def test_a_report_replaces_an_earlier_report_whole(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "report"
+    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer"]) == 0
+    assert (out / FOLDER_MARKER).exists() and (out / "index.html").exists()
+    (out / "from-the-first-run.txt").write_text("old")
+    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer"]) == 0
+    assert not (out / "from-the-first-run.txt").exists()  # nothing of the old run is mixed in
+    assert "replaced whole" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]  # no staging folder left
+
+
+def test_a_folder_of_other_files_is_not_replaced(tmp_path: Path, capsys) -> None:
+    (tmp_path / "thesis.tex").write_text("months of work")
+    err = one_error_line(capsys, main(["report", "--out", str(tmp_path), "--no-fe"]))
+    assert "holds files bs_pin did not write" in err
+    assert (tmp_path / "thesis.tex").read_text() == "months of work"
+
+
+def test_an_existing_output_file_is_replaced_with_a_note(tmp_path: Path, capsys) -> None:
+    target = tmp_path / "axis.urdf"
+    target.write_text("old")
+    assert main(["urdf", "--stroke", "0.9", "-o", str(target)]) == 0
+    assert "exists and is replaced" in capsys.readouterr().err
+    assert target.read_text().startswith("<?xml")
+    assert main(["urdf", "--stroke", "0.9", "-o", str(target), "--force"]) == 0  # the old flag: accepted
+
+
+def _interrupted_report(out: Path, delay_s: float, sig: int) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([*BS_PIN, "report", "--out", str(out), "--no-fe"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(delay_s)
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=120)
+    return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
+
+
+def test_an_interrupt_at_any_moment_leaves_the_old_report_or_the_new_one(tmp_path: Path) -> None:
+    """Ctrl-C (and SIGTERM) at random moments of a report run into a folder holding an earlier
+    report: exit 130 (143) and one line, or a finished run; the folder is always one whole run."""
+    out = tmp_path / "report"
+    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer"]) == 0
+    old = {p.name: p.read_bytes() for p in out.iterdir()}
+    rng = random.Random(20261215)
+    for trial in range(5):
+        sig = signal.SIGINT if trial % 2 == 0 else signal.SIGTERM
+        run = _interrupted_report(out, rng.uniform(0.3, 6.0), sig)
+        names = sorted(p.name for p in out.iterdir())
+        if run.returncode == 0:  # finished before the signal: the new report, complete
+            assert "index.html" in names and any(n.endswith(".html") and n != "index.html" for n in names)
+            old = {p.name: p.read_bytes() for p in out.iterdir()}
+            continue
+        expected = {signal.SIGINT: (130, "bs-pin: interrupted"), signal.SIGTERM: (143, "bs-pin: terminated")}[sig]
+        assert (run.returncode, run.stderr.strip().splitlines()[-1]) == expected, run.stderr
+        assert "Traceback" not in run.stderr
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == old  # untouched
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]  # no staging folder left
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["modes", "--urdf", "models/urdf/feed_axis_fixed-fixed_s0.75.urdf", "--stroke", "0.3"],
+     "--stroke = 0.3: has no effect with --urdf FILE"),
+    (["study", "stroke", "--path", "lumped", "--jobs", "2"], "--jobs = 2: has no effect with --path lumped"),
+    (["place", "--workpiece-mass", "30", "--stroke", "0.5", "--stroke-points", "3"],
+     "--stroke-points = 3: has no effect with --stroke S"),
+    (["place", "--workpiece-mass", "30", "--stroke", "0.5", "--zeta", "0.1"],
+     "--zeta = 0.1: has no effect with --objective frequency"),
+    (["study", "stroke", "--stroke", "0.5"], "--stroke = 0.5: has no effect on the stroke study"),
+    (["study", "position", "--grid", "3", "3"], "--grid = 3 3: has no effect on the position study"),
+    (["view", "--stroke", "0.5", "--count", "3", "--no-browser"], "--count = 3: has no effect without --mode all"),
+])
+def test_a_flag_that_would_have_no_effect_is_refused(argv, needle, tmp_path: Path, capsys, monkeypatch) -> None:
+    monkeypatch.chdir(Path(__file__).resolve().parent.parent)
+    if argv[0] == "study":
+        argv = [*argv, "--out", str(tmp_path / "s")]
+    assert needle in one_error_line(capsys, main(argv))
+
+
+def test_place_takes_the_shared_workpiece_flags_and_the_old_ones(capsys) -> None:
+    common = ["place", "--stroke", "0.9", "--grid", "3", "--json"]
+    assert main([*common, "--workpiece-mass", "40", "--workpiece-side", "0.2"]) == 0
+    new = json.loads(capsys.readouterr().out)
+    assert main([*common, "--mass", "40", "--side", "0.2"]) == 0
+    assert json.loads(capsys.readouterr().out) == new
+    assert new["grid_points"] == [3, 3]
+    assert main(["place", "--stroke", "0.9", "--workpiece-mass", "40", "--grid", "3", "4", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["grid_points"] == [3, 4]
