@@ -403,19 +403,21 @@ sys.exit(run_cli(sys.argv[1:]))
 
 
 def test_live_ctrl_c_ends_cleanly():
+    # SIGINT restored for the child (a harness may start pytest with it ignored, as a shell does
+    # for a background job), its own session so the whole tree can be ended whatever happens
     proc = subprocess.Popen([sys.executable, "-c", LIVE_SCRIPT, "view", "--stroke", str(STROKE),
                              "--no-browser"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, cwd=Path(__file__).resolve().parents[1])
+                            text=True, cwd=Path(__file__).resolve().parents[1], start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         line = proc.stdout.readline()
         url = re.search(r"(http://127\.0\.0\.1:\d+/static/)", line).group(1)
         assert urllib.request.urlopen(url, timeout=5).status == 200
-        time.sleep(0.5)
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=20)
     finally:
         if proc.poll() is None:
-            proc.kill()
+            os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     assert proc.returncode == 0, err
     assert "stopped" in out and "Traceback" not in err
@@ -430,3 +432,95 @@ def test_live_on_a_given_server_leaves_it_running(capsys):
                         "--zmq-url", vis.window.zmq_url]) == 0
         assert server.poll() is None, "bs-pin view ended a server it had not started"
         assert vis.url() in capsys.readouterr().out
+
+
+# ------------------------------------------------------- (e) who can reach the live viewer
+def _descendants(pid: int) -> list[int]:
+    """pid and every process below it (Linux /proc)."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        todo += children.get(p, [])
+    return out
+
+
+def _listening_addresses(pids: list[int]) -> set[str]:
+    """The local addresses of the TCP sockets in LISTEN state that these processes hold."""
+    import ipaddress
+
+    inodes = set()
+    for pid in pids:
+        for fd in Path(f"/proc/{pid}/fd").glob("*"):
+            try:
+                target = os.readlink(fd)
+            except OSError:
+                continue
+            if target.startswith("socket:["):
+                inodes.add(target[8:-1])
+    found = set()
+    for table, width in (("/proc/net/tcp", 4), ("/proc/net/tcp6", 16)):
+        for line in Path(table).read_text().splitlines()[1:]:
+            cols = line.split()
+            if cols[3] == "0A" and cols[9] in inodes:  # 0A: LISTEN
+                raw = bytes.fromhex(cols[1].split(":")[0])
+                # /proc stores each 32-bit word in host (little-endian) order
+                words = b"".join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
+                found.add(str(ipaddress.ip_address(words if width == 16 else words)))
+    return found
+
+
+def _live_view_listening(extra: list[str]) -> tuple[set[str], str]:
+    proc = subprocess.Popen([sys.executable, "-m", "bs_pin.cli", "view", "--stroke", str(STROKE), "--no-browser",
+                             "--duration-s", "30", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 60
+        line = ""
+        while "meshcat viewer:" not in line and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+        assert "meshcat viewer:" in line, proc.stderr.read()
+        addresses = _listening_addresses(_descendants(proc.pid))
+    finally:
+        tree = _descendants(proc.pid)
+        os.kill(proc.pid, signal.SIGKILL)
+        _, err = proc.communicate(timeout=20)
+    # the server ends with bs-pin, even when bs-pin is killed outright
+    deadline = time.monotonic() + 10
+    while any(Path(f"/proc/{p}").exists() and "zombie" not in _state(p) for p in tree[1:]) \
+            and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not [p for p in tree[1:] if Path(f"/proc/{p}").exists() and "zombie" not in _state(p)], \
+        "a meshcat server outlived the bs-pin that started it"
+    return addresses, err
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/status").read_text().split("State:")[1].split("\n")[0].lower()
+    except (OSError, IndexError):
+        return "zombie"
+
+
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc")
+def test_the_live_viewer_listens_on_loopback_only_by_default():
+    addresses, err = _live_view_listening([])
+    assert addresses, "no listening socket found: the check would see nothing"
+    assert all(a.startswith("127.") or a == "::1" for a in addresses), addresses
+    assert "warning" not in err
+
+
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux /proc")
+def test_the_live_viewer_on_another_address_only_when_asked_and_with_a_warning():
+    addresses, err = _live_view_listening(["--host", "0.0.0.0"])
+    assert "0.0.0.0" in addresses  # the web server: reachable from the network, as asked
+    assert all(a.startswith("127.") or a == "0.0.0.0" for a in addresses), addresses  # ZeroMQ stays local
+    assert "bs-pin: warning: the live viewer is served on 0.0.0.0" in err

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +46,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help="live: stop after S seconds (default: run until Ctrl-C)")
     p.add_argument("--period-s", type=float, metavar="S",
                    help=f"one oscillation on screen lasts S seconds (default {PERIOD_HELP}: slow motion)")
+    p.add_argument("--host", metavar="ADDR",
+                   help="live: serve the page on this address instead of 127.0.0.1 (e.g. 0.0.0.0: every "
+                        "address; the mode viewer is then reachable from the network)")
     p.add_argument("--zmq-url", metavar="URL",
                    help="use the meshcat server at this ZMQ URL (e.g. tcp://127.0.0.1:6000) instead "
                         "of starting one on 127.0.0.1")
@@ -93,6 +97,13 @@ def run(args: argparse.Namespace) -> int:
     if args.html is not None and Path(args.html).is_dir():
         raise BsPinError(f"--html = {args.html!r}: must be a file name (a folder of that name exists)")
     options.output_file(args.html, "--html")
+    if args.html is not None:
+        options.refuse(args, ["host"], "with --html FILE: a page is a file, served by nobody")
+    if args.zmq_url is not None:
+        options.refuse(args, ["host"], "with --zmq-url URL: that server was started elsewhere")
+    if args.host is not None:
+        print(f"bs-pin: warning: the live viewer is served on {args.host}, not only on this machine: "
+              "anyone who can reach that address can see it", file=sys.stderr)
     if args.zmq_url is not None:
         from ..viewer.server import check_server
 
@@ -106,7 +117,8 @@ def run(args: argparse.Namespace) -> int:
     views = [viewer.mode_view(vm, j, args.amplitude, fraction) for j in indices]
     open_browser = not args.no_browser and viewer.can_open_browser()
     if args.html is None:
-        return viewer.run_live(vm, views, args.zmq_url, open_browser, args.duration_s, period_s)
+        return viewer.run_live(vm, views, args.zmq_url, open_browser, args.duration_s, period_s,
+                               host=args.host or "127.0.0.1")
     all_modes = args.mode.strip().lower() == "all"
     written = viewer.write_pages(vm, views, args.html, all_modes, period_s, args.zmq_url)
     if all_modes:  # the pages have the details

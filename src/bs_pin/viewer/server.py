@@ -13,6 +13,7 @@ import itertools
 import math
 import os
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -26,23 +27,64 @@ import zmq
 from ..errors import BsPinError
 from .model import ViewModel
 from .scene import load_scene, show_mode
+from .serve import LOOPBACK
 from .shapes import DEFAULT_PERIOD_S, ModeView, share_table
 
 
 @contextlib.contextmanager
-def meshcat_server(zmq_url: str | None = None) -> Iterator[meshcat.Visualizer]:
-    """A meshcat Visualizer: a new server on 127.0.0.1 (ended on exit) or the one at ``zmq_url``."""
+def meshcat_server(zmq_url: str | None = None, host: str = LOOPBACK) -> Iterator[meshcat.Visualizer]:
+    """A meshcat Visualizer: the one at ``zmq_url``, or a new server (ended on exit) whose web
+    page is served on ``host`` only (default 127.0.0.1: not reachable from the network)."""
+    proc = None
     if zmq_url is not None:
         check_server(zmq_url)
-    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL itself: we print ours
-        vis = meshcat.Visualizer(zmq_url=zmq_url)
+    else:
+        proc, zmq_url = _start_server(host)
     try:
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL itself: we print ours
+            vis = meshcat.Visualizer(zmq_url=zmq_url)
+        vis.window.server_proc = proc  # as meshcat's own servers are found: the one to end
         yield vis
     finally:
-        proc = getattr(vis.window, "server_proc", None)
         if proc is not None:  # only the server this process started
             proc.kill()
             proc.wait()
+            for stream in (proc.stdout, proc.stderr):
+                if stream is not None:
+                    stream.close()
+
+
+def _end_with_parent() -> None:
+    """In the server's process, before it runs: on Linux, be sent SIGTERM when bs-pin dies, even
+    by SIGKILL, so that no server outlives the command that started it."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def _start_server(host: str, timeout_s: float = 30.0) -> tuple[subprocess.Popen, str]:
+    """``python -m bs_pin.viewer.serve --host HOST`` in its own session; its ZeroMQ URL."""
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "bs_pin.viewer.serve", "--host", host],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True,  # Ctrl-C in the terminal reaches bs-pin, which ends it
+                            preexec_fn=_end_with_parent)
+    deadline = time.monotonic() + timeout_s
+    line = ""
+    while not line.startswith("zmq_url=") and time.monotonic() < deadline:
+        line = proc.stdout.readline().strip() if proc.stdout else ""
+        if proc.poll() is not None:
+            err = proc.stderr.read().strip().splitlines() if proc.stderr else []
+            raise BsPinError(f"host = {host!r}: the meshcat server did not start "
+                             f"({err[-1] if err else f'exit {proc.returncode}'})")
+    if not line.startswith("zmq_url="):
+        proc.kill()
+        proc.wait()
+        raise BsPinError(f"the meshcat server did not start within {timeout_s:g} s")
+    if proc.stdout:
+        proc.stdout.readline()  # web_url=...: the client asks the server for it
+    return proc, line[len("zmq_url="):]
 
 
 def check_server(zmq_url: str, name: str = "zmq_url", timeout_s: float = 3.0) -> None:
@@ -89,12 +131,12 @@ def _sigterm_as_interrupt() -> Iterator[None]:
 def run_live(vm: ViewModel, views: Sequence[ModeView], zmq_url: str | None = None,
              open_browser: bool = False, duration_s: float | None = None,
              period_s: float = DEFAULT_PERIOD_S, periods_per_mode: int = 3,
-             say: Callable[[str], None] = print) -> int:
+             say: Callable[[str], None] = print, host: str = LOOPBACK) -> int:
     """Serve the animation until Ctrl-C (or ``duration_s`` [s]); with several modes, show each
     in turn for ``periods_per_mode`` display periods of ``period_s`` [s], round and round.
-    Returns 0."""
+    A server started here serves its page on ``host`` only. Returns 0."""
     try:
-        with _sigterm_as_interrupt(), meshcat_server(zmq_url) as vis:
+        with _sigterm_as_interrupt(), meshcat_server(zmq_url, host) as vis:
             names = load_scene(vis, vm)
             say(f"meshcat viewer: {vis.url()}   (Ctrl-C to stop)")
             if open_browser:
