@@ -113,7 +113,9 @@ def test_an_interrupt_at_any_moment_leaves_the_old_report_or_the_new_one(tmp_pat
         sig = signal.SIGINT if trial % 2 == 0 else signal.SIGTERM
         run = _interrupted_report(out, rng.uniform(0.3, 6.0), sig)
         names = sorted(p.name for p in out.iterdir())
-        if run.returncode == 0:  # finished before the signal: the new report, complete
+        if run.returncode == 0 or "report: " in run.stdout:
+            # finished before the signal (or the signal came as the process was exiting): the new
+            # report, complete
             assert "index.html" in names and any(n.endswith(".html") and n != "index.html" for n in names)
             old = {p.name: p.read_bytes() for p in out.iterdir()}
             continue
@@ -152,3 +154,34 @@ def test_place_takes_the_shared_workpiece_flags_and_the_old_ones(capsys) -> None
     assert new["grid_points"] == [3, 3]
     assert main(["place", "--stroke", "0.9", "--workpiece-mass", "40", "--grid", "3", "4", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["grid_points"] == [3, 4]
+
+
+def test_csv_cells_are_the_shortest_text_of_their_float(tmp_path: Path, capsys) -> None:
+    assert main(["study", "stroke", "--points", "23", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    cells = [line.split(",") for line in (tmp_path / "stroke.csv").read_text().splitlines()[1:]]
+    strokes = [c[1] for c in cells]
+    assert "0.3" in strokes and not any("0000000000" in c for c in strokes), strokes
+    for row in cells:
+        for cell in row[1:]:
+            try:
+                value = float(cell)
+            except ValueError:
+                continue  # a mode kind
+            assert repr(value) == cell  # reads back to the same float, and no longer than that
+
+
+@pytest.mark.skipif(not __import__("importlib.util").util.find_spec("openseespy"), reason="OpenSeesPy not installed")
+def test_opensees_says_nothing_after_the_output() -> None:
+    run = subprocess.run([*BS_PIN, "validate", "--points", "2", "--json"], capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert "Terminating" not in run.stdout + run.stderr
+    json.loads(run.stdout)  # stdout is the JSON object and nothing else
+
+
+def test_validate_writes_no_file_it_was_not_asked_for(tmp_path: Path, monkeypatch) -> None:
+    pytest.importorskip("openseespy.opensees")
+    monkeypatch.chdir(tmp_path)
+    assert main(["validate", "--points", "2", "--json"]) == 0
+    assert list(tmp_path.iterdir()) == []

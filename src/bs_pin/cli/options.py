@@ -155,9 +155,11 @@ def out_dir(args: argparse.Namespace) -> Path:
     return out
 
 
-def progress_bar(total: int, label: str) -> tuple[Any, Callable[[], None]]:
-    """A tqdm bar on stderr (silent when stderr is not a terminal) and its tick function."""
+def progress_bar(total: int, label: str, unit: str = "config") -> tuple[Any, Callable[[], None]]:
+    """A tqdm bar on stderr and its tick function: shown only when stderr is a terminal (never
+    in a pipe, a file or a test), redrawn at least every second, gone when done."""
     from tqdm import tqdm
 
-    bar = tqdm(total=total, desc=label, unit="config", file=sys.stderr, disable=None, leave=False)
+    bar = tqdm(total=total, desc=label, unit=unit, file=sys.stderr, disable=None, leave=False,
+               mininterval=0.2, maxinterval=1.0)
     return bar, (lambda: bar.update(1))

@@ -8,12 +8,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from ..engines import fe
 from ..io_files import staged_folder
 from ..machine import Machine
 from ..studies import paper
-from ..studies.crosscheck import crosscheck
+from ..studies.crosscheck import crosscheck, crosscheck_configurations
 from ..studies.validation import Validation, validate
 from . import options
 
@@ -41,13 +40,17 @@ def run(args: argparse.Namespace) -> int:
     # is the complete old report or the complete new one, never a mix
     with staged_folder(out) as stage:
         total = paper.count_configurations(23, 31, (25, 19))
-        bar, tick = options.progress_bar(total, "report")
+        bar, tick = options.progress_bar(total, "report: studies")
         with bar:
             results = paper.run_paper_studies(machine, how=how, progress=tick)
-        rows = crosscheck(machine)
+        bar, tick = options.progress_bar(len(crosscheck_configurations(machine)), "report: cross-check")
+        with bar:
+            rows = crosscheck(machine, progress=tick)
         extra, fe_error = [], None
         if not args.no_viewer:
-            extra.append(build.mode_pages_section(build.write_mode_pages(stage, machine)))
+            bar, tick = options.progress_bar(2 * 3, "report: mode pages", unit="page")
+            with bar:
+                extra.append(build.mode_pages_section(build.write_mode_pages(stage, machine, progress=tick)))
         validation = _validation(machine, stage) if not args.no_fe else None
         if validation is not None:
             extra.append(build.validation_section(validation, CONVERGENCE_PNG))
@@ -63,13 +66,13 @@ def run(args: argparse.Namespace) -> int:
 def _validation(machine: Machine, out: Path) -> Validation | None:
     """The FE validation for the report, or None (with a note) when OpenSeesPy is missing."""
     try:
-        import openseespy.opensees  # noqa: F401
+        fe.opensees()
     except ImportError as err:
         print(f"note: no FE validation in the report (OpenSeesPy unavailable: {err}); "
               "finding 7 stays not evaluated", file=sys.stderr)
         return None
-    strokes = np.linspace(machine.stroke.min, machine.stroke.max, 5)
-    bar, tick = options.progress_bar(4 * len(strokes), "FE validation")
+    strokes = paper.even_points(machine.stroke.min, machine.stroke.max, 5)
+    bar, tick = options.progress_bar(4 * len(strokes), "report: FE validation")
     with bar:
         result = validate(machine, strokes, progress=tick)
     from ..report import build

@@ -6,8 +6,6 @@ import argparse
 import sys
 from typing import Any
 
-import numpy as np
-
 from ..errors import BsPinError
 from ..io_files import save_figure
 from ..machine import SUPPORTS
@@ -56,12 +54,12 @@ def run(args: argparse.Namespace) -> int:
     bar, tick = options.progress_bar(len(SUPPORTS) * totals[args.study], f"study {args.study}")
     with bar:
         if args.study == "stroke":
-            strokes = np.linspace(machine.stroke.min, machine.stroke.max, args.points)
+            strokes = paper.even_points(machine.stroke.min, machine.stroke.max, args.points)
             data = [paper.stroke_sweep(machine, s, strokes, how=how, progress=tick) for s in SUPPORTS]
             table = (build.write_stroke_csv, data)
             fig = plots.stroke_figure(data)
         elif args.study == "mass":
-            data = [paper.mass_sweep(machine, s, np.linspace(0.0, 150.0, args.points),
+            data = [paper.mass_sweep(machine, s, paper.even_points(0.0, 150.0, args.points),
                                      stroke_m=args.stroke, how=how, progress=tick) for s in SUPPORTS]
             table = (build.write_mass_csv, data)
             fig = plots.mass_figure(data, paper.SENSITIVITY_MASSES_KG)

@@ -6,9 +6,8 @@ import argparse
 import json
 from typing import Any
 
-import numpy as np
-
 from ..report.text import validation_table
+from ..studies.paper import even_points
 from ..studies.validation import validate, validation_json
 from . import options
 
@@ -28,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     options.check_count(args.points, "--points", 2)
     options.output_file(args.png, "--png")
     machine = options.machine_from_args(args)
-    strokes = np.linspace(machine.stroke.min, machine.stroke.max, args.points)
+    strokes = even_points(machine.stroke.min, machine.stroke.max, args.points)
     bar, tick = options.progress_bar(4 * args.points, "validate")
     with bar:
         result = validate(machine, strokes, progress=tick)

@@ -52,9 +52,13 @@ thread-safe.
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import math
 import os
+import sys
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -73,6 +77,35 @@ POINT_TOL = 1e-9  # [m] two points closer than this are the same node position
 
 
 # ----------------------------------------------------------------------------- results
+def opensees() -> Any:
+    """The ``openseespy.opensees`` module, imported on first use (OpenSees is optional).
+
+    OpenSees prints "Process 0 Terminating" to the terminal when the process ends, after every
+    result: once it is loaded, the process's stdout and stderr are sent to /dev/null at the very
+    end (after Python's own output is flushed), so a command's output ends with its own last line.
+    """
+    import openseespy.opensees as ops
+
+    global _SILENCED
+    if not _SILENCED:
+        atexit.register(_silence_at_exit)
+        _SILENCED = True
+    return ops
+
+
+_SILENCED = False
+
+
+def _silence_at_exit() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    with contextlib.suppress(OSError):
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+
+
 @dataclass(frozen=True)
 class SharedPoint:
     """A point whose 6 motions the FE result reports, and the lumped body it belongs to."""
@@ -452,7 +485,7 @@ def fe_modes(layout: Layout, screw: Screw,
             flexible up to the nut centre, where the nut spring acts). A diagnostic that
             separates that assumption from the cantilever idealisation.
     """
-    import openseespy.opensees as ops  # OpenSees is imported only when the FE model is used
+    ops = opensees()
 
     check_fe_layout(layout)
     if not elements_per_metre > 0:
@@ -510,7 +543,7 @@ def beam_frequencies(screw: Screw, length: float, n_elements: int,
             isolate one family: e.g. (0, 0, 0, 1, 0, 0) leaves torsion alone, so its mass
             must come from the element's torsional rotary inertia or the pencil is singular.
     """
-    import openseespy.opensees as ops
+    ops = opensees()
 
     area = math.pi * screw.diameter**2 / 4.0
     section = ScrewSection("beam", 0.0, length, area, math.pi * screw.diameter**4 / 64.0,

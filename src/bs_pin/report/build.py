@@ -12,6 +12,7 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -314,10 +315,12 @@ def validation_section(v: Validation, png: str | None) -> tuple[str, str]:
 MODE_PAGE_STROKES = ("min", "mid", "max")
 
 
-def write_mode_pages(out: Path, machine: Machine) -> list[tuple[str, float, str, float]]:
+def write_mode_pages(out: Path, machine: Machine,
+                     progress: Callable[[], None] | None = None) -> list[tuple[str, float, str, float]]:
     """Self-contained meshcat pages of the feed mode at three strokes, both supports.
 
-    Returns (support, stroke [m], page file, feed frequency [Hz]) of each page written.
+    Returns (support, stroke [m], page file, feed frequency [Hz]) of each page written;
+    ``progress`` is called after each page.
     """
     from .. import viewer
     from ..layout import build_layout
@@ -334,6 +337,8 @@ def write_mode_pages(out: Path, machine: Machine) -> list[tuple[str, float, str,
                 name = f"mode-feed-{support}-s{stroke:.2f}.html"
                 atomic_write_text(out / name, viewer.static_page(vis, vm, view, names))
                 written.append((support, stroke, name, view.frequency_hz))
+                if progress is not None:
+                    progress()
     return written
 
 

@@ -8,12 +8,14 @@ rigid modes (0 Hz on both sides) count as equal.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
 from ..analysis import analyse_system, build_system
 from ..layout import Layout, Workpiece, build_layout, workpiece_bounds
 from ..machine import SUPPORTS, Machine
+from .paper import even_points
 
 TOLERANCE = 1e-9
 
@@ -71,14 +73,20 @@ def compare_layout(layout: Layout) -> Comparison:
 
 def crosscheck_configurations(machine: Machine, points: int = 7) -> list[tuple[float, str, Workpiece | None]]:
     """Strokes over the whole travel, both supports, without and with workpieces."""
-    strokes = np.linspace(machine.stroke.min, machine.stroke.max, points)
+    strokes = even_points(machine.stroke.min, machine.stroke.max, points)
     half_l, half_w = workpiece_bounds(machine, machine.workpiece.side)
     workpieces = [None, Workpiece(machine.workpiece.mass, (0.0, 0.0), machine.workpiece.side),
                   Workpiece(machine.workpiece.mass, (0.6 * half_l, -0.6 * half_w), machine.workpiece.side)]
     return [(float(s), support, wp) for support in SUPPORTS for wp in workpieces for s in strokes]
 
 
-def crosscheck(machine: Machine, points: int = 7, segments: int = 3) -> list[Comparison]:
-    """Compare both paths over the stroke, both supports, with and without workpiece."""
-    return [compare_layout(build_layout(machine, s, support, wp, segments))
-            for s, support, wp in crosscheck_configurations(machine, points)]
+def crosscheck(machine: Machine, points: int = 7, segments: int = 3,
+               progress: Callable[[], None] | None = None) -> list[Comparison]:
+    """Compare both paths over the stroke, both supports, with and without workpiece
+    (``progress``, if given, is called once per configuration compared)."""
+    out = []
+    for s, support, wp in crosscheck_configurations(machine, points):
+        out.append(compare_layout(build_layout(machine, s, support, wp, segments)))
+        if progress is not None:
+            progress()
+    return out

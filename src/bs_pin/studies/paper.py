@@ -17,6 +17,15 @@ from ..machine import SUPPORTS, Machine
 Progress = Optional[Callable[[], None]]  # called once per analysed configuration
 
 
+def even_points(lo: float, hi: float, n: int) -> np.ndarray:
+    """``n`` evenly spaced points from ``lo`` to ``hi``, ends included, each interior point the
+    shortest decimal within 1e-12 relative of it: a CSV reads 0.3, not 0.30000000000000004
+    (np.linspace's round-off), and the ends are ``lo`` and ``hi`` exactly."""
+    points = np.linspace(lo, hi, n)
+    inner = [min(max(float(f"{v:.12g}"), min(lo, hi)), max(lo, hi)) for v in points[1:-1]]
+    return np.array([points[0], *inner, points[-1]])[:n] if n > 1 else points
+
+
 def _tick(progress: Progress) -> None:
     if progress is not None:
         progress()
@@ -68,7 +77,7 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
                  how: Sweep = DEFAULT, progress: Progress = None) -> StrokeSweep:
     """Sweep the nut over the stroke (default: 23 points over [stroke.min, stroke.max])."""
     if strokes_m is None:
-        strokes_m = np.linspace(machine.stroke.min, machine.stroke.max, 23)
+        strokes_m = even_points(machine.stroke.min, machine.stroke.max, 23)
     strokes_m = np.asarray(strokes_m, dtype=float)
     if how.path == "fast":
         from ..batch import sweep, sweeper_for
@@ -110,7 +119,7 @@ def mass_sweep(machine: Machine, support: str, masses_kg: np.ndarray | None = No
                progress: Progress = None) -> MassSweep:
     """Workpiece mass 0..150 kg at the table centre (mass 0: no workpiece), nut at ``stroke_m``."""
     if masses_kg is None:
-        masses_kg = np.linspace(0.0, 150.0, 31)
+        masses_kg = even_points(0.0, 150.0, 31)
     side = machine.workpiece.side
     workpieces = [Workpiece(float(m), (0.0, 0.0), side) if m > 0 else None for m in masses_kg]
     f = feed_frequencies(machine, support, [stroke_m] * len(workpieces), workpieces, how, progress)
@@ -165,7 +174,7 @@ def surface_map(machine: Machine, support: str, nu: int = 25, nv: int = 19,
     """The machine's workpiece over an nu x nv grid of the admissible table surface."""
     wp = machine.workpiece
     umax, vmax = workpiece_bounds(machine, wp.side)
-    u, v = np.linspace(-umax, umax, nu), np.linspace(-vmax, vmax, nv)
+    u, v = even_points(-umax, umax, nu), even_points(-vmax, vmax, nv)
     workpieces = [Workpiece(wp.mass, (float(uj), float(vi)), wp.side) for vi in v for uj in u]
     f = feed_frequencies(machine, support, [stroke_m] * len(workpieces), workpieces, how, progress)
     return SurfaceMap(support, stroke_m, u, v, f.reshape(nv, nu))
@@ -241,8 +250,8 @@ def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: in
                       map_grid: tuple[int, int] = (25, 19), how: Sweep = DEFAULT,
                       progress: Progress = None) -> PaperStudies:
     """Stroke sweeps, mass sweeps, the five placements, the surface maps and the sensitivity."""
-    strokes = np.linspace(machine.stroke.min, machine.stroke.max, stroke_points)
-    masses = np.linspace(0.0, 150.0, mass_points)
+    strokes = even_points(machine.stroke.min, machine.stroke.max, stroke_points)
+    masses = even_points(0.0, 150.0, mass_points)
     return PaperStudies(
         stroke={s: stroke_sweep(machine, s, strokes, how=how, progress=progress) for s in SUPPORTS},
         mass={s: mass_sweep(machine, s, masses, how=how, progress=progress) for s in SUPPORTS},

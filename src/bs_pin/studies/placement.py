@@ -33,6 +33,7 @@ from ..analysis import analyse
 from ..errors import BsPinError
 from ..layout import Workpiece, build_layout, check_workpiece, workpiece_bounds
 from ..machine import Machine
+from .paper import even_points
 
 OBJECTIVES = ("frequency", "dynamic-stiffness")
 UNITS = {"frequency": "Hz", "dynamic-stiffness": "N/m"}
@@ -118,7 +119,7 @@ def whole_stroke(machine: Machine, points: int = DEFAULT_STROKE_POINTS,
                  name: str = "stroke points") -> tuple[float, ...]:
     """[m] ``points`` evenly spaced nut positions over [stroke.min, stroke.max], ends included."""
     frf.check_count(points, name, 2)
-    return tuple(float(s) for s in np.linspace(machine.stroke.min, machine.stroke.max, points))
+    return tuple(float(s) for s in even_points(machine.stroke.min, machine.stroke.max, points))
 
 
 def objective_value(machine: Machine, at_m: tuple[float, float], strokes_m: tuple[float, ...],
@@ -175,7 +176,7 @@ def best_placement(machine: Machine, mass_kg: float, strokes_m: tuple[float, ...
     def value(at: tuple[float, float]) -> float:
         return objective_value(machine, at, strokes_m, support, mass_kg, side_m, objective, zeta, path)
 
-    grid_u, grid_v = np.linspace(u_lo, u_hi, nu), np.linspace(v_lo, v_hi, nv)
+    grid_u, grid_v = even_points(u_lo, u_hi, nu), even_points(v_lo, v_hi, nv)
     values = np.array([[value((u, v)) for v in grid_v] for u in grid_u])
     i, j = np.unravel_index(int(np.argmax(values)), values.shape)
     best_at, best = (float(grid_u[i]), float(grid_v[j])), float(values[i, j])

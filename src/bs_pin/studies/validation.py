@@ -29,6 +29,7 @@ from ..engines.lumped import merged_mass_properties
 from ..layout import COMPONENTS, Layout, Workpiece, build_layout
 from ..machine import SUPPORTS, Machine
 from ..rigid import point_transfer
+from .paper import even_points
 
 CONVERGENCE_TOL = 1e-2  # relative change of the first ten frequencies between refinements
 SEGMENT_SEQUENCE = (5, 9, 17, 33, 65)
@@ -198,7 +199,7 @@ def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None)
     """The whole validation over the stroke, both supports, without and with the workpiece."""
     m = diagonal_nut_machine(machine)
     if strokes is None:
-        strokes = np.linspace(m.stroke.min, m.stroke.max, 5)
+        strokes = even_points(m.stroke.min, m.stroke.max, 5)
     mid = float(strokes[len(strokes) // 2])
     segments, history = converged_segments(m, mid, "fixed-fixed")
     wp = Workpiece(m.workpiece.mass, (0.0, 0.0), m.workpiece.side)
