@@ -150,3 +150,43 @@ def test_the_mutator_does_mutate() -> None:
 
     probe()
     assert refused > 5
+
+
+OUTPUT_CASES = 60
+OUTPUT_COMMANDS = [
+    ["urdf", "--stroke", "0.9", "-o"],
+    ["frf", "--stroke", "0.9", "--points", "10", "--csv"],
+    ["frf", "--stroke", "0.9", "--points", "10", "--png"],
+    ["view", "--stroke", "0.9", "--no-browser", "--html"],
+    ["study", "position", "--out"],
+    ["report", "--no-fe", "--no-viewer", "--out"],
+]
+
+
+@fuzz(OUTPUT_CASES)
+@given(command=st.sampled_from(OUTPUT_COMMANDS),
+       where=st.sampled_from(["new", "nested/new", "a-file/below", "a-folder", "existing-file", "/proc/x",
+                              "/nonexistent/dir/x", "", "other-files"]))
+def test_random_output_paths_give_a_result_or_one_line_and_leave_no_trace(command, where, capsys, tmp_path_factory) -> None:
+    """Any output path: exit 0 with the output written, or exit 2 with one line and the folder
+    exactly as it was (no empty folders, no temporary files, nothing replaced)."""
+    root = tmp_path_factory.mktemp("out")
+    (root / "a-file").write_text("x")
+    (root / "a-folder").mkdir()
+    (root / "existing-file").write_text("old")
+    (root / "other-files").mkdir()
+    (root / "other-files" / "notes.txt").write_text("mine")
+    before = sorted(str(p.relative_to(root)) for p in root.rglob("*"))
+    target = where if where.startswith("/") or where == "" else str(root / where)
+    code = main([*command, target])
+    err = capsys.readouterr().err.strip()
+    assert code in (0, 2), err
+    assert "Traceback" not in err
+    after = sorted(str(p.relative_to(root)) for p in root.rglob("*"))
+    assert not any(".new-" in p or ".tmp" in p for p in after), after
+    if code == 2:
+        assert err.splitlines()[-1].startswith("bs-pin: error: ") and len(err.splitlines()) == 1, err
+        assert after == before
+        assert (root / "other-files" / "notes.txt").read_text() == "mine"
+    else:
+        assert set(before) <= set(after) | {"existing-file"}

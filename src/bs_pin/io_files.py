@@ -48,6 +48,8 @@ def check_file_output(path: str | Path, name: str = "path", force: bool = True,
                       force_flag: str = "force=True") -> Path:
     """A file that may be written: its folder exists and is writable, it is not a folder, and
     an existing file is replaced only with ``force``. Checked before any work starts."""
+    if not str(path).strip():
+        raise BsPinError(f"{name} = {str(path)!r}: give a file name")
     path = Path(path)
     if path.is_dir():
         raise BsPinError(f"{name} = {str(path)!r}: is a folder; give a file name")
@@ -69,6 +71,8 @@ def check_folder_output(path: str | Path, name: str = "path", force: bool = Fals
     """A folder that may be written whole (:func:`staged_folder`): not a file, no file in the way
     above it, its parent writable (it is created there), and if it exists it is empty, or a
     folder bs_pin wrote before (it holds ``FOLDER_MARKER``), or ``force`` is given."""
+    if not str(path).strip():
+        raise BsPinError(f"{name} = {str(path)!r}: give a folder name")
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise BsPinError(f"{name} = {str(path)!r}: must be a folder (a file of that name exists)")

@@ -128,8 +128,10 @@ def check_count(value: int, flag: str, minimum: int, what: str = "") -> int:
 def output_file(path: str | None, flag: str) -> Path | None:
     """A file the user asked for, checked before the work starts (its folder exists and is
     writable); an existing file is replaced, with a note on stderr."""
-    if path is None or path == "":
+    if path is None:
         return None
+    if not path.strip():
+        raise BsPinError(f"{flag} = {path!r}: give a file name")
     checked = check_file_output(path, flag)
     if checked.exists():
         print(f"note: {flag} {path} exists and is replaced", file=sys.stderr)
@@ -148,6 +150,8 @@ def out_folder(args: argparse.Namespace) -> Path:
 def out_dir(args: argparse.Namespace) -> Path:
     """The --out folder of a command that adds files to a folder (``study``), checked before the
     work starts; it is created only when the files are written (no empty folder on a failure)."""
+    if not str(args.out).strip():
+        raise BsPinError(f"--out = {args.out!r}: give a folder name")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise BsPinError(f"--out = {str(out)!r}: must be a folder (a file of that name exists)")
