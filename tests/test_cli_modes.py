@@ -59,9 +59,11 @@ def test_an_ill_conditioned_machine_is_warned_about_with_the_springs_named(capsy
     text = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text()
     machine = tmp_path / "stiff-guides.toml"
     machine.write_text(text.replace("normal = 8.0e8", "normal = 1.0e15", 1))
-    assert main(["modes", "--machine", str(machine), "--stroke", "0.9", "--count", "1"]) == 0
+    # 1e15 N/m is far beyond any guide block: a research case, let through with a warning
+    assert main(["modes", "--machine", str(machine), "--stroke", "0.9", "--count", "1", "--allow-implausible"]) == 0
     err = capsys.readouterr().err
-    assert err.startswith("bs-pin: warning: ill-conditioned model") and "guide_1 k_z = 1e+15" in err
+    assert err.startswith("bs-pin: warning: implausible, let through: guides.normal = 1e+15 N/m")
+    assert "bs-pin: warning: ill-conditioned model" in err and "guide_1 k_z = 1e+15" in err
     assert main(["modes", "--stroke", "0.9", "--count", "1"]) == 0
     assert "warning" not in capsys.readouterr().err  # the reference machine is well conditioned
 

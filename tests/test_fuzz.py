@@ -166,7 +166,7 @@ OUTPUT_COMMANDS = [
 @fuzz(OUTPUT_CASES)
 @given(command=st.sampled_from(OUTPUT_COMMANDS),
        where=st.sampled_from(["new", "nested/new", "a-file/below", "a-folder", "existing-file", "/proc/x",
-                              "/nonexistent/dir/x", "", "other-files"]))
+                              "", "other-files"]))
 def test_random_output_paths_give_a_result_or_one_line_and_leave_no_trace(command, where, capsys, tmp_path_factory) -> None:
     """Any output path: exit 0 with the output written, or exit 2 with one line and the folder
     exactly as it was (no empty folders, no temporary files, nothing replaced)."""

@@ -14,7 +14,7 @@ import scipy.linalg
 
 from . import modal
 from .engines import lumped
-from .errors import ModelError
+from .errors import ImplausibleValue, ModelError
 from .layout import COMPONENTS, Layout, body_kind, build_layout, dof_labels
 from .machine import SUPPORTS, Machine
 from .modal import System
@@ -219,12 +219,40 @@ def _lumped_modes(layout: Layout) -> tuple[System, modal.Modes]:
     return system, modal.solve_modes(system.mass, system.stiffness)
 
 
-def check_machine(machine: Machine) -> Machine:
-    """A machine whose bodies are all held, under each support: the layout at mid-stroke of
-    each is screened by :func:`check_restrained` (a free body raises ModelError naming it)."""
+FEED_MODE_FLOOR_HZ = 1.0  # no machine-tool feed axis has a feed mode below this
+STIFFNESS_FLOOR_N_PER_M = 1e6  # nor an axial stiffness at the table below 1 N/um
+
+
+def check_machine(machine: Machine, plausibility: str = "error", hint: str = "plausibility='warn'") -> Machine:
+    """A machine whose bodies are all held, under each support, with a plausible result: the
+    layout at mid-stroke of each is screened by :func:`check_restrained` (a free body raises
+    ModelError naming it), and a feed mode below 1 Hz or an axial stiffness below 1 N/um is a
+    ModelError (``plausibility="warn"``: an ImplausibleValue warning; ``"off"``: nothing).
+    ``hint`` says how to let a research case through."""
+    import warnings
+
     mid = 0.5 * (machine.stroke.min + machine.stroke.max)
     for support in SUPPORTS:
-        check_restrained(build_layout(machine, mid, support))
+        layout = build_layout(machine, mid, support)
+        system, modes = _lumped_modes(layout)
+        _refuse_free_bodies(layout, system, modes)
+        if plausibility == "off":
+            continue
+        feed = float(modes.frequencies_hz[modal.feed_mode_index(modes, system.load)])
+        stiffness = modal.static_stiffness(system.stiffness, system.load)
+        problems = []
+        if feed < FEED_MODE_FLOOR_HZ:
+            problems.append(f"its feed mode is {feed:.3g} Hz (below {FEED_MODE_FLOOR_HZ:g} Hz)")
+        if stiffness < STIFFNESS_FLOOR_N_PER_M:
+            problems.append(f"its axial stiffness at the table is {stiffness / 1e6:.3g} N/um (below "
+                            f"{STIFFNESS_FLOOR_N_PER_M / 1e6:g} N/um)")
+        if problems:
+            text = (f"machine {machine.name!r} at mid-stroke ({mid:g} m, {support}): {' and '.join(problems)}; "
+                    "no machine-tool feed axis is that soft: a stiffness or a mass is probably in the wrong "
+                    "unit (a plain number is SI: N/m, kg, m)")
+            if plausibility == "error":
+                raise ModelError(f"{text} (a research case: {hint})")
+            warnings.warn(text, ImplausibleValue, stacklevel=2)
     return machine
 
 

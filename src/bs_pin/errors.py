@@ -20,13 +20,15 @@ class ConfigError(BsPinError):
         allowed: What would have been accepted.
     """
 
-    def __init__(self, field: str, value: object, allowed: str, where: str | None = None):
+    def __init__(self, field: str, value: object, allowed: str, where: str | None = None,
+                 shown: str | None = None):
         self.field = field
         self.value = value
         self.allowed = allowed
         self.where = where
+        self.shown = shown  # the value as the message shows it (default: its repr)
         prefix = f"{where}: " if where else ""
-        super().__init__(f"{prefix}{field} = {value!r}: {allowed}")
+        super().__init__(f"{prefix}{field} = {shown if shown is not None else repr(value)}: {allowed}")
 
 
 class StrokeError(BsPinError):
@@ -48,6 +50,11 @@ class WorkpieceError(BsPinError):
 
 class UrdfError(BsPinError):
     """A URDF text that cannot be turned into a spring-mass model."""
+
+
+class ImplausibleValue(UserWarning):
+    """A machine value or result far outside what machine-tool feed axes have, let through on
+    request (``plausibility="warn"``, ``bs-pin --allow-implausible``)."""
 
 
 class ModelError(BsPinError):

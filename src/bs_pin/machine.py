@@ -12,12 +12,14 @@ import difflib
 import math
 import re
 import tomllib
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
 
-from .errors import ConfigError
+from . import catalogue
+from .errors import ConfigError, ImplausibleValue
+from .units import UnitError, engineering, parse_quantity
 
 SUPPORTS = ("fixed-fixed", "fixed-floating")
 NUT_MODELS = ("lead", "diagonal")
@@ -27,11 +29,17 @@ MOTOR_MODELS = ("locked",)
 @dataclass(frozen=True)
 class Screw:
     span: float  # [m] bearing 1 (x = 0) to bearing 2 (x = span)
-    diameter: float  # [m] effective (root) diameter
+    diameter: float  # [m] effective (root) diameter: area, second moments, stiffness
     lead: float  # [m] nut travel per screw revolution
     youngs_modulus: float  # [Pa]
     shear_modulus: float  # [Pa]
     density: float  # [kg/m^3]
+    mass_diameter: float | None = None  # [m] diameter of the screw's mass (None: ``diameter``)
+
+    @property
+    def mass_d(self) -> float:
+        """[m] the diameter the screw's mass and rotary inertia are computed with."""
+        return self.diameter if self.mass_diameter is None else self.mass_diameter
 
 
 @dataclass(frozen=True)
@@ -86,8 +94,23 @@ class WorkpieceSpec:
 
 
 @dataclass(frozen=True)
+class StudySpec:
+    """The optional ``[studies]`` table: what the paper's studies use on this machine (None:
+    from the paper's proportions, see :func:`bs_pin.studies.paper.study_plan`)."""
+
+    stroke: float | None = None  # [m] nut position of the mass, position and map studies
+    placements: tuple[tuple[float, float], ...] | None = None  # [m] (u, v) of the cube centres
+    masses: tuple[float, ...] | None = None  # [kg] the sensitivity masses (the sweep goes 0 to the largest)
+    map_grid: tuple[float, float] | None = None  # points of the table map along u and v
+
+
+@dataclass(frozen=True)
 class Machine:
-    """A whole feed axis. Immutable; derive variants with :func:`dataclasses.replace`."""
+    """A whole feed axis. Immutable; derive variants with :func:`dataclasses.replace`.
+
+    ``sources`` says where each resolved value came from (``(("nut.axial", "given"), ...)``;
+    catalogue-derived values name their formula); it takes no part in equality or hashing.
+    """
 
     name: str
     screw: Screw
@@ -98,6 +121,12 @@ class Machine:
     guides: Guides
     stroke: Stroke
     workpiece: WorkpieceSpec
+    studies: StudySpec = StudySpec()
+    sources: tuple[tuple[str, str], ...] = field(default=(), compare=False, hash=False, repr=False)
+
+    def source(self, key: str) -> str:
+        """Where the value ``section.key`` came from: "given", "default" or the formula."""
+        return dict(self.sources).get(key, "given")
 
 
 # --------------------------------------------------------------------------- schema
@@ -115,19 +144,40 @@ def is_finite_number(value: object) -> bool:
         return False
 
 
-def _number(field: str, value: Any, allowed: str = "must be a finite number") -> float:
-    """``value`` as a float; a non-number, a bool, NaN or inf raises with ``allowed``."""
+UNIT_EXAMPLES = {"m": '"34 mm"', "N/m": '"800 N/um"', "N*m/rad": '"1.2e4 N*m/rad"', "Pa": '"206 GPa"',
+                 "kg/m^3": '"7.85 g/cm^3"', "kg": '"120 kg"', "kg*m^2": '"2.5 kg*cm^2"', "N": '"3.2 kN"',
+                 "rad": '"60 deg"'}
+
+
+def _number(field: str, value: Any, allowed: str = "must be a finite number", unit: str | None = None) -> float:
+    """``value`` as a float in SI; a string with units (``"800 N/um"``) is converted to ``unit``
+    after its dimension is checked; a non-number, a bool, NaN or inf raises with ``allowed``."""
+    if isinstance(value, str) and unit is not None:
+        try:
+            converted = parse_quantity(value, unit)
+        except UnitError as err:
+            raise ConfigError(field, value, f"{err}; give it in units of {KINDS_TEXT.get(unit, unit)}, "
+                              f"e.g. {UNIT_EXAMPLES.get(unit, unit)}") from None
+        if converted is not None:
+            if not is_finite_number(converted):
+                raise ConfigError(field, value, allowed)
+            return converted
     if not is_finite_number(value):
         raise ConfigError(field, value, allowed)
     return float(value)
 
 
+KINDS_TEXT = {"m": "length", "N/m": "force per length", "N*m/rad": "torque per angle", "Pa": "pressure",
+              "kg/m^3": "mass per volume", "kg": "mass", "kg*m^2": "mass times length squared", "N": "force",
+              "rad": "angle"}
+
+
 MAGNITUDE_RANGE = (1e-12, 1e15)  # |x| of any non-zero machine value, SI units
 
 
-def _bounded(allowed: str, ok: Callable[[float], bool]) -> Rule:
+def _bounded(allowed: str, ok: Callable[[float], bool], unit: str | None = None) -> Rule:
     def rule(field: str, value: Any) -> float:
-        x = _number(field, value, allowed)
+        x = _number(field, value, allowed, unit)
         if not ok(x):
             raise ConfigError(field, value, allowed)
         lo, hi = MAGNITUDE_RANGE
@@ -141,15 +191,22 @@ def _bounded(allowed: str, ok: Callable[[float], bool]) -> Rule:
 
 
 def _positive(unit: str) -> Rule:
-    return _bounded(f"must be a finite number > 0 [{unit}]", lambda x: x > 0.0)
+    return _bounded(f"must be a finite number > 0 [{unit}]", lambda x: x > 0.0, unit)
 
 
 def _non_negative(unit: str) -> Rule:
-    return _bounded(f"must be a finite number >= 0 [{unit}]", lambda x: x >= 0.0)
+    return _bounded(f"must be a finite number >= 0 [{unit}]", lambda x: x >= 0.0, unit)
 
 
 def _real(unit: str) -> Rule:
-    return _bounded(f"must be a finite number [{unit}]", math.isfinite)
+    return _bounded(f"must be a finite number [{unit}]", math.isfinite, unit)
+
+
+def _fraction(field: str, value: Any) -> float:
+    x = _number(field, value, "must be a number with 0 < value <= 1 [-]")
+    if not 0.0 < x <= 1.0:
+        raise ConfigError(field, value, "must be a number with 0 < value <= 1 [-]")
+    return x
 
 
 def _allowed(rule: Rule, field: str) -> str:
@@ -188,8 +245,29 @@ def _vector(n: int, item: Rule, unit: str) -> Rule:
 def _blocks(field: str, value: Any) -> tuple[tuple[float, float], ...]:
     if not isinstance(value, (list, tuple)) or len(value) < 3:
         raise ConfigError(field, value, "must be a list of at least 3 [x, y] pairs [m]")
-    pair = _vector(2, _number, "m")
+    pair = _vector(2, lambda f, v: _number(f, v, unit="m"), "m")
     return tuple(pair(f"{field}[{i}]", v) for i, v in enumerate(value))  # type: ignore[misc]
+
+
+def _placements(field: str, value: Any) -> tuple[tuple[float, float], ...]:
+    if not isinstance(value, (list, tuple)) or len(value) < 2:
+        raise ConfigError(field, value, "must be a list of at least 2 [u, v] cube centres [m]")
+    pair = _vector(2, lambda f, v: _number(f, v, unit="m"), "m")
+    return tuple(pair(f"{field}[{i}]", v) for i, v in enumerate(value))  # type: ignore[misc]
+
+
+def _masses(field: str, value: Any) -> tuple[float, ...]:
+    if not isinstance(value, (list, tuple)) or len(value) < 2:
+        raise ConfigError(field, value, "must be a list of at least 2 workpiece masses > 0 [kg]")
+    item = _positive("kg")
+    return tuple(item(f"{field}[{i}]", v) for i, v in enumerate(value))
+
+
+def _grid(field: str, value: Any) -> tuple[int, int]:
+    if (not isinstance(value, (list, tuple)) or len(value) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 2 for v in value)):
+        raise ConfigError(field, value, "must be [NU, NV], two integers >= 2 (map points along u and v)")
+    return int(value[0]), int(value[1])
 
 
 SCHEMA: dict[str, tuple[type, dict[str, Rule]]] = {
@@ -219,7 +297,92 @@ SCHEMA: dict[str, tuple[type, dict[str, Rule]]] = {
     "stroke": (Stroke, {"min": _real("m"), "max": _real("m")}),
     "workpiece": (WorkpieceSpec, {"side": _positive("m"), "mass": _positive("kg")}),
 }
-TOP_LEVEL = ("name",) + tuple(SCHEMA)
+# Keys a section may have beside its SI ones: catalogue values from which SI ones are derived
+# (bs_pin.catalogue, docs/machine.md), and SI values with a default.
+OPTIONAL: dict[str, dict[str, Rule]] = {
+    "screw": {"nominal_diameter": _positive("m"), "root_diameter": _positive("m"), "mass_diameter": _positive("m")},
+    "nut": {"catalogue_rigidity": _positive("N/m"), "preload": _positive("N"),
+            "dynamic_load_rating": _positive("N"), "catalogue_factor": _fraction},
+    "bearing": {"catalogue_axial": _positive("N/m"), "arrangement": _choice(tuple(catalogue.ARRANGEMENT_ROWS)),
+                "contact_angle": _positive("rad"), "spread": _positive("m")},
+    "guides": {"catalogue_radial": _positive("N/m"), "catalogue_reverse_radial": _positive("N/m"),
+               "catalogue_lateral": _positive("N/m")},
+}
+STUDIES: dict[str, Rule] = {"stroke": _real("m"), "placements": _placements, "masses": _masses, "map_grid": _grid}
+TOP_LEVEL = ("name",) + tuple(SCHEMA) + ("studies",)
+
+
+def _resolve(section: str, given: dict[str, Any], where: Callable[[str], str | None]
+             ) -> tuple[dict[str, Any], list[tuple[str, str]]]:
+    """The section's SI values from what was given: catalogue values -> SI ones (never both)."""
+    values, sources = dict(given), []
+
+    def derive(key: str, value: float, how: str, inputs: tuple[str, ...]) -> None:
+        if key in given:
+            raise ConfigError(f"{section}.{key}", given[key], f"give {section}.{key} or the catalogue "
+                              f"values {', '.join(inputs)}, not both", where(key))
+        values[key] = value
+        sources.append((f"{section}.{key}", how))
+
+    def need(keys: tuple[str, ...], because: str) -> None:
+        for key in keys:
+            if key not in given:
+                raise ConfigError(f"{section}.{key}", None, f"missing key in [{section}]: {because} need "
+                                  + ", ".join(keys), where(None))
+
+    if section == "screw":
+        if "nominal_diameter" in given or "root_diameter" in given:
+            need(("nominal_diameter", "root_diameter"), "the screw's catalogue diameters")
+            d_n, d_r = given.pop("nominal_diameter"), given.pop("root_diameter")
+            values.pop("nominal_diameter"), values.pop("root_diameter")
+            if d_r >= d_n:
+                raise ConfigError("screw.root_diameter", d_r, f"must be less than screw.nominal_diameter = "
+                                  f"{d_n!r} m", where("root_diameter"))
+            derive("diameter", d_r, "root_diameter (stiffness and bending)", ("nominal_diameter", "root_diameter"))
+            derive("mass_diameter", 0.5 * (d_n + d_r), "(nominal_diameter + root_diameter) / 2 (mass)",
+                   ("nominal_diameter", "root_diameter"))
+    elif section == "nut":
+        keys = ("catalogue_rigidity", "preload", "dynamic_load_rating")
+        if any(k in given for k in keys):
+            need(keys, "a catalogue nut rigidity needs")
+            factor = values.pop("catalogue_factor", catalogue.NUT_FACTOR)
+            k_cat, preload, rating = (values.pop(k) for k in keys)
+            derive("axial", catalogue.nut_axial_stiffness(k_cat, preload, rating, factor),
+                   f"{factor:g} x catalogue_rigidity x (preload / (0.1 x dynamic_load_rating))^(1/3)", keys)
+        elif "catalogue_factor" in given:
+            raise ConfigError("nut.catalogue_factor", given["catalogue_factor"], "has no effect without "
+                              "nut.catalogue_rigidity, preload and dynamic_load_rating", where("catalogue_factor"))
+    elif section == "bearing":
+        if "catalogue_axial" in given:
+            need(("catalogue_axial", "arrangement"), "a catalogue bearing set needs")
+            axial, arrangement = values.pop("catalogue_axial"), values.pop("arrangement")
+            angle = values.pop("contact_angle", catalogue.SUPPORT_BEARING_ANGLE_RAD)
+            spread = values.pop("spread", None)
+            radial, tilt = catalogue.bearing_set(axial, arrangement, angle, spread)
+            derive("axial", axial, f"catalogue_axial of the {arrangement} set", ("catalogue_axial",))
+            if "radial" not in given:
+                derive("radial", radial, f"catalogue_axial x cot^2(contact angle {math.degrees(angle):g} deg)",
+                       ("catalogue_axial", "arrangement"))
+            if "tilt" not in given:
+                if tilt is None:
+                    need(("tilt",), "a catalogue bearing set without bearing.spread (the load-centre spread) "
+                         "needs its tilt rigidity: give bearing.tilt or bearing.spread;")
+                derive("tilt", float(tilt), f"rows of the {arrangement} set over spread {spread:g} m",
+                       ("catalogue_axial", "arrangement", "spread"))
+        else:
+            for key in ("arrangement", "contact_angle", "spread"):
+                if key in given:
+                    raise ConfigError(f"bearing.{key}", given[key], "has no effect without "
+                                      "bearing.catalogue_axial", where(key))
+    elif section == "guides":
+        if "catalogue_radial" in given or "catalogue_reverse_radial" in given:
+            need(("catalogue_radial", "catalogue_reverse_radial"), "a catalogue guide block needs")
+            derive("normal", catalogue.guide_normal(values.pop("catalogue_radial"),
+                                                    values.pop("catalogue_reverse_radial")),
+                   "(catalogue_radial + catalogue_reverse_radial) / 2", ("catalogue_radial", "catalogue_reverse_radial"))
+        if "catalogue_lateral" in given:
+            derive("lateral", values.pop("catalogue_lateral"), "catalogue_lateral", ("catalogue_lateral",))
+    return values, sources
 
 
 def _suggest(key: str, valid: tuple[str, ...] | list[str]) -> str:
@@ -247,13 +410,18 @@ def _line_of(text: str | None, section: str, key: str | None) -> int | None:
 
 
 def machine_from_dict(raw: dict[str, Any], source: str | None = None,
-                      text: str | None = None) -> Machine:
+                      text: str | None = None, plausibility: str = "error",
+                      hint: str | None = None) -> Machine:
     """Validate a parsed machine description and build the typed :class:`Machine`.
 
     Args:
-        raw: The TOML document as a dict.
+        raw: The TOML document as a dict; any number may be a string with units ("800 N/um").
         source: Name of the file it came from, for messages.
         text: The TOML text, to locate offending lines in messages.
+        plausibility: What a value 100x or more outside its plausible range
+            (:data:`PLAUSIBLE`) does: ``"error"`` (ConfigError), ``"warn"`` (an
+            :class:`~bs_pin.errors.ImplausibleValue` warning) or ``"off"``.
+        hint: How a message says to let a research case through (a face names its flag).
     """
 
     def where(section: str, key: str | None) -> str | None:
@@ -273,8 +441,9 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
     try:
         name = _text("name", raw["name"])
     except ConfigError as err:
-        raise ConfigError(err.field, err.value, err.allowed, where("", "name")) from None
+        raise ConfigError(err.field, err.value, err.allowed, where("", "name"), err.shown) from None
     parts: dict[str, Any] = {}
+    sources: list[tuple[str, str]] = []
     for section, (cls, rules) in SCHEMA.items():
         if section not in raw:
             raise ConfigError(section, None, f"missing table [{section}] with keys "
@@ -282,28 +451,52 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
         table = raw[section]
         if not isinstance(table, dict):
             raise ConfigError(section, table, f"must be a table [{section}]", where("", section))
+        optional = OPTIONAL.get(section, {})
+        valid = list(rules) + list(optional)
         for key in table:
-            if key not in rules:
-                raise ConfigError(f"{section}.{key}", table[key], _suggest(key, list(rules)),
+            if key not in valid:
+                raise ConfigError(f"{section}.{key}", table[key], _suggest(key, valid),
                                   where(section, key))
-        values = {}
+        given = {}
+        for key, value in table.items():
+            try:
+                given[key] = {**rules, **optional}[key](f"{section}.{key}", value)
+            except ConfigError as err:
+                raise ConfigError(err.field, err.value, err.allowed, where(section, key), err.shown) from None
+        values, derived = _resolve(section, given, lambda key, s=section: where(s, key))
+        sources += derived
         for key, rule in rules.items():
-            if key not in table:
+            if key not in values:
                 raise ConfigError(f"{section}.{key}", None, f"missing key in [{section}]; "
                                   + _allowed(rule, key), where(section, None))
-            try:
-                values[key] = rule(f"{section}.{key}", table[key])
-            except ConfigError as err:
-                raise ConfigError(err.field, err.value, err.allowed, where(section, key)) from None
         parts[section] = cls(**values)
-    machine = Machine(name=name, **parts)
+    parts["studies"] = _studies(raw.get("studies"), where)
+    machine = Machine(name=name, **parts, sources=tuple(sources))
     try:
         check_consistency(machine)
     except ConfigError as err:
         section, _, key = err.field.partition(".")
         raise ConfigError(err.field, err.value, err.allowed,
                           where(section, key.split("[")[0] or None)) from None
+    check_plausible(machine, plausibility, lambda section, key: where(section, key), raw,
+                    hint or PLAUSIBILITY_HINT)
     return machine
+
+
+def _studies(table: Any, where: Callable[[str, str | None], str | None]) -> StudySpec:
+    if table is None:
+        return StudySpec()
+    if not isinstance(table, dict):
+        raise ConfigError("studies", table, "must be a table [studies]", where("", "studies"))
+    values = {}
+    for key, value in table.items():
+        if key not in STUDIES:
+            raise ConfigError(f"studies.{key}", value, _suggest(key, list(STUDIES)), where("studies", key))
+        try:
+            values[key] = STUDIES[key](f"studies.{key}", value)
+        except ConfigError as err:
+            raise ConfigError(err.field, err.value, err.allowed, where("studies", key), err.shown) from None
+    return StudySpec(**values)
 
 
 def _line_of_top(text: str | None, key: str | None) -> int | None:
@@ -352,8 +545,10 @@ def check_consistency(m: Machine) -> None:
                           f"{min(m.table.size[0], m.table.size[1])!r} m")
 
 
-def load_machine(path: str | Path, name: str = "path") -> Machine:
-    """Load and validate a machine TOML file (``name``: what to call the path in an error)."""
+def load_machine(path: str | Path, name: str = "path", plausibility: str = "error",
+                 hint: str | None = None) -> Machine:
+    """Load and validate a machine TOML file (``name``: what to call the path in an error;
+    ``plausibility``: see :func:`machine_from_dict`)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -362,16 +557,17 @@ def load_machine(path: str | Path, name: str = "path") -> Machine:
     except UnicodeDecodeError as err:
         raise ConfigError(name, str(path), f"must be a UTF-8 text file ({err.reason} at "
                           f"byte {err.start})") from None
-    return machine_from_toml(text, source=str(path))
+    return machine_from_toml(text, source=str(path), plausibility=plausibility, hint=hint)
 
 
-def machine_from_toml(text: str, source: str = "<machine>") -> Machine:
-    """Parse and validate a machine from TOML text."""
+def machine_from_toml(text: str, source: str = "<machine>", plausibility: str = "error",
+                      hint: str | None = None) -> Machine:
+    """Parse and validate a machine from TOML text (``plausibility``: see :func:`machine_from_dict`)."""
     try:
         raw = tomllib.loads(text)
     except ValueError as err:  # TOMLDecodeError, or an integer with too many digits
         raise _syntax_error(err, text, source) from None
-    return machine_from_dict(raw, source=source, text=text)
+    return machine_from_dict(raw, source=source, text=text, plausibility=plausibility, hint=hint)
 
 
 def _syntax_error(err: ValueError, text: str, source: str) -> ConfigError:
@@ -391,12 +587,142 @@ def reference_machine() -> Machine:
 
 
 def machine_to_dict(m: Machine) -> dict[str, Any]:
-    """The TOML-shaped dict of a machine (inverse of :func:`machine_from_dict`)."""
+    """The TOML-shaped dict of a machine in SI (inverse of :func:`machine_from_dict`): the
+    resolved values, optional ones only where set."""
     out: dict[str, Any] = {"name": m.name}
     for section in SCHEMA:
         part = getattr(m, section)
-        out[section] = {f.name: _plain(getattr(part, f.name)) for f in fields(part)}
+        out[section] = {f.name: _plain(getattr(part, f.name)) for f in fields(part)
+                        if getattr(part, f.name) is not None}
+    studies = {f.name: _plain(getattr(m.studies, f.name)) for f in fields(m.studies)
+               if getattr(m.studies, f.name) is not None}
+    if studies:
+        out["studies"] = studies
     return out
+
+
+def resolved_values(m: Machine) -> dict[str, float | str]:
+    """Every resolved value as one flat ``{"section.key": SI value}`` (vectors as ``key[i]``)."""
+    out: dict[str, float | str] = {}
+    for section, table in machine_to_dict(m).items():
+        if not isinstance(table, dict):
+            continue
+        for key, value in table.items():
+            if isinstance(value, list):
+                for i, v in enumerate(value):
+                    if isinstance(v, list):
+                        for j, w in enumerate(v):
+                            out[f"{section}.{key}[{i}][{j}]"] = w
+                    else:
+                        out[f"{section}.{key}[{i}]"] = v
+            else:
+                out[f"{section}.{key}"] = value
+    return out
+
+
+def unit_of(key: str) -> str:
+    """The SI unit of ``section.key`` (``-`` for a choice or a count)."""
+    section, _, name = key.partition(".")
+    name = name.split("[")[0]
+    rule = {**SCHEMA.get(section, (None, {}))[1], **OPTIONAL.get(section, {}), **(STUDIES if section == "studies" else {})}.get(name)
+    if rule is None:
+        return "-"
+    text = _allowed(rule, key)
+    found = re.search(r"\[([^\]]+)\]\s*$", text)
+    return found.group(1) if found else "-"
+
+
+# ------------------------------------------------------------------- plausibility
+@dataclass(frozen=True)
+class Plausible:
+    """The range [lo, hi] (SI) a value has on machine-tool feed axes, and what the value is."""
+
+    lo: float
+    hi: float
+    what: str
+
+
+PLAUSIBLE: dict[str, Plausible] = {
+    "screw.span": Plausible(0.1, 10.0, "the screw span (bearing to bearing)"),
+    "screw.diameter": Plausible(0.004, 0.2, "the screw's root diameter"),
+    "screw.mass_diameter": Plausible(0.004, 0.2, "the screw's mass diameter"),
+    "screw.lead": Plausible(5e-4, 0.1, "a ball-screw lead"),
+    "screw.youngs_modulus": Plausible(1.5e11, 2.5e11, "the Young's modulus of screw steel"),
+    "screw.shear_modulus": Plausible(5e10, 1e11, "the shear modulus of screw steel"),
+    "screw.density": Plausible(7.0e3, 8.5e3, "the density of screw steel"),
+    "nut.length": Plausible(0.01, 0.5, "a ball-nut length"),
+    "nut.axial": Plausible(5e7, 3e9, "ball-nut axial stiffness"),
+    "nut.radial": Plausible(1e7, 1e10, "ball-nut radial stiffness"),
+    "nut.tilt": Plausible(1e2, 1e8, "ball-nut tilt stiffness"),
+    "nut.torsion": Plausible(1.0, 1e6, "the diagonal nut's torsional stiffness"),
+    "bearing.axial": Plausible(5e7, 1e10, "support-bearing axial stiffness"),
+    "bearing.radial": Plausible(1e7, 1e10, "support-bearing radial stiffness"),
+    "bearing.tilt": Plausible(1e2, 1e8, "support-bearing tilt stiffness"),
+    "coupling.torsion": Plausible(1e2, 1e7, "a coupling's torsional stiffness"),
+    "table.mass": Plausible(1.0, 1e4, "a table mass"),
+    "table.size": Plausible(0.02, 5.0, "a table dimension"),
+    "table.cog_height": Plausible(1e-3, 2.0, "the table's centre-of-gravity height above the screw"),
+    "guides.normal": Plausible(1e7, 1e10, "a guide block's normal stiffness"),
+    "guides.lateral": Plausible(1e7, 1e10, "a guide block's lateral stiffness"),
+    "guides.depth": Plausible(1e-3, 1.0, "the guide contact depth below the table's centre of gravity"),
+    "workpiece.side": Plausible(0.005, 2.0, "a workpiece cube side"),
+    "workpiece.mass": Plausible(0.01, 1e4, "a workpiece mass"),
+}
+PLAUSIBILITY_HINT = "load it with plausibility='warn'"
+IMPLAUSIBLE_FACTOR = 100.0  # a value this far outside its range is refused (unless asked not to)
+SLIPS: dict[str, tuple[str, ...]] = {  # the units a value is most likely typed in, by SI unit
+    "m": ("mm", "cm", "um"), "N/m": ("N/um", "N/mm", "kN/mm"), "N*m/rad": ("N*m/urad", "N*m/mrad", "N*mm/rad"),
+    "Pa": ("GPa", "MPa", "N/mm^2"), "kg/m^3": ("g/cm^3", "kg/dm^3"), "kg": ("g", "t"), "kg*m^2": ("kg*cm^2",),
+}
+
+
+def check_plausible(m: Machine, plausibility: str = "error",
+                    where: Callable[[str, str | None], str | None] | None = None,
+                    raw: dict[str, Any] | None = None, hint: str = PLAUSIBILITY_HINT) -> list[str]:
+    """Values 100x or more outside their plausible range (:data:`PLAUSIBLE`): refused
+    (``"error"``), warned about (``"warn"``: an ImplausibleValue warning each) or let be
+    (``"off"``). ``hint`` says how to let a research case through. Returns the messages."""
+    if plausibility not in ("error", "warn", "off"):
+        raise ValueError(f"plausibility = {plausibility!r}: must be 'error', 'warn' or 'off'")
+    messages = []
+    for key, value in resolved_values(m).items():
+        base = re.sub(r"\[\d+\]", "", key)
+        rule = PLAUSIBLE.get(base)
+        if rule is None or not isinstance(value, (int, float)) or value == 0.0:
+            continue
+        x = abs(float(value))
+        if rule.lo / IMPLAUSIBLE_FACTOR < x < rule.hi * IMPLAUSIBLE_FACTOR:
+            continue
+        unit = unit_of(base)
+        section, _, name = base.partition(".")
+        typed = (raw or {}).get(section, {}).get(name.split("[")[0]) if isinstance((raw or {}).get(section), dict) else None
+        shown = typed if isinstance(typed, str) else f"{value:g} {unit}"
+        text = (f"{rule.what} is typically {engineering(rule.lo, unit)} to {engineering(rule.hi, unit)}"
+                + _slip(x, rule, unit, typed))
+        if plausibility == "error":
+            raise ConfigError(key, value, f"{text} (a research case: {hint})",
+                              where(section, name.split("[")[0]) if where else None, shown)
+        messages.append(f"{key} = {shown}: {text}")
+    if plausibility == "warn":
+        import warnings
+
+        for message in messages:
+            warnings.warn(message, ImplausibleValue, stacklevel=2)
+    return messages
+
+
+def _slip(x: float, rule: Plausible, unit: str, typed: Any) -> str:
+    """'; did you mean "800 N/um"?' when the number as typed, read in a common unit, is plausible."""
+    if isinstance(typed, str):
+        return ""
+    for slip in SLIPS.get(unit, ()):
+        try:
+            si = parse_quantity(f"{x:g} {slip}", unit)
+        except UnitError:
+            continue
+        if si is not None and rule.lo <= si <= rule.hi:
+            return f'; did you mean "{x:g} {slip}"?'
+    return ""
 
 
 def _plain(value: Any) -> Any:

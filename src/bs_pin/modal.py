@@ -88,7 +88,11 @@ def solve_modes(m: np.ndarray, k: np.ndarray) -> Modes:
     if not np.all(np.isfinite(k)):
         raise ModelError("stiffness matrix has non-finite entries: a machine value is too large (or "
                          "small) to compute with in double precision")
-    eigenvalues, shapes = scipy.linalg.eigh(k, m)
+    try:
+        eigenvalues, shapes = scipy.linalg.eigh(k, m)
+    except (np.linalg.LinAlgError, ValueError):
+        raise ModelError("the eigenproblem (K, M) cannot be solved in double precision: a mass, inertia "
+                         "or stiffness is too small or too large beside the others") from None
     scale = max(float(np.abs(eigenvalues).max()), np.finfo(float).tiny)
     if np.any(eigenvalues < -1e-8 * scale):
         raise ModelError("stiffness matrix is not positive semidefinite (a negative stiffness?)")

@@ -29,7 +29,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     options.check_count(args.count, "--count", 1)
     if args.urdf is not None:  # any URDF with bushing elements: the generic engine
-        options.refuse(args, ["machine", "stroke", "support", "workpiece_mass", "workpiece_at", "workpiece_side",
+        options.refuse(args, ["machine", "allow_implausible", "stroke", "support", "workpiece_mass", "workpiece_at", "workpiece_side",
                               "segments", "path"],
                        "with --urdf FILE: the URDF is the whole configuration, and it goes through Pinocchio")
         try:

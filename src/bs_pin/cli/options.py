@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from ..analysis import check_layout, check_machine
-from ..errors import BsPinError
+from ..errors import BsPinError, ImplausibleValue
 from ..io_files import check_file_output, check_folder_output
 from ..layout import Layout, Workpiece, build_layout, check_segments
 from ..machine import SUPPORTS, Machine, load_machine, reference_machine
@@ -25,7 +26,11 @@ SWEEP_PATHS = ("fast", "multibody", "lumped")
 # ------------------------------------------------------------------------ arguments
 def add_machine(p: argparse.ArgumentParser) -> None:
     p.add_argument("--machine", metavar="FILE",
-                   help="machine TOML file (default: the embedded reference machine)")
+                   help="machine TOML file (default: the embedded reference machine); numbers in SI or "
+                        'with units ("800 N/um", "34 mm")')
+    p.add_argument("--allow-implausible", action="store_true",
+                   help="let values (and results) far outside what feed axes have through, with a warning "
+                        "(research cases)")
 
 
 def add_segments(p: argparse.ArgumentParser) -> None:
@@ -81,8 +86,19 @@ def refuse(args: argparse.Namespace, dests: Sequence[str], because: str) -> None
 
 # ------------------------------------------------------------------ library objects
 def machine_from_args(args: argparse.Namespace) -> Machine:
-    """The machine of --machine (or the embedded one), refused if a body of it is left free."""
-    return check_machine(load_machine(args.machine, "--machine") if args.machine else reference_machine())
+    """The machine of --machine (or the embedded one), refused if a body of it is left free or
+    a value or result is implausible (warned about with --allow-implausible)."""
+    plausibility = "warn" if getattr(args, "allow_implausible", False) else "error"
+    hint = "pass --allow-implausible"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ImplausibleValue)
+        machine = (load_machine(args.machine, "--machine", plausibility, hint) if args.machine
+                   else reference_machine())
+        check_machine(machine, plausibility, hint)
+    for warning in caught:
+        if issubclass(warning.category, ImplausibleValue):
+            print(f"bs-pin: warning: implausible, let through: {warning.message}", file=sys.stderr)
+    return machine
 
 
 def workpiece_from_args(args: argparse.Namespace, machine: Machine) -> Workpiece | None:

@@ -1,0 +1,80 @@
+"""Catalogue values -> model values, and the catalogue checks of a screw. Pure functions, SI.
+
+The conventions (docs/machine.md has them with their sources):
+
+- **Ball nut** (the ball-screw catalogues' rigidity table, e.g. THK, NSK, HIWIN): the listed
+  axial rigidity K holds at a preload of 10 % of the dynamic load rating Ca; at another preload
+  F_a0 it scales with the cube root of the preload (Hertzian contact), and the catalogues take
+  80 % of it to allow for the nut's own deformation:
+
+  .. math:: k_{nut} = f\\,K\\,\\left(\\frac{F_{a0}}{0.1\\,C_a}\\right)^{1/3},\\qquad f = 0.8
+
+- **Screw diameters**: stiffness and bending use the root diameter d_r (the load-carrying core),
+  the mass the mean of the nominal and root diameters (the threaded screw's metal, to a few %).
+- **Support-bearing sets** of angular-contact rows (contact angle alpha, 60 deg for ball-screw
+  support bearings): the catalogue lists the set's axial rigidity K_a for its arrangement (DB,
+  DF, DT; DBD, DFD, DTD; DBB, DFF, DTT). Each of the n rows is a spring of k_row = K_a / n
+  along its contact line, so its radial rigidity is k_row cot^2(alpha) and the set's is
+  K_r = K_a cot^2(alpha). With the load-centre spread a of the set (the distance between the
+  outermost rows' pressure centres on the axis, from the catalogue drawing), the rows sit
+  evenly over a and the tilt rigidity is sum_i k_row cot^2(alpha) x_i^2.
+- **Guide blocks**: the catalogue's radial, reverse-radial and lateral rigidities per block; the
+  normal (vertical) spring of the linear model is the mean of radial and reverse radial (a
+  linear spring cannot differ up and down), the lateral one the lateral rigidity.
+- **Critical speed** (catalogue formula, Euler-Bernoulli beam between the supports):
+  n_c = 60 lambda^2 / (2 pi L^2) sqrt(E I / (rho A)) [1/min], lambda = 4.730 (fixed-fixed),
+  3.927 (fixed-supported: the fixed-floating support), and a permissible speed of 0.8 n_c.
+- **Buckling load**: P_k = eta pi^2 E I / L^2 with eta = 4 (fixed-fixed), 2 (fixed-supported),
+  and a permissible load of 0.5 P_k.
+"""
+
+from __future__ import annotations
+
+import math
+
+NUT_REFERENCE_PRELOAD = 0.1  # the catalogue rigidity is listed at a preload of 10 % of Ca
+NUT_FACTOR = 0.8  # the catalogues' allowance for the nut's own deformation
+ARRANGEMENT_ROWS = {"DB": 2, "DF": 2, "DT": 2, "DBD": 3, "DFD": 3, "DTD": 3, "DBB": 4, "DFF": 4, "DTT": 4}
+SUPPORT_BEARING_ANGLE_RAD = math.radians(60.0)
+CRITICAL_SPEED_LAMBDA = {"fixed-fixed": 4.730, "fixed-floating": 3.927}
+CRITICAL_SPEED_SAFETY = 0.8
+BUCKLING_ETA = {"fixed-fixed": 4.0, "fixed-floating": 2.0}
+BUCKLING_SAFETY = 0.5
+
+
+def nut_axial_stiffness(rigidity: float, preload: float, dynamic_load_rating: float,
+                        factor: float = NUT_FACTOR) -> float:
+    """[N/m] k = factor K (F_a0 / (0.1 Ca))^(1/3) from the catalogue rigidity K [N/m] at 10 % of
+    the dynamic load rating Ca [N] and the preload F_a0 [N]."""
+    return factor * rigidity * (preload / (NUT_REFERENCE_PRELOAD * dynamic_load_rating)) ** (1.0 / 3.0)
+
+
+def bearing_set(axial: float, arrangement: str, contact_angle: float = SUPPORT_BEARING_ANGLE_RAD,
+                spread: float | None = None) -> tuple[float, float | None]:
+    """(radial [N/m], tilt [N*m/rad] or None without ``spread``) of a bearing set from its
+    catalogue axial rigidity [N/m], arrangement, contact angle [rad] and load-centre spread [m]."""
+    rows = ARRANGEMENT_ROWS[arrangement]
+    per_row_radial = axial / rows / math.tan(contact_angle) ** 2
+    radial = rows * per_row_radial
+    if spread is None:
+        return radial, None
+    positions = [spread * (i / (rows - 1) - 0.5) for i in range(rows)]
+    return radial, per_row_radial * sum(x * x for x in positions)
+
+
+def guide_normal(radial: float, reverse_radial: float) -> float:
+    """[N/m] the linear normal spring of a block: the mean of its radial and reverse-radial rigidity."""
+    return 0.5 * (radial + reverse_radial)
+
+
+def critical_speed_rpm(support: str, span: float, root_diameter: float, youngs_modulus: float,
+                       density: float) -> float:
+    """[1/min] the catalogue critical speed of a screw of ``span`` between its supports."""
+    lam = CRITICAL_SPEED_LAMBDA[support]
+    second_moment, area = math.pi * root_diameter**4 / 64.0, math.pi * root_diameter**2 / 4.0
+    return 60.0 * lam**2 / (2.0 * math.pi * span**2) * math.sqrt(youngs_modulus * second_moment / (density * area))
+
+
+def buckling_load(support: str, span: float, root_diameter: float, youngs_modulus: float) -> float:
+    """[N] the Euler buckling load eta pi^2 E I / L^2 of the screw between its supports."""
+    return BUCKLING_ETA[support] * math.pi**2 * youngs_modulus * math.pi * root_diameter**4 / 64.0 / span**2
