@@ -14,7 +14,7 @@ import scipy.stats
 from bs_pin.cli.main import main
 from bs_pin.machine import Machine
 from bs_pin.studies.findings import decide_findings
-from bs_pin.studies.paper import run_paper_studies
+from bs_pin.studies.paper import run_paper_studies, study_plan
 
 
 @pytest.fixture(scope="module")
@@ -81,7 +81,7 @@ def test_csv_headers_carry_units(report_dir: Path) -> None:
 
 
 def small_studies(machine: Machine):
-    return run_paper_studies(machine, stroke_points=9, mass_points=6, map_grid=(7, 5))
+    return run_paper_studies(machine, stroke_points=9, mass_points=6, plan=study_plan(machine, map_grid=(7, 5)))
 
 
 def test_centred_nut_breaks_the_placement_finding(machine: Machine) -> None:

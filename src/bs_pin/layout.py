@@ -334,7 +334,9 @@ def _part_body(batch: LayoutBatch, part_name: str) -> str:
 
 
 def _screw_part(machine: Machine, name: str, x0: np.ndarray, x1: np.ndarray, rgba) -> PartBatch:
-    d, rho = machine.screw.diameter, machine.screw.density
+    # the screw's mass and rotary inertia (and its drawing) use its mass diameter, its springs the
+    # root diameter (rfe_stiffness, cantilever_stiffness): the two differ for a threaded screw
+    d, rho = machine.screw.mass_d, machine.screw.density
     length = x1 - x0
     mass = rho * math.pi * d**2 / 4.0 * length
     zeros = np.zeros_like(length)

@@ -18,7 +18,7 @@ from ..errors import BsPinError, ImplausibleValue
 from ..io_files import check_file_output, check_folder_output
 from ..layout import Layout, Workpiece, build_layout, check_segments
 from ..machine import SUPPORTS, Machine, load_machine, reference_machine
-from ..studies.paper import Sweep
+from ..studies.paper import StudyPlan, Sweep, study_plan
 
 SWEEP_PATHS = ("fast", "multibody", "lumped")
 
@@ -67,6 +67,35 @@ def add_sweep_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="processes for the fast path (same results, same order as 1)")
     add_segments(p)
+
+
+def add_study_plan(p: argparse.ArgumentParser, grid: bool = True) -> None:
+    """What the paper's studies use (default: the machine's [studies] table, else the paper's
+    proportions)."""
+    p.add_argument("--study-stroke", type=float, metavar="S",
+                   help="nut position of the mass, position and map studies [m] (default: [studies] "
+                        "stroke, else 0.6 of the span)")
+    p.add_argument("--placements", type=float, nargs="+", metavar="U V",
+                   help="workpiece centres of the position study, pairs U V [m] (default: the centre and "
+                        "(+-0.3125 a, +-0.25 b) of the table)")
+    p.add_argument("--masses", type=float, nargs="+", metavar="KG",
+                   help="sensitivity masses [kg]; the mass sweep goes up to the largest (default: "
+                        "0.1-0.5 x the table mass)")
+    if grid:
+        p.add_argument("--grid", type=int, nargs=2, metavar=("NU", "NV"),
+                       help="map resolution along u (x) and v (y) (default 25 19)")
+
+
+def plan_from_args(args: argparse.Namespace, machine: Machine) -> StudyPlan:
+    """The studies' plan of :func:`add_study_plan`'s arguments."""
+    placements = None
+    if args.placements is not None:
+        if len(args.placements) % 2:
+            raise BsPinError(f"--placements = {' '.join(map(str, args.placements))}: give pairs U V")
+        placements = list(zip(args.placements[0::2], args.placements[1::2]))
+    if args.grid is not None and (args.grid[0] < 2 or args.grid[1] < 2):
+        raise BsPinError(f"--grid = {args.grid}: needs at least 2 x 2 points")
+    return study_plan(machine, args.study_stroke, placements, args.masses, args.grid)
 
 
 def add_out(p: argparse.ArgumentParser, default: str) -> None:

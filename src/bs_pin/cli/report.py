@@ -26,6 +26,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     options.add_out(p, "report")
     p.add_argument("--no-fe", action="store_true", help="skip the FE validation (finding 7 not evaluated)")
     p.add_argument("--no-viewer", action="store_true", help="skip the animated mode pages")
+    options.add_study_plan(p)
     options.add_sweep_options(p)
     p.set_defaults(func=run)
     return p
@@ -36,13 +37,14 @@ def run(args: argparse.Namespace) -> int:
 
     out = options.out_folder(args)
     machine, how = options.machine_from_args(args), options.sweep_from_args(args)
+    plan = options.plan_from_args(args, machine)
     # the report is written into a fresh sibling folder and swapped in at the end: the folder
     # is the complete old report or the complete new one, never a mix
     with staged_folder(out) as stage:
-        total = paper.count_configurations(23, 31, (25, 19))
+        total = paper.count_configurations(23, 31, plan)
         bar, tick = options.progress_bar(total, "report: studies")
         with bar:
-            results = paper.run_paper_studies(machine, how=how, progress=tick)
+            results = paper.run_paper_studies(machine, plan=plan, how=how, progress=tick)
         bar, tick = options.progress_bar(len(crosscheck_configurations(machine)), "report: cross-check")
         with bar:
             rows = crosscheck(machine, progress=tick)

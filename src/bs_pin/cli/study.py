@@ -23,11 +23,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     options.add_out(p, "study")
     p.add_argument("--points", type=int, default=23, metavar="N",
                    help="points of the stroke or mass sweep (default 23)")
-    p.add_argument("--stroke", type=float, default=paper.PAPER_STROKE_M, metavar="S",
-                   help="nut position for the mass, position and map studies [m] "
-                        f"(default {paper.PAPER_STROKE_M:g})")
-    p.add_argument("--grid", type=int, nargs=2, metavar=("NU", "NV"),
-                   help="map resolution along u (x) and v (y) (default 25 19)")
+    options.add_study_plan(p)
+    # the spelling of release 0.1 for --study-stroke, kept for one release
+    p.add_argument("--stroke", type=float, dest="study_stroke", help=argparse.SUPPRESS)
     options.add_sweep_options(p)
     p.set_defaults(func=run)
     return p
@@ -37,19 +35,23 @@ def run(args: argparse.Namespace) -> int:
     from ..report import build, plots  # matplotlib: only when a figure is drawn
 
     if args.study == "stroke":
-        options.refuse(args, ["stroke"], "on the stroke study: it sweeps the nut over the whole stroke")
+        options.refuse(args, ["study_stroke", "placements", "masses"],
+                       "on the stroke study: it sweeps the nut over the whole stroke, without a workpiece")
     if args.study in ("position", "map"):
-        options.refuse(args, ["points"], f"on the {args.study} study: --points sets the stroke and mass sweeps")
+        options.refuse(args, ["points", "masses"], f"on the {args.study} study: they set the stroke and mass sweeps")
     if args.study != "map":
         options.refuse(args, ["grid"], f"on the {args.study} study: --grid sets the map")
+    if args.study != "position":
+        options.refuse(args, ["placements"], f"on the {args.study} study: --placements sets the position study")
     out = options.out_dir(args)
     how = options.sweep_from_args(args)
     if args.grid is not None and (args.grid[0] < 2 or args.grid[1] < 2):
         raise BsPinError(f"--grid = {args.grid}: needs at least 2 x 2 points")
     options.check_count(args.points, "--points", 3)
     machine = options.machine_from_args(args)
-    nu, nv = args.grid or (25, 19)
-    totals = {"stroke": args.points, "mass": args.points, "position": len(paper.PAPER_POSITIONS_M),
+    plan = options.plan_from_args(args, machine)
+    nu, nv = plan.map_grid
+    totals = {"stroke": args.points, "mass": args.points, "position": len(plan.placements_m),
               "map": nu * nv}
     bar, tick = options.progress_bar(len(SUPPORTS) * totals[args.study], f"study {args.study}")
     with bar:
@@ -59,17 +61,17 @@ def run(args: argparse.Namespace) -> int:
             table = (build.write_stroke_csv, data)
             fig = plots.stroke_figure(data)
         elif args.study == "mass":
-            data = [paper.mass_sweep(machine, s, paper.even_points(0.0, 150.0, args.points),
-                                     stroke_m=args.stroke, how=how, progress=tick) for s in SUPPORTS]
+            data = [paper.mass_sweep(machine, s, paper.even_points(0.0, max(plan.masses_kg), args.points),
+                                     stroke_m=plan.stroke_m, how=how, progress=tick) for s in SUPPORTS]
             table = (build.write_mass_csv, data)
-            fig = plots.mass_figure(data, paper.SENSITIVITY_MASSES_KG)
+            fig = plots.mass_figure(data, plan.masses_kg)
         elif args.study == "position":
-            data = [paper.position_study(machine, s, stroke_m=args.stroke, how=how, progress=tick)
+            data = [paper.position_study(machine, s, plan.placements_m, plan.stroke_m, how=how, progress=tick)
                     for s in SUPPORTS]
             table = (build.write_position_csv, data)
             fig = plots.position_figure(data)
         else:
-            data = [paper.surface_map(machine, s, nu, nv, stroke_m=args.stroke, how=how, progress=tick)
+            data = [paper.surface_map(machine, s, nu, nv, stroke_m=plan.stroke_m, how=how, progress=tick)
                     for s in SUPPORTS]
             table = (build.write_map_csv, data)
             fig = plots.map_figure(data, machine)

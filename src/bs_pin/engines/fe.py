@@ -172,8 +172,9 @@ class ScrewSection:
 def screw_sections(layout: Layout, screw: Screw) -> list[ScrewSection]:
     """The screw bodies of the layout (3 blocks, or N rigid elements) as beam sections in x order.
 
-    d and rho A come from the layout's parts (d = dims[0], rho A = mass / length); d must
-    agree with ``screw`` (whose E and G the beam uses), else the caller passed another machine.
+    rho A comes from the layout's parts (mass / length), the section (A, I) from the screw's
+    root diameter; the parts' diameter (dims[0], the mass diameter) must agree with ``screw``
+    (whose E and G the beam uses), else the caller passed another machine.
     The bodies must tile the screw without gaps.
     """
     sections = []
@@ -181,11 +182,12 @@ def screw_sections(layout: Layout, screw: Screw) -> list[ScrewSection]:
         part = body.parts[0]
         diameter, length = part.dims[0], part.dims[1]
         centre = part.centre_world[0]
-        if not math.isclose(diameter, screw.diameter, rel_tol=1e-9):
+        if not math.isclose(diameter, screw.mass_d, rel_tol=1e-9):
             raise ModelError(f"layout screw diameter {diameter!r} m differs from the given screw's "
-                             f"{screw.diameter!r} m: pass the machine the layout was built from")
+                             f"{screw.mass_d!r} m: pass the machine the layout was built from")
+        d_root = screw.diameter
         sections.append(ScrewSection(body.name, centre - length / 2.0, centre + length / 2.0,
-                                     math.pi * diameter**2 / 4.0, math.pi * diameter**4 / 64.0,
+                                     math.pi * d_root**2 / 4.0, math.pi * d_root**4 / 64.0,
                                      part.mass / length))
     sections.sort(key=lambda sec: sec.x0)
     if any(abs(a.x1 - b.x0) > POINT_TOL for a, b in zip(sections[:-1], sections[1:])):

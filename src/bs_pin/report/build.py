@@ -22,7 +22,6 @@ from ..machine import SUPPORTS, Machine, machine_to_dict
 from ..studies.crosscheck import TOLERANCE, Comparison
 from ..studies.findings import decide_findings
 from ..studies.paper import (
-    SENSITIVITY_MASSES_KG,
     MassSweep,
     PaperStudies,
     PositionStudy,
@@ -123,7 +122,7 @@ def write_study_files(out: Path, studies: PaperStudies, machine: Machine) -> Rep
         "stroke": (plots.stroke_figure([studies.stroke[s] for s in both]),
                    "Static axial stiffness at the table, feed-mode frequency and the lowest modes "
                    "(by kind) as the nut travels, both supports."),
-        "mass": (plots.mass_figure([studies.mass[s] for s in both], SENSITIVITY_MASSES_KG),
+        "mass": (plots.mass_figure([studies.mass[s] for s in both], tuple(studies.mass_sensitivity.masses_kg)),
                  "Feed-mode frequency against workpiece mass, cube at the table centre; dotted "
                  "lines: the masses of the sensitivity table."),
         "position": (plots.position_figure([studies.position[s] for s in both]),
@@ -175,6 +174,10 @@ def report_sections(machine: Machine, studies: PaperStudies, findings: list[dict
             if isinstance(table, dict) for key, value in table.items()]
     sections.append(("Machine", f"Machine `{machine.name}` (SI units: m, kg, N/m, N·m/rad, Pa, kg/m³).\n\n"
                      + _markdown_table(["parameter", "value"], rows)))
+    if studies.plan is not None:
+        sections.append(("What the studies use", "The paper's studies on this machine, each value from the "
+                         "machine's `[studies]` table, the command line or the paper's proportions:\n\n"
+                         + "\n".join(f"- {note}" for note in studies.plan.notes)))
     body = []
     for key, (png, caption) in files.figures.items():
         body.append(f"![{key}]({png})\n\n*{caption}* Data: [{files.tables[key]}]({files.tables[key]})")

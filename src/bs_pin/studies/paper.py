@@ -5,12 +5,14 @@ Each returns plain arrays; the faces (CLI, report) write CSV and plots from them
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 import numpy as np
 
 from ..analysis import analyse
+from ..errors import ConfigError
 from ..layout import Workpiece, build_layout, workpiece_bounds
 from ..machine import SUPPORTS, Machine
 
@@ -18,12 +20,16 @@ Progress = Optional[Callable[[], None]]  # called once per analysed configuratio
 
 
 def even_points(lo: float, hi: float, n: int) -> np.ndarray:
-    """``n`` evenly spaced points from ``lo`` to ``hi``, ends included, each interior point the
-    shortest decimal within 1e-12 relative of it: a CSV reads 0.3, not 0.30000000000000004
-    (np.linspace's round-off), and the ends are ``lo`` and ``hi`` exactly."""
+    """``n`` evenly spaced points from ``lo`` to ``hi``, ends included; where linspace's
+    round-off lands a few ulps from a short decimal (0.30000000000000004), the decimal is taken,
+    so a CSV reads 0.3. Points that are not short decimals (-0.2979166666666667) stay as they are."""
     points = np.linspace(lo, hi, n)
-    inner = [min(max(float(f"{v:.12g}"), min(lo, hi)), max(lo, hi)) for v in points[1:-1]]
-    return np.array([points[0], *inner, points[-1]])[:n] if n > 1 else points
+    out = [float(v) for v in points]
+    for i in range(1, n - 1):  # the ends stay lo and hi exactly: they may be a range's limits
+        short = float(f"{out[i]:.12g}")
+        if abs(short - out[i]) <= 4.0 * np.spacing(abs(out[i])):
+            out[i] = short
+    return np.array(out)
 
 
 def _tick(progress: Progress) -> None:
@@ -99,9 +105,97 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
     return StrokeSweep(support, strokes_m, np.array(k), np.array(f), np.array(low), kinds)
 
 
+# ---------------------------------------------------------------------- the plan
+# The paper's studies in proportion to the machine, so that they run on any axis: on the
+# paper's (and the reference) machine these give its numbers exactly.
+STROKE_OF_SPAN = 0.6  # the mass, position and map studies' nut at 0.6 of the span (0.9 of 1.5 m)
+PLACEMENT_OF_TABLE = (0.3125, 0.25)  # cube centres at (+-0.3125 a, +-0.25 b): (+-0.25, +-0.15) m
+MASSES_OF_TABLE = (0.1, 0.2, 0.3, 0.4, 0.5)  # sensitivity masses x the table mass: 30..150 kg
+MAP_GRID = (25, 19)
+
+
+def _decimal(x: float) -> float:
+    return float(f"{x:.12g}")  # 0.6 x 1.5 is 0.8999999999999999 in binary: the plan says 0.9
+
+
+@dataclass(frozen=True)
+class StudyPlan:
+    """What the paper's studies use on one machine, and why (``notes``).
+
+    Attributes:
+        stroke_m: [m] nut position of the mass, position, map and sensitivity studies.
+        placements_m: [m] (u, v) of the workpiece centre in the position study, the centre first.
+        masses_kg: [kg] the sensitivity masses; the mass sweep runs from 0 to the largest.
+        map_grid: points of the table map along u and v.
+        notes: how each value was chosen (from the machine's [studies] table, the command line,
+            or the paper's proportions), and any clipping into the stroke or onto the table.
+    """
+
+    stroke_m: float
+    placements_m: tuple[tuple[float, float], ...]
+    masses_kg: tuple[float, ...]
+    map_grid: tuple[int, int]
+    notes: tuple[str, ...] = ()
+
+
+def study_plan(machine: Machine, stroke_m: float | None = None,
+               placements_m: Sequence[Sequence[float]] | None = None,
+               masses_kg: Sequence[float] | None = None,
+               map_grid: Sequence[int] | None = None) -> StudyPlan:
+    """The studies of ``machine``: each value from the argument, else the machine's ``[studies]``
+    table, else the paper's proportions (nut at 0.6 of the span; cube centres at (+-0.3125 a,
+    +-0.25 b) of the table's length a and width b; masses 0.1-0.5 x the table mass), clipped into
+    the stroke and onto the table with a note. A given value that cannot be used is a
+    :class:`~bs_pin.errors.ConfigError` naming the study and the value."""
+    spec, notes = machine.studies, []
+    lo, hi = machine.stroke.min, machine.stroke.max
+    if stroke_m is None and spec.stroke is None:
+        wanted = _decimal(STROKE_OF_SPAN * machine.screw.span)
+        stroke = min(max(wanted, lo), hi)
+        notes.append(f"study stroke {stroke:g} m: 0.6 of the {machine.screw.span:g} m span, as in the paper"
+                     + ("" if stroke == wanted else f" ({wanted:g} m, clipped into the stroke [{lo:g}, {hi:g}] m)"))
+    else:
+        stroke = float(stroke_m if stroke_m is not None else spec.stroke)
+        if not (math.isfinite(stroke) and lo <= stroke <= hi):
+            raise ConfigError("studies.stroke", stroke, f"the mass, position and map studies' nut position "
+                              f"must lie in the stroke [{lo!r}, {hi!r}] m")
+        notes.append(f"study stroke {stroke:g} m: " + ("given" if stroke_m is not None else "from [studies]"))
+    side = machine.workpiece.side
+    u_max, v_max = workpiece_bounds(machine, side)
+    if placements_m is None and spec.placements is None:
+        a, b = machine.table.size[0], machine.table.size[1]
+        u = _decimal(PLACEMENT_OF_TABLE[0] * a)
+        v = _decimal(PLACEMENT_OF_TABLE[1] * b)
+        cu, cv = min(u, u_max), min(v, v_max)
+        placements = ((0.0, 0.0), (cu, cv), (cu, -cv), (-cu, cv), (-cu, -cv))
+        notes.append(f"placements: the centre and (+-{cu:g}, +-{cv:g}) m, at (+-0.3125 a, +-0.25 b) of the "
+                     f"{a:g} x {b:g} m table as in the paper"
+                     + ("" if (cu, cv) == (u, v) else f" (clipped so the {side:g} m cube stays on the table)"))
+    else:
+        given = placements_m if placements_m is not None else spec.placements
+        placements = tuple((float(pu), float(pv)) for pu, pv in given)  # type: ignore[misc]
+        for i, (pu, pv) in enumerate(placements):
+            if abs(pu) > u_max + 1e-12 or abs(pv) > v_max + 1e-12:
+                raise ConfigError(f"studies.placements[{i}]", [pu, pv], f"the {side:g} m cube must stay on the "
+                                  f"table: |u| <= {u_max:g} m and |v| <= {v_max:g} m")
+        notes.append(f"placements: {len(placements)} " + ("given" if placements_m is not None else "from [studies]"))
+    if masses_kg is None and spec.masses is None:
+        masses = tuple(_decimal(f * machine.table.mass) for f in MASSES_OF_TABLE)
+        notes.append(f"masses: {', '.join(f'{m:g}' for m in masses)} kg, 0.1-0.5 x the {machine.table.mass:g} kg "
+                     "table, as in the paper")
+    else:
+        masses = tuple(float(m) for m in (masses_kg if masses_kg is not None else spec.masses))  # type: ignore[union-attr]
+        if len(masses) < 2 or any(not (math.isfinite(m) and m > 0) for m in masses):
+            raise ConfigError("studies.masses", list(masses), "the sensitivity study needs at least 2 "
+                              "workpiece masses > 0 [kg]")
+        notes.append("masses: " + ("given" if masses_kg is not None else "from [studies]"))
+    grid = tuple(map_grid if map_grid is not None else (spec.map_grid or MAP_GRID))
+    if len(grid) != 2 or any(int(n) < 2 for n in grid):
+        raise ConfigError("studies.map_grid", list(grid), "the map needs at least 2 x 2 points")
+    return StudyPlan(stroke, placements, masses, (int(grid[0]), int(grid[1])), tuple(notes))
+
+
 # ------------------------------------------------------------------- workpiece mass
-PAPER_STROKE_M = 0.9  # the paper's nut position for the mass study
-SENSITIVITY_MASSES_KG = (30.0, 60.0, 90.0, 120.0, 150.0)
 
 
 @dataclass(frozen=True)
@@ -115,11 +209,15 @@ class MassSweep:
 
 
 def mass_sweep(machine: Machine, support: str, masses_kg: np.ndarray | None = None,
-               stroke_m: float = PAPER_STROKE_M, how: Sweep = DEFAULT,
+               stroke_m: float | None = None, how: Sweep = DEFAULT,
                progress: Progress = None) -> MassSweep:
-    """Workpiece mass 0..150 kg at the table centre (mass 0: no workpiece), nut at ``stroke_m``."""
+    """Workpiece mass at the table centre (mass 0: no workpiece), nut at ``stroke_m``; defaults
+    from :func:`study_plan`: 31 masses from 0 to the largest sensitivity mass."""
+    plan = study_plan(machine) if masses_kg is None or stroke_m is None else None
     if masses_kg is None:
-        masses_kg = even_points(0.0, 150.0, 31)
+        masses_kg = even_points(0.0, max(plan.masses_kg), 31)
+    if stroke_m is None:
+        stroke_m = plan.stroke_m
     side = machine.workpiece.side
     workpieces = [Workpiece(float(m), (0.0, 0.0), side) if m > 0 else None for m in masses_kg]
     f = feed_frequencies(machine, support, [stroke_m] * len(workpieces), workpieces, how, progress)
@@ -127,7 +225,6 @@ def mass_sweep(machine: Machine, support: str, masses_kg: np.ndarray | None = No
 
 
 # --------------------------------------------------------------- workpiece position
-PAPER_POSITIONS_M = ((0.0, 0.0), (0.25, 0.15), (0.25, -0.15), (-0.25, 0.15), (-0.25, -0.15))
 
 
 @dataclass(frozen=True)
@@ -146,10 +243,15 @@ class PositionStudy:
 
 
 def position_study(machine: Machine, support: str,
-                   positions_m: tuple[tuple[float, float], ...] = PAPER_POSITIONS_M,
-                   stroke_m: float = PAPER_STROKE_M, how: Sweep = DEFAULT,
+                   positions_m: tuple[tuple[float, float], ...] | None = None,
+                   stroke_m: float | None = None, how: Sweep = DEFAULT,
                    progress: Progress = None) -> PositionStudy:
-    """The machine's workpiece cube at each table-plane position (default: the paper's five)."""
+    """The machine's workpiece cube at each table-plane position (default: :func:`study_plan`'s
+    five, the paper's on the reference machine)."""
+    if positions_m is None or stroke_m is None:
+        plan = study_plan(machine)
+        positions_m = plan.placements_m if positions_m is None else positions_m
+        stroke_m = plan.stroke_m if stroke_m is None else stroke_m
     wp = machine.workpiece
     workpieces = [Workpiece(wp.mass, tuple(p), wp.side) for p in positions_m]
     f = feed_frequencies(machine, support, [stroke_m] * len(workpieces), workpieces, how, progress)
@@ -169,9 +271,10 @@ class SurfaceMap:
 
 
 def surface_map(machine: Machine, support: str, nu: int = 25, nv: int = 19,
-                stroke_m: float = PAPER_STROKE_M, how: Sweep = DEFAULT,
+                stroke_m: float | None = None, how: Sweep = DEFAULT,
                 progress: Progress = None) -> SurfaceMap:
     """The machine's workpiece over an nu x nv grid of the admissible table surface."""
+    stroke_m = study_plan(machine).stroke_m if stroke_m is None else stroke_m
     wp = machine.workpiece
     umax, vmax = workpiece_bounds(machine, wp.side)
     u, v = even_points(-umax, umax, nu), even_points(-vmax, vmax, nv)
@@ -210,11 +313,17 @@ def sensitivity(masses_kg: np.ndarray, f0_hz: float, f_hz: np.ndarray, table_mas
     return ((np.asarray(f_hz) - f0_hz) / f0_hz) / (np.asarray(masses_kg) / table_mass_kg)
 
 
-def mass_sensitivity(machine: Machine, stroke_m: float = PAPER_STROKE_M,
-                     masses_kg: tuple[float, ...] = SENSITIVITY_MASSES_KG,
+def mass_sensitivity(machine: Machine, stroke_m: float | None = None,
+                     masses_kg: tuple[float, ...] | None = None,
                      how: Sweep = DEFAULT) -> MassSensitivity:
-    """H_a (fixed-fixed), H_b (fixed-floating) at the given masses and their paired t-test."""
+    """H_a (fixed-fixed), H_b (fixed-floating) at the given masses (default: the plan's) and
+    their paired t-test."""
     import scipy.stats
+
+    if stroke_m is None or masses_kg is None:
+        plan = study_plan(machine)
+        stroke_m = plan.stroke_m if stroke_m is None else stroke_m
+        masses_kg = plan.masses_kg if masses_kg is None else masses_kg
 
     masses = np.array((0.0,) + tuple(masses_kg))
     h = {}
@@ -237,32 +346,39 @@ class PaperStudies:
     position: dict[str, PositionStudy]
     surface: dict[str, SurfaceMap]
     mass_sensitivity: MassSensitivity
+    plan: StudyPlan | None = None
 
 
-def count_configurations(stroke_points: int, mass_points: int, map_grid: tuple[int, int]) -> int:
+def count_configurations(stroke_points: int, mass_points: int, plan: StudyPlan) -> int:
     """How many configurations :func:`run_paper_studies` analyses (for a progress bar)."""
-    per_support = (stroke_points + mass_points + len(PAPER_POSITIONS_M) + map_grid[0] * map_grid[1]
-                   + 1 + len(SENSITIVITY_MASSES_KG))
-    return 2 * per_support
+    per_support = (stroke_points + mass_points + len(plan.placements_m) + plan.map_grid[0] * plan.map_grid[1]
+                   + 1 + len(plan.masses_kg))
+    return len(SUPPORTS) * per_support
 
 
 def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: int = 31,
-                      map_grid: tuple[int, int] = (25, 19), how: Sweep = DEFAULT,
+                      plan: StudyPlan | None = None, how: Sweep = DEFAULT,
                       progress: Progress = None) -> PaperStudies:
-    """Stroke sweeps, mass sweeps, the five placements, the surface maps and the sensitivity."""
+    """Stroke sweeps, mass sweeps, the placements, the surface maps and the sensitivity, as
+    ``plan`` (default: :func:`study_plan` of the machine) says."""
+    plan = study_plan(machine) if plan is None else plan
     strokes = even_points(machine.stroke.min, machine.stroke.max, stroke_points)
-    masses = even_points(0.0, 150.0, mass_points)
+    masses = even_points(0.0, max(plan.masses_kg), mass_points)
+    at = plan.stroke_m
     return PaperStudies(
         stroke={s: stroke_sweep(machine, s, strokes, how=how, progress=progress) for s in SUPPORTS},
-        mass={s: mass_sweep(machine, s, masses, how=how, progress=progress) for s in SUPPORTS},
-        position={s: position_study(machine, s, how=how, progress=progress) for s in SUPPORTS},
-        surface={s: surface_map(machine, s, *map_grid, how=how, progress=progress) for s in SUPPORTS},
-        mass_sensitivity=_counted_sensitivity(machine, how, progress),
+        mass={s: mass_sweep(machine, s, masses, at, how=how, progress=progress) for s in SUPPORTS},
+        position={s: position_study(machine, s, plan.placements_m, at, how=how, progress=progress)
+                  for s in SUPPORTS},
+        surface={s: surface_map(machine, s, *plan.map_grid, stroke_m=at, how=how, progress=progress)
+                 for s in SUPPORTS},
+        mass_sensitivity=_counted_sensitivity(machine, plan, how, progress),
+        plan=plan,
     )
 
 
-def _counted_sensitivity(machine: Machine, how: Sweep, progress: Progress) -> MassSensitivity:
-    result = mass_sensitivity(machine, how=how)
-    for _ in range(2 * (1 + len(SENSITIVITY_MASSES_KG))):
+def _counted_sensitivity(machine: Machine, plan: StudyPlan, how: Sweep, progress: Progress) -> MassSensitivity:
+    result = mass_sensitivity(machine, plan.stroke_m, plan.masses_kg, how=how)
+    for _ in range(len(SUPPORTS) * (1 + len(plan.masses_kg))):
         _tick(progress)
     return result
