@@ -336,3 +336,17 @@ def _conditioning_text(layout: Layout, modes: modal.Modes, verdict: str) -> str:
                 if spread * np.finfo(float).eps < 1.0 else "the lowest eigenvalues are lost in round-off")
     return (f"ill-conditioned model: eigenvalue spread {spread:.2e} {verdict}, {accuracy}; the highest "
             f"mode is held by {dominant(high)}, the lowest by {dominant(low)}")
+
+
+def first_screw_bending_hz(machine: Machine, support: str, segments: int = 33) -> float:
+    """[Hz] the lowest mode of the refined screw (``segments`` bodies, lumped path) whose kinetic
+    energy is mostly lateral motion of the screw, at mid-stroke: the model's counterpart of the
+    catalogue critical speed (x 60 for 1/min). Nut and table are attached, as in the machine."""
+    mid = 0.5 * (machine.stroke.min + machine.stroke.max)
+    result = analyse(build_layout(machine, mid, support, segments=segments), "lumped")
+    for j in range(len(result.frequencies_hz)):
+        info = result.mode_info(j)
+        screw = sum(v for body, v in info.energy_by_body.items() if result.body_kinds.get(body) == "screw")
+        if info.kind.startswith("lateral") and screw > 0.5 and not info.rigid:
+            return info.frequency_hz
+    raise ModelError("the refined screw has no lateral mode: is it held at all?")

@@ -78,3 +78,18 @@ def critical_speed_rpm(support: str, span: float, root_diameter: float, youngs_m
 def buckling_load(support: str, span: float, root_diameter: float, youngs_modulus: float) -> float:
     """[N] the Euler buckling load eta pi^2 E I / L^2 of the screw between its supports."""
     return BUCKLING_ETA[support] * math.pi**2 * youngs_modulus * math.pi * root_diameter**4 / 64.0 / span**2
+
+
+def screw_checks(span: float, root_diameter: float, youngs_modulus: float, density: float,
+                 supports: tuple[str, ...] = ("fixed-fixed", "fixed-floating")) -> list[dict[str, float | str]]:
+    """The catalogue critical speed and buckling load for each support, with their safety
+    factors applied: [{"support", "critical_speed_rpm", "permissible_speed_rpm",
+    "buckling_load_n", "permissible_load_n"}, ...]."""
+    out: list[dict[str, float | str]] = []
+    for support in supports:
+        n_c = critical_speed_rpm(support, span, root_diameter, youngs_modulus, density)
+        p_k = buckling_load(support, span, root_diameter, youngs_modulus)
+        out.append({"support": support, "critical_speed_rpm": n_c,
+                    "permissible_speed_rpm": CRITICAL_SPEED_SAFETY * n_c,
+                    "buckling_load_n": p_k, "permissible_load_n": BUCKLING_SAFETY * p_k})
+    return out

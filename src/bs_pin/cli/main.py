@@ -11,6 +11,8 @@ never a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import signal
 import sys
 import threading
@@ -18,7 +20,18 @@ import warnings
 from typing import Callable, Sequence
 
 from ..errors import BsPinError
-from . import crosscheck, frf, modes, place, report, study, urdf, validate, view
+from . import (
+    crosscheck,
+    frf,
+    machine,
+    modes,
+    place,
+    report,
+    study,
+    urdf,
+    validate,
+    view,
+)
 
 EXIT_OK = 0
 EXIT_CHECK_FAILED = crosscheck.EXIT_CHECK_FAILED  # a check that ran and failed (crosscheck)
@@ -26,7 +39,7 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, as a shell reports a process ended by Ctrl-C
 EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
 
-COMMANDS = (urdf, modes, crosscheck, study, report, validate, frf, place, view)  # --help order
+COMMANDS = (urdf, modes, crosscheck, study, report, validate, frf, place, view, machine)  # --help order
 
 
 class Terminated(BaseException):
@@ -97,6 +110,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BsPinError as err:
         print(f"bs-pin: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader went away (| head): nothing more to say, and no traceback
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
     except KeyboardInterrupt:
         print("\nbs-pin: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

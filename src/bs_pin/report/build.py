@@ -244,7 +244,7 @@ def _inline(text: str) -> str:
 
 
 def _markdown_to_html(body: str) -> str:
-    """The small Markdown subset the report uses: paragraphs, pipe tables, images."""
+    """The small Markdown subset the report uses: paragraphs, pipe tables, images, lists."""
     out = []
     for block in body.split("\n\n"):
         lines = block.strip().splitlines()
@@ -256,6 +256,8 @@ def _markdown_to_html(body: str) -> str:
             out.append("<table><tr>" + "".join(f"<th>{_inline(h)}</th>" for h in header) + "</tr>"
                        + "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in rows)
                        + "</table>")
+        elif all(line.startswith("- ") for line in lines):
+            out.append("<ul>" + "".join(f"<li>{_inline(line[2:])}</li>" for line in lines) + "</ul>")
         elif (image := re.fullmatch(r"!\[([^\]]*)\]\(([^)]+)\)", lines[0])):
             out.append(f"<figure><img src='{image.group(2)}' alt='{image.group(1)}'></figure>")
         else:

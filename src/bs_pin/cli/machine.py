@@ -1,0 +1,94 @@
+"""``bs-pin machine show|check FILE``: every resolved value with its source, and the catalogue checks."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from typing import Any
+
+from .. import catalogue
+from ..analysis import first_screw_bending_hz
+from ..machine import SUPPORTS, Machine, resolved_values, unit_of
+from ..units import engineering
+from . import options
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser("machine", help="a machine file: every resolved value, or its catalogue checks",
+                              description="show: every value of the machine in SI and in engineering units, "
+                                          "with where it came from (given, or derived by which formula). "
+                                          "check: the screw's critical speed and buckling load (catalogue "
+                                          "formulas, safety factors applied) beside the model's own.")
+    inner = p.add_subparsers(dest="what", required=True, metavar="show|check")
+    for name, helptext in (("show", "every resolved value, SI and engineering units, and its source"),
+                           ("check", "critical speed and buckling load of the screw")):
+        q = inner.add_parser(name, help=helptext)
+        q.add_argument("file", nargs="?", metavar="FILE", help="machine TOML (default: the reference machine)")
+        q.add_argument("--allow-implausible", action="store_true", help=argparse.SUPPRESS)
+        q.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+        q.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    args.machine = args.file
+    machine = options.machine_from_args(args)
+    if args.what == "show":
+        values = resolved_values(machine)
+        if args.json:
+            print(json.dumps(values, indent=2))
+        else:
+            print(show_table(machine, values))
+        return 0
+    checks = check_rows(machine)
+    if args.json:
+        print(json.dumps(checks, indent=2))
+    else:
+        print(check_table(machine, checks))
+    return 0
+
+
+def _base(key: str) -> str:
+    return key.split("[")[0]
+
+
+def show_table(machine: Machine, values: dict[str, float | str]) -> str:
+    lines = [f"machine {machine.name}", "", f"{'value':<26}{'SI':>16}  {'as read':<16}source"]
+    for key, value in values.items():
+        unit = unit_of(_base(key))
+        si = f"{value:.6g} {unit}" if isinstance(value, float) and unit != "-" else str(value)
+        read = engineering(value, unit) if isinstance(value, float) and unit != "-" else ""
+        lines.append(f"{key:<26}{si:>16}  {read:<16}{machine.source(_base(key))}")
+    return "\n".join(lines)
+
+
+def check_rows(machine: Machine) -> list[dict[str, float | str]]:
+    s = machine.screw
+    rows = catalogue.screw_checks(s.span, s.diameter, s.youngs_modulus, s.density, SUPPORTS)
+    # the catalogue idealises the screw alone between its supports: the model's counterpart is the
+    # screw with the nut's radial and tilt springs released; with the nut on, it is a middle support
+    alone = replace(machine, nut=replace(machine.nut, radial=0.0, tilt=0.0))
+    for row in rows:
+        row["model_screw_alone_rpm"] = 60.0 * first_screw_bending_hz(alone, str(row["support"]))
+        row["model_with_nut_rpm"] = 60.0 * first_screw_bending_hz(machine, str(row["support"]))
+    return rows
+
+
+def check_table(machine: Machine, rows: list[dict[str, float | str]]) -> str:
+    s = machine.screw
+    lines = [f"machine {machine.name}: screw root diameter {s.diameter * 1e3:.4g} mm over {s.span:g} m between "
+             "the supports",
+             f"critical speed n_c = 60 lambda^2/(2 pi L^2) sqrt(E I/(rho A)), permissible "
+             f"{catalogue.CRITICAL_SPEED_SAFETY:g} n_c; buckling P_k = eta pi^2 E I/L^2, permissible "
+             f"{catalogue.BUCKLING_SAFETY:g} P_k (docs/machine.md)", "",
+             f"{'support':<16}{'n_c [1/min]':>12}{'permitted':>11}{'model alone':>13}{'with nut':>10}"
+             f"{'P_k [kN]':>10}{'permitted':>11}"]
+    for r in rows:
+        lines.append(f"{r['support']:<16}{r['critical_speed_rpm']:>12.0f}{r['permissible_speed_rpm']:>11.0f}"
+                     f"{r['model_screw_alone_rpm']:>13.0f}{r['model_with_nut_rpm']:>10.0f}"
+                     f"{r['buckling_load_n'] / 1e3:>10.1f}{r['permissible_load_n'] / 1e3:>11.1f}")
+    lines.append("model: 60 x the first bending frequency [1/min] of the refined screw (33 bodies) at "
+                 "mid-stroke, alone (the nut's radial and tilt springs released: the catalogue's case, which "
+                 "also takes the supports as rigid) and with the nut, which holds the screw in the middle")
+    return "\n".join(lines)
