@@ -241,7 +241,7 @@ motor = "locked"
 mass = "{draw(st.floats(30, 2000)):.0f} kg"
 size = [{a}, {b}, 0.1]
 cog_height = {draw(st.floats(0.03, 0.3))}
-nut_offset = [0.0, {draw(st.floats(-0.3, 0.3)) * b / 2}]
+nut_offset = [0.0, {round(draw(st.floats(-0.3, 0.3)) * b / 2, 4)}]
 [guides]
 normal = "{draw(st.floats(100, 2000)):.0f} N/um"
 lateral = "{draw(st.floats(100, 2000)):.0f} N/um"
@@ -266,3 +266,15 @@ def test_the_main_job_runs_on_random_valid_machines(text: str, tmp_path_factory,
     err = capsys.readouterr().err
     assert code == 0, err
     assert len(json.loads((folder / "report" / "findings.json").read_text())) == 7
+
+
+def test_the_documented_ranges_are_the_codes() -> None:
+    from bs_pin.machine import unit_of
+    from bs_pin.units import engineering
+
+    doc = (ROOT / "docs" / "machine.md").read_text(encoding="utf-8")
+    documented = dict(re.findall(r"^\| `([a-z_]+\.[a-z_]+)` \| [^|]+ \| ([^|]+ \| [^|]+) \|$", doc, re.M))
+    expected = {key: f"{engineering(r.lo, unit_of(key))} | {engineering(r.hi, unit_of(key))}"
+                for key, r in PLAUSIBLE.items()}
+    assert {k: v.strip() for k, v in documented.items() if k in expected} == expected
+    assert set(expected) <= set(documented)

@@ -327,12 +327,12 @@ def _resolve(section: str, given: dict[str, Any], where: Callable[[str], str | N
     def need(keys: tuple[str, ...], because: str) -> None:
         for key in keys:
             if key not in given:
-                raise ConfigError(f"{section}.{key}", None, f"missing key in [{section}]: {because} need "
+                raise ConfigError(f"{section}.{key}", None, f"missing key in [{section}]: {because} "
                                   + ", ".join(keys), where(None))
 
     if section == "screw":
         if "nominal_diameter" in given or "root_diameter" in given:
-            need(("nominal_diameter", "root_diameter"), "the screw's catalogue diameters")
+            need(("nominal_diameter", "root_diameter"), "the screw's catalogue diameters are both of")
             d_n, d_r = given.pop("nominal_diameter"), given.pop("root_diameter")
             values.pop("nominal_diameter"), values.pop("root_diameter")
             if d_r >= d_n:
@@ -365,8 +365,9 @@ def _resolve(section: str, given: dict[str, Any], where: Callable[[str], str | N
                        ("catalogue_axial", "arrangement"))
             if "tilt" not in given:
                 if tilt is None:
-                    need(("tilt",), "a catalogue bearing set without bearing.spread (the load-centre spread) "
-                         "needs its tilt rigidity: give bearing.tilt or bearing.spread;")
+                    raise ConfigError("bearing.tilt", None, "missing key in [bearing]: a catalogue bearing set "
+                                      "needs its tilt rigidity, or bearing.spread (the rows' load-centre "
+                                      "spread) to derive it from", where(None))
                 derive("tilt", float(tilt), f"rows of the {arrangement} set over spread {spread:g} m",
                        ("catalogue_axial", "arrangement", "spread"))
         else:

@@ -22,7 +22,7 @@ KINDS: dict[str, str] = {
 
 # how people read each kind (catalogue units): (unit text, SI per unit)
 ENGINEERING: dict[str, tuple[str, float]] = {
-    "m": ("mm", 1e-3), "kg": ("kg", 1.0), "N/m": ("N/um", 1e6), "N*m/rad": ("N*m/urad", 1e6),
+    "m": ("mm", 1e-3), "kg": ("kg", 1.0), "N/m": ("N/um", 1e6), "N*m/rad": ("kN*m/rad", 1e3),
     "Pa": ("GPa", 1e9), "kg/m^3": ("kg/m^3", 1.0), "kg*m^2": ("kg*cm^2", 1e-4), "N": ("kN", 1e3),
     "rad": ("deg", math.pi / 180.0), "-": ("", 1.0),
 }
@@ -72,4 +72,6 @@ def _kind_of(quantity: Any) -> str:
 def engineering(value: float, unit: str) -> str:
     """An SI value as people read it, e.g. 8e8 [N/m] -> ``"800 N/um"``, 0.034 [m] -> ``"34 mm"``."""
     shown, per = ENGINEERING.get(unit, (unit, 1.0))
+    if unit == "m" and abs(value) >= 1.0:
+        shown, per = "m", 1.0  # a span of 3.2 m, not 3200 mm
     return f"{value / per:.4g} {shown}".rstrip()
