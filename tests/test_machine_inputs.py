@@ -10,6 +10,7 @@ import re
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -278,3 +279,67 @@ def test_the_documented_ranges_are_the_codes() -> None:
                 for key, r in PLAUSIBLE.items()}
     assert {k: v.strip() for k, v in documented.items() if k in expected} == expected
     assert set(expected) <= set(documented)
+
+
+# ------------------------------------------------------------------------ the motor side
+def servo_machine(rotor: str = "12 kg*cm^2", servo: str = "2e4 N*m/rad", coupling: str = "0.5 kg*cm^2"):
+    text = REFERENCE_TOML.replace('motor = "locked"', f'motor = "servo"\ninertia = "{coupling}"')
+    return machine_from_toml(text + f'\n[motor]\nrotor_inertia = "{rotor}"\nservo_stiffness = "{servo}"\n')
+
+
+def test_a_servo_motor_adds_a_rotor_body_with_its_inertia() -> None:
+    from bs_pin.layout import ROTOR
+
+    m = servo_machine()
+    layout = build_layout(m, 0.75)
+    rotor = layout.body(ROTOR)
+    assert rotor.kind == "rotor"
+    assert rotor.parts[0].inertia_about_centre[0][0] == pytest.approx(12.5e-4, rel=1e-12)  # rotor + coupling
+    coupling = next(b for b in layout.bushings if b.name == "coupling")
+    assert (coupling.body_a, coupling.body_b) == (ROTOR, "screw_left")
+    servo = next(b for b in layout.bushings if b.name == "servo")
+    assert servo.stiffness == (0.0, 0.0, 0.0, 2e4, 0.0, 0.0)
+    # the feed mode sees the servo's compliance in series with the coupling through the lead
+    assert analyse(layout).feed_mode_hz < analyse(build_layout(reference_machine(), 0.75)).feed_mode_hz
+
+
+def test_a_stiff_servo_and_a_light_rotor_tend_to_the_locked_motor() -> None:
+    locked = analyse(build_layout(reference_machine(), 0.75)).feed_mode_hz
+    near = analyse(build_layout(servo_machine("1e-6 kg*m^2", "1e8 N*m/rad", "0 kg*m^2"), 0.75)).feed_mode_hz
+    assert near == pytest.approx(locked, rel=1e-3)
+    assert near < locked  # a finite servo stiffness can only soften it
+
+
+@settings(max_examples=25, deadline=None)
+@given(rotor=st.floats(1e-5, 1e-2), servo=st.floats(1e3, 1e6), stroke=st.floats(0.2, 1.3),
+       support=st.sampled_from(["fixed-fixed", "fixed-floating"]))
+def test_with_a_rotor_the_engines_still_agree(rotor, servo, stroke, support) -> None:
+    from bs_pin import sweep
+    from bs_pin.studies.crosscheck import compare_layout
+
+    m = servo_machine(f"{rotor} kg*m^2", f"{servo} N*m/rad")
+    assert compare_layout(build_layout(m, stroke, support)).worst < 1e-9
+    fast, lumped = sweep(m, [stroke], support), sweep(m, [stroke], support, path="lumped")
+    assert fast.frequencies_hz == pytest.approx(lumped.frequencies_hz, rel=1e-9)
+
+
+def test_the_fe_model_carries_the_rotor() -> None:
+    pytest.importorskip("openseespy.opensees")
+    from bs_pin.engines import fe
+    from bs_pin.studies.validation import diagonal_nut_machine
+
+    m = diagonal_nut_machine(servo_machine())
+    layout = build_layout(m, 0.75)
+    result = fe.fe_modes(layout, m.screw, rigid_nut=True)
+    lumped = analyse(layout, "lumped")
+    assert result.feed_frequency_hz == pytest.approx(lumped.feed_mode_hz, rel=5e-3)  # measured 0.3 %
+    # the rotor's torsion on the servo is in both (the first torsion mode of each)
+    torsion_lumped = next(f for j, f in enumerate(lumped.frequencies_hz) if lumped.mode_info(j).kind == "torsion")
+    assert np.min(np.abs(result.frequencies_hz / torsion_lumped - 1.0)) < 0.01
+
+
+def test_motor_keys_without_a_servo_are_refused() -> None:
+    with pytest.raises(ConfigError, match="has no effect with coupling.motor = 'locked'"):
+        machine_from_toml(REFERENCE_TOML + '\n[motor]\nrotor_inertia = "12 kg*cm^2"\n')
+    with pytest.raises(ConfigError, match="motor.rotor_inertia = None: missing key in \\[motor\\]"):
+        machine_from_toml(REFERENCE_TOML.replace('motor = "locked"', 'motor = "servo"'))

@@ -33,14 +33,17 @@ def one_error_line(capsys, code: int) -> str:
 @pytest.mark.parametrize("argv, needle", [
     (["report", "--out", "/proc/nope"], "--out = '/proc/nope': cannot write in '/proc'"),
     (["frf", "--stroke", "0.9", "--csv", "/proc/x.csv"], "--csv = '/proc/x.csv': cannot write in '/proc'"),
-    (["frf", "--stroke", "0.9", "--png", "/nonexistent/dir/f.png"], "the folder '/nonexistent/dir' does not exist"),
+    (["frf", "--stroke", "0.9", "--png", "{tmp}/nowhere/dir/f.png"], "the folder '{tmp}/nowhere/dir' does not exist"),
     (["view", "--stroke", "0.9", "--html", "/proc/v.html", "--no-browser"], "--html = '/proc/v.html'"),
     (["urdf", "--stroke", "0.9", "-o", "/proc/x.urdf"], "-o = '/proc/x.urdf'"),
     (["validate", "--png", "/proc/v.png"], "--png = '/proc/v.png'"),
 ])
-def test_an_unwritable_output_is_one_line_before_any_work(argv, needle, capsys) -> None:
+def test_an_unwritable_output_is_one_line_before_any_work(argv, needle, capsys, tmp_path) -> None:
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    needle = needle.replace("{tmp}", str(tmp_path))
     started = time.perf_counter()
     assert needle in one_error_line(capsys, main(argv))
+    assert not (tmp_path / "nowhere").exists()
     assert time.perf_counter() - started < 5.0  # refused before the models (validate takes a minute)
 
 

@@ -137,15 +137,21 @@ def box_inertia(mass: float, lx: float, ly: float, lz: float) -> np.ndarray:
     return np.diag(box_principal(mass, lx, ly, lz))
 
 
+ROTOR = "motor_rotor"  # the motor's rotor body (coupling.motor = "servo" only)
+
+
 def body_kind(name: str) -> str:
-    """``"screw"`` for a screw body (its name starts with ``screw``), else ``"table"``: the one
-    rule that tells a screw body from the table, for layouts and for URDFs read back."""
-    return "screw" if name.startswith("screw") else "table"
+    """``"screw"`` for a screw body (its name starts with ``screw``), ``"rotor"`` for the motor's
+    rotor, else ``"table"``: the one rule that tells the bodies apart, for layouts and for URDFs
+    read back."""
+    if name.startswith("screw"):
+        return "screw"
+    return "rotor" if name == ROTOR else "table"
 
 
 def marker_radius(layout: "Layout") -> float:
     """[m] the drawn radius of a spring marker: a little thicker than the screw (2 cm without one)."""
-    diameters = [p.dims[0] for b in layout.bodies for p in b.parts if p.shape == "cylinder_x"]
+    diameters = [p.dims[0] for b in layout.bodies if b.kind == "screw" for p in b.parts if p.shape == "cylinder_x"]
     return 0.6 * max(diameters) if diameters else 0.02
 
 
@@ -324,7 +330,7 @@ class LayoutBatch:
             bodies.append(Body(name, kind, centre_of_gravity(own), own))
         bushings = tuple(Bushing(b.name, b.kind, b.body_a, b.body_b, vec(b.point[i]),  # type: ignore[arg-type]
                                  vec(b.stiffness[i]), b.lead) for b in self.bushings)  # type: ignore[arg-type]
-        table = bodies[-1]
+        table = next(b for b in bodies if b.name == "table")
         return Layout(self.machine_name, float(self.strokes[i]), self.support, tuple(bodies), bushings,
                       LoadPoint(table.name, table.reference_world, (1.0, 0.0, 0.0)), wp, self.segments)
 
@@ -387,6 +393,24 @@ def _screw(machine: Machine, x_left: np.ndarray, x_right: np.ndarray,
                             np.stack([x, zeros, zeros], axis=1), np.stack(k6, axis=1))
                for k, (spring_name, x, k6) in enumerate(zip(spring_names, cuts, stiffness))]
     return parts, springs
+
+
+ROTOR_RGBA = (0.35, 0.35, 0.40, 1.0)
+ROTOR_DIAMETER_OF_SCREW = 3.0  # the rotor is drawn (and its mass placed) as a cylinder this x the screw
+
+
+def _rotor_part(machine: Machine, n: int) -> PartBatch:
+    """The motor's rotor, with the coupling's own inertia on it: a solid cylinder along x left of
+    the screw (x < 0) whose polar inertia is rotor_inertia + coupling.inertia [kg*m^2]. Only its
+    polar inertia is given; its mass, m = 8 I / d^2 for the drawn diameter d, only makes its
+    translations (held by the motor's bearings) well posed, far above the modes of interest."""
+    inertia = machine.motor.rotor_inertia + (machine.coupling.inertia or 0.0)
+    d = ROTOR_DIAMETER_OF_SCREW * machine.screw.diameter
+    length = 2.0 * d
+    mass = 8.0 * inertia / d**2
+    principal = cylinder_x_principal(mass, d, length)
+    return PartBatch(ROTOR, ROTOR, "cylinder_x", ROTOR_RGBA, np.full(n, mass),
+                     _constant(n, (-length / 2.0, 0.0, 0.0)), _constant(n, principal), _constant(n, (d, length)))
 
 
 def _constant(n: int, values) -> np.ndarray:
@@ -461,6 +485,7 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
                                np.stack(box_principal(mass, side, side, side), axis=1),
                                _constant(n, (side, side, side))))
 
+    servo = machine.coupling.motor == "servo"
     b = machine.bearing
     bearing_1 = (b.axial, b.radial, b.radial, 0.0, b.tilt, b.tilt)
     bearing_2 = ((b.axial if support == "fixed-fixed" else 0.0),) + bearing_1[1:]
@@ -473,13 +498,22 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
     zeros = np.zeros(n)
     bushings = [
         BushingBatch("bearing_1", "bearing", GROUND, first, origin, _constant(n, bearing_1)),
-        BushingBatch("coupling", "coupling", GROUND, first, origin,
+        BushingBatch("coupling", "coupling", ROTOR if servo else GROUND, first, origin,
                      _constant(n, (0.0, 0.0, 0.0, machine.coupling.torsion, 0.0, 0.0))),
         BushingBatch("bearing_2", "bearing", GROUND, last, far_end, _constant(n, bearing_2)),
         *screw_springs,
         BushingBatch("nut", "nut", "screw_nut", "table", np.stack([s, zeros, zeros], axis=1),
                      _constant(n, nut_k), lead),
     ]
+    if servo:
+        parts.append(_rotor_part(machine, n))
+        centre = parts[-1].centre
+        bushings += [
+            BushingBatch("servo", "servo", GROUND, ROTOR, centre,
+                         _constant(n, (0.0, 0.0, 0.0, machine.motor.servo_stiffness, 0.0, 0.0))),
+            BushingBatch("motor_bearings", "bearing", GROUND, ROTOR, centre,
+                         _constant(n, (b.axial, b.radial, b.radial, 0.0, b.tilt, b.tilt))),
+        ]
     g = machine.guides
     for i, (bx, by) in enumerate(g.blocks, start=1):
         point = np.stack([table_centre[:, 0] + bx, table_centre[:, 1] + by,

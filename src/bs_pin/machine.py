@@ -23,7 +23,7 @@ from .units import UnitError, engineering, parse_quantity
 
 SUPPORTS = ("fixed-fixed", "fixed-floating")
 NUT_MODELS = ("lead", "diagonal")
-MOTOR_MODELS = ("locked",)
+MOTOR_MODELS = ("locked", "servo")
 
 
 @dataclass(frozen=True)
@@ -62,7 +62,18 @@ class Bearing:
 @dataclass(frozen=True)
 class Coupling:
     torsion: float  # [N*m/rad]
-    motor: str  # "locked"
+    motor: str  # "locked" (the motor shaft held at zero) or "servo" (a rotor held by [motor])
+    inertia: float | None = None  # [kg*m^2] the coupling's own, on the motor side (servo only)
+
+
+@dataclass(frozen=True)
+class Motor:
+    """The optional ``[motor]`` table, used with ``coupling.motor = "servo"``: the rotor is a body
+    of inertia ``rotor_inertia`` (+ ``coupling.inertia``) held in rotation by the position loop's
+    torsional stiffness ``servo_stiffness``."""
+
+    rotor_inertia: float | None = None  # [kg*m^2]
+    servo_stiffness: float | None = None  # [N*m/rad]
 
 
 @dataclass(frozen=True)
@@ -122,6 +133,7 @@ class Machine:
     stroke: Stroke
     workpiece: WorkpieceSpec
     studies: StudySpec = StudySpec()
+    motor: Motor = Motor()
     sources: tuple[tuple[str, str], ...] = field(default=(), compare=False, hash=False, repr=False)
 
     def source(self, key: str) -> str:
@@ -307,9 +319,11 @@ OPTIONAL: dict[str, dict[str, Rule]] = {
                 "contact_angle": _positive("rad"), "spread": _positive("m")},
     "guides": {"catalogue_radial": _positive("N/m"), "catalogue_reverse_radial": _positive("N/m"),
                "catalogue_lateral": _positive("N/m")},
+    "coupling": {"inertia": _non_negative("kg*m^2")},
 }
+MOTOR: dict[str, Rule] = {"rotor_inertia": _positive("kg*m^2"), "servo_stiffness": _positive("N*m/rad")}
 STUDIES: dict[str, Rule] = {"stroke": _real("m"), "placements": _placements, "masses": _masses, "map_grid": _grid}
-TOP_LEVEL = ("name",) + tuple(SCHEMA) + ("studies",)
+TOP_LEVEL = ("name",) + tuple(SCHEMA) + ("motor", "studies")
 
 
 def _resolve(section: str, given: dict[str, Any], where: Callable[[str], str | None]
@@ -472,6 +486,7 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
                                   + _allowed(rule, key), where(section, None))
         parts[section] = cls(**values)
     parts["studies"] = _studies(raw.get("studies"), where)
+    parts["motor"] = _motor(raw.get("motor"), parts["coupling"], where)
     machine = Machine(name=name, **parts, sources=tuple(sources))
     try:
         check_consistency(machine)
@@ -482,6 +497,34 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
     check_plausible(machine, plausibility, lambda section, key: where(section, key), raw,
                     hint or PLAUSIBILITY_HINT)
     return machine
+
+
+def _motor(table: Any, coupling: Coupling, where: Callable[[str, str | None], str | None]) -> Motor:
+    """The [motor] table: required with coupling.motor = "servo", of no effect (an error) without."""
+    if table is not None and not isinstance(table, dict):
+        raise ConfigError("motor", table, "must be a table [motor]", where("", "motor"))
+    values = {}
+    for key, value in (table or {}).items():
+        if key not in MOTOR:
+            raise ConfigError(f"motor.{key}", value, _suggest(key, list(MOTOR)), where("motor", key))
+        try:
+            values[key] = MOTOR[key](f"motor.{key}", value)
+        except ConfigError as err:
+            raise ConfigError(err.field, err.value, err.allowed, where("motor", key), err.shown) from None
+    if coupling.motor == "servo":
+        for key in MOTOR:
+            if key not in values:
+                raise ConfigError(f"motor.{key}", None, "missing key in [motor]: coupling.motor = 'servo' needs "
+                                  "motor.rotor_inertia [kg*m^2] and motor.servo_stiffness [N*m/rad]",
+                                  where("motor", None) or where("coupling", "motor"))
+    else:
+        given = [f"motor.{k}" for k in values] + (["coupling.inertia"] if coupling.inertia is not None else [])
+        if given:
+            section, _, key = given[0].partition(".")
+            raise ConfigError(given[0], values.get(key, coupling.inertia), "has no effect with coupling.motor = "
+                              "'locked': a locked motor shaft does not move (set coupling.motor = 'servo')",
+                              where(section, key))
+    return Motor(**values)
 
 
 def _studies(table: Any, where: Callable[[str, str | None], str | None]) -> StudySpec:
@@ -597,6 +640,9 @@ def machine_to_dict(m: Machine) -> dict[str, Any]:
                         if getattr(part, f.name) is not None}
     studies = {f.name: _plain(getattr(m.studies, f.name)) for f in fields(m.studies)
                if getattr(m.studies, f.name) is not None}
+    motor = {f.name: getattr(m.motor, f.name) for f in fields(m.motor) if getattr(m.motor, f.name) is not None}
+    if motor:
+        out["motor"] = motor
     if studies:
         out["studies"] = studies
     return out
@@ -625,7 +671,8 @@ def unit_of(key: str) -> str:
     """The SI unit of ``section.key`` (``-`` for a choice or a count)."""
     section, _, name = key.partition(".")
     name = name.split("[")[0]
-    rule = {**SCHEMA.get(section, (None, {}))[1], **OPTIONAL.get(section, {}), **(STUDIES if section == "studies" else {})}.get(name)
+    rule = {**SCHEMA.get(section, (None, {}))[1], **OPTIONAL.get(section, {}),
+            **(STUDIES if section == "studies" else {}), **(MOTOR if section == "motor" else {})}.get(name)
     if rule is None:
         return "-"
     text = _allowed(rule, key)
@@ -668,6 +715,9 @@ PLAUSIBLE: dict[str, Plausible] = {
     "guides.depth": Plausible(1e-3, 1.0, "the guide contact depth below the table's centre of gravity"),
     "workpiece.side": Plausible(0.005, 2.0, "a workpiece cube side"),
     "workpiece.mass": Plausible(0.01, 1e4, "a workpiece mass"),
+    "motor.rotor_inertia": Plausible(1e-6, 1.0, "a servo motor's rotor inertia"),
+    "motor.servo_stiffness": Plausible(1e2, 1e8, "a position loop's torsional stiffness"),
+    "coupling.inertia": Plausible(1e-7, 0.1, "a coupling's inertia"),
 }
 PLAUSIBILITY_HINT = "load it with plausibility='warn'"
 IMPLAUSIBLE_FACTOR = 100.0  # a value this far outside its range is refused (unless asked not to)
@@ -740,7 +790,7 @@ def check_support(support: str) -> str:
 
 
 __all__ = [
-    "Machine", "Screw", "Nut", "Bearing", "Coupling", "Table", "Guides", "Stroke",
+    "Machine", "Screw", "Nut", "Bearing", "Coupling", "Motor", "Table", "Guides", "Stroke",
     "WorkpieceSpec", "SUPPORTS", "NUT_MODELS", "load_machine", "machine_from_toml",
     "machine_from_dict", "machine_to_dict", "reference_machine", "replace", "check_support",
     "is_finite_number",

@@ -145,7 +145,7 @@ def kind_of_coordinate(body_kind: str, component: str) -> str:
     """Which kind of motion a coordinate stands for (a screw's tilt about y bends it in z)."""
     if component in ("x", "y", "z"):
         return {"x": "axial", "y": "lateral y", "z": "lateral z"}[component]
-    if body_kind == "screw":
+    if body_kind in ("screw", "rotor"):  # the drive train turns about x
         return {"rx": "torsion", "ry": "lateral z", "rz": "lateral y"}[component]
     return "table rocking"
 

@@ -249,9 +249,10 @@ def shared_points(layout: Layout, sections: list[ScrewSection]) -> tuple[SharedP
 
 
 def check_fe_layout(layout: Layout) -> None:
-    """The FE model knows screw bodies (one named screw_nut), one table, no lead coupling."""
+    """The FE model knows screw bodies (one named screw_nut), one table, a motor rotor, no lead
+    coupling."""
     names = {b.name for b in layout.bodies}
-    others = [b.name for b in layout.bodies if b.kind != "screw" and b.name != TABLE_BODY]
+    others = [b.name for b in layout.bodies if b.kind not in ("screw", "rotor") and b.name != TABLE_BODY]
     if NUT_BODY not in names or TABLE_BODY not in names or others:
         raise ModelError(f"the FE model expects screw bodies including {NUT_BODY!r} and one "
                          f"{TABLE_BODY!r} body, got {sorted(names)}")
@@ -280,8 +281,9 @@ class _Model:
 
     screw_nodes: dict[float, int] = field(default_factory=dict)  # x [m] -> node
     master: int = 0  # table master node
+    masters: dict[str, int] = field(default_factory=dict)  # rigid body (table, rotor) -> its master node
     slaves: set[int] = field(default_factory=set)  # nodes whose equations are a master's
-    table_points: dict[tuple[float, ...], int] = field(default_factory=dict)
+    table_points: dict[tuple[object, ...], int] = field(default_factory=dict)
     n_elements: int = 0
     nodes: _Tags = field(default_factory=_Tags)
     elements: _Tags = field(default_factory=_Tags)
@@ -318,6 +320,7 @@ def _add_table(ops, m: _Model, table: Body) -> None:
     mass, centre, inertia = merge_mass([p.mass for p in table.parts], [p.centre_world for p in table.parts],
                                        [p.inertia_about_centre for p in table.parts])
     m.master = _node(ops, m, centre)
+    m.masters[table.name] = m.master
     for point_mass, arm in equivalent_point_masses(mass, inertia):
         tag = _node(ops, m, centre + arm)
         ops.mass(tag, point_mass, point_mass, point_mass, 0.0, 0.0, 0.0)
@@ -325,12 +328,24 @@ def _add_table(ops, m: _Model, table: Body) -> None:
         m.slaves.add(tag)
 
 
-def _table_node(ops, m: _Model, point) -> int:
-    """The table's material point at ``point``: a slave node rigidly linked to the master."""
-    key = tuple(round(float(v), 12) for v in point)
+def _add_rotor(ops, m: _Model, rotor: Body) -> None:
+    """The motor's rotor: one node at its centre of gravity carrying its mass and its inertia
+    about that centre directly (a node mass has rotational terms: diagonal, the rotor is
+    axis-aligned)."""
+    mass, centre, inertia = merge_mass([p.mass for p in rotor.parts], [p.centre_world for p in rotor.parts],
+                                       [p.inertia_about_centre for p in rotor.parts])
+    tag = _node(ops, m, centre)
+    ops.mass(tag, mass, mass, mass, *(float(v) for v in np.diag(inertia)))
+    m.masters[rotor.name] = tag
+
+
+def _table_node(ops, m: _Model, point, body: str = TABLE_BODY) -> int:
+    """The rigid body's material point at ``point``: a slave node rigidly linked to its master
+    (the master itself when the point is its centre)."""
+    key = (body,) + tuple(round(float(v), 12) for v in point)
     if key not in m.table_points:
         tag = _node(ops, m, point)
-        ops.rigidLink("beam", m.master, tag)
+        ops.rigidLink("beam", m.masters[body], tag)
         m.slaves.add(tag)
         m.table_points[key] = tag
     return m.table_points[key]
@@ -350,8 +365,8 @@ def _end_node(ops, m: _Model, body: str, point) -> int:
         tag = _node(ops, m, point)
         ops.fix(tag, 1, 1, 1, 1, 1, 1)
         return tag
-    if body == TABLE_BODY:
-        return _table_node(ops, m, point)
+    if body in m.masters:
+        return _table_node(ops, m, point, body)
     return _screw_node(m, point)
 
 
@@ -390,6 +405,8 @@ def _build(ops, layout: Layout, sections: list[ScrewSection], screw: Screw,
     if rigid_nut:
         _stiffen_nut(ops, m, next(sec for sec in sections if sec.body == NUT_BODY), layout.stroke)
     _add_table(ops, m, layout.body(TABLE_BODY))
+    for rotor in (b for b in layout.bodies if b.kind == "rotor"):
+        _add_rotor(ops, m, rotor)
     for bushing in layout.bushings:
         if bushing.kind != "segment":  # the beam replaces the lumped cantilever springs
             _add_spring(ops, m, bushing)
@@ -500,7 +517,8 @@ def fe_modes(layout: Layout, screw: Screw,
         mass, stiffness = system_matrices(ops)
         n_dofs = mass.shape[0]
         omega2, numbers = run_eigen(ops, n_modes, n_dofs, solver)
-        owners = [t for t in model.screw_nodes.values() if t not in model.slaves] + [model.master]
+        owners = ([t for t in model.screw_nodes.values() if t not in model.slaves] + [model.master]
+                  + [t for body, t in model.masters.items() if body != TABLE_BODY])
         point_nodes = [model.master if p.body == TABLE_BODY else _screw_node(model, p.point_world)
                        for p in points]
         shapes, residual = [], 0.0

@@ -76,7 +76,9 @@ def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Modal assurance criterion MAC_ij = |a_i . b_j|^2 / (|a_i|^2 |b_j|^2) of two shape sets
     (columns). Rows mix metres and radians: the values are a pairing aid, not a metric."""
     num = np.abs(a.T @ b) ** 2
-    return num / np.outer(np.sum(a * a, axis=0), np.sum(b * b, axis=0))
+    denominator = np.outer(np.sum(a * a, axis=0), np.sum(b * b, axis=0))
+    # a mode that does not move at the compared points (the motor rotor alone) pairs with nothing
+    return np.divide(num, denominator, out=np.zeros_like(num), where=denominator > 0.0)
 
 
 def pair_modes(reference: np.ndarray, other: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
