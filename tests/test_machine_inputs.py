@@ -343,3 +343,13 @@ def test_motor_keys_without_a_servo_are_refused() -> None:
         machine_from_toml(REFERENCE_TOML + '\n[motor]\nrotor_inertia = "12 kg*cm^2"\n')
     with pytest.raises(ConfigError, match="motor.rotor_inertia = None: missing key in \\[motor\\]"):
         machine_from_toml(REFERENCE_TOML.replace('motor = "locked"', 'motor = "servo"'))
+
+
+def test_the_report_carries_the_catalogue_checks(tmp_path, capsys) -> None:
+    from bs_pin.studies.checks import screw_checks
+
+    assert main(["report", "--out", str(tmp_path / "r"), "--no-fe", "--no-viewer"]) == 0
+    text = (tmp_path / "r" / "index.md").read_text()
+    rows = screw_checks(reference_machine())
+    assert "## Catalogue checks of the screw" in text
+    assert f"| fixed-fixed | {rows[0]['critical_speed_rpm']:.0f} | {rows[0]['permissible_speed_rpm']:.0f} |" in text

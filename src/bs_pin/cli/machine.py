@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import replace
 from typing import Any
 
 from .. import catalogue
-from ..analysis import first_screw_bending_hz
-from ..machine import SUPPORTS, Machine, resolved_values, unit_of
+from ..machine import Machine, resolved_values, unit_of
+from ..studies.checks import screw_checks
 from ..units import engineering
 from . import options
 
@@ -41,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             print(show_table(machine, values))
         return 0
-    checks = check_rows(machine)
+    checks = screw_checks(machine)
     if args.json:
         print(json.dumps(checks, indent=2))
     else:
@@ -61,18 +60,6 @@ def show_table(machine: Machine, values: dict[str, float | str]) -> str:
         read = engineering(value, unit) if isinstance(value, float) and unit != "-" else ""
         lines.append(f"{key:<26}{si:>16}  {read:<16}{machine.source(_base(key))}")
     return "\n".join(lines)
-
-
-def check_rows(machine: Machine) -> list[dict[str, float | str]]:
-    s = machine.screw
-    rows = catalogue.screw_checks(s.span, s.diameter, s.youngs_modulus, s.density, SUPPORTS)
-    # the catalogue idealises the screw alone between its supports: the model's counterpart is the
-    # screw with the nut's radial and tilt springs released; with the nut on, it is a middle support
-    alone = replace(machine, nut=replace(machine.nut, radial=0.0, tilt=0.0))
-    for row in rows:
-        row["model_screw_alone_rpm"] = 60.0 * first_screw_bending_hz(alone, str(row["support"]))
-        row["model_with_nut_rpm"] = 60.0 * first_screw_bending_hz(machine, str(row["support"]))
-    return rows
 
 
 def check_table(machine: Machine, rows: list[dict[str, float | str]]) -> str:

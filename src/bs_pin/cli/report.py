@@ -12,6 +12,7 @@ from ..engines import fe
 from ..io_files import staged_folder
 from ..machine import Machine
 from ..studies import paper
+from ..studies.checks import screw_checks
 from ..studies.crosscheck import crosscheck, crosscheck_configurations
 from ..studies.validation import Validation, validate
 from . import options
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         bar, tick = options.progress_bar(len(crosscheck_configurations(machine)), "report: cross-check")
         with bar:
             rows = crosscheck(machine, progress=tick)
-        extra, fe_error = [], None
+        extra, fe_error = [build.catalogue_section(machine, screw_checks(machine))], None
         if not args.no_viewer:
             bar, tick = options.progress_bar(2 * 3, "report: mode pages", unit="page")
             with bar:

@@ -347,6 +347,22 @@ def write_mode_pages(out: Path, machine: Machine,
     return written
 
 
+def catalogue_section(machine: Machine, rows: list[dict[str, float | str]]) -> tuple[str, str]:
+    """The screw's catalogue critical speed and buckling load beside the model's bending."""
+    table = [[str(r["support"]), f"{r['critical_speed_rpm']:.0f}", f"{r['permissible_speed_rpm']:.0f}",
+              f"{r['model_screw_alone_rpm']:.0f}", f"{r['model_with_nut_rpm']:.0f}",
+              f"{float(r['buckling_load_n']) / 1e3:.1f}", f"{float(r['permissible_load_n']) / 1e3:.1f}"] for r in rows]
+    return ("Catalogue checks of the screw",
+            f"Root diameter {machine.screw.diameter * 1e3:.4g} mm over {machine.screw.span:g} m between the "
+            "supports. Critical speed n_c = 60 λ²/(2π L²) √(E I/(ρ A)) (λ = 4.730 fixed-fixed, 3.927 "
+            "fixed-supported), permissible 0.8 n_c; buckling load P_k = η π² E I/L² (η = 4, 2), permissible "
+            "0.5 P_k (docs/machine.md). Beside them the model's own "
+            "first bending of the refined screw × 60: alone (the nut's radial and tilt springs released, the "
+            "catalogue's case) and with the nut, which holds the screw in the middle.\n\n"
+            + _markdown_table(["support", "n_c [1/min]", "permissible", "model, screw alone", "model, with nut",
+                               "P_k [kN]", "permissible [kN]"], table))
+
+
 def mode_pages_section(pages: list[tuple[str, float, str, float]]) -> tuple[str, str]:
     rows = [[support, f"{stroke:.2f}", f"[{freq:.2f} Hz]({name})"] for support, stroke, name, freq in pages]
     return ("Mode shapes in the browser",
