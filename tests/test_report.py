@@ -123,3 +123,37 @@ def test_every_html_table_row_has_as_many_cells_as_its_header(report_dir: Path) 
         width = rows[0].count("<th>")
         assert all(row.count("<td>") == width for row in rows[1:]), table[:200]
     assert "|H_a| &gt; |H_b|" in page
+
+
+def test_the_report_opens_with_the_answers_and_says_what_made_it(tmp_path) -> None:
+    """Summary first (how stiff, how fast, where weakest, per support, in N/um and Hz), checked
+    against the stroke CSV it comes from; provenance in the page and the JSON."""
+    import csv
+    import hashlib
+    from importlib import resources
+
+    from bs_pin.cli.main import main
+
+    out = tmp_path / "r"
+    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer"]) == 0
+    text = (out / "index.md").read_text()
+    assert text.index("## Summary") < text.index("## Machine") < text.index("## Figures")
+    rows = list(csv.DictReader((out / "stroke.csv").open()))
+    head = json.loads((out / "headline.json").read_text())
+    for support in ("fixed-fixed", "fixed-floating"):
+        mine = [r for r in rows if r["support"] == support]
+        k = [float(r["static_axial_stiffness_n_per_um"]) for r in mine]
+        f = [float(r["feed_mode_hz"]) for r in mine]
+        h = head["supports"][support]
+        assert h["stiffness_min"][0] / 1e6 == pytest.approx(min(k), rel=1e-12)
+        assert h["stiffness_min"][1] == float(mine[k.index(min(k))]["stroke_m"])
+        assert h["feed_max"][0] == pytest.approx(max(f), rel=1e-12)
+        assert f"| {support} | {min(k):.1f} at s = {h['stiffness_min'][1]:.3g} m |" in text
+    # the lowest lateral mode of the refined screw: far above the three-block model's (issue 12)
+    assert head["supports"]["fixed-fixed"]["first_lateral"][0] == pytest.approx(76.7, abs=0.1)
+    prov = json.loads((out / "provenance.json").read_text())
+    reference = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_bytes()
+    assert prov["sha256"] == hashlib.sha256(reference).hexdigest() and prov["segments"] == "3"
+    assert prov["command"].startswith("bs-pin report --out ") and json.loads(
+        (out / "sensitivity.json").read_text())["provenance"] == prov
+    assert "## Provenance" in text and prov["sha256"] in text

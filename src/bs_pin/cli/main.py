@@ -101,6 +101,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         argv = list(sys.argv[1:] if argv is None else argv)
         args = parser.parse_args(argv)
         args.given = given_options(parser, args.command, argv)
+        args.argv = argv
         func: Callable[[argparse.Namespace], int] = args.func
         with warnings.catch_warnings():
             # numpy's overflow notes on absurd inputs: every result is checked for finiteness and

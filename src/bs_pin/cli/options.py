@@ -102,6 +102,29 @@ def add_out(p: argparse.ArgumentParser, default: str) -> None:
     p.add_argument("--out", default=default, metavar="DIR", help=f"output folder (default: {default})")
 
 
+def provenance(args: argparse.Namespace, segments: int | None = None) -> dict[str, str]:
+    """What produced an output: bs_pin's version, the machine file and the SHA-256 of its bytes,
+    the screw refinement, the date (UTC) and the command line."""
+    import datetime
+    import hashlib
+    import shlex
+    from importlib import resources
+
+    from .. import __version__
+
+    if getattr(args, "machine", None):
+        name, data = str(args.machine), Path(args.machine).read_bytes()
+    else:
+        name = "the embedded reference machine (bs_pin/data/reference-machine.toml)"
+        data = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_bytes()
+    out = {"bs_pin": __version__, "machine": name, "sha256": hashlib.sha256(data).hexdigest()}
+    if segments is not None:
+        out["segments"] = str(segments)
+    out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    out["command"] = shlex.join(["bs-pin", *getattr(args, "argv", [])])
+    return out
+
+
 def refuse(args: argparse.Namespace, dests: Sequence[str], because: str) -> None:
     """A flag given that would have no effect is an error saying why (never silently ignored)."""
     given = getattr(args, "given", {})

@@ -58,7 +58,11 @@ def run(args: argparse.Namespace) -> int:
         if validation is not None:
             extra.append(build.validation_section(validation, CONVERGENCE_PNG))
             fe_error = validation.max_feed_error_lumped_vs_fe
-        build.write_report(stage, machine, results, rows, extra, fe_error)
+        bar, tick = options.progress_bar(2 * len(results.stroke["fixed-fixed"].strokes_m), "report: summary")
+        with bar:
+            heads = paper.headline(machine, results.stroke, how)
+        build.write_report(stage, machine, results, rows, extra, fe_error, heads,
+                           options.provenance(args, how.segments))
     findings = json.loads((out / "findings.json").read_text())
     for f in findings:
         print(f"finding {f['id']}: {VERDICTS[f['holds']]} - {f['statement']}")

@@ -6,6 +6,7 @@ sensitivity statistics, the seven findings decided by rule, and the cross-check 
 
 from __future__ import annotations
 
+import dataclasses
 import html
 import json
 import math
@@ -18,10 +19,11 @@ import numpy as np
 
 from ..frf import FrequencyResponse
 from ..io_files import atomic_write_text, save_figure, write_csv
-from ..machine import SUPPORTS, Machine, machine_to_dict
+from ..machine import SUPPORTS, Machine, resolved_values, unit_of
 from ..studies.crosscheck import TOLERANCE, Comparison
 from ..studies.findings import decide_findings
 from ..studies.paper import (
+    Headline,
     MassSweep,
     PaperStudies,
     PositionStudy,
@@ -29,6 +31,7 @@ from ..studies.paper import (
     SurfaceMap,
 )
 from ..studies.validation import FEED_CRITERION, REFINED_CRITERION, Validation
+from ..units import engineering
 from . import plots
 
 
@@ -164,16 +167,55 @@ def _cells(line: str) -> list[str]:
     return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
 
 
+def headline_section(heads: dict[str, Headline], findings: list[dict]) -> tuple[str, str]:
+    """The first screen: how stiff, how fast, where weakest, per support; the findings in a line each."""
+    def at(pair: tuple[float, float], scale: float = 1.0, digits: int = 1) -> str:
+        value, stroke = pair
+        return "–" if not math.isfinite(value) else f"{value / scale:.{digits}f} at s = {stroke:.3g} m"
+
+    rows = []
+    for support, h in heads.items():
+        rows.append([support, at(h.stiffness_min, 1e6), at(h.stiffness_max, 1e6), at(h.feed_min, 1.0, 2),
+                     at(h.feed_max, 1.0, 2), at(h.first_lateral, 1.0, 1), at(h.first_torsion, 1.0, 1)])
+    segments = next(iter(heads.values())).segments
+    verdict = {True: "holds", False: "does not hold", None: "not evaluated"}
+    lines = [f"- **{verdict[f['holds']]}** — {f['statement']}" for f in findings]
+    return ("Summary", "Over the whole stroke, per support. Static stiffness along x at the table in N/µm, "
+            "natural frequencies in Hz, s the nut position where each occurs (the weakest place is the "
+            f"minimum). The lowest lateral and torsional modes use a refined screw of {segments} bodies "
+            "(the paper's three-block screw misses them, see the validation).\n\n"
+            + _markdown_table(["support", "lowest stiffness [N/µm]", "highest stiffness [N/µm]",
+                               "lowest feed mode [Hz]", "highest feed mode [Hz]", "lowest lateral mode [Hz]",
+                               "lowest torsional mode [Hz]"], rows)
+            + "\n\nThe paper's findings on this machine:\n\n" + "\n".join(lines))
+
+
+def machine_section(machine: Machine) -> tuple[str, str]:
+    """The machine's values as people read them (N/µm, mm, kg), grouped by component, with their source."""
+    rows = []
+    for key, value in resolved_values(machine).items():
+        base = key.split("[")[0]
+        unit = unit_of(base)
+        shown = engineering(float(value), unit) if isinstance(value, float) and unit != "-" else str(value)
+        rows.append([key, shown, machine.source(base)])
+    return ("Machine", f"Machine `{machine.name}`, in engineering units (SI values in `bs-pin machine show "
+            "--json`).\n\n" + _markdown_table(["value", "", "source"], rows))
+
+
+def provenance_section(provenance: dict[str, str]) -> tuple[str, str]:
+    return ("Provenance", _markdown_table(["", ""], [[k, f"`{v}`" if k in ("command", "sha256") else str(v)]
+                                                     for k, v in provenance.items()]))
+
+
 def report_sections(machine: Machine, studies: PaperStudies, findings: list[dict],
                     crosscheck_rows: list[Comparison], files: ReportFiles,
-                    extra_sections: list[tuple[str, str]] = ()) -> list[tuple[str, str]]:
+                    extra_sections: list[tuple[str, str]] = (),
+                    heads: dict[str, Headline] | None = None) -> list[tuple[str, str]]:
     """(title, Markdown body) of every report section."""
     sections: list[tuple[str, str]] = []
-    params = machine_to_dict(machine)
-    rows = [[f"{section}.{key}", _value_text(value)] for section, table in params.items()
-            if isinstance(table, dict) for key, value in table.items()]
-    sections.append(("Machine", f"Machine `{machine.name}` (SI units: m, kg, N/m, N·m/rad, Pa, kg/m³).\n\n"
-                     + _markdown_table(["parameter", "value"], rows)))
+    if heads:
+        sections.append(headline_section(heads, findings))
+    sections.append(machine_section(machine))
     if studies.plan is not None:
         sections.append(("What the studies use", "The paper's studies on this machine, each value from the "
                          "machine's `[studies]` table, the command line or the paper's proportions:\n\n"
@@ -266,15 +308,30 @@ def _markdown_to_html(body: str) -> str:
 
 
 def write_report(out: Path, machine: Machine, studies: PaperStudies, crosscheck_rows: list[Comparison],
-                 extra_sections: list[tuple[str, str]] = (), fe_feed_error: float | None = None) -> ReportFiles:
-    """Write the whole report into ``out``: CSV, PNG, findings.json, sensitivity.json, index.md/html."""
+                 extra_sections: list[tuple[str, str]] = (), fe_feed_error: float | None = None,
+                 heads: dict[str, Headline] | None = None,
+                 provenance: dict[str, str] | None = None) -> ReportFiles:
+    """Write the whole report into ``out``: CSV, PNG, findings.json, sensitivity.json,
+    provenance.json, headline.json, index.md/html. ``provenance`` (version, machine file and its
+    SHA-256, screw refinement, date, command line) goes into the page and every JSON object."""
     out.mkdir(parents=True, exist_ok=True)
     files = write_study_files(out, studies, machine)
     write_crosscheck_csv(out / "crosscheck.csv", crosscheck_rows)
     findings = decide_findings(studies, machine.table.nut_offset, fe_feed_error=fe_feed_error)
     atomic_write_text(out / "findings.json", json.dumps(findings, indent=2) + "\n")
-    atomic_write_text(out / "sensitivity.json", json.dumps(sensitivity_json(studies), indent=2) + "\n")
-    sections = report_sections(machine, studies, findings, crosscheck_rows, files, list(extra_sections))
+    sensitivity = sensitivity_json(studies)
+    if provenance:
+        sensitivity["provenance"] = provenance
+        atomic_write_text(out / "provenance.json", json.dumps(provenance, indent=2) + "\n")
+    atomic_write_text(out / "sensitivity.json", json.dumps(sensitivity, indent=2) + "\n")
+    if heads:
+        atomic_write_text(out / "headline.json", json.dumps(
+            {"units": {"stiffness": "N/m", "frequency": "Hz", "stroke": "m"},
+             **({"provenance": provenance} if provenance else {}),
+             "supports": {s: dataclasses.asdict(h) for s, h in heads.items()}}, indent=2) + "\n")
+    sections = report_sections(machine, studies, findings, crosscheck_rows, files, list(extra_sections), heads)
+    if provenance:
+        sections.append(provenance_section(provenance))
     title = f"bs_pin report — {machine.name}"
     atomic_write_text(out / "index.md", markdown_document(title, sections))
     atomic_write_text(out / "index.html", html_document(title, sections))

@@ -382,3 +382,48 @@ def _counted_sensitivity(machine: Machine, plan: StudyPlan, how: Sweep, progress
     for _ in range(len(SUPPORTS) * (1 + len(plan.masses_kg))):
         _tick(progress)
     return result
+
+
+# ---------------------------------------------------------------------- the headline
+HEADLINE_SEGMENTS = 33  # the refined screw for the first lateral and torsional modes (3 blocks miss them)
+
+
+@dataclass(frozen=True)
+class Headline:
+    """The answers a designer comes for, per support, over the stroke: how stiff, how fast,
+    where the axis is weakest. Stiffness [N/m], frequencies [Hz], positions [m]."""
+
+    support: str
+    stiffness_min: tuple[float, float]  # (value, stroke)
+    stiffness_max: tuple[float, float]
+    feed_min: tuple[float, float]
+    feed_max: tuple[float, float]
+    first_lateral: tuple[float, float]  # the lowest lateral mode over the stroke, refined screw
+    first_torsion: tuple[float, float]
+    segments: int
+
+
+def headline(machine: Machine, sweeps: dict[str, StrokeSweep], how: Sweep = DEFAULT,
+             segments: int = HEADLINE_SEGMENTS) -> dict[str, Headline]:
+    """Per support: the extremes of static stiffness and feed mode from ``sweeps`` (the paper's
+    stroke sweeps) and the lowest lateral and torsional modes over the same strokes with a
+    refined screw of ``segments`` bodies (the three-block screw misses the lateral modes)."""
+    out = {}
+    for support, sw in sweeps.items():
+        refined = stroke_sweep(machine, support, sw.strokes_m, n_lowest=12,
+                               how=Sweep(how.path, how.jobs, segments))
+
+        def lowest(prefix: str) -> tuple[float, float]:
+            best = (math.inf, math.nan)
+            for s, freqs, kinds in zip(refined.strokes_m, refined.lowest_frequencies_hz, refined.lowest_kinds):
+                for f, kind in zip(freqs, kinds):
+                    if kind.startswith(prefix) and f > 0.0:
+                        best = min(best, (float(f), float(s)))
+                        break
+            return best
+
+        k, f, x = sw.static_stiffness_n_per_m, sw.feed_frequency_hz, sw.strokes_m
+        out[support] = Headline(support, (float(k.min()), float(x[k.argmin()])), (float(k.max()), float(x[k.argmax()])),
+                                (float(f.min()), float(x[f.argmin()])), (float(f.max()), float(x[f.argmax()])),
+                                lowest("lateral"), lowest("torsion"), segments)
+    return out
