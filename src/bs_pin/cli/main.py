@@ -18,7 +18,7 @@ import warnings
 from typing import Callable, Sequence
 
 from ..errors import BsPinError
-from . import crosscheck, frf, modes, place, report, study, urdf, validate, view
+from . import calibrate, crosscheck, ema, frf, modes, place, report, study, urdf, validate, view
 
 EXIT_OK = 0
 EXIT_CHECK_FAILED = crosscheck.EXIT_CHECK_FAILED  # a check that ran and failed (crosscheck)
@@ -26,7 +26,7 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, as a shell reports a process ended by Ctrl-C
 EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
 
-COMMANDS = (urdf, modes, crosscheck, study, report, validate, frf, place, view)  # --help order
+COMMANDS = (urdf, modes, crosscheck, study, report, validate, frf, place, view, ema, calibrate)  # --help order
 
 
 class Terminated(BaseException):

@@ -261,15 +261,14 @@ def pair(model_hz: np.ndarray, rigid: np.ndarray, feed_index: int, rows: Sequenc
                                f"the model has {len(free) + (n - len(shaped) - len(plain))} elastic modes")
     if shaped:
         cost = np.empty((len(shaped), len(free)))
+        groups = clusters(model_hz ** 2)
         for a, r in enumerate(shaped):
-            shape = measured_shapes[r]
-            seen = np.isfinite(shape)
-            mac = mac_matrix(shape[seen][:, None], model_shapes[seen][:, free])[0]
-            cost[a] = 1.0 - mac
+            mac = subspace_mac(measured_shapes[r], model_shapes, groups)[free]
+            # MAC first; the frequency distance breaks near-ties
+            cost[a] = 1.0 - mac + np.abs(np.log(np.maximum(model_hz[free], 1e-300) / rows[r].frequency_hz))
         rr, cc = linear_sum_assignment(cost)
         for a, b in zip(rr, cc):
             index[shaped[a]] = free[b]
-            macs[shaped[a]] = 1.0 - cost[a, b]
         free = [j for j in free if j not in set(index)]
     if plain:
         cost = np.abs(np.log(model_hz[free][None, :] / np.array([rows[r].frequency_hz for r in plain])[:, None]))
@@ -449,6 +448,20 @@ def evaluate(problem: Problem, theta: np.ndarray, reference: np.ndarray | None =
             jac[g] = dfdtheta / measured[:, None]
     return Evaluation(tuple(int(i) for i in index), model_hz, residuals, jac, macs,
                       tuple(int(f) for f in feeds), tuple(hz_all), vectors)
+
+
+def subspace_mac(shape: np.ndarray, at_sensors: np.ndarray, groups: Sequence[Sequence[int]]) -> np.ndarray:
+    """MAC of a measured shape with every model mode at the sensors (NaN entries: not measured);
+    for a cluster of repeated eigenvalues, the MAC with the cluster's subspace (the share of the
+    shape it spans), the same for each member: any basis of it is as good as another."""
+    seen = np.isfinite(shape)
+    a, b = shape[seen], at_sensors[seen]
+    out = mac_matrix(a[:, None], b)[0]
+    for g in groups:
+        if len(g) > 1:
+            q, _ = np.linalg.qr(b[:, list(g)])
+            out[list(g)] = float(np.sum((q.T @ a) ** 2) / (a @ a))
+    return np.nan_to_num(out)
 
 
 def pair_mac(shape: np.ndarray | None, at_sensors: np.ndarray | None, j: int) -> float:
@@ -709,14 +722,19 @@ def calibrate(machine: Machine, rows: Sequence[MeasuredMode], fit: Sequence[str]
     parameters, combos = [], []
     in_group = {i: g for g in groups for i in g}
     for i, name in enumerate(problem.names):
-        ci = (float(np.exp(best.theta[i] - t * sd[i])), float(np.exp(best.theta[i] + t * sd[i])))
-        wide = not math.isfinite(sd[i]) or ci[1] / ci[0] > WIDE_INTERVAL
+        # the linearised interval, clipped to the bounds (the fit explored no further)
+        ci = (float(np.exp(max(best.theta[i] - t * sd[i], lo[i]))), float(np.exp(min(best.theta[i] + t * sd[i], hi[i]))))
+        at_bound = min(best.theta[i] - lo[i], hi[i] - best.theta[i]) < 1e-6
+        wide = not math.isfinite(sd[i]) or ci[1] / ci[0] > WIDE_INTERVAL or at_bound
         ok = not wide and i not in in_group
         if ok:
             verdict = "identifiable"
         elif i in in_group:
-            others = [problem.names[j] for j in in_group[i] if j != i]
+            others = [f"{problem.names[j]} (r = {corr[i, j]:+.3f})" for j in in_group[i] if j != i]
             verdict = "not separately identifiable from " + ", ".join(others)
+        elif at_bound:
+            verdict = (f"not identifiable: the fit ran to its bound ({'x' if best.theta[i] > theta0[i] else '/'}"
+                       f"{hi_f if best.theta[i] > theta0[i] else 1 / lo_f:g} the initial value)")
         else:
             verdict = ("not identifiable: the measured modes hardly depend on it (95 % interval "
                        f"a factor {ci[1] / ci[0]:.3g} wide)" if math.isfinite(sd[i]) else

@@ -60,15 +60,22 @@ def synthetic_shapes(machine: Machine, rows: Sequence[MeasuredMode], sensors: Se
                      noise: float = 0.0, seed: int = 0) -> list[tuple[MeasuredMode, np.ndarray]]:
     """Each row's true mode shape at the sensors (the mode nearest its frequency), plus noise
     relative to the shape's largest value."""
+    from scipy.optimize import linear_sum_assignment
+
     rng = np.random.default_rng(seed)
-    out = []
-    for row in rows:
-        hz, shapes, _, _, layout = true_modes(machine, row.configuration)
-        j = int(np.argmin(np.abs(hz - row.frequency_hz)))
-        values = sensor_matrix(layout, sensors) @ shapes[:, j]
-        values = values + noise * np.max(np.abs(values)) * rng.standard_normal(len(values))
-        out.append((row, values))
-    return out
+    out: dict[int, np.ndarray] = {}
+    configs = list(dict.fromkeys(r.configuration for r in rows))
+    for config in configs:
+        mine = [i for i, r in enumerate(rows) if r.configuration == config]
+        hz, shapes, _, _, layout = true_modes(machine, config)
+        # each row its own mode, the nearest in frequency (a repeated pair gets both members)
+        cost = np.abs(hz[None, :] - np.array([rows[i].frequency_hz for i in mine])[:, None])
+        _, modes = linear_sum_assignment(cost)
+        at = sensor_matrix(layout, sensors) @ shapes
+        for i, j in zip(mine, modes):
+            values = at[:, j]
+            out[i] = values + noise * np.max(np.abs(values)) * rng.standard_normal(len(values))
+    return [(row, out[i]) for i, row in enumerate(rows)]
 
 
 def synthetic_frfs(machine: Machine, config: Configuration, sensors: Sequence[Sensor],
