@@ -46,7 +46,7 @@ DIRECTIONS = ("x", "y", "z", "-x", "-y", "-z")
 UFF_DIRECTION = {"x": 1, "y": 2, "z": 3, "-x": -1, "-y": -2, "-z": -3}  # UFF direction codes
 FRF_FORMS = {8: "receptance", 11: "mobility", 12: "accelerance"}  # UFF 58 ordinate data types
 SHAPE_MATCH_RTOL = 1e-6  # a shape's frequency names its modal-table row to this relative tolerance
-UFF_MATCH_RTOL = 1e-4  # a UFF 55 set without a configuration: its frequency within this of one row
+UFF_MATCH_RTOL = 1e-4  # a UFF 55 set's frequency (6 digits in the file) within this of its row's
 
 
 class MeasurementError(BsPinError):
@@ -347,10 +347,14 @@ class Shapes:
 
 
 def _row_of(modes: Sequence[MeasuredMode], config: Configuration | None, frequency: float,
-            rtol: float) -> list[int]:
-    return [i for i, m in enumerate(modes)
-            if (config is None or m.configuration == config)
-            and abs(m.frequency_hz - frequency) <= rtol * m.frequency_hz]
+            rtol: float, taken=lambda i: False) -> list[int]:
+    """The modal-table rows a shape of this configuration and frequency can belong to: those
+    within ``rtol``, nearest first; of a repeated pair, the first not ``taken`` yet."""
+    rows = sorted((abs(m.frequency_hz - frequency), i) for i, m in enumerate(modes)
+                  if (config is None or m.configuration == config)
+                  and abs(m.frequency_hz - frequency) <= rtol * m.frequency_hz)
+    free = [i for _, i in rows if not taken(i)]
+    return free[:1] if free else [i for _, i in rows]
 
 
 def shapes_from_csv_text(text: str, modes: Sequence[MeasuredMode], sensors: Sequence[Sensor],
@@ -374,11 +378,14 @@ def shapes_from_csv_text(text: str, modes: Sequence[MeasuredMode], sensors: Sequ
             raise MeasurementError("sensor", sensor, "must be a sensor of the sensors file: "
                                    + ", ".join(by_name), where)
         value = _number(cells[7], "value", where, "must be a finite number")
-        rows = _row_of(modes, config, frequency, SHAPE_MATCH_RTOL)
+        k = by_name[sensor]
+        rows = _row_of(modes, config, frequency, SHAPE_MATCH_RTOL,
+                       lambda i: i in values and not np.isnan(values[i][k]))
         if len(rows) != 1:
             raise MeasurementError("frequency_hz", cells[5].strip(), f"must be the frequency of one "
                                    f"mode of the modal table at {config.describe()} "
-                                   f"({'none' if not rows else len(rows)} found)", where)
+                                   f"({'none' if not rows else f'{len(rows)}, each with a value of this sensor'} "
+                                   "found)", where)
         vector = values.setdefault(rows[0], np.full(len(sensors), np.nan))
         vector[by_name[sensor]] = value
     return Shapes(tuple(sensors), values)
@@ -446,8 +453,8 @@ def _uff_sets(path: str | Path, name: str) -> list[dict[str, Any]]:
 def shapes_from_uff(path: str | Path, modes: Sequence[MeasuredMode], sensors: Sequence[Sensor],
                     name: str = "path") -> Shapes:
     """Mode shapes from UFF 55 sets (r1..r3 per node; a sensor's value is r . direction). A set
-    written by bs_pin names its configuration in an id line; any other is tied to the one
-    modal-table row whose frequency is within 1e-4 of its own."""
+    written by bs_pin names its configuration in an id line (any other may be any row); each set
+    is tied to the row whose frequency is within 1e-4 of its own."""
     values: dict[int, np.ndarray] = {}
     sets = [s for s in _uff_sets(path, name) if s.get("type") == 55]
     if not sets:
@@ -456,7 +463,7 @@ def shapes_from_uff(path: str | Path, modes: Sequence[MeasuredMode], sensors: Se
         where = f"{path}: set {k + 1}"
         frequency = float(s.get("freq", float("nan")))
         config = next((c for c in (_config_of_tag(s.get(f"id{i}", "")) for i in range(1, 6)) if c), None)
-        rows = _row_of(modes, config, frequency, SHAPE_MATCH_RTOL if config else UFF_MATCH_RTOL)
+        rows = _row_of(modes, config, frequency, UFF_MATCH_RTOL, lambda i: i in values)  # UFF: 6 digits
         if len(rows) != 1:
             raise MeasurementError("freq", frequency, f"must be the frequency of one mode of the modal "
                                    f"table ({'none' if not rows else len(rows)} found)", where)

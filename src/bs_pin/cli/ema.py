@@ -14,8 +14,8 @@ import numpy as np
 from ..errors import BsPinError
 from ..io_files import save_figure
 from ..machine import SUPPORTS
-from ..measurements import (Configuration, MeasuredMode, read_frf_uff, read_sensors, write_modal_table,
-                            write_shapes_csv)
+from ..measurements import (Configuration, MeasuredMode, read_frf_uff, read_modal_table, read_sensors,
+                            write_modal_table, write_shapes_csv)
 from ..studies import ema
 from . import options
 
@@ -109,9 +109,15 @@ def run(args: argparse.Namespace) -> int:
     rows = [MeasuredMode(config, label, float(f), float(z))
             for label, f, z in zip(labels, result.frequencies_hz, result.damping)]
     notes = sys.stderr if args.json else sys.stdout
+    appended = args.append and out.exists()
+    if appended:
+        old = [r for r in read_modal_table(out, "--out") if r.configuration == config]
+        if old:
+            raise BsPinError(f"--append: {out} already holds modes of {config.describe()} ({old[0].where}); "
+                             "one ema per configuration (give another --out, or leave --append out to replace it)")
     write_modal_table(out, rows, append=args.append, name="--out",
                       comment=f"modes of {args.frf} by bs-pin ema (LSCF/LSFD, {lo:g}-{hi:g} Hz)")
-    print(f"{'added to' if args.append and out.exists() else 'wrote'} {out}", file=notes)
+    print(f"{'added to' if appended else 'wrote'} {out}", file=notes)
     if sensors and shapes_out is not None:
         present = ~np.all(np.isnan(shapes), axis=1)
         kept = tuple(s for s, keep in zip(sensors, present) if keep)

@@ -172,8 +172,10 @@ def stiffness_derivative(machine: Machine, config: Configuration, name: str,
                          layout: Layout | None = None) -> np.ndarray:
     """dK/dp of one parameter: the lumped K assembled from the springs p acts on, with their
     stiffness vectors replaced by dk/dp = (k(p) - k(p = 0)) / p (exact: k is proportional to p)."""
-    layout = layout or layout_of(machine, config)
     value = parameter_value(machine, name)
+    if value == 0.0:  # any reference value does (k is proportional to p): take p = 1
+        machine, value, layout = with_values(machine, {name: 1.0}), 1.0, None
+    layout = layout or layout_of(machine, config)
     zero = layout_of(with_values(machine, {name: 0.0}), config)
     derivative = tuple(dataclasses.replace(b, stiffness=tuple((np.asarray(b.stiffness) - np.asarray(b0.stiffness))
                                                               / value))
@@ -275,9 +277,9 @@ def pair(model_hz: np.ndarray, rigid: np.ndarray, feed_index: int, rows: Sequenc
         rr, cc = linear_sum_assignment(cost)
         for a, b in zip(rr, cc):
             index[plain[a]] = free[b]
+    groups = clusters(model_hz ** 2)
     for r in range(n):
-        if np.isnan(macs[r]):
-            macs[r] = pair_mac(measured_shapes[r], model_shapes, int(index[r]))
+        macs[r] = pair_mac(measured_shapes[r], model_shapes, int(index[r]), groups)
     return index, macs
 
 
@@ -331,6 +333,10 @@ def build_problem(machine: Machine, rows: Sequence[MeasuredMode], names: Sequenc
                                    f"(e.g. nut.torsion with nut.model = 'lead'); leave it out")
     per_row = tuple(shapes.values.get(i) if shapes is not None else None for i in range(len(rows)))
     initial = np.array([parameter_value(machine, n) for n in names])
+    for name, value in zip(names, initial):
+        if not value > 0.0:
+            raise CalibrationError(f"fit = {name!r}: its initial value is {value!r}; a fit in log-parameters "
+                                   "starts from a positive value: set one in the machine")
     return Problem(machine, names, initial, rows, groups, models, per_row, stack_of(models))
 
 
@@ -434,7 +440,8 @@ def evaluate(problem: Problem, theta: np.ndarray, reference: np.ndarray | None =
             idx, mac = pair(hz, rigid_all[c], int(feeds[c]), rows, shapes, at_sensors)
         else:
             idx = track(reference[g], y[c], rows, int(feeds[c]), rigid_all[c])
-            mac = np.array([pair_mac(sh, at_sensors, j) for sh, j in zip(shapes, idx)])
+            groups = clusters(lam[c])
+            mac = np.array([pair_mac(sh, at_sensors, j, groups) for sh, j in zip(shapes, idx)])
         index[g] = idx
         macs[g] = mac
         vectors[g] = y[c][:, idx].T
@@ -464,12 +471,13 @@ def subspace_mac(shape: np.ndarray, at_sensors: np.ndarray, groups: Sequence[Seq
     return np.nan_to_num(out)
 
 
-def pair_mac(shape: np.ndarray | None, at_sensors: np.ndarray | None, j: int) -> float:
-    """MAC of a measured shape (NaN entries: not measured) and model mode j at the sensors."""
+def pair_mac(shape: np.ndarray | None, at_sensors: np.ndarray | None, j: int,
+             groups: Sequence[Sequence[int]] = ()) -> float:
+    """MAC of a measured shape (NaN entries: not measured) and model mode j at the sensors (of
+    its subspace when j is one of a cluster of repeated modes, :func:`subspace_mac`)."""
     if shape is None or at_sensors is None:
         return math.nan
-    seen = np.isfinite(shape)
-    return float(mac_matrix(shape[seen][:, None], at_sensors[seen][:, [j]])[0, 0])
+    return float(subspace_mac(shape, at_sensors, groups)[j])
 
 
 # ----------------------------------------------------------------------------- the fit
