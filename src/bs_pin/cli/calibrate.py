@@ -65,6 +65,7 @@ def summary(result: calibration.Calibration, measured_from: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     names = calibration.check_parameters(args.fit, "--fit")
+    bounds = calibration.check_bounds(args.bounds, "--bounds")
     if bool(args.sensors) != bool(args.shapes):
         raise BsPinError("--sensors and --shapes go together: the shapes are values at the sensors")
     output = options.output_file(args.output, "-o")
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     shapes = None
     if args.shapes:
         shapes = read_shapes(args.shapes, rows, read_sensors(args.sensors, "--sensors"), "--shapes")
-    result = calibration.calibrate(machine, rows, names, shapes, tuple(args.bounds), starts)
+    result = calibration.calibrate(machine, rows, names, shapes, bounds, starts)
     toml_text = calibration.updated_machine_toml(result, args.measured)
     notes = sys.stderr if args.json else sys.stdout
     if output is not None:

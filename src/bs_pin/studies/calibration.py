@@ -86,6 +86,15 @@ class CalibrationError(BsPinError):
 
 
 # ------------------------------------------------------------------------ parameters
+def check_bounds(bounds: Sequence[float], name: str = "bounds") -> tuple[float, float]:
+    """Two factors lo < 1 < hi around the initial values."""
+    if len(bounds) != 2 or not all(isinstance(b, (int, float)) and math.isfinite(b) for b in bounds) \
+            or not 0.0 < bounds[0] < 1.0 < bounds[1]:
+        raise CalibrationError(f"{name} = {' '.join(map(repr, bounds))}: must be two factors lo < 1 < hi "
+                               "around the initial values (e.g. 0.1 10)")
+    return float(bounds[0]), float(bounds[1])
+
+
 def check_parameters(names: Sequence[str], name: str = "fit") -> tuple[str, ...]:
     """The fitted parameters: known, each once."""
     names = tuple(names)
@@ -120,8 +129,8 @@ def workpiece_of(machine: Machine, config: Configuration) -> Workpiece | None:
     return Workpiece(config.workpiece_mass_kg, (config.workpiece_u_m, config.workpiece_v_m), machine.workpiece.side)
 
 
-def layout_of(machine: Machine, config: Configuration) -> Layout:
-    return build_layout(machine, config.stroke_m, config.support, workpiece_of(machine, config))
+def layout_of(machine: Machine, config: Configuration, segments: int = 3) -> Layout:
+    return build_layout(machine, config.stroke_m, config.support, workpiece_of(machine, config), segments)
 
 
 # --------------------------------------------------------------------------- sensors
@@ -712,9 +721,7 @@ def calibrate(machine: Machine, rows: Sequence[MeasuredMode], fit: Sequence[str]
         starts: Fits from the initial values and starts - 1 Latin-hypercube points.
         seed: Of the Latin hypercube.
     """
-    lo_f, hi_f = bounds
-    if not (0.0 < lo_f < 1.0 < hi_f and math.isfinite(hi_f)):
-        raise CalibrationError(f"bounds = {list(bounds)!r}: must be two factors lo < 1 < hi (e.g. 0.1 10)")
+    lo_f, hi_f = check_bounds(bounds)
     if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
         raise CalibrationError(f"starts = {starts!r}: must be a positive integer")
     problem = build_problem(machine, rows, fit, shapes)

@@ -33,9 +33,11 @@ DEFAULT_SENSORS = (  # table corners and centre, and the screw near its middle
 )
 
 
-def true_modes(machine: Machine, config: Configuration) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, object]:
-    """(frequencies [Hz], mass-normalised shapes, feed index, load vector, layout) of one configuration."""
-    layout = layout_of(machine, config)
+def true_modes(machine: Machine, config: Configuration,
+               segments: int = 3) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, object]:
+    """(frequencies [Hz], mass-normalised shapes, feed index, load vector, layout) of one
+    configuration (``segments`` > 3: a refined screw, for data with a model-form error)."""
+    layout = layout_of(machine, config, segments)
     system = lumped_system(layout)
     modes = modal.solve_modes(system.mass, system.stiffness)
     return modes.frequencies_hz, modes.shapes, modal.feed_mode_index(modes, system.load), system.load, layout
@@ -43,13 +45,13 @@ def true_modes(machine: Machine, config: Configuration) -> tuple[np.ndarray, np.
 
 def synthetic_modes(machine: Machine, configurations: Sequence[Configuration], count: int = 6,
                     noise: float = 0.0, seed: int = 0, damping_ratio: float | None = 0.02,
-                    label_feed: bool = True) -> tuple[MeasuredMode, ...]:
+                    label_feed: bool = True, segments: int = 3) -> tuple[MeasuredMode, ...]:
     """The ``count`` lowest modes of each configuration as modal-table rows; each frequency times
     (1 + noise * N(0, 1)); the feed mode labelled ``feed`` when it is among them."""
     rng = np.random.default_rng(seed)
     rows = []
     for config in configurations:
-        hz, _, feed, _, _ = true_modes(machine, config)
+        hz, _, feed, _, _ = true_modes(machine, config, segments)
         for j in range(count):
             f = float(hz[j] * (1.0 + noise * rng.standard_normal()))
             rows.append(MeasuredMode(config, "feed" if label_feed and j == feed else "", f, damping_ratio))
@@ -57,7 +59,7 @@ def synthetic_modes(machine: Machine, configurations: Sequence[Configuration], c
 
 
 def synthetic_shapes(machine: Machine, rows: Sequence[MeasuredMode], sensors: Sequence[Sensor],
-                     noise: float = 0.0, seed: int = 0) -> list[tuple[MeasuredMode, np.ndarray]]:
+                     noise: float = 0.0, seed: int = 0, segments: int = 3) -> list[tuple[MeasuredMode, np.ndarray]]:
     """Each row's true mode shape at the sensors (the mode nearest its frequency), plus noise
     relative to the shape's largest value."""
     from scipy.optimize import linear_sum_assignment
@@ -67,7 +69,7 @@ def synthetic_shapes(machine: Machine, rows: Sequence[MeasuredMode], sensors: Se
     configs = list(dict.fromkeys(r.configuration for r in rows))
     for config in configs:
         mine = [i for i, r in enumerate(rows) if r.configuration == config]
-        hz, shapes, _, _, layout = true_modes(machine, config)
+        hz, shapes, _, _, layout = true_modes(machine, config, segments)
         # each row its own mode, the nearest in frequency (a repeated pair gets both members)
         cost = np.abs(hz[None, :] - np.array([rows[i].frequency_hz for i in mine])[:, None])
         _, modes = linear_sum_assignment(cost)
@@ -80,12 +82,14 @@ def synthetic_shapes(machine: Machine, rows: Sequence[MeasuredMode], sensors: Se
 
 def synthetic_frfs(machine: Machine, config: Configuration, sensors: Sequence[Sensor],
                    frequencies_hz: np.ndarray, damping_ratio: float = 0.02, noise: float = 0.0,
-                   seed: int = 0, reference: Sensor | None = None) -> FrfSet:
+                   seed: int = 0, reference: Sensor | None = None, segments: int = 3) -> FrfSet:
     """Accelerance A(w) = -w^2 sum_j (c . phi_j)(g . phi_j) / (w_j^2 - w^2 + 2 i zeta w_j w) of a
-    unit force along x at the table's centre of gravity (the reference: node of ``reference``,
-    default the first sensor) to every sensor c; complex noise relative to each FRF's peak."""
+    unit force at the ``reference`` sensor's point along its direction (default: the first
+    sensor) to every sensor c; complex noise relative to each FRF's peak."""
     rng = np.random.default_rng(seed)
-    hz, shapes, _, load, layout = true_modes(machine, config)
+    hz, shapes, _, _, layout = true_modes(machine, config, segments)
+    ref = reference or sensors[0]
+    load = sensor_matrix(layout, [ref])[0]
     c = sensor_matrix(layout, sensors)
     w = 2.0 * math.pi * np.asarray(frequencies_hz, dtype=float)
     wj = 2.0 * math.pi * hz
@@ -96,9 +100,8 @@ def synthetic_frfs(machine: Machine, config: Configuration, sensors: Sequence[Se
     if noise:
         peak = np.max(np.abs(frf), axis=1, keepdims=True)
         frf = frf + noise * peak * (rng.standard_normal(frf.shape) + 1j * rng.standard_normal(frf.shape)) / math.sqrt(2)
-    ref = reference or sensors[0]
     return FrfSet(np.asarray(frequencies_hz, dtype=float), frf, tuple((s.node, s.direction) for s in sensors),
-                  (ref.node, "x"), "accelerance")
+                  (ref.node, ref.direction), "accelerance")
 
 
 __all__ = ["DEFAULT_SENSORS", "true_modes", "synthetic_modes", "synthetic_shapes", "synthetic_frfs"]
