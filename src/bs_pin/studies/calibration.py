@@ -689,7 +689,7 @@ def describe_combination(names: Sequence[str], weights: np.ndarray) -> str:
     known = PHYSICS.get(frozenset(names))
     if known and np.all(weights > 0):
         return known
-    terms = " * ".join(f"{n}^{w:.2f}" for n, w in zip(names, weights))
+    terms = " * ".join(f"{n}^{w:.2f}" for n, w in zip(names, weights) if abs(w) >= 0.01)
     kind = "a weighted product (they act together, as springs in series or in parallel do)" \
         if np.all(weights > 0) else "a ratio (raising one and lowering the other keeps the frequencies)"
     return f"{terms}: {kind}"
