@@ -287,8 +287,10 @@ def test_ema_finds_the_frfs_modes_below_600_hz_within_half_a_percent(config: Con
     result = ema.identify(frfs, 5.0, 600.0)
     for j in present:  # each mode in the FRFs is found ...
         assert np.min(np.abs(result.frequencies_hz / hz[j] - 1)) < 0.005, hz[j]
-    for found in result.frequencies_hz:  # ... and nothing that is not a mode of the axis
-        assert np.min(np.abs(found / hz - 1)) < 0.005, found
+    for found in result.frequencies_hz:  # ... and nothing that is not a mode of the axis: a weak
+        # one (below 1 % of the strongest, 10 x the noise) may be found too, less accurately
+        nearest = int(np.argmin(np.abs(found / hz - 1)))
+        assert abs(found / hz[nearest] - 1) < (0.005 if nearest in present else 0.02), found
     np.testing.assert_allclose(result.damping, 0.02, atol=0.004)
     assert np.all(result.fit_error()[:6] < 0.05)  # the table sensors' FRFs are reconstructed
 

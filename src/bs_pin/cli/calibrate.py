@@ -16,7 +16,7 @@ from . import options
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
-        "calibrate", help="fit joint stiffnesses to measured modes, with 95 % intervals",
+        "calibrate", help="fit joint stiffnesses to measured modes, with 95 %% intervals",
         description="Least squares on the relative frequency residuals of every measured mode of every "
                     "configuration at once, in log-parameters, with analytic eigenvalue sensitivities and "
                     "a multi-start; then 95 % intervals, the correlation matrix, the singular values of the "

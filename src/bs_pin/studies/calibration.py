@@ -35,8 +35,6 @@ from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
-import scipy.stats
 
 from ..analysis import lumped_system
 from ..engines import lumped
@@ -521,6 +519,8 @@ def fit_from(problem: Problem, theta0: np.ndarray, lo: np.ndarray, hi: np.ndarra
                 cache[key] = evaluate(problem, t, reference)
             return cache[key]
 
+        import scipy.optimize  # here: `bs-pin --help` need not load it
+
         result = scipy.optimize.least_squares(
             lambda t: at(t).residuals, theta, jac=lambda t: at(t).jacobian, bounds=(lo, hi),
             method="trf", x_scale=1.0, xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=200)
@@ -537,6 +537,8 @@ def fit_from(problem: Problem, theta0: np.ndarray, lo: np.ndarray, hi: np.ndarra
 def start_points(theta0: np.ndarray, lo: np.ndarray, hi: np.ndarray, starts: int, seed: int) -> list[np.ndarray]:
     """The initial values, then Latin-hypercube points (seeded: reproducible) log-uniform within
     START_SPREAD of them (and inside the bounds)."""
+    import scipy.stats
+
     points = [theta0]
     if starts > 1:
         sample = scipy.stats.qmc.LatinHypercube(d=len(theta0), seed=seed).random(starts - 1)
@@ -702,6 +704,8 @@ def statistics(problem: Problem, best: Start) -> tuple:
     s2 = float(np.sum(ev.residuals ** 2)) / dof
     cov = covariance(ev.jacobian, s2)
     corr = correlation_of(cov)
+    import scipy.stats
+
     t = float(scipy.stats.t.ppf(0.5 + CONFIDENCE / 2.0, dof))
     sd = np.sqrt(np.diag(cov))
     return ev, dof, s2, cov, corr, t, sd
