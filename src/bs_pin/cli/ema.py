@@ -83,12 +83,16 @@ def shapes_at_sensors(result: ema.EmaResult, sensors) -> tuple[np.ndarray, int |
 
 
 def run(args: argparse.Namespace) -> int:
-    out = options.output_file(args.out, "--out")
-    assert out is not None
+    if not np.isfinite(args.stroke):
+        raise BsPinError(f"--stroke = {args.stroke}: must be a finite number [m]")
     if args.workpiece_mass < 0 or not np.isfinite(args.workpiece_mass):
         raise BsPinError(f"--workpiece-mass = {args.workpiece_mass}: must be a finite mass >= 0 [kg]")
     if args.workpiece_at and not args.workpiece_mass:
         raise BsPinError("--workpiece-at needs --workpiece-mass KG")
+    if args.workpiece_at and not np.all(np.isfinite(args.workpiece_at)):
+        raise BsPinError(f"--workpiece-at = {' '.join(map(str, args.workpiece_at))}: must be two finite numbers [m]")
+    out = options.output_file(args.out, "--out")
+    assert out is not None
     if not args.sensors:
         options.refuse(args, ["shapes_out"], "without --sensors: there are no sensors to give shapes at")
     stability_png = options.output_file(args.stability_png or _beside(out, "stability.png"), "--stability-png")
