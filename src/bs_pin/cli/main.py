@@ -21,7 +21,9 @@ from typing import Callable, Sequence
 
 from ..errors import BsPinError
 from . import (
+    calibrate,
     crosscheck,
+    ema,
     frf,
     machine,
     modes,
@@ -39,7 +41,8 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, as a shell reports a process ended by Ctrl-C
 EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
 
-COMMANDS = (urdf, modes, crosscheck, study, report, validate, frf, place, view, machine)  # --help order
+COMMANDS = (urdf, modes, crosscheck, study, report, validate, frf, place, view, machine, ema,
+            calibrate)  # --help order
 
 
 class Terminated(BaseException):
