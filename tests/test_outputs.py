@@ -109,7 +109,7 @@ def test_an_interrupt_at_any_moment_leaves_the_old_report_or_the_new_one(tmp_pat
     """Ctrl-C (and SIGTERM) at random moments of a report run into a folder holding an earlier
     report: exit 130 (143) and one line, or a finished run; the folder is always one whole run."""
     out = tmp_path / "report"
-    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer"]) == 0
+    assert main(["report", "--out", str(out), "--no-fe"]) == 0  # as the interrupted runs below
     old = {p.name: p.read_bytes() for p in out.iterdir()}
     rng = random.Random(20261215)
     for trial in range(5):
@@ -125,7 +125,10 @@ def test_an_interrupt_at_any_moment_leaves_the_old_report_or_the_new_one(tmp_pat
         expected = {signal.SIGINT: (130, "bs-pin: interrupted"), signal.SIGTERM: (143, "bs-pin: terminated")}[sig]
         assert (run.returncode, run.stderr.strip().splitlines()[-1]) == expected, run.stderr
         assert "Traceback" not in run.stderr
-        assert {p.name: p.read_bytes() for p in out.iterdir()} == old  # untouched
+        now = {p.name: p.read_bytes() for p in out.iterdir()}
+        # the old report untouched, or (a signal during the final swap waits for it) the new one whole
+        assert now == old or (set(now) == set(old) and now["provenance.json"] != old["provenance.json"])
+        old = now
         assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]  # no staging folder left
 
 

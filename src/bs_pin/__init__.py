@@ -22,8 +22,6 @@ and what is allowed.
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
 from .analysis import Analysis, ModeInfo, analyse, analyse_urdf
 from .api import SweepResult, sweep
 from .errors import (
@@ -43,11 +41,7 @@ from .machine import (
     reference_machine,
 )
 from .studies.crosscheck import Comparison, crosscheck
-
-try:
-    __version__ = version("bs_pin")
-except PackageNotFoundError:  # run from a source tree that was never installed
-    __version__ = "0+unknown"
+from .version import VERSION as __version__
 
 __all__ = [
     "__version__",

@@ -113,14 +113,14 @@ def staged_folder(path: str | Path) -> Iterator[Path]:
         (stage / FOLDER_MARKER).write_text("written by bs_pin; the folder is replaced whole on the next run\n")
         yield stage
         os.chmod(stage, 0o777 & ~_umask())
-        with _signals_deferred():
+        with _signals_deferred():  # the swap and the removal of the old folder are not cut
             old = None
             if path.exists():
                 old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old-", dir=parent))
                 os.rename(path, old / "folder")
             os.rename(stage, path)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         for folder in missing:  # no empty folders left behind by a failed run

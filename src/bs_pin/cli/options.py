@@ -110,14 +110,14 @@ def provenance(args: argparse.Namespace, segments: int | None = None) -> dict[st
     import shlex
     from importlib import resources
 
-    from .. import __version__
+    from ..version import VERSION
 
     if getattr(args, "machine", None):
         name, data = str(args.machine), Path(args.machine).read_bytes()
     else:
         name = "the embedded reference machine (bs_pin/data/reference-machine.toml)"
         data = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_bytes()
-    out = {"bs_pin": __version__, "machine": name, "sha256": hashlib.sha256(data).hexdigest()}
+    out = {"bs_pin": VERSION, "machine": name, "sha256": hashlib.sha256(data).hexdigest()}
     if segments is not None:
         out["segments"] = str(segments)
     out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
