@@ -179,7 +179,10 @@ def headline_section(heads: dict[str, Headline], findings: list[dict]) -> tuple[
                      at(h.feed_max, 1.0, 2), at(h.first_lateral, 1.0, 1), at(h.first_torsion, 1.0, 1)])
     segments = next(iter(heads.values())).segments
     verdict = {True: "holds", False: "does not hold", None: "not evaluated"}
-    lines = [f"- **{verdict[f['holds']]}** — {f['statement']}" for f in findings]
+    def small(f: dict) -> str:
+        return " *(the effect is negligible: below 1 %)*" if f.get("practically_significant") is False else ""
+
+    lines = [f"- **{verdict[f['holds']]}** — {f['statement']}{small(f)}" for f in findings]
     return ("Summary", "Over the whole stroke, per support. Static stiffness along x at the table in N/µm, "
             "natural frequencies in Hz, s the nut position where each occurs (the weakest place is the "
             f"minimum). The lowest lateral and torsional modes use a refined screw of {segments} bodies "

@@ -89,21 +89,28 @@ def mass_figure(sweeps: list[MassSweep], sensitivity_masses: tuple[float, ...] =
     return fig
 
 
-def position_figure(studies: list[PositionStudy]) -> Figure:
-    """Feed-mode frequency at the five placements, one panel per support (paper Table 11)."""
+def position_figure(studies: list[PositionStudy], significance: float = 0.01) -> Figure:
+    """The change of the feed-mode frequency from the first placement (the table centre) at each
+    placement, in % — drawn from zero, with the threshold of practical significance (paper
+    Table 11; the absolute values are in the table and the CSV)."""
     fig, axes = subplots(1, len(studies), figsize=(6 * len(studies), 4.2), squeeze=False)
     for ax, st in zip(axes[0], studies):
         labels = [f"({u:+.2f}, {v:+.2f})" for u, v in st.positions_m]
         color = SUPPORT_STYLE.get(st.support, {}).get("color")
-        ax.bar(range(len(labels)), st.feed_frequency_hz, color=color, label=st.support)
-        lo, hi = st.feed_frequency_hz.min(), st.feed_frequency_hz.max()
-        pad = max(hi - lo, 1e-3)
-        ax.set_ylim(lo - pad, hi + pad)
+        f0 = st.feed_frequency_hz[0]
+        change = 100.0 * (st.feed_frequency_hz / f0 - 1.0)
+        ax.bar(range(len(labels)), change, color=color, label=f"{st.support} (f = {f0:.2f} Hz at the centre)")
+        ax.axhline(0.0, color="black", lw=0.8)
+        for sign in (1, -1):
+            ax.axhline(sign * 100 * significance, color="tab:red", ls=":", lw=1,
+                       label=f"+-{100 * significance:g} %: practical significance" if sign == 1 else None)
+        top = max(1.3 * 100 * significance, 1.3 * float(np.abs(change).max()))
+        ax.set_ylim(-top, top)
         ax.set_xticks(range(len(labels)), labels, rotation=15)
         ax.set(xlabel="workpiece centre (u, v) from the table centre [m]",
-               ylabel="feed-mode frequency [Hz]",
-               title=f"{st.support}: L = f_max - f_min = {st.spread_hz:.4f} Hz")
-        ax.legend(loc="upper right")
+               ylabel="feed-mode frequency change from the centre [%]",
+               title=f"{st.support}: L = {st.spread_hz:.4f} Hz = {100 * st.spread_hz / f0:.2f} % of f")
+        ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -124,8 +131,11 @@ def map_figure(maps: list[SurfaceMap], machine: Machine) -> Figure:
         ax.plot(ox, oy, "P", color="red", ms=12, mec="white", label="nut (under the table)")
         i, j = np.unravel_index(int(np.argmax(mp.feed_frequency_hz)), mp.feed_frequency_hz.shape)
         ax.plot(mp.u_m[j], mp.v_m[i], "*", color="gold", ms=14, mec="black", label="highest")
+        f = mp.feed_frequency_hz
+        span = 100.0 * (f.max() - f.min()) / f.max()
         ax.set(xlabel="workpiece centre u (along x) [m]", ylabel="workpiece centre v (along y) [m]",
-               title=f"{mp.support}, nut at s = {mp.stroke_m:g} m",
+               title=f"{mp.support}, nut at s = {mp.stroke_m:g} m\ncolours span {f.max() - f.min():.3g} Hz "
+                     f"= {span:.2f} % of f" + (" (negligible: < 1 %)" if span < 1.0 else ""),
                xlim=(-length / 2 - 0.03, length / 2 + 0.03), ylim=(-width / 2 - 0.03, width / 2 + 0.12))
         ax.set_aspect("equal")
         ax.legend(loc="upper center", ncol=3, fontsize=8, framealpha=0.9)

@@ -10,6 +10,7 @@ from ..analysis import Analysis
 from ..layout import Layout
 from ..studies import placement
 from ..studies.crosscheck import Comparison
+from ..studies.findings import significance_text
 from ..studies.validation import FEED_CRITERION, REFINED_CRITERION, Validation
 
 MICRO = 1e6  # [N/m] per [N/um]: stiffnesses are printed in N/um, the catalogue unit
@@ -202,7 +203,7 @@ def place_summary(result: placement.Placement) -> str:
         f"  best   (u, v) = ({u:+.4f}, {v:+.4f}) m   {_format(result.best_value, result.unit)}",
         f"  centre (u, v) = ({0.0:+.4f}, {0.0:+.4f}) m   {_format(result.centre_value, result.unit)}",
         f"  margin over the centre: {_format(result.margin, result.unit)} "
-        f"({result.margin_percent:+.3f} %)",
+        f"({result.margin_percent:+.3f} %): {significance_text(result.margin_percent / 100.0)}",
     ])
 
 

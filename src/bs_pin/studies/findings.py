@@ -49,13 +49,26 @@ def map_peak_on_nut_side(u_m: np.ndarray, v_m: np.ndarray, f_hz: np.ndarray,
     return bool(on_nut_side and at_nut_x and falls_away and not_symmetric), evidence
 
 
-def _finding(number: int, statement: str, holds: bool | None, evidence: str) -> dict:
-    return {"id": number, "statement": statement, "holds": holds,
-            "evaluated": holds is not None, "evidence": evidence}
+def _finding(number: int, statement: str, holds: bool | None, evidence: str,
+             significant: bool | None = None) -> dict:
+    out = {"id": number, "statement": statement, "holds": holds,
+           "evaluated": holds is not None, "evidence": evidence}
+    if significant is not None:  # an effect that holds but is too small to matter says so
+        out["practically_significant"] = significant
+    return out
+
+
+SIGNIFICANCE = 0.01  # a relative effect below this is of no practical significance (1 %)
+
+
+def significance_text(relative: float, threshold: float = SIGNIFICANCE) -> str:
+    """How large a relative effect is, and whether it matters in practice."""
+    verdict = ("negligible: below" if abs(relative) < threshold else "above")
+    return f"{100 * abs(relative):.2f} % ({verdict} the {100 * threshold:g} % threshold of practical significance)"
 
 
 def decide_findings(studies, nut_offset_m: tuple[float, float], p_threshold: float = 0.05,
-                    fe_feed_error: float | None = None) -> list[dict]:
+                    fe_feed_error: float | None = None, significance: float = SIGNIFICANCE) -> list[dict]:
     """The seven findings of MODEL.md, each decided from the computed studies by its rule.
 
     ``studies`` is a :class:`bs_pin.studies.PaperStudies`. Finding 7 needs the FE comparison:
@@ -80,6 +93,11 @@ def decide_findings(studies, nut_offset_m: tuple[float, float], p_threshold: flo
     f5, evidence5 = map_peak_on_nut_side(surface.u_m, surface.v_m, surface.feed_frequency_hz, nut_offset_m)
     ms = studies.mass_sensitivity
     la, lb = studies.position["fixed-fixed"].spread_hz, studies.position["fixed-floating"].spread_hz
+    map_effect = float((surface.feed_frequency_hz.max() - surface.feed_frequency_hz.min())
+                       / surface.feed_frequency_hz.max())
+    pa = studies.position["fixed-fixed"]
+    position_effect = la / float(pa.feed_frequency_hz.max())
+    masses = next(iter(studies.mass.values())).masses_kg
     f6 = bool(abs(ms.mean_h_a) > abs(ms.mean_h_b) and ms.p < p_threshold and la > lb)
     findings = [
         _finding(1, "Fixed-fixed: static stiffness and feed-mode frequency first fall then rise along "
@@ -93,16 +111,20 @@ def decide_findings(studies, nut_offset_m: tuple[float, float], p_threshold: flo
         _finding(3, "Fixed-fixed is stiffer and has the higher feed-mode frequency at every stroke position.", f3,
                  f"rule: greater at every stroke; smallest margins {margin_k:.2f} N/um and {margin_f:.2f} Hz"),
         _finding(4, "The feed-mode frequency falls as the workpiece mass grows.", f4,
-                 "rule: strictly decreasing over 0-150 kg for both supports; "
+                 f"rule: strictly decreasing over {masses[0]:g}-{masses[-1]:g} kg for both supports; "
                  + ", ".join(f"{k}: {v[0]:.2f} -> {v[-1]:.2f} Hz" for k, v in mass_curves.items())),
         _finding(5, "Placement matters: the frequency is highest on the nut's side of the table and falls "
                  "away from it; the map is not symmetric because the nut is off-centre.", f5,
                  "rule: peak on the nut's side in y and at the nut's x, values fall away, mirror "
-                 "asymmetry > 1e-9 (fixed-fixed map); " + evidence5),
+                 "asymmetry > 1e-9 (fixed-fixed map); " + evidence5
+                 + f"; the whole effect of placement over the table is {significance_text(map_effect, significance)}",
+                 map_effect >= significance),
         _finding(6, "Fixed-fixed is more sensitive to workpiece mass (|H_a| > |H_b|, one-tailed paired "
                  "t-test p < 0.05) and to position (L_a > L_b).", f6,
                  f"mean H_a = {ms.mean_h_a:.4f}, mean H_b = {ms.mean_h_b:.4f}, t = {ms.t:.3f}, df = {ms.df}, "
-                 f"p = {ms.p:.2e} (threshold {p_threshold}); L_a = {la:.4f} Hz, L_b = {lb:.4f} Hz"),
+                 f"p = {ms.p:.2e} (threshold {p_threshold}); L_a = {la:.4f} Hz, L_b = {lb:.4f} Hz; the "
+                 f"placement spread L_a is {significance_text(position_effect, significance)}",
+                 position_effect >= significance),
     ]
     if fe_feed_error is None:
         findings.append(_finding(7, "The lumped model agrees with a finite-element model within 10 %.", None,
