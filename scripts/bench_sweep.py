@@ -5,7 +5,7 @@
 
 - naive:  regenerate the URDF and rebuild the Pinocchio model for every configuration, then
           M, K, eigh, static solve (the plain path of the core: analysis.analyse);
-- fast:   the fast path end to end (bs_pin.fast: batch layout, assembly, stacked LAPACK);
+- fast:   the fast path end to end (bs_pin.sweep: batch layout, assembly, stacked LAPACK);
 - lapack: scipy.linalg.eigh(K, M) alone on the very same (M, K) pairs, precomputed: the floor.
 
 Configurations: a stroke sweep of ``--strokes`` points and a ``--grid`` x ``--grid`` placement
@@ -28,7 +28,7 @@ import scipy.linalg
 from bs_pin.analysis import analyse
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import SUPPORTS, reference_machine
-from bs_pin.sweep import FastSweeper, sweep
+from bs_pin.sweep import assemble, layout_batch, plan_for, sweep
 
 
 def configurations(machine, strokes: int, grid: int):
@@ -73,8 +73,8 @@ def matrices(machine, configs, segments: int = 3):
             group = [(s, w) for sup, s, w in configs if sup == support and (w is not None) == with_wp]
             if not group:
                 continue
-            fs = FastSweeper(machine, support, segments, group[0][1].side if with_wp else None)
-            m, k = fs.matrices(fs.layouts([s for s, _ in group], [w for _, w in group]))
+            plan = plan_for(machine, support, segments, group[0][1].side if with_wp else None)
+            m, k, _ = assemble(plan, layout_batch(plan, [s for s, _ in group], [w for _, w in group]))
             pairs += list(zip(m, k))
     return pairs
 

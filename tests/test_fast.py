@@ -11,7 +11,7 @@ from bs_pin.analysis import analyse, build_system
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import Machine
 from bs_pin.studies.paper import Sweep, mass_sweep, stroke_sweep, surface_map
-from bs_pin.sweep import FastSweeper, sweep
+from bs_pin.sweep import assemble, layout_batch, plan_sweep, solve, sweep
 
 from .conftest import configurations
 
@@ -27,10 +27,10 @@ def plain(machine, stroke, support, workpiece, segments=3):
 def test_fast_equals_plain_on_random_machines(config, segments: int) -> None:
     m, stroke, support, workpiece = config
     side = workpiece.side if workpiece is not None else None
-    fs = FastSweeper(m, support, segments, side)
-    batch = fs.layouts([stroke, m.stroke.min], [workpiece, workpiece])
-    result = fs.solve(batch)
-    mass, stiffness = fs.matrices(batch)
+    plan = plan_sweep(m, support, segments, side)
+    batch = layout_batch(plan, [stroke, m.stroke.min], [workpiece, workpiece])
+    result = solve(plan, batch)
+    mass, stiffness, _ = assemble(plan, batch)
     for i, s in enumerate((stroke, m.stroke.min)):
         ref = plain(m, s, support, workpiece, segments)
         system = build_system(build_layout(m, s, support, workpiece, segments), "multibody")
@@ -77,7 +77,7 @@ def test_studies_on_the_fast_path_match_the_plain_path(machine: Machine, support
 
 def test_a_sweeper_without_workpiece_refuses_one(machine: Machine) -> None:
     with pytest.raises(ValueError, match="without a workpiece"):
-        FastSweeper(machine).layouts([0.5], [Workpiece(10.0, (0.0, 0.0), 0.15)])
+        layout_batch(plan_sweep(machine), [0.5], [Workpiece(10.0, (0.0, 0.0), 0.15)])
 
 
 def test_bad_jobs_is_a_clear_error(capsys, tmp_path) -> None:

@@ -1,57 +1,134 @@
-"""The fast sweep path: one Pinocchio model per (support, segments, workpiece or not), then
-every configuration of a sweep is only arrays.
+"""The fast sweep path: one Pinocchio model per (machine, support, segments, workpiece or not),
+then every configuration of a sweep is only arrays.
 
 What changes from one configuration to the next is the nut position and the workpiece: body
-reference points, masses, inertias and bushing points. The topology, the velocity ordering and
-the Jacobian structure do not. So, once per :class:`FastSweeper`:
+reference points, masses, inertias, bushing points and the load point. The topology, the
+velocity ordering and the Jacobian structure do not. The path is three pure steps:
 
-- the URDF of a reference configuration is built into a Pinocchio model;
-- for every bushing end, Pinocchio's frame Jacobian at the reference configuration is kept as a
-  6 x 6 piece on its body's columns, ``J_ref = [[E, -[r_ref]x], [0, E]]``;
+1. :func:`plan_sweep` (cached per process by :func:`plan_for`) builds the URDF of a reference
+   configuration into a Pinocchio model once, checks that every body is a world-aligned free
+   flyer, and freezes into a :class:`SweepPlan` the index arrays and Pinocchio's frame
+   Jacobians at every bushing end and at the load point, each kept as a 6 x 6 (3 x 6 for the
+   load) piece on its body's columns, ``J_ref = [[E, -[r_ref]x], [0, E]]``.
+2. :func:`assemble` builds M, K and the load vector g of a whole :class:`LayoutBatch` with
+   numpy: each piece is moved to its new lever arm only,
+   ``J = J_ref - [[0, [r - r_ref]x], [0, 0]]`` (rigid-body velocity transfer), the lead row
+   applied, ``K = sum J_rel^T diag(k) J_rel``; M is block diagonal (m E3 and the inertia about
+   the moving centre of gravity, parallel-axis theorem); ``g = d^T J_lin(P)`` for a unit force
+   along d at the load point P.
+3. :func:`solve_batch` reduces ``K phi = omega^2 M phi`` with the block Cholesky factor
+   ``M = L L^T`` to ``A y = omega^2 y``, ``A = L^-1 K L^-T``, ``phi = L^-T y``, and solves it by
+   LAPACK for the whole batch at once (numpy's stacked eigvalsh / eigh). Every observable comes
+   from g through ``h = L^-1 g``: the static stiffness ``1 / (g^T K^-1 g) = 1 / (h^T A^-1 h)``
+   and the feed mode ``argmax_j |g^T phi_j| = argmax_j |h^T y_j|``.
 
-and per configuration (vectorised over a batch with numpy):
-
-- the piece is corrected for the new lever arm only: ``J = J_ref - [[0, [r - r_ref]x], [0, 0]]``
-  (rigid-body velocity transfer), lead row applied, ``K = sum J_rel^T diag(k) J_rel``;
-- M is block diagonal (free bodies, reference point = centre of gravity): m E3 and the inertia
-  about the moving centre of gravity by the parallel-axis theorem;
-- the generalised eigenproblem is reduced with the block Cholesky factor of M,
-  A = L^-1 K L^-T, and solved by LAPACK for the whole batch at once (numpy's stacked eigh);
-- the static stiffness is one stacked solve K u = g.
-
+:func:`sweep` runs the three over chunks of configurations, on one process or a pool.
 Results equal the plain path (URDF + Pinocchio per configuration) to ~1e-12 (tests).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, replace
+from typing import Callable, Sequence
 
 import numpy as np
 
-from .errors import ModelError
+from .errors import BsPinError, ModelError
 from .layout import GROUND, LayoutBatch, Workpiece, build_layout_batch
 from .machine import Machine
-from .modal import RIGID_TOL, kind_of_coordinate
+from .modal import Label, coordinate_kinds, frequencies_from_eigenvalues
+from .modal import mode_kinds as classify_modes
+from .rigid import skew_batch
 from .urdf import layout_to_urdf
 
 CHUNK = 512  # configurations per stacked LAPACK call (bounds memory, keeps the cache warm)
 DENSE_MAX_DOF = 96  # up to this many coordinates K is assembled as one D^T diag(k) D product
+PLAN_CACHE_SIZE = 32  # plans kept per process: a study uses 2 supports x (with, without) workpiece
 
 
-def _skew_batch(r: np.ndarray) -> np.ndarray:
-    """[r]x for every row of r (n, 3) -> (n, 3, 3)."""
-    out = np.zeros(r.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -r[..., 2], r[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = r[..., 2], -r[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -r[..., 1], r[..., 0]
-    return out
+def _frozen(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The arrays made read-only: a plan is shared by every batch and must not change."""
+    for a in arrays:
+        a.setflags(write=False)
+    return arrays
+
+
+@dataclass(frozen=True, eq=False)
+class SweepPlan:
+    """Everything of a sweep that does not change from one configuration to the next.
+
+    Built by :func:`plan_sweep`; its arrays are read-only. Coordinates are Pinocchio's velocity
+    order: body ``body_order[i]`` owns columns 6i..6i+5 (ux, uy, uz, rx, ry, rz of its centre of
+    gravity, world axes). Equality is identity (a plan is a cache entry, not a value).
+
+    Attributes:
+        machine, support, segments, workpiece_side: what the plan was built for
+            (``workpiece_side`` [m], None: batches without a workpiece only).
+        labels: (body, component) of each of the ``nv`` coordinates.
+        body_order: the bodies in coordinate order.
+        body_kinds: "screw" or "table" of each body of ``body_order``
+            (:func:`bs_pin.layout.body_kind`).
+        coordinate_kinds: :func:`bs_pin.modal.coordinate_kinds` of every coordinate.
+        n_springs: bushings of every batch of this plan.
+        end_spring, end_block, end_sign: per bushing end on a moving body: its spring, its
+            body's block, -1 for end A and +1 for end B (delta = J_B q - J_A q).
+        end_piece: (E, 6, 6) Pinocchio's Jacobian of each end on its body's columns at the
+            reference configuration; end_lever (E, 3) [m] its lever arm P - c there.
+        end_lead: (E,) [m/rad] the spring's lead coupling (delta_x += lead delta_rx).
+        pair_first, pair_second, pair_sum, k_index: the block-wise K: every pair of ends of one
+            spring, the sum of the pairs landing on one 6 x 6 block, the block's flat indices.
+        dense: K as one D^T diag(k) D product (nv <= DENSE_MAX_DOF).
+        rows_kept, rows_dropped: rows of the stacked deflection D with non-zero stiffness in
+            the reference machine, and the others; d_index, d_src: where each piece entry goes
+            in the flat D.
+        m_trans_index, m_rot_index: flat indices of the masses and 3 x 3 inertias in M.
+        load_body, load_block: the body the static load acts on and its block.
+        load_direction: (3,) the load's unit direction, world axes.
+        load_piece: (6,) d^T J_lin(P) of Pinocchio's load frame on the load body's columns at
+            the reference configuration; load_lever (3,) [m] P - c there.
+    """
+
+    machine: Machine
+    support: str
+    segments: int
+    workpiece_side: float | None
+    labels: tuple[Label, ...]
+    nv: int
+    body_order: tuple[str, ...]
+    body_kinds: tuple[str, ...]
+    coordinate_kinds: tuple[str, ...]
+    n_springs: int
+    end_spring: np.ndarray
+    end_block: np.ndarray
+    end_sign: np.ndarray
+    end_piece: np.ndarray
+    end_lever: np.ndarray
+    end_lead: np.ndarray
+    pair_first: np.ndarray
+    pair_second: np.ndarray
+    pair_sum: np.ndarray
+    k_index: np.ndarray
+    dense: bool
+    rows_kept: np.ndarray
+    rows_dropped: np.ndarray
+    d_index: np.ndarray
+    d_src: np.ndarray
+    m_trans_index: np.ndarray
+    m_rot_index: np.ndarray
+    load_body: str
+    load_block: int
+    load_direction: np.ndarray
+    load_piece: np.ndarray
+    load_lever: np.ndarray
 
 
 @dataclass(frozen=True)
 class SweepResult:
-    """Per configuration: frequencies (n, nv) [Hz], feed-mode index and frequency, static
-    axial stiffness [N/m]; shapes (n, nv, nv) mass-normalised columns and the mass matrices
-    when asked for."""
+    """Per configuration: frequencies (n, nv) [Hz] ascending (rigid modes 0 Hz), feed-mode
+    index and frequency [Hz], static stiffness along the load [N/m]; shapes (n, nv, nv)
+    mass-normalised columns phi (phi^T M phi = E) and the mass matrices (n, nv, nv) when asked
+    for."""
 
     frequencies_hz: np.ndarray
     feed_mode: np.ndarray
@@ -61,273 +138,336 @@ class SweepResult:
     mass: np.ndarray | None = None
 
 
-class FastSweeper:
-    """Sweeps of one machine, support and screw refinement, with or without a workpiece."""
+# ------------------------------------------------------------------------------ the plan
+def plan_sweep(machine: Machine, support: str = "fixed-fixed", segments: int = 3,
+               workpiece_side: float | None = None) -> SweepPlan:
+    """The frozen plan of every sweep of this machine, support, screw and workpiece side [m].
 
-    def __init__(self, machine: Machine, support: str = "fixed-fixed", segments: int = 3,
-                 workpiece_side: float | None = None):
-        from .engines import multibody  # Pinocchio: once, here
+    Builds the Pinocchio model of the mid-stroke configuration once and checks what the batched
+    assembly relies on: every body is one free flyer of 6 world-aligned coordinates, and every
+    Jacobian piece (bushing ends, load point) is the rigid transfer [[E, -[r]x], [0, E]].
 
-        self.machine, self.support, self.segments = machine, support, segments
-        self.workpiece_side = workpiece_side
-        mid = 0.5 * (machine.stroke.min + machine.stroke.max)
-        wp = Workpiece(1.0, (0.0, 0.0), workpiece_side) if workpiece_side is not None else None
-        self.reference = build_layout_batch(machine, [mid], support, [wp], segments)
-        mb = multibody.load_multibody(layout_to_urdf(self.reference.at(0)))
-        self.labels = mb.dof_labels
-        self.nv = mb.model.nv
-        self.columns = {body: self.labels.index((body, "x")) for body in self.reference.body_names}
-        self.body_order = sorted(self.reference.body_names, key=lambda b: self.columns[b])
-        if [self.columns[b] for b in self.body_order] != list(range(0, self.nv, 6)):
-            raise ModelError("fast path: every body must be one free-flyer of 6 coordinates")
-        self._prepare_stiffness(multibody.relative_jacobians_by_end(mb))
-        self._prepare_mass()
-        self.table_x = self.labels.index(("table", "x"))
-        self.kind_of_dof = [kind_of_coordinate("table" if body == "table" else "screw", comp)
-                            for body, comp in self.labels]
+    Raises:
+        ModelError: the model is not of that form.
+    """
+    from .engines import multibody  # Pinocchio: here only, once per plan
 
-    def _prepare_stiffness(self, jacobians: list[tuple[np.ndarray, np.ndarray]]) -> None:
-        """Index arrays of every bushing end and Pinocchio's 6 x 6 Jacobian pieces.
+    mid = 0.5 * (machine.stroke.min + machine.stroke.max)
+    wp = Workpiece(1.0, (0.0, 0.0), workpiece_side) if workpiece_side is not None else None
+    reference = build_layout_batch(machine, [mid], support, [wp], segments)
+    layout = reference.at(0)
+    mb = multibody.load_multibody(layout_to_urdf(layout))
+    labels, nv = tuple(mb.dof_labels), mb.model.nv
+    columns = {body: labels.index((body, "x")) for body in reference.body_names}
+    body_order = tuple(sorted(reference.body_names, key=lambda b: columns[b]))
+    if [columns[b] for b in body_order] != list(range(0, nv, 6)):
+        raise ModelError("fast path: every body must be one free-flyer of 6 coordinates")
+    block = {body: columns[body] // 6 for body in body_order}
+    refs = {body: r[0] for body, r in reference.reference_points().items()}
+    springs = _plan_springs(reference, multibody.relative_jacobians_by_end(mb), block, refs, nv)
+    kinds = dict(zip(reference.body_names, reference.body_kinds))
 
-        Pieces are checked against the rigid-body transfer [[E, -[r]x], [0, E]]: the fast path
-        relies on it to move a piece to a new lever arm.
-        """
-        refs = self.reference.reference_points()
-        block = {body: self.columns[body] // 6 for body in self.reference.body_names}
-        spring, blk, sign, pieces, levers, lead = [], [], [], [], [], []
-        for index, (b, ends) in enumerate(zip(self.reference.bushings, jacobians)):
-            for body, jac, sgn in ((b.body_a, ends[0], -1.0), (b.body_b, ends[1], 1.0)):
-                if body == GROUND:
-                    continue
-                col = self.columns[body]
-                piece = jac[:, col:col + 6]
-                lever = b.point[0] - refs[body][0]
-                expected = np.eye(6)
-                expected[:3, 3:] = -_skew_batch(lever)
-                if not np.allclose(piece, expected, atol=1e-12):
-                    raise ModelError(f"fast path: Pinocchio's Jacobian of bushing {b.name!r} on {body!r} "
-                                     "is not a rigid-body transfer of a world-aligned free body")
-                spring.append(index), blk.append(block[body]), sign.append(sgn)
-                pieces.append(piece), levers.append(lever), lead.append(b.lead)
-        self.end_spring, self.end_block = np.array(spring), np.array(blk)
-        self.end_sign, self.end_piece = np.array(sign), np.array(pieces)
-        self.end_lever, self.end_lead = np.array(levers), np.array(lead)
-        self.end_body = [self.body_order[i] for i in blk]
-        # Every pair of ends of one spring adds J_e1^T diag(k) J_e2 to block (e1, e2) of K.
-        pairs = [(e1, e2) for e1 in range(len(spring)) for e2 in range(len(spring)) if spring[e1] == spring[e2]]
-        self.pair_first, self.pair_second = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
-        targets = sorted({(blk[e1], blk[e2]) for e1, e2 in pairs})
-        self.pair_sum = np.zeros((len(targets), len(pairs)))  # sums the pairs that land on one block
-        for p, (e1, e2) in enumerate(pairs):
-            self.pair_sum[targets.index((blk[e1], blk[e2])), p] = 1.0
-        self.k_index = np.array([[(6 * bi + i) * self.nv + 6 * bj + j for i in range(6) for j in range(6)]
-                                 for bi, bj in targets]).ravel()
-        # Small models: all springs' deflections as one matrix D (6S x nv), K = D^T diag(k) D in one
-        # product per configuration (a BLAS call beats many 6 x 6 products); large models: blocks.
-        self.dense = self.nv <= DENSE_MAX_DOF
-        # Rows of D whose stiffness is zero in the machine (the coupling's five, a guide's four,
-        # ...) carry no energy: D keeps only the others (about half of them).
-        k_ref = np.concatenate([b.stiffness[0] for b in self.reference.bushings])
-        self.rows_kept = np.flatnonzero(k_ref != 0.0)
-        self.rows_dropped = np.flatnonzero(k_ref == 0.0)
-        rank = {g: r for r, g in enumerate(self.rows_kept)}
-        d_index, src_index = [], []
-        for e in range(len(spring)):
-            for i in range(6):
-                if 6 * spring[e] + i in rank:
-                    d_index += [rank[6 * spring[e] + i] * self.nv + 6 * blk[e] + j for j in range(6)]
-                    src_index += [36 * e + 6 * i + j for j in range(6)]
-        self.d_index, self.d_src = np.array(d_index), np.array(src_index)
-        self.d_rows = len(self.rows_kept)
+    # The load: Pinocchio's load frame, checked like the bushing pieces.
+    load = layout.load
+    load_block = block[load.body]
+    direction = np.asarray(load.direction, dtype=float)
+    g_ref = multibody.load_vector(mb)
+    lever = np.asarray(load.point_world) - refs[load.body]
+    piece = g_ref[6 * load_block:6 * load_block + 6].copy()
+    expected = direction @ _transfer(lever)[:3]
+    others = np.delete(g_ref, np.s_[6 * load_block:6 * load_block + 6])
+    if not np.allclose(piece, expected, atol=1e-12) or np.any(others):
+        raise ModelError("fast path: Pinocchio's load vector is not a rigid-body transfer to the "
+                         f"load point of {load.body!r}")
+    if not np.allclose(lever, 0.0, atol=1e-12):
+        # assemble() puts the default load point at the load body's centre of gravity, as
+        # LayoutBatch.at() does: refuse a layout whose rule has moved it.
+        raise ModelError(f"fast path: the layout's load point is not the centre of gravity of {load.body!r}")
 
-    def _prepare_mass(self) -> None:
-        """Where each body's mass and rotary inertia go in M (flat indices)."""
-        self.m_trans_index = np.array([[(c + i) * self.nv + c + i for i in range(3)]
-                                       for c in (self.columns[b] for b in self.body_order)]).ravel()
-        self.m_rot_index = np.array([[(c + 3 + i) * self.nv + c + 3 + j for i in range(3) for j in range(3)]
-                                     for c in (self.columns[b] for b in self.body_order)]).ravel()
+    plan = SweepPlan(
+        machine=machine, support=support, segments=segments, workpiece_side=workpiece_side,
+        labels=labels, nv=nv, body_order=body_order, body_kinds=tuple(kinds[b] for b in body_order),
+        coordinate_kinds=tuple(coordinate_kinds(labels, kinds)), n_springs=len(reference.bushings),
+        **springs, **_plan_mass(body_order, columns, nv),
+        load_body=load.body, load_block=load_block, load_direction=direction, load_piece=piece,
+        load_lever=lever)
+    _frozen(*(v for v in vars(plan).values() if isinstance(v, np.ndarray)))
+    return plan
 
-    # ------------------------------------------------------------------ batches
-    def layouts(self, strokes, workpieces=None) -> LayoutBatch:
-        """The batch layout of these configurations (checked like any layout)."""
-        if workpieces is not None and self.workpiece_side is None and any(w is not None for w in workpieces):
-            raise ValueError("this sweeper was built without a workpiece")
-        return build_layout_batch(self.machine, strokes, self.support, workpieces, self.segments)
 
-    def matrices(self, batch: LayoutBatch) -> tuple[np.ndarray, np.ndarray]:
-        """M and K (n, nv, nv) in Pinocchio's coordinate order."""
-        n, nv = len(batch.strokes), self.nv
-        refs_by_body = batch.reference_points()
-        refs = np.stack([refs_by_body[b] for b in self.body_order], axis=1)  # (n, nb, 3)
-        # M: m E3 and the inertia about the moving centre of gravity (parallel-axis theorem).
-        m = np.zeros((n, nv * nv))
-        eye3 = np.eye(3)
-        trans, rot = [], []
-        for body in self.body_order:
-            parts = [p for p in batch.parts if p.body == body]
-            inertia = np.zeros((n, 3, 3))
-            for p in parts:
-                d = p.centre - refs_by_body[body]
-                inertia += (p.inertia[:, :, None] * eye3
-                            + p.mass[:, None, None] * ((d * d).sum(axis=1)[:, None, None] * eye3
-                                                       - d[:, :, None] * d[:, None, :]))
-            total = sum(p.mass for p in parts)
-            trans.append(np.repeat(total[:, None], 3, axis=1))
-            rot.append(inertia.reshape(n, 9))
-        m[:, self.m_trans_index] = np.concatenate(trans, axis=1)
-        m[:, self.m_rot_index] = np.concatenate(rot, axis=1)
-        # K: move each Pinocchio piece to its new lever arm, then sum J^T diag(k) J by blocks.
-        points = np.stack([b.point for b in batch.bushings], axis=1)  # (n, S, 3)
-        stiffness = np.stack([b.stiffness for b in batch.bushings], axis=1)  # (n, S, 6)
-        shift = points[:, self.end_spring] - refs[:, self.end_block] - self.end_lever
-        jac = np.broadcast_to(self.end_piece, (n,) + self.end_piece.shape).copy()
-        jac[:, :, :3, 3:] -= _skew_batch(shift)
-        jac[:, :, 0, :] += self.end_lead[:, None] * jac[:, :, 3, :]  # the nut's thread
-        jac *= self.end_sign[:, None, None]
-        flat_k = stiffness.reshape(n, -1)
-        if self.dense and not np.any(flat_k[:, self.rows_dropped]):
-            d = np.zeros((n, self.d_rows * nv))
-            d[:, self.d_index] = jac.reshape(n, -1)[:, self.d_src]  # ends of one spring share its rows
-            d = d.reshape(n, self.d_rows, nv)
-            k = np.swapaxes(d, 1, 2) @ (flat_k[:, self.rows_kept, None] * d)
-        else:
-            weighted = stiffness[:, self.end_spring, :, None] * jac
-            pair = np.swapaxes(jac[:, self.pair_first], 2, 3) @ weighted[:, self.pair_second]  # (n, P, 6, 6)
-            blocks = self.pair_sum @ pair.reshape(n, len(self.pair_first), 36)  # (n, T, 36)
-            k = np.zeros((n, nv * nv))
-            k[:, self.k_index] = blocks.reshape(n, -1)
-            k = k.reshape(n, nv, nv)
-        return m.reshape(n, nv, nv), 0.5 * (k + np.swapaxes(k, 1, 2))
+def _transfer(lever: np.ndarray) -> np.ndarray:
+    """T(P) = [[E, -[r]x], [0, E]] (6 x 6), r = P - c [m], for one lever or a batch (..., 3)."""
+    t = np.broadcast_to(np.eye(6), lever.shape[:-1] + (6, 6)).copy()
+    t[..., :3, 3:] = -skew_batch(lever)
+    return t
 
-    def solve(self, batch: LayoutBatch, shapes: bool = False) -> SweepResult:
-        """Modes, feed mode and static stiffness of every configuration of a batch."""
-        n = len(batch.strokes)
-        chunks = [batch] if n <= CHUNK else [_slice(batch, i, min(i + CHUNK, n)) for i in range(0, n, CHUNK)]
-        return _join([self._solve_chunk(*self.matrices(chunk), shapes) for chunk in chunks])
 
-    def _solve_chunk(self, m: np.ndarray, k: np.ndarray, keep_shapes: bool) -> SweepResult:
-        n, nv = m.shape[0], self.nv
-        nb = nv // 6
-        # M's blocks are m E3 (translations) and a 3 x 3 inertia: L^-1 = E3 / sqrt(m) and the
-        # inverse Cholesky factor of the inertia.
-        rot = m.reshape(n, nb, 6, nb, 6)[:, np.arange(nb), 3:, np.arange(nb), 3:]  # (nb, n, 3, 3)
-        masses = np.diagonal(m, axis1=1, axis2=2)[:, 0::6].T  # (nb, n)
-        try:
-            if np.any(masses <= 0):
-                raise np.linalg.LinAlgError
-            l_rot = np.linalg.inv(np.linalg.cholesky(rot))
-        except np.linalg.LinAlgError:
-            raise ModelError("a mass matrix of the sweep is not positive definite") from None
-        blocks = np.zeros((n, nb, 6, 6))  # the 6 x 6 diagonal blocks of L^-1
-        scale = 1.0 / np.sqrt(masses)  # (nb, n)
-        for i in range(3):
-            blocks[:, :, i, i] = scale.T
-        blocks[:, :, 3:, 3:] = np.swapaxes(l_rot, 0, 1)
-        # A = L^-1 K L^-T block by block: O(nv^2) work, not the O(nv^3) of full products
-        a = (blocks @ k.reshape(n, nb, 6, nv)).reshape(n, nv, nb, 6)
-        a = (np.swapaxes(a, 1, 2) @ np.swapaxes(blocks, 2, 3))  # (n, nb, nv, 6)
-        a = np.ascontiguousarray(np.swapaxes(a, 1, 2).reshape(n, nv, nv))  # symmetric to round-off
-        # The table-x coordinate is a translation: its row of L^-1 is e_t / sqrt(m_t), so
-        # L^-1 g = e_t / sqrt(m_t) and the static deflection there is (A^-1)_tt / m_t.
-        t = self.table_x
-        e_t = np.zeros((n, nv, 1))
-        e_t[:, t, 0] = 1.0
-        try:
-            x = np.linalg.solve(a, e_t)[:, :, 0]  # A^-1 e_t: also the start of the feed-mode search
-        except np.linalg.LinAlgError:
-            raise ModelError("a stiffness matrix of the sweep is singular (a free direction)") from None
-        static = m[:, t, t] / x[:, t]
-        if keep_shapes:
-            eigenvalues, y = np.linalg.eigh(a)
-            phi = (np.swapaxes(blocks, 2, 3) @ y.reshape(n, nb, 6, nv)).reshape(n, nv, nv)  # L^-T y
-            feed = np.argmax(np.abs(phi[:, t, :]), axis=1)
-        else:
-            eigenvalues = np.linalg.eigvalsh(a)
-            feed = self._feed_mode_targeted(a, eigenvalues, x)
-            phi = None
-        scale = np.maximum(np.abs(eigenvalues).max(axis=1, keepdims=True), np.finfo(float).tiny)
-        omega2 = np.where(eigenvalues <= RIGID_TOL * scale, 0.0, eigenvalues)
-        frequencies = np.sqrt(omega2) / (2.0 * np.pi)
-        return SweepResult(frequencies, feed, frequencies[np.arange(n), feed], static,
-                           phi, m if keep_shapes else None)
+def _plan_springs(reference: LayoutBatch, jacobians: list[tuple[np.ndarray, np.ndarray]],
+                  block: dict[str, int], refs: dict[str, np.ndarray], nv: int) -> dict:
+    """Index arrays of every bushing end and Pinocchio's 6 x 6 Jacobian pieces.
 
-    def _feed_mode_targeted(self, a: np.ndarray, eigenvalues: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """Index of the feed mode (largest |y_t|, y the unit eigenvectors of A) without all of them.
+    Pieces are checked against the rigid-body transfer [[E, -[r]x], [0, E]]: the assembly
+    relies on it to move a piece to a new lever arm.
+    """
+    spring, blk, sign, pieces, levers, lead = [], [], [], [], [], []
+    for index, (b, ends) in enumerate(zip(reference.bushings, jacobians)):
+        for body, jac, sgn in ((b.body_a, ends[0], -1.0), (b.body_b, ends[1], 1.0)):
+            if body == GROUND:
+                continue
+            col = 6 * block[body]
+            piece = jac[:, col:col + 6]
+            lever = b.point[0] - refs[body]
+            if not np.allclose(piece, _transfer(lever), atol=1e-12):
+                raise ModelError(f"fast path: Pinocchio's Jacobian of bushing {b.name!r} on {body!r} "
+                                 "is not a rigid-body transfer of a world-aligned free body")
+            spring.append(index), blk.append(block[body]), sign.append(sgn)
+            pieces.append(piece), levers.append(lever), lead.append(b.lead)
+    # Every pair of ends of one spring adds J_e1^T diag(k) J_e2 to block (e1, e2) of K.
+    pairs = [(e1, e2) for e1 in range(len(spring)) for e2 in range(len(spring)) if spring[e1] == spring[e2]]
+    targets = sorted({(blk[e1], blk[e2]) for e1, e2 in pairs})
+    pair_sum = np.zeros((len(targets), len(pairs)))  # sums the pairs that land on one block
+    for p, (e1, e2) in enumerate(pairs):
+        pair_sum[targets.index((blk[e1], blk[e2])), p] = 1.0
+    k_index = np.array([[(6 * bi + i) * nv + 6 * bj + j for i in range(6) for j in range(6)]
+                        for bi, bj in targets]).ravel()
+    # Rows of D whose stiffness is zero in the machine (the coupling's five, a guide's four,
+    # ...) carry no energy: D keeps only the others (about half of them).
+    k_ref = np.concatenate([b.stiffness[0] for b in reference.bushings])
+    rows_kept = np.flatnonzero(k_ref != 0.0)
+    rank = {g: r for r, g in enumerate(rows_kept)}
+    d_index, d_src = [], []
+    for e in range(len(spring)):
+        for i in range(6):
+            if 6 * spring[e] + i in rank:
+                d_index += [rank[6 * spring[e] + i] * nv + 6 * blk[e] + j for j in range(6)]
+                d_src += [36 * e + 6 * i + j for j in range(6)]
+    return dict(end_spring=np.array(spring), end_block=np.array(blk), end_sign=np.array(sign),
+                end_piece=np.array(pieces), end_lever=np.array(levers), end_lead=np.array(lead),
+                pair_first=np.array([p[0] for p in pairs]), pair_second=np.array([p[1] for p in pairs]),
+                pair_sum=pair_sum, k_index=k_index,
+                # small models: all springs' deflections as one matrix D (kept rows x nv),
+                # K = D^T diag(k) D in one product (a BLAS call beats many 6 x 6 products)
+                dense=nv <= DENSE_MAX_DOF, rows_kept=rows_kept,
+                rows_dropped=np.flatnonzero(k_ref == 0.0), d_index=np.array(d_index, dtype=int),
+                d_src=np.array(d_src, dtype=int))
 
-        The static shape x = A^-1 e_t is close to the feed mode; its Rayleigh quotient picks a
-        candidate eigenvalue, one shifted inverse iteration (shift 1e-9 relative below it) gives that eigenvector y_c, and if
-        y_c,t^2 > 1/2 no other mode can have a larger share (the y_j,t^2 sum to 1): the candidate
-        is proven. Configurations where it is not (or the candidate is nearly degenerate) fall
-        back to the full eigendecomposition.
-        """
-        n, nv = x.shape
-        t = self.table_x
-        rayleigh = np.einsum("ni,nij,nj->n", x, a, x) / np.einsum("ni,ni->n", x, x)
-        candidate = np.argmin(np.abs(eigenvalues - rayleigh[:, None]), axis=1)
-        lam = eigenvalues[np.arange(n), candidate]
-        scale = np.abs(eigenvalues).max(axis=1)
-        gaps = np.abs(eigenvalues - lam[:, None])
-        gaps[np.arange(n), candidate] = np.inf
-        separated = gaps.min(axis=1) > 1e-6 * scale
-        shift = lam - 1e-9 * np.maximum(np.abs(lam), 1e-300)
-        eye = np.eye(nv)
-        z = np.linalg.solve(a - shift[:, None, None] * eye, x[:, :, None])[:, :, 0]
-        share = z[:, t] ** 2 / np.einsum("ni,ni->n", z, z)
-        proven = separated & np.isfinite(share) & (share > 0.5)
-        if not proven.all():
-            rest = ~proven
-            _, y = np.linalg.eigh(a[rest])
-            candidate = candidate.copy()
-            candidate[rest] = np.argmax(np.abs(y[:, t, :]), axis=1)
-        return candidate
 
-    def mode_kinds(self, result: SweepResult, count: int) -> list[list[str]]:
-        """Kind of each of the lowest ``count`` modes (largest kinetic-energy share by kind)."""
-        if result.shapes is None or result.mass is None:
-            raise ValueError("solve(..., shapes=True) first")
-        phi = result.shapes[:, :, :count]
-        energy = phi * np.einsum("nij,njm->nim", result.mass, phi)  # (n, nv, count)
-        kinds = sorted(set(self.kind_of_dof))
-        masks = np.array([[kd == kind for kd in self.kind_of_dof] for kind in kinds], dtype=float)
-        by_kind = np.einsum("kd,ndm->nkm", masks, energy)
-        winner = np.argmax(by_kind, axis=1)
-        return [[kinds[w] for w in row] for row in winner]
+def _plan_mass(body_order: Sequence[str], columns: dict[str, int], nv: int) -> dict:
+    """Where each body's mass and rotary inertia go in M (flat indices)."""
+    cols = [columns[b] for b in body_order]
+    return dict(m_trans_index=np.array([[(c + i) * nv + c + i for i in range(3)] for c in cols]).ravel(),
+                m_rot_index=np.array([[(c + 3 + i) * nv + c + 3 + j for i in range(3) for j in range(3)]
+                                      for c in cols]).ravel())
+
+
+@functools.lru_cache(maxsize=PLAN_CACHE_SIZE)
+def plan_for(machine: Machine, support: str = "fixed-fixed", segments: int = 3,
+             side: float | None = None) -> SweepPlan:
+    """:func:`plan_sweep`, cached per process (least recently used, PLAN_CACHE_SIZE plans):
+    the Pinocchio model of a (machine, support, segments, workpiece side) is built once."""
+    return plan_sweep(machine, support, segments, side)
+
+
+def layout_batch(plan: SweepPlan, strokes, workpieces: Sequence[Workpiece | None] | None = None) -> LayoutBatch:
+    """The batch layout of these configurations (nut positions [m], workpieces), checked like
+    any layout and refused when the plan was built without a workpiece and one is given."""
+    if workpieces is not None and plan.workpiece_side is None and any(w is not None for w in workpieces):
+        raise ValueError("this sweep plan was built without a workpiece")
+    return build_layout_batch(plan.machine, strokes, plan.support,
+                              list(workpieces) if workpieces is not None else None, plan.segments)
+
+
+# ------------------------------------------------------------------------------ assembly
+def assemble(plan: SweepPlan, batch: LayoutBatch,
+             load_point: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""M, K (n, nv, nv) and the load vector G (n, nv) of every configuration of a batch, in the
+    plan's coordinate order [kg, kg*m^2; N/m, N, N*m/rad; -, m].
+
+    ``g = d^T T(P)[:3]`` on the load body's columns: the generalised force of a unit force along
+    the plan's load direction d at the load point P, ``T(P) = [[E, -[r]x], [0, E]]``,
+    r = P - c (the same rigid transfer that moves the bushing pieces).
+
+    Args:
+        load_point: (n, 3) or (3,) [m] P, world frame, on the plan's load body; default the
+            layout's load point (:meth:`LayoutBatch.at`: the load body's centre of gravity).
+    """
+    if set(batch.body_names) != set(plan.body_order) or len(batch.bushings) != plan.n_springs:
+        raise ValueError("the batch is not a layout of this sweep plan (other bodies or springs)")
+    n, nv = len(batch.strokes), plan.nv
+    refs_by_body = batch.reference_points()
+    refs = np.stack([refs_by_body[b] for b in plan.body_order], axis=1)  # (n, nb, 3)
+    m = _mass(plan, batch, refs_by_body)
+    # K: move each Pinocchio piece to its new lever arm, then sum J^T diag(k) J.
+    points = np.stack([b.point for b in batch.bushings], axis=1)  # (n, S, 3)
+    stiffness = np.stack([b.stiffness for b in batch.bushings], axis=1)  # (n, S, 6)
+    shift = points[:, plan.end_spring] - refs[:, plan.end_block] - plan.end_lever
+    jac = np.broadcast_to(plan.end_piece, (n,) + plan.end_piece.shape).copy()
+    jac[:, :, :3, 3:] -= skew_batch(shift)
+    jac[:, :, 0, :] += plan.end_lead[:, None] * jac[:, :, 3, :]  # the nut's thread
+    jac *= plan.end_sign[:, None, None]
+    flat_k = stiffness.reshape(n, -1)
+    if plan.dense and not np.any(flat_k[:, plan.rows_dropped]):
+        d = np.zeros((n, len(plan.rows_kept) * nv))
+        d[:, plan.d_index] = jac.reshape(n, -1)[:, plan.d_src]  # ends of one spring share its rows
+        d = d.reshape(n, len(plan.rows_kept), nv)
+        k = np.swapaxes(d, 1, 2) @ (flat_k[:, plan.rows_kept, None] * d)
+    else:  # large models, or a batch with stiffness where the reference machine has none
+        weighted = stiffness[:, plan.end_spring, :, None] * jac
+        pair = np.swapaxes(jac[:, plan.pair_first], 2, 3) @ weighted[:, plan.pair_second]  # (n, P, 6, 6)
+        blocks = plan.pair_sum @ pair.reshape(n, len(plan.pair_first), 36)  # (n, T, 36)
+        k = np.zeros((n, nv * nv))
+        k[:, plan.k_index] = blocks.reshape(n, -1)
+        k = k.reshape(n, nv, nv)
+    # G: the load piece moved to the load point like a bushing piece, d^T [[0, [s]x]] removed.
+    c = refs_by_body[plan.load_body]
+    p = c if load_point is None else np.broadcast_to(np.asarray(load_point, dtype=float), c.shape)
+    g = np.zeros((n, nv))
+    b0 = 6 * plan.load_block
+    g[:, b0:b0 + 6] = plan.load_piece
+    g[:, b0 + 3:b0 + 6] -= np.einsum("i,nij->nj", plan.load_direction, skew_batch(p - c - plan.load_lever))
+    return m, 0.5 * (k + np.swapaxes(k, 1, 2)), g
+
+
+def _mass(plan: SweepPlan, batch: LayoutBatch, refs_by_body: dict[str, np.ndarray]) -> np.ndarray:
+    """M (n, nv, nv): m E3 and the inertia about the moving centre of gravity (parallel-axis
+    theorem, I_c = sum I_p + m_p (|d|^2 E - d d^T), d = c_p - c) of every body."""
+    n, nv = len(batch.strokes), plan.nv
+    m = np.zeros((n, nv * nv))
+    eye3 = np.eye(3)
+    trans, rot = [], []
+    for body in plan.body_order:
+        parts = [p for p in batch.parts if p.body == body]
+        inertia = np.zeros((n, 3, 3))
+        for p in parts:
+            d = p.centre - refs_by_body[body]
+            inertia += (p.inertia[:, :, None] * eye3
+                        + p.mass[:, None, None] * ((d * d).sum(axis=1)[:, None, None] * eye3
+                                                   - d[:, :, None] * d[:, None, :]))
+        total = sum(p.mass for p in parts)
+        trans.append(np.repeat(total[:, None], 3, axis=1))
+        rot.append(inertia.reshape(n, 9))
+    m[:, plan.m_trans_index] = np.concatenate(trans, axis=1)
+    m[:, plan.m_rot_index] = np.concatenate(rot, axis=1)
+    return m.reshape(n, nv, nv)
+
+
+# ------------------------------------------------------------------------------ the solve
+def solve_batch(plan: SweepPlan, m: np.ndarray, k: np.ndarray, g: np.ndarray,
+                shapes: bool = False) -> SweepResult:
+    r"""Modes, feed mode and static stiffness of every (M, K, g) of a batch.
+
+    M's blocks are m E3 and a 3 x 3 inertia, so ``L^-1`` is block diagonal (E3 / sqrt(m) and the
+    inverse Cholesky factor of the inertia) and ``A = L^-1 K L^-T`` costs O(nv^2) a
+    configuration. With ``h = L^-1 g`` and y the unit eigenvectors of A:
+
+    - static stiffness ``k_s = 1 / (h^T A^-1 h)`` [N/m] (= 1 / g^T K^-1 g);
+    - feed mode ``argmax_j |h^T y_j|`` (= ``argmax_j |g^T phi_j|``), found without the
+      eigenvectors unless ``shapes`` (see :func:`_feed_mode_targeted`);
+    - frequencies by :func:`bs_pin.modal.frequencies_from_eigenvalues` (one rigid-mode rule).
+
+    Raises:
+        ModelError: an M not positive definite, a singular K (a free direction), or a zero g.
+    """
+    n, nv = m.shape[0], plan.nv
+    if m.shape != (n, nv, nv) or k.shape != (n, nv, nv) or g.shape != (n, nv):
+        raise ValueError(f"solve_batch needs M, K (n, {nv}, {nv}) and G (n, {nv}), "
+                         f"not {m.shape}, {k.shape}, {g.shape}")
+    nb = nv // 6
+    rot = m.reshape(n, nb, 6, nb, 6)[:, np.arange(nb), 3:, np.arange(nb), 3:]  # (nb, n, 3, 3)
+    masses = np.diagonal(m, axis1=1, axis2=2)[:, 0::6].T  # (nb, n)
+    try:
+        if np.any(masses <= 0):
+            raise np.linalg.LinAlgError
+        l_rot = np.linalg.inv(np.linalg.cholesky(rot))
+    except np.linalg.LinAlgError:
+        raise ModelError("a mass matrix of the sweep is not positive definite") from None
+    blocks = np.zeros((n, nb, 6, 6))  # the 6 x 6 diagonal blocks of L^-1
+    scale = 1.0 / np.sqrt(masses)  # (nb, n)
+    for i in range(3):
+        blocks[:, :, i, i] = scale.T
+    blocks[:, :, 3:, 3:] = np.swapaxes(l_rot, 0, 1)
+    # A = L^-1 K L^-T block by block: O(nv^2) work, not the O(nv^3) of full products
+    a = (blocks @ k.reshape(n, nb, 6, nv)).reshape(n, nv, nb, 6)
+    a = (np.swapaxes(a, 1, 2) @ np.swapaxes(blocks, 2, 3))  # (n, nb, nv, 6)
+    a = np.ascontiguousarray(np.swapaxes(a, 1, 2).reshape(n, nv, nv))  # symmetric to round-off
+    h = (blocks @ g.reshape(n, nb, 6, 1)).reshape(n, nv)  # L^-1 g
+    if not np.all(np.any(h != 0.0, axis=1)):
+        raise ModelError("the static load does no work on any coordinate (zero load vector): "
+                         "there is no stiffness along it")
+    try:
+        x = np.linalg.solve(a, h[:, :, None])[:, :, 0]  # A^-1 h: also the start of the feed-mode search
+    except np.linalg.LinAlgError:
+        raise ModelError("a stiffness matrix of the sweep is singular (a free direction)") from None
+    static = 1.0 / np.einsum("ni,ni->n", h, x)
+    if shapes:
+        eigenvalues, y = np.linalg.eigh(a)
+        phi = (np.swapaxes(blocks, 2, 3) @ y.reshape(n, nb, 6, nv)).reshape(n, nv, nv)  # L^-T y
+        feed = np.argmax(np.abs(np.einsum("ni,nij->nj", h, y)), axis=1)
+    else:
+        eigenvalues = np.linalg.eigvalsh(a)
+        feed = _feed_mode_targeted(a, eigenvalues, x, h)
+        phi = None
+    frequencies, _ = frequencies_from_eigenvalues(eigenvalues)
+    return SweepResult(frequencies, feed, frequencies[np.arange(n), feed], static,
+                       phi, m if shapes else None)
+
+
+def _feed_mode_targeted(a: np.ndarray, eigenvalues: np.ndarray, x: np.ndarray,
+                        h: np.ndarray) -> np.ndarray:
+    r"""Index of the feed mode (largest |h . y_j|, y the unit eigenvectors of A) without all of them.
+
+    The static shape x = A^-1 h is close to the feed mode; its Rayleigh quotient picks a
+    candidate eigenvalue, one shifted inverse iteration (shift 1e-9 relative below it) gives
+    that eigenvector y_c, and if (h^ . y_c)^2 > 1/2, h^ = h / |h|, no other mode can have a
+    larger share (the (h^ . y_j)^2 sum to |h^|^2 = 1): the candidate is proven. Configurations
+    where it is not (or the candidate is nearly degenerate) take the full eigendecomposition.
+    """
+    n, nv = x.shape
+    rayleigh = np.einsum("ni,nij,nj->n", x, a, x) / np.einsum("ni,ni->n", x, x)
+    candidate = np.argmin(np.abs(eigenvalues - rayleigh[:, None]), axis=1)
+    lam = eigenvalues[np.arange(n), candidate]
+    scale = np.abs(eigenvalues).max(axis=1)
+    gaps = np.abs(eigenvalues - lam[:, None])
+    gaps[np.arange(n), candidate] = np.inf
+    separated = gaps.min(axis=1) > 1e-6 * scale
+    shift = lam - 1e-9 * np.maximum(np.abs(lam), 1e-300)
+    z = np.linalg.solve(a - shift[:, None, None] * np.eye(nv), x[:, :, None])[:, :, 0]
+    unit = h / np.linalg.norm(h, axis=1, keepdims=True)
+    share = np.einsum("ni,ni->n", unit, z) ** 2 / np.einsum("ni,ni->n", z, z)
+    proven = separated & np.isfinite(share) & (share > 0.5)
+    if not proven.all():
+        rest = ~proven
+        _, y = np.linalg.eigh(a[rest])
+        candidate = candidate.copy()
+        candidate[rest] = np.argmax(np.abs(np.einsum("ni,nij->nj", h[rest], y)), axis=1)
+    return candidate
+
+
+def solve(plan: SweepPlan, batch: LayoutBatch, shapes: bool = False) -> SweepResult:
+    """:func:`assemble` then :func:`solve_batch` over the batch, CHUNK configurations at a time
+    (bounds the memory of the stacked arrays)."""
+    n = len(batch.strokes)
+    chunks = [batch] if n <= CHUNK else [_slice(batch, i, min(i + CHUNK, n)) for i in range(0, n, CHUNK)]
+    return _join([solve_batch(plan, *assemble(plan, chunk), shapes=shapes) for chunk in chunks])
+
+
+def mode_kinds(plan: SweepPlan, result: SweepResult, count: int) -> list[list[str]]:
+    """Kind of each of the lowest ``count`` modes of every configuration: the kind holding the
+    largest share of its kinetic energy phi_i (M phi)_i (:func:`bs_pin.modal.mode_kinds`)."""
+    if result.shapes is None or result.mass is None:
+        raise ValueError("mode kinds need the shapes: solve with shapes=True first")
+    phi = result.shapes[:, :, :count]
+    energy = phi * np.einsum("nij,njm->nim", result.mass, phi)  # (n, nv, count)
+    return classify_modes(energy, plan.coordinate_kinds).tolist()
 
 
 def _slice(batch: LayoutBatch, i: int, j: int) -> LayoutBatch:
     """Configurations i..j-1 of a batch."""
-    from dataclasses import replace
-
     parts = tuple(replace(p, mass=p.mass[i:j], centre=p.centre[i:j], inertia=p.inertia[i:j], dims=p.dims[i:j])
                   for p in batch.parts)
     springs = tuple(replace(b, point=b.point[i:j], stiffness=b.stiffness[i:j]) for b in batch.bushings)
     return replace(batch, strokes=batch.strokes[i:j], parts=parts, bushings=springs,
                    workpieces=batch.workpieces[i:j])
-
-
-# ----------------------------------------------------------------- sweeps, in parallel too
-_SWEEPERS: dict[tuple, FastSweeper] = {}  # one per process: the Pinocchio model is built once
-
-
-def sweeper_for(machine: Machine, support: str, segments: int, side: float | None) -> FastSweeper:
-    """The (cached) sweeper of this machine, support, screw and workpiece side."""
-    key = (machine, support, segments, side)
-    if key not in _SWEEPERS:
-        _SWEEPERS[key] = FastSweeper(machine, support, segments, side)
-    return _SWEEPERS[key]
-
-
-def _side(workpieces) -> float | None:
-    sides = {w.side for w in workpieces if w is not None}
-    if len(sides) > 1:
-        raise ValueError("one sweep takes one workpiece side")
-    return sides.pop() if sides else None
-
-
-def _solve_part(args) -> SweepResult:
-    machine, support, segments, side, strokes, workpieces, shapes = args
-    sweeper = sweeper_for(machine, support, segments, side)
-    return sweeper.solve(sweeper.layouts(strokes, workpieces), shapes)
 
 
 def _join(results: list[SweepResult]) -> SweepResult:
@@ -339,19 +479,34 @@ def _join(results: list[SweepResult]) -> SweepResult:
                          if getattr(results[0], f) is not None else None for f in names))
 
 
-def sweep(machine: Machine, support: str, strokes, workpieces=None, segments: int = 3,
-          shapes: bool = False, jobs: int = 1, progress=None) -> SweepResult:
-    """Solve many configurations on the fast path, in order, on ``jobs`` processes.
+# ----------------------------------------------------------------- sweeps, in parallel too
+def _side(workpieces: Sequence[Workpiece | None]) -> float | None:
+    sides = {w.side for w in workpieces if w is not None}
+    if len(sides) > 1:
+        raise ValueError("one sweep takes one workpiece side")
+    return sides.pop() if sides else None
 
-    ``progress`` (optional) is called once per configuration as chunks finish.
+
+def _solve_part(args: tuple) -> SweepResult:
+    """One task of a sweep; in a pool worker the plan comes from that process's own cache."""
+    machine, support, segments, side, strokes, workpieces, shapes = args
+    plan = plan_for(machine, support, segments, side)
+    return solve(plan, layout_batch(plan, strokes, workpieces), shapes)
+
+
+def sweep(machine: Machine, support: str, strokes, workpieces: Sequence[Workpiece | None] | None = None,
+          segments: int = 3, shapes: bool = False, jobs: int = 1,
+          progress: Callable[[], None] | None = None) -> SweepResult:
+    """Solve many configurations (nut positions [m], workpieces) on the fast path, in order,
+    on ``jobs`` processes; the results are the same for any ``jobs``.
+
+    ``progress`` (optional) is called once per configuration as tasks finish.
     """
     strokes = list(np.atleast_1d(np.asarray(strokes, dtype=float)))
     workpieces = list(workpieces) if workpieces is not None else [None] * len(strokes)
     if len(workpieces) != len(strokes):
         raise ValueError(f"{len(workpieces)} workpieces for {len(strokes)} strokes")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        from .errors import BsPinError
-
         raise BsPinError(f"--jobs = {jobs!r}: must be a positive integer")
     side = _side(workpieces)
     step = max(1, min(CHUNK, -(-len(strokes) // (4 * jobs)) if jobs > 1 else CHUNK))

@@ -71,12 +71,12 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
         strokes_m = np.linspace(machine.stroke.min, machine.stroke.max, 23)
     strokes_m = np.asarray(strokes_m, dtype=float)
     if how.path == "fast":
-        from ..sweep import sweep, sweeper_for
+        from ..sweep import mode_kinds, plan_for, sweep
 
         result = sweep(machine, support, strokes_m, [workpiece] * len(strokes_m), how.segments,
                        shapes=True, jobs=how.jobs, progress=progress)
         side = workpiece.side if workpiece is not None else None
-        kinds = sweeper_for(machine, support, how.segments, side).mode_kinds(result, n_lowest)
+        kinds = mode_kinds(plan_for(machine, support, how.segments, side), result, n_lowest)
         return StrokeSweep(support, strokes_m, result.static_stiffness_n_per_m, result.feed_frequency_hz,
                            result.frequencies_hz[:, :n_lowest], kinds)
     k, f, low, kinds = [], [], [], []

@@ -137,17 +137,15 @@ def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpie
     """The refined multibody model at every stroke: one Pinocchio model, batched (fast path)."""
     from ..analysis import analyse_system
     from ..modal import System
-    from ..sweep import sweeper_for
+    from ..sweep import assemble, layout_batch, plan_for
 
-    sweeper = sweeper_for(machine, support, segments, workpiece.side if workpiece else None)
-    batch = sweeper.layouts(strokes, [workpiece] * len(strokes))
-    mass, stiffness = sweeper.matrices(batch)
+    plan = plan_for(machine, support, segments, workpiece.side if workpiece else None)
+    batch = layout_batch(plan, strokes, [workpiece] * len(strokes))
+    mass, stiffness, load = assemble(plan, batch)
+    kinds = dict(zip(plan.body_order, plan.body_kinds))
     out = []
     for i in range(len(strokes)):
-        load = np.zeros(sweeper.nv)
-        load[sweeper.table_x] = 1.0  # unit x force at the table's moving centre of gravity
-        system = System(mass[i], stiffness[i], load, sweeper.labels)
-        kinds = {name: kind for name, kind in zip(batch.body_names, batch.body_kinds)}
+        system = System(mass[i], stiffness[i], load[i], list(plan.labels))
         out.append((batch.at(i), analyse_system(system, kinds)))
     return out
 
