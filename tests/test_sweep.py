@@ -1,0 +1,89 @@
+"""The pieces of the fast path: the frozen plan and its bounded cache, the load vector G of the
+batched assembly, and observables from G for a load anywhere on the table."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+from bs_pin.analysis import analyse, lumped_system
+from bs_pin.layout import LoadPoint, Workpiece
+from bs_pin.machine import Machine
+from bs_pin.sweep import PLAN_CACHE_SIZE, assemble, layout_batch, plan_for, plan_sweep, solve, solve_batch
+
+from .conftest import configurations
+
+TOL = 1e-9
+
+
+def off_centre(batch, offset=(0.21, -0.13, 0.08)) -> np.ndarray:
+    """(n, 3) [m] load points away from the table's centre of gravity (in all three axes)."""
+    return batch.reference_points()["table"] + np.asarray(offset)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(configurations())
+def test_load_vector_is_the_lumped_one(config) -> None:
+    m, stroke, support, workpiece = config
+    plan = plan_sweep(m, support, 3, workpiece.side if workpiece is not None else None)
+    batch = layout_batch(plan, [stroke, m.stroke.min, m.stroke.max], [workpiece] * 3)
+    points = off_centre(batch)
+    _, _, g = assemble(plan, batch)
+    _, _, g_off = assemble(plan, batch, load_point=points)
+    for i in range(3):
+        layout = batch.at(i)
+        moved = dataclasses.replace(layout, load=LoadPoint("table", tuple(points[i]), (1.0, 0.0, 0.0)))
+        np.testing.assert_allclose(g[i], lumped_system(layout).permuted_to(plan.labels).load, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(g_off[i], lumped_system(moved).permuted_to(plan.labels).load,
+                                   rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("segments, workpiece", [(3, None), (3, Workpiece(60.0, (0.25, -0.15), 0.15)),
+                                                 (6, Workpiece(120.0, (-0.3, 0.2), 0.2))])
+@pytest.mark.parametrize("support", ["fixed-fixed", "fixed-floating"])
+def test_observables_come_from_g_for_a_load_off_the_centre(machine: Machine, support: str, segments: int,
+                                                           workpiece: Workpiece | None) -> None:
+    plan = plan_sweep(machine, support, segments, workpiece.side if workpiece is not None else None)
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, 5)
+    batch = layout_batch(plan, strokes, [workpiece] * len(strokes))
+    points = off_centre(batch)
+    m, k, g = assemble(plan, batch, load_point=points)
+    targeted, full = solve_batch(plan, m, k, g), solve_batch(plan, m, k, g, shapes=True)
+    centred = solve(plan, batch)
+    np.testing.assert_array_equal(targeted.feed_mode, full.feed_mode)
+    for i in range(len(strokes)):
+        layout = batch.at(i)
+        plain = analyse(dataclasses.replace(layout, load=LoadPoint("table", tuple(points[i]), (1.0, 0.0, 0.0))))
+        assert targeted.feed_frequency_hz[i] == pytest.approx(plain.feed_frequency_hz, rel=TOL)
+        assert targeted.feed_mode[i] == plain.feed_mode
+        assert targeted.static_stiffness_n_per_m[i] == pytest.approx(plain.static_stiffness_n_per_m, rel=TOL)
+        # the load point matters: along x away from the centre of gravity the stiffness differs
+        assert abs(targeted.static_stiffness_n_per_m[i] / centred.static_stiffness_n_per_m[i] - 1) > 1e-6
+
+
+def test_the_plan_is_frozen(machine: Machine) -> None:
+    plan = plan_sweep(machine)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        plan.nv = 0  # type: ignore[misc]
+    with pytest.raises(ValueError, match="read-only"):
+        plan.end_piece[0, 0, 0] = 2.0
+    assert plan.nv == len(plan.labels) == 6 * len(plan.body_order)
+
+
+def test_the_plan_cache_is_bounded(machine: Machine) -> None:
+    plan_for.cache_clear()
+    first = plan_for(machine, "fixed-fixed", 3, None)
+    assert plan_for(machine, "fixed-fixed", 3, None) is first  # built once
+    for i in range(PLAN_CACHE_SIZE + 3):
+        plan_for(dataclasses.replace(machine, name=f"variant {i}"), "fixed-fixed", 3, None)
+    info = plan_for.cache_info()
+    assert info.maxsize == PLAN_CACHE_SIZE and info.currsize == PLAN_CACHE_SIZE
+    assert plan_for(machine, "fixed-fixed", 3, None) is not first  # the oldest one went
+
+
+def test_a_batch_of_another_plan_is_refused(machine: Machine) -> None:
+    with pytest.raises(ValueError, match="not a layout of this sweep plan"):
+        assemble(plan_sweep(machine, segments=3), layout_batch(plan_sweep(machine, segments=4), [0.9]))
