@@ -1,5 +1,5 @@
 """The pieces of the fast path: the frozen plan and its bounded cache, the load vector G of the
-batched assembly, and observables from G for a load anywhere on the table."""
+batched assembly, observables from G for a load anywhere on the table, and the process pool."""
 
 from __future__ import annotations
 
@@ -9,10 +9,13 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
+from bs_pin import sweep as fast
 from bs_pin.analysis import analyse, lumped_system
+from bs_pin.errors import BsPinError
 from bs_pin.layout import LoadPoint, Workpiece
 from bs_pin.machine import Machine
-from bs_pin.sweep import PLAN_CACHE_SIZE, assemble, layout_batch, plan_for, plan_sweep, solve, solve_batch
+from bs_pin.sweep import (PLAN_CACHE_SIZE, assemble, layout_batch, plan_for, plan_sweep, solve,
+                          solve_batch, sweep)
 
 from .conftest import configurations
 
@@ -87,3 +90,34 @@ def test_the_plan_cache_is_bounded(machine: Machine) -> None:
 def test_a_batch_of_another_plan_is_refused(machine: Machine) -> None:
     with pytest.raises(ValueError, match="not a layout of this sweep plan"):
         assemble(plan_sweep(machine, segments=3), layout_batch(plan_sweep(machine, segments=4), [0.9]))
+
+
+def test_jobs_2_on_a_pool_equals_jobs_1(machine: Machine, monkeypatch) -> None:
+    pools = []
+    spawn_pool = fast._spawn_pool
+    monkeypatch.setattr(fast, "_spawn_pool", lambda n: pools.append(n) or spawn_pool(n))
+    monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 0.0)  # this short sweep on a pool too
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, 20)
+    workpieces = [Workpiece(float(m), (0.2, -0.1), 0.15) for m in np.linspace(5.0, 150.0, 20)]
+    for segments, shapes in ((3, False), (6, True)):
+        ticks: list[int] = []
+        one = sweep(machine, "fixed-floating", strokes, workpieces, segments, shapes=shapes, jobs=1)
+        two = sweep(machine, "fixed-floating", strokes, workpieces, segments, shapes=shapes, jobs=2,
+                    progress=lambda: ticks.append(1))
+        assert len(ticks) == len(strokes)
+        for field in dataclasses.fields(one):
+            a, b = getattr(one, field.name), getattr(two, field.name)
+            assert (a is None and b is None) or np.array_equal(a, b), field.name
+    assert pools == [2, 2]
+
+
+def test_a_pool_only_for_sweeps_it_speeds_up() -> None:
+    assert fast.task_size(100_000, 24, 1) is None  # one job
+    assert fast.task_size(475, 24, 2) is None  # the paper's surface map: ~20 ms, under the start-up
+    assert fast.task_size(475, 204, 2) == 20  # 33 screw bodies: ~2.4 s, 24 tasks of 0.1 s
+    assert fast.task_size(120_000, 24, 2) == 2071  # 58 tasks of 0.1 s, not 16 of 0.36 s
+
+
+def test_bad_jobs_names_no_command_line_flag(machine: Machine) -> None:
+    with pytest.raises(BsPinError, match=r"^jobs = 0: must be a positive integer$"):
+        sweep(machine, "fixed-fixed", [0.9], jobs=0)

@@ -29,6 +29,7 @@ Results equal the plain path (URDF + Pinocchio per configuration) to ~1e-12 (tes
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
@@ -45,6 +46,15 @@ from .urdf import layout_to_urdf
 CHUNK = 512  # configurations per stacked LAPACK call (bounds memory, keeps the cache warm)
 DENSE_MAX_DOF = 96  # up to this many coordinates K is assembled as one D^T diag(k) D product
 PLAN_CACHE_SIZE = 32  # plans kept per process: a study uses 2 supports x (with, without) workpiece
+# The process pool (docs/performance.md, "Process pool"): a spawned worker costs 0.5-1.2 s to
+# start (interpreter, numpy, Pinocchio, its plan) on the 2-core reference machine, so a pool
+# starts only for sweeps estimated above POOL_MIN_SECONDS on one process. The estimate is
+# SECONDS_PER_CONFIG[0] + SECONDS_PER_CONFIG[1] nv^3 a configuration, measured there (one BLAS
+# thread: 48 us for nv = 24, 5.1 ms for nv = 204).
+SECONDS_PER_CONFIG = (40e-6, 6e-10)
+POOL_MIN_SECONDS = 2.0
+TASKS_PER_JOB = 8  # tasks per worker: the workers finish together although they start apart
+TASK_SECONDS = 0.1  # but no task longer than this: a long last task leaves a worker idle
 
 
 def _frozen(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -494,33 +504,75 @@ def _solve_part(args: tuple) -> SweepResult:
     return solve(plan, layout_batch(plan, strokes, workpieces), shapes)
 
 
+def task_size(n: int, nv: int, jobs: int) -> int | None:
+    """Configurations per pool task of an n-configuration sweep of nv coordinates on ``jobs``
+    processes, or None: solve it in this process (one job, or a sweep whose estimated time
+    on one process, ``n c(nv)``, is below POOL_MIN_SECONDS, when the pool's start-up would cost
+    more than it gains).
+
+    Tasks: n / (TASKS_PER_JOB jobs) configurations, but none of more than TASK_SECONDS.
+    """
+    seconds = SECONDS_PER_CONFIG[0] + SECONDS_PER_CONFIG[1] * nv**3
+    if jobs == 1 or n * seconds < POOL_MIN_SECONDS:
+        return None
+    return max(1, min(-(-n // (TASKS_PER_JOB * jobs)), math.ceil(TASK_SECONDS / seconds)))
+
+
+# One BLAS thread per worker: the pool is the parallelism, and BLAS threads of several processes
+# competing for the same cores make every stacked call slower (docs/performance.md).
+WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _spawn_pool(processes: int):
+    """A pool of fresh interpreters ("spawn": forking a process that has loaded Pinocchio and
+    OpenBLAS's threads is unsafe), each with WORKER_ENV unless the caller's environment says
+    otherwise. A spawned process inherits the environment of the moment it starts, so the
+    variables are set only while the pool starts its workers."""
+    import multiprocessing
+    import os
+
+    added = {k: v for k, v in WORKER_ENV.items() if k not in os.environ}
+    os.environ.update(added)
+    try:
+        return multiprocessing.get_context("spawn").Pool(processes)
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+
+
 def sweep(machine: Machine, support: str, strokes, workpieces: Sequence[Workpiece | None] | None = None,
           segments: int = 3, shapes: bool = False, jobs: int = 1,
           progress: Callable[[], None] | None = None) -> SweepResult:
     """Solve many configurations (nut positions [m], workpieces) on the fast path, in order,
-    on ``jobs`` processes; the results are the same for any ``jobs``.
+    on ``jobs`` processes.
 
-    ``progress`` (optional) is called once per configuration as tasks finish.
+    ``jobs`` > 1 starts a pool only for a sweep long enough to gain from it (:func:`task_size`).
+    Its workers are spawned (:func:`_spawn_pool`) and each builds its plan once through
+    :func:`plan_for`. The results are bit-identical to one process when BLAS runs one thread in
+    every process (always for the paper's 24-coordinate model, which OpenBLAS does not thread);
+    a multi-threaded BLAS in the calling process sums in another order than the one-thread
+    workers, and results then agree to the eigensolver's accuracy (~1e-11 relative for the
+    lowest frequencies of a 33-body screw). ``progress`` (optional) is called once per
+    configuration as tasks finish.
     """
     strokes = list(np.atleast_1d(np.asarray(strokes, dtype=float)))
     workpieces = list(workpieces) if workpieces is not None else [None] * len(strokes)
     if len(workpieces) != len(strokes):
         raise ValueError(f"{len(workpieces)} workpieces for {len(strokes)} strokes")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise BsPinError(f"--jobs = {jobs!r}: must be a positive integer")
+        raise BsPinError(f"jobs = {jobs!r}: must be a positive integer")
     side = _side(workpieces)
-    step = max(1, min(CHUNK, -(-len(strokes) // (4 * jobs)) if jobs > 1 else CHUNK))
-    tasks = [(machine, support, segments, side, strokes[i:i + step], workpieces[i:i + step], shapes)
-             for i in range(0, len(strokes), step)]
-    results = []
-    if jobs == 1:
+    step = task_size(len(strokes), 6 * (segments + 1), jobs)  # nv: N screw bodies and the table
+    size = step or CHUNK
+    tasks = [(machine, support, segments, side, strokes[i:i + size], workpieces[i:i + size], shapes)
+             for i in range(0, len(strokes), size)]
+    pool = None
+    if step is None or len(tasks) == 1:
         iterator = map(_solve_part, tasks)
-        pool = None
     else:
-        import multiprocessing
-
-        pool = multiprocessing.get_context("fork").Pool(jobs)
+        pool = _spawn_pool(min(jobs, len(tasks)))
         iterator = pool.imap(_solve_part, tasks)  # imap keeps the order of the tasks
+    results = []
     try:
         for task, result in zip(tasks, iterator):
             results.append(result)
