@@ -2,6 +2,7 @@
 
     python scripts/bench_sweep.py [--strokes 1000] [--grid 51] [--repeats 5] [--json]
     python scripts/bench_sweep.py --segments-scan 3,10,30,100      # cost vs screw refinement
+    python scripts/bench_sweep.py --pool 3:120000,33:475 --repeats 3  # jobs=1 vs jobs=2
 
 - naive:  regenerate the URDF and rebuild the Pinocchio model for every configuration, then
           M, K, eigh, static solve (the plain path of the core: analysis.analyse);
@@ -26,9 +27,9 @@ import numpy as np
 import scipy.linalg
 
 from bs_pin.analysis import analyse
-from bs_pin.layout import Workpiece, build_layout
+from bs_pin.layout import Workpiece, build_layout, workpiece_bounds
 from bs_pin.machine import SUPPORTS, reference_machine
-from bs_pin.sweep import assemble, layout_batch, plan_for, sweep
+from bs_pin.sweep import assemble, layout_batch, plan_for, sweep, task_size
 
 
 def configurations(machine, strokes: int, grid: int):
@@ -90,6 +91,29 @@ def measure(machine, configs, repeats: int, segments: int = 3, naive_sample: int
             "fast_s_per_config": fast, "lapack_s_per_config": lapack}
 
 
+def pool_rows(machine, cases: str, repeats: int) -> list[dict]:
+    """jobs=1 against jobs=2 for each N:n of ``cases`` (n configurations of the placement grid at
+    s = 0.9 m, N screw bodies): min of ``repeats`` alternating runs [s]."""
+    wp = machine.workpiece
+    umax, vmax = workpiece_bounds(machine, wp.side)
+    grid = [Workpiece(wp.mass, (float(u), float(v)), wp.side)
+            for v in np.linspace(-vmax, vmax, 19) for u in np.linspace(-umax, umax, 25)]
+    rows = []
+    for case in cases.split(","):
+        segments, n = (int(x) for x in case.split(":"))
+        workpieces = (grid * (-(-n // len(grid))))[:n]
+        plan_for(machine, "fixed-fixed", segments, wp.side)  # one process: its plan is built already
+        times: dict[int, list[float]] = {1: [], 2: []}
+        for _ in range(repeats):
+            for jobs in (1, 2):
+                times[jobs].append(time_it(lambda: sweep(machine, "fixed-fixed", [0.9] * n, workpieces,
+                                                         segments, jobs=jobs), 1))
+        step = task_size(n, 6 * (segments + 1), 2)
+        rows.append({"segments": segments, "configs": n, "task_configs": step,
+                     "jobs1_s": min(times[1]), "jobs2_s": min(times[2])})
+    return rows
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--strokes", type=int, default=1000)
@@ -98,8 +122,20 @@ def main() -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON object only")
     parser.add_argument("--segments-scan", metavar="N,N,...",
                         help="time per configuration vs the number of screw bodies (stroke sweep)")
+    parser.add_argument("--pool", metavar="N:n,N:n,...",
+                        help="wall time of n-configuration sweeps of N screw bodies on jobs=1 and jobs=2")
     args = parser.parse_args()
     machine = reference_machine()
+    if args.pool:
+        rows = pool_rows(machine, args.pool, args.repeats)
+        if args.json:
+            print(json.dumps(rows))
+            return 0
+        print(f"{'N':>4} {'configs':>8} {'task':>6} {'jobs=1 [s]':>11} {'jobs=2 [s]':>11} {'2 / 1':>6}")
+        for r in rows:
+            print(f"{r['segments']:>4} {r['configs']:>8} {str(r['task_configs'] or '-'):>6} {r['jobs1_s']:>11.3f} "
+                  f"{r['jobs2_s']:>11.3f} {r['jobs2_s'] / r['jobs1_s']:>6.2f}")
+        return 0
     if args.segments_scan:
         rows = []
         for n in (int(x) for x in args.segments_scan.split(",")):
