@@ -7,9 +7,9 @@ velocity ordering and the Jacobian structure do not. The path is three pure step
 
 1. :func:`plan_sweep` (cached per process by :func:`plan_for`) builds the URDF of a reference
    configuration into a Pinocchio model once, checks that every body is a world-aligned free
-   flyer, and freezes into a :class:`SweepPlan` the index arrays and Pinocchio's frame
-   Jacobians at every bushing end and at the load point, each kept as a 6 x 6 (3 x 6 for the
-   load) piece on its body's columns, ``J_ref = [[E, -[r_ref]x], [0, E]]``.
+   flyer, and freezes into a :class:`SweepPlan` the index arrays, Pinocchio's frame Jacobian
+   at every bushing end as a 6 x 6 piece on its body's columns,
+   ``J_ref = [[E, -[r_ref]x], [0, E]]``, and ``d^T J_lin`` at the load point on its body's.
 2. :func:`assemble` builds M, K and the load vector g of a whole :class:`LayoutBatch` with
    numpy: each piece is moved to its new lever arm only,
    ``J = J_ref - [[0, [r - r_ref]x], [0, 0]]`` (rigid-body velocity transfer), the lead row
@@ -40,7 +40,7 @@ from .layout import GROUND, LayoutBatch, Workpiece, build_layout_batch
 from .machine import Machine
 from .modal import Label, coordinate_kinds, frequencies_from_eigenvalues
 from .modal import mode_kinds as classify_modes
-from .rigid import skew_batch
+from .rigid import point_transfer, skew_batch
 from .urdf import layout_to_urdf
 
 CHUNK = 512  # configurations per stacked LAPACK call (bounds memory, keeps the cache warm)
@@ -57,11 +57,10 @@ TASKS_PER_JOB = 8  # tasks per worker: the workers finish together although they
 TASK_SECONDS = 0.1  # but no task longer than this: a long last task leaves a worker idle
 
 
-def _frozen(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+def _frozen(*arrays: np.ndarray) -> None:
     """The arrays made read-only: a plan is shared by every batch and must not change."""
     for a in arrays:
         a.setflags(write=False)
-    return arrays
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,7 +183,7 @@ def plan_sweep(machine: Machine, support: str = "fixed-fixed", segments: int = 3
     g_ref = multibody.load_vector(mb)
     lever = np.asarray(load.point_world) - refs[load.body]
     piece = g_ref[6 * load_block:6 * load_block + 6].copy()
-    expected = direction @ _transfer(lever)[:3]
+    expected = direction @ point_transfer(refs[load.body], load.point_world)[:3]
     others = np.delete(g_ref, np.s_[6 * load_block:6 * load_block + 6])
     if not np.allclose(piece, expected, atol=1e-12) or np.any(others):
         raise ModelError("fast path: Pinocchio's load vector is not a rigid-body transfer to the "
@@ -205,13 +204,6 @@ def plan_sweep(machine: Machine, support: str = "fixed-fixed", segments: int = 3
     return plan
 
 
-def _transfer(lever: np.ndarray) -> np.ndarray:
-    """T(P) = [[E, -[r]x], [0, E]] (6 x 6), r = P - c [m], for one lever or a batch (..., 3)."""
-    t = np.broadcast_to(np.eye(6), lever.shape[:-1] + (6, 6)).copy()
-    t[..., :3, 3:] = -skew_batch(lever)
-    return t
-
-
 def _plan_springs(reference: LayoutBatch, jacobians: list[tuple[np.ndarray, np.ndarray]],
                   block: dict[str, int], refs: dict[str, np.ndarray], nv: int) -> dict:
     """Index arrays of every bushing end and Pinocchio's 6 x 6 Jacobian pieces.
@@ -227,7 +219,7 @@ def _plan_springs(reference: LayoutBatch, jacobians: list[tuple[np.ndarray, np.n
             col = 6 * block[body]
             piece = jac[:, col:col + 6]
             lever = b.point[0] - refs[body]
-            if not np.allclose(piece, _transfer(lever), atol=1e-12):
+            if not np.allclose(piece, point_transfer(refs[body], b.point[0]), atol=1e-12):
                 raise ModelError(f"fast path: Pinocchio's Jacobian of bushing {b.name!r} on {body!r} "
                                  "is not a rigid-body transfer of a world-aligned free body")
             spring.append(index), blk.append(block[body]), sign.append(sgn)
