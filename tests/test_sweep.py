@@ -4,6 +4,7 @@ batched assembly, observables from G for a load anywhere on the table, and the p
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
 
 import numpy as np
 import pytest
@@ -93,22 +94,18 @@ def test_a_batch_of_another_plan_is_refused(machine: Machine) -> None:
 
 
 def test_jobs_2_on_a_pool_equals_jobs_1(machine: Machine, monkeypatch) -> None:
-    pools = []
-    spawn_pool = fast._spawn_pool
-    monkeypatch.setattr(fast, "_spawn_pool", lambda n: pools.append(n) or spawn_pool(n))
     monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 0.0)  # this short sweep on a pool too
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, 20)
     workpieces = [Workpiece(float(m), (0.2, -0.1), 0.15) for m in np.linspace(5.0, 150.0, 20)]
     for segments, shapes in ((3, False), (6, True)):
-        ticks: list[int] = []
+        workers: list[int] = []  # pool processes alive at each tick of the progress
         one = sweep(machine, "fixed-floating", strokes, workpieces, segments, shapes=shapes, jobs=1)
         two = sweep(machine, "fixed-floating", strokes, workpieces, segments, shapes=shapes, jobs=2,
-                    progress=lambda: ticks.append(1))
-        assert len(ticks) == len(strokes)
+                    progress=lambda: workers.append(len(multiprocessing.active_children())))
+        assert len(workers) == len(strokes) and max(workers) == 2
         for field in dataclasses.fields(one):
             a, b = getattr(one, field.name), getattr(two, field.name)
             assert (a is None and b is None) or np.array_equal(a, b), field.name
-    assert pools == [2, 2]
 
 
 def test_a_pool_only_for_sweeps_it_speeds_up() -> None:
