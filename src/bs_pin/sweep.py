@@ -31,7 +31,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, replace
-from typing import Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
@@ -42,6 +42,9 @@ from .modal import Label, coordinate_kinds, frequencies_from_eigenvalues
 from .modal import mode_kinds as classify_modes
 from .rigid import point_transfer, skew_batch
 from .urdf import layout_to_urdf
+
+if TYPE_CHECKING:
+    from multiprocessing.pool import Pool
 
 CHUNK = 512  # configurations per stacked LAPACK call (bounds memory, keeps the cache warm)
 DENSE_MAX_DOF = 96  # up to this many coordinates K is assembled as one D^T diag(k) D product
@@ -515,7 +518,7 @@ def task_size(n: int, nv: int, jobs: int) -> int | None:
 WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def _spawn_pool(processes: int):
+def _spawn_pool(processes: int) -> Pool:
     """A pool of fresh interpreters ("spawn": forking a process that has loaded Pinocchio and
     OpenBLAS's threads is unsafe), each with WORKER_ENV unless the caller's environment says
     otherwise. A spawned process inherits the environment of the moment it starts, so the
