@@ -20,8 +20,13 @@ from pathlib import Path
 import numpy as np
 
 from bs_pin.machine import reference_machine
-from bs_pin.measurements import (Configuration, sensors_toml, write_frf_uff, write_modal_table,
-                                 write_shapes_csv)
+from bs_pin.measurements import (
+    Configuration,
+    sensors_toml,
+    write_frf_uff,
+    write_modal_table,
+    write_shapes_csv,
+)
 from bs_pin.studies import calibration, synthetic
 
 OFFSETS = {"nut.axial": 0.6, "bearing.axial": 1.4, "guides.normal": 0.8}
