@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from bs_pin import sweep as fast
+from bs_pin import batch as fast
 from bs_pin.analysis import analyse, lumped_system
 from bs_pin.batch import (
     PLAN_CACHE_SIZE,

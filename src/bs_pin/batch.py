@@ -558,7 +558,9 @@ def sweep(machine: Machine, support: str, strokes, workpieces: Sequence[Workpiec
         raise BsPinError(f"jobs = {jobs!r}: must be a positive integer")
     side = _side(workpieces)
     step = task_size(len(strokes), 6 * (segments + 1), jobs)  # nv: N screw bodies and the table
-    size = step or CHUNK
+    # with a progress bar, one process still works in pieces (about 20) so that the bar moves;
+    # the batched solve gives every configuration the same numbers whatever the piece size
+    size = step or (min(CHUNK, max(8, -(-len(strokes) // 20))) if progress is not None else CHUNK)
     tasks = [(machine, support, segments, side, strokes[i:i + size], workpieces[i:i + size], shapes)
              for i in range(0, len(strokes), size)]
     pool = None
@@ -574,6 +576,12 @@ def sweep(machine: Machine, support: str, strokes, workpieces: Sequence[Workpiec
             if progress is not None:
                 for _ in task[4]:
                     progress()
+    except BaseException:  # an interrupt or an error: end the workers now, leave none behind
+        if pool is not None:
+            pool.terminate()
+            pool.join()
+            pool = None
+        raise
     finally:
         if pool is not None:
             pool.close()
