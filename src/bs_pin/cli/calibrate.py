@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
 
         print(f"wrote {write_report(report, result, args.measured, toml_text)}", file=notes)
     if args.json:
-        print(json.dumps(calibration.calibration_json(result), indent=2))
+        print(json.dumps({**calibration.calibration_json(result), "provenance": options.provenance(args)}, indent=2))
     else:
         print(summary(result, args.measured))
     return 0

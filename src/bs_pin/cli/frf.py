@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
             save_figure(plots.frf_figure(responses, result, layout), Path(args.png))
             print(f"wrote {args.png}", file=notes)
     if args.json:
-        print(json.dumps(frf_json(layout, result, responses), indent=2))
+        print(json.dumps({**frf_json(layout, result, responses), "provenance": options.provenance(args, layout.segments)}, indent=2))
     else:
         print(frf_summary(layout, result, responses))
     return 0

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         result = analyse(layout, args.path)
         title, meta = describe(layout), configuration_json(layout)
     if args.json:
-        print(json.dumps(modes_json(meta, result, args.count), indent=2))
+        print(json.dumps({**modes_json(meta, result, args.count), "provenance": options.provenance(args, meta.get("segments"))}, indent=2))
     else:
         print(modes_table(title, result, args.count))
     return 0

@@ -112,7 +112,9 @@ def provenance(args: argparse.Namespace, segments: int | None = None) -> dict[st
 
     from ..version import VERSION
 
-    if getattr(args, "machine", None):
+    if getattr(args, "urdf", None):  # bs-pin modes --urdf: the URDF is the whole input
+        name, data = f"URDF {args.urdf}", Path(args.urdf).read_bytes()
+    elif getattr(args, "machine", None):
         name, data = str(args.machine), Path(args.machine).read_bytes()
     else:
         name = "the embedded reference machine (bs_pin/data/reference-machine.toml)"

@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
                                       objective=args.objective, side_m=args.workpiece_side, grid=grid,
                                       zeta=args.zeta, path=args.path)
     if args.json:
-        print(json.dumps(place_json(result), indent=2))
+        print(json.dumps({**place_json(result), "provenance": options.provenance(args)}, indent=2))
     else:
         print(place_summary(result))
     return 0

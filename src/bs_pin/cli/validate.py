@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
 
         build.write_convergence_png(result, args.png)
     if args.json:
-        print(json.dumps(validation_json(result), indent=2))
+        print(json.dumps({**validation_json(result), "provenance": options.provenance(args, result.segments)}, indent=2))
     else:
         print(validation_table(result))
         if args.png:

@@ -182,15 +182,16 @@ def frf_figure(responses: list[FrequencyResponse], result: Analysis, layout: Lay
                        ls="--" if feed else ":", zorder=0, label=label if ax is top else None)
     for r, colour in zip(responses, ("tab:blue", "tab:green", "tab:purple")):
         top.loglog(f, np.abs(r.receptance_m_per_n), color=colour, lw=1.5, label=f"|X/F| along {r.direction}")
-        bottom.loglog(f, r.dynamic_stiffness_n_per_m, color=colour, lw=1.5,
+        # the stiffness axis in N/um, the unit of the legend and of the catalogues
+        bottom.loglog(f, r.dynamic_stiffness_n_per_m / MICRO, color=colour, lw=1.5,
                       label=f"|F/X| along {r.direction}")
-        bottom.axhline(r.static_stiffness_n_per_m, color=colour, lw=0.8, ls="-.",
+        bottom.axhline(r.static_stiffness_n_per_m / MICRO, color=colour, lw=0.8, ls="-.",
                        label=f"static {r.direction}: {r.static_stiffness_n_per_m / MICRO:.1f} N/um")
-        bottom.plot([r.min_frequency_hz], [r.min_dynamic_stiffness_n_per_m], "o", color=colour, ms=6,
+        bottom.plot([r.min_frequency_hz], [r.min_dynamic_stiffness_n_per_m / MICRO], "o", color=colour, ms=6,
                     label=f"min {r.direction}: {r.min_dynamic_stiffness_n_per_m / MICRO:.2f} N/um "
                           f"at {r.min_frequency_hz:.1f} Hz")
     top.set_ylabel("receptance |X/F| [m/N]")
-    bottom.set_ylabel("dynamic stiffness |F/X| [N/m]")
+    bottom.set_ylabel("dynamic stiffness |F/X| [N/um]")
     bottom.set_xlabel("frequency f [Hz]")
     bottom.set_xlim(f[0], f[-1])
     # the corners left empty by the curves: below the receptance plateau, below the mass line
