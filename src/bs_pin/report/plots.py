@@ -194,8 +194,8 @@ def frf_figure(responses: list[FrequencyResponse], result: Analysis, layout: Lay
     bottom.set_ylabel("dynamic stiffness |F/X| [N/um]")
     bottom.set_xlabel("frequency f [Hz]")
     bottom.set_xlim(f[0], f[-1])
-    # the corners left empty by the curves: below the receptance plateau, below the mass line
-    for ax, corner in ((top, "lower left"), (bottom, "lower right")):
+    # the corners left empty by the curves: below the receptance plateau, above the static stiffness
+    for ax, corner in ((top, "lower left"), (bottom, "upper left")):
         ax.grid(True, which="major", lw=0.4, alpha=0.6)
         ax.grid(True, which="minor", lw=0.3, alpha=0.2)
         ax.legend(fontsize=8, loc=corner, framealpha=0.9)
