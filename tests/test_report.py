@@ -157,3 +157,6 @@ def test_the_report_opens_with_the_answers_and_says_what_made_it(tmp_path) -> No
     assert prov["command"].startswith("bs-pin report --out ") and json.loads(
         (out / "sensitivity.json").read_text())["provenance"] == prov
     assert "## Provenance" in text and prov["sha256"] in text
+    # the FRF and the clamping position, with their plots and their practical significance
+    assert "## Dynamic stiffness at the table" in text and (out / "frf-fixed-fixed.png").stat().st_size > 10_000
+    assert "## Where to clamp the workpiece" in text and "negligible: below the 1 % threshold" in text

@@ -61,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
         bar, tick = options.progress_bar(2 * len(results.stroke["fixed-fixed"].strokes_m), "report: summary")
         with bar:
             heads = paper.headline(machine, results.stroke, how)
+        extra[1:1] = [build.frf_section(stage, machine, heads), build.placement_section(machine, plan)]
         build.write_report(stage, machine, results, rows, extra, fe_error, heads,
                            options.provenance(args, how.segments))
     findings = json.loads((out / "findings.json").read_text())

@@ -28,6 +28,7 @@ from ..studies.paper import (
     PaperStudies,
     PositionStudy,
     StrokeSweep,
+    StudyPlan,
     SurfaceMap,
 )
 from ..studies.validation import FEED_CRITERION, REFINED_CRITERION, Validation
@@ -421,6 +422,57 @@ def catalogue_section(machine: Machine, rows: list[dict[str, float | str]]) -> t
             "catalogue's case) and with the nut, which holds the screw in the middle.\n\n"
             + _markdown_table(["support", "n_c [1/min]", "permissible", "model, screw alone", "model, with nut",
                                "P_k [kN]", "permissible [kN]"], table))
+
+
+def frf_section(out: Path, machine: Machine, heads: dict[str, Headline], zeta: float = 0.03) -> tuple[str, str]:
+    """The dynamic stiffness at the table at each support's weakest stroke (x, y, z), its minimum
+    and frequency, and the plot (axis and legend in N/um)."""
+    from .. import frf
+    from ..analysis import analyse
+    from ..layout import build_layout
+
+    rows, names = [], []
+    for support, h in heads.items():
+        stroke = h.feed_min[1]
+        layout = build_layout(machine, stroke, support)
+        result = analyse(layout, "lumped")
+        grid = frf.frequency_grid(result.modes, zeta)
+        responses = [frf.frequency_response(result, layout, d, zeta, frequencies_hz=grid) for d in frf.DIRECTIONS]
+        name = f"frf-{support}.png"
+        save_figure(plots.frf_figure(responses, result, layout), out / name)
+        names.append(name)
+        for r in responses:
+            rows.append([support, f"{stroke:.3g}", r.direction, f"{r.static_stiffness_n_per_m / 1e6:.1f}",
+                         f"{r.min_dynamic_stiffness_n_per_m / 1e6:.2f}", f"{r.min_frequency_hz:.1f}",
+                         f"{r.min_dynamic_stiffness_n_per_m / r.static_stiffness_n_per_m:.3f}"])
+    text = (f"Receptance and dynamic stiffness |F/X| at the table's centre of gravity, modal damping ζ = {zeta:g} "
+            "for every mode, at each support's weakest stroke (its lowest feed mode). `bs-pin frf` for any other "
+            "configuration.\n\n"
+            + _markdown_table(["support", "s [m]", "direction", "static [N/µm]", "min dynamic [N/µm]", "at [Hz]",
+                               "min / static"], rows)
+            + "\n\n" + "\n\n".join(f"![{n}]({n})" for n in names))
+    return "Dynamic stiffness at the table", text
+
+
+def placement_section(machine: Machine, plan: StudyPlan) -> tuple[str, str]:
+    """Where to clamp each study mass (feed-mode frequency, worst case at the study stroke), with
+    the gain over the centre and whether it matters in practice."""
+    from ..studies.findings import significance_text
+    from ..studies.placement import best_placement
+
+    rows = []
+    for support in SUPPORTS:
+        for mass in plan.masses_kg:
+            r = best_placement(machine, mass, (plan.stroke_m,), support=support, grid=7)
+            rows.append([support, f"{mass:g}", f"({r.best_at_m[0]:+.3f}, {r.best_at_m[1]:+.3f})",
+                         f"{r.best_value:.3f}", f"{r.centre_value:.3f}",
+                         f"{r.margin:+.3f} Hz, {significance_text(r.margin_percent / 100.0)}"])
+    return ("Where to clamp the workpiece",
+            f"The cube of side {machine.workpiece.side:g} m centred where the feed-mode frequency is highest "
+            f"(7 x 7 grid and a local refinement), nut at s = {plan.stroke_m:g} m. `bs-pin place` for the "
+            "worst case over the stroke or the dynamic stiffness.\n\n"
+            + _markdown_table(["support", "mass [kg]", "best (u, v) [m]", "there [Hz]", "centre [Hz]",
+                               "gain over the centre"], rows))
 
 
 def mode_pages_section(pages: list[tuple[str, float, str, float]]) -> tuple[str, str]:
