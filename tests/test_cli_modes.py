@@ -94,3 +94,21 @@ def test_an_extreme_stiffness_spread_is_not_mistaken_for_a_free_body() -> None:
     assert free_motions(build_layout(free, 0.75)).shape[1] >= 1
     with pytest.raises(ModelError, match="free to move along"):
         check_layout(build_layout(free, 0.75))
+
+
+def test_modes_exports_the_shapes_it_lists(tmp_path, capsys) -> None:
+    import csv
+
+    import numpy as np
+
+    from bs_pin import analyse, build_layout, reference_machine
+
+    path = tmp_path / "shapes.csv"
+    assert main(["modes", "--stroke", "0.75", "--count", "6", "--shapes", str(path)]) == 0
+    rows = list(csv.reader(path.open()))
+    result = analyse(build_layout(reference_machine(), 0.75))
+    assert rows[0][:4] == ["body", "coordinate", "unit", f"mode1_{result.frequencies_hz[0]:.6g}hz"]
+    assert len(rows) == 1 + len(result.labels) and len(rows[0]) == 3 + 6
+    phi = np.array([[float(v) for v in r[3:]] for r in rows[1:]])
+    np.testing.assert_allclose(phi.T @ result.system.mass @ phi, np.eye(6), atol=1e-10)  # mass-normalised
+    assert {r[2] for r in rows[1:]} == {"m/sqrt(kg)", "rad/sqrt(kg)"}

@@ -9,6 +9,7 @@ from typing import Any
 
 from ..analysis import PATHS, analyse, analyse_urdf
 from ..errors import BsPinError
+from ..io_files import write_csv
 from ..report.text import configuration_json, describe, modes_json, modes_table
 from . import options
 
@@ -22,12 +23,16 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--path", choices=PATHS, default="multibody",
                    help="which model computes (default: multibody, through the URDF)")
     p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
+    p.add_argument("--shapes", metavar="FILE.csv",
+                   help="also write the mass-normalised mode shapes of the listed modes as CSV: one row per "
+                        "body and coordinate, with its unit, one column per mode")
     p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     options.check_count(args.count, "--count", 1)
+    shapes_file = options.output_file(args.shapes, "--shapes")
     if args.urdf is not None:  # any URDF with bushing elements: the generic engine
         options.refuse(args, ["machine", "allow_implausible", "stroke", "support", "workpiece_mass", "workpiece_at", "workpiece_side",
                               "segments", "path"],
@@ -44,8 +49,21 @@ def run(args: argparse.Namespace) -> int:
         layout = options.layout_from_args(args)
         result = analyse(layout, args.path)
         title, meta = describe(layout), configuration_json(layout)
+    if shapes_file is not None:
+        write_shapes_csv(shapes_file, result, args.count)
     if args.json:
         print(json.dumps({**modes_json(meta, result, args.count), "provenance": options.provenance(args, meta.get("segments"))}, indent=2))
     else:
         print(modes_table(title, result, args.count))
     return 0
+
+
+def write_shapes_csv(path, result, count: int) -> None:
+    """Mode shapes for other tools: rows (body, coordinate, unit), columns mode 1..count with the
+    frequency in the header; phi^T M phi = 1, so a translation is in m/sqrt(kg), a rotation in
+    rad/sqrt(kg)."""
+    n = min(count, len(result.frequencies_hz))
+    header = ["body", "coordinate", "unit"] + [f"mode{j + 1}_{result.frequencies_hz[j]:.6g}hz" for j in range(n)]
+    rows = [[body, comp, "m/sqrt(kg)" if comp in ("x", "y", "z") else "rad/sqrt(kg)",
+             *(float(v) for v in result.shapes[i, :n])] for i, (body, comp) in enumerate(result.labels)]
+    write_csv(path, header, rows)
