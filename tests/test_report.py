@@ -160,3 +160,23 @@ def test_the_report_opens_with_the_answers_and_says_what_made_it(tmp_path) -> No
     # the FRF and the clamping position, with their plots and their practical significance
     assert "## Dynamic stiffness at the table" in text and (out / "frf-fixed-fixed.png").stat().st_size > 10_000
     assert "## Where to clamp the workpiece" in text and "negligible: below the 1 % threshold" in text
+
+
+def test_compare_puts_two_machines_side_by_side(tmp_path) -> None:
+    import csv
+
+    from bs_pin.cli.main import main
+
+    small = Path(__file__).resolve().parent.parent / "examples" / "machines" / "small-25x5.toml"
+    out = tmp_path / "cmp"
+    assert main(["compare", "reference", str(small), "--out", str(out), "--points", "5"]) == 0
+    rows = list(csv.DictReader((out / "compare.csv").open()))
+    assert [(r["machine"], r["support"]) for r in rows] == [
+        ("reference", "fixed-fixed"), ("reference", "fixed-floating"),
+        (str(small), "fixed-fixed"), (str(small), "fixed-floating")]
+    ref, other = rows[0], rows[2]
+    change = float(other["stiffness_min_n_per_m"]) / float(ref["stiffness_min_n_per_m"]) - 1.0
+    assert float(other["stiffness_min_change_from_first"]) == pytest.approx(change, rel=1e-12)
+    assert float(ref["feed_min_change_from_first"]) == 0.0
+    text = (out / "index.md").read_text()
+    assert f"{100 * change:+.1f} %" in text and (out / "compare.png").stat().st_size > 10_000

@@ -22,6 +22,7 @@ from typing import Callable, Sequence
 from ..errors import BsPinError
 from . import (
     calibrate,
+    compare,
     crosscheck,
     ema,
     frf,
@@ -41,7 +42,7 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, as a shell reports a process ended by Ctrl-C
 EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
 
-COMMANDS = (urdf, modes, crosscheck, study, report, validate, frf, place, view, machine, ema,
+COMMANDS = (urdf, modes, crosscheck, study, report, validate, frf, place, view, machine, compare, ema,
             calibrate)  # --help order
 
 

@@ -155,6 +155,11 @@ def _value_text(value) -> str:
     return str(value)
 
 
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    """A Markdown pipe table (``|`` inside a cell escaped)."""
+    return _markdown_table(header, rows)
+
+
 def _markdown_table(header: list[str], rows: list[list[str]]) -> str:
     """A pipe table; a "|" inside a cell (|H_a|) is escaped so it does not split the cell."""
     def line(cells: list[str]) -> str:

@@ -202,3 +202,22 @@ def frf_figure(responses: list[FrequencyResponse], result: Analysis, layout: Lay
     top.set_title(f"{describe(layout)}\nat the table's centre of gravity, modal damping "
                   f"zeta = {responses[0].zeta:g}", fontsize=10)
     return fig
+
+
+def compare_figure(curves: dict[str, dict[str, StrokeSweep]]) -> Figure:
+    """Static axial stiffness [N/um] and feed-mode frequency [Hz] over the stroke of several
+    machines (colour) and both supports (line style)."""
+    fig, (left, right) = subplots(1, 2, figsize=(13, 4.6))
+    styles = {"fixed-fixed": "-", "fixed-floating": "--"}
+    for i, (name, sweeps) in enumerate(curves.items()):
+        colour = f"C{i}"
+        for support, sw in sweeps.items():
+            label = f"{name}, {support}"
+            left.plot(sw.strokes_m, sw.static_stiffness_n_per_m / MICRO, styles.get(support, "-"), color=colour,
+                      label=label)
+            right.plot(sw.strokes_m, sw.feed_frequency_hz, styles.get(support, "-"), color=colour, label=label)
+    left.set(xlabel="nut position s [m]", ylabel="static axial stiffness at the table [N/um]", ylim=(0, None))
+    right.set(xlabel="nut position s [m]", ylabel="feed-mode frequency [Hz]", ylim=(0, None))
+    right.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    return fig
