@@ -1,22 +1,72 @@
-"""Shared fixtures and strategies: the reference machine and random valid machines."""
+"""Shared fixtures and strategies: the reference machine and random valid machines.
+
+Also the harness rule of the suite: under CI (``CI=true``, where every optional part is
+installed) a skipped test is a failure, so a missing optional dependency cannot turn a red
+run green; outside CI a skip prints its reason (``-ra``).
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
 import os
+from typing import Any, Iterator
 
 import pytest
-from hypothesis import settings
+from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 from bs_pin.layout import Workpiece
-from bs_pin.machine import SUPPORTS, Machine, reference_machine
+from bs_pin.machine import SUPPORTS, Machine, machine_from_dict, reference_machine
 
 # CI runs the same examples every time (a red CI must be reproducible); locally each run explores
 # new ones. CI=true is set by the CI runner.
 settings.register_profile("ci", derandomize=True, print_blob=True)
 settings.load_profile("ci" if os.environ.get("CI") == "true" else "default")
+IN_CI = os.environ.get("CI") == "true"
+
+
+def fuzz(cases: int) -> settings:
+    """Hypothesis settings of a fuzz or property test: ``cases`` examples, no per-example
+    deadline (a machine on two shared cores is no stopwatch), no too-slow health check."""
+    return settings(max_examples=cases, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Iterator[Any]:
+    """In CI a skip is a failure: CI installs every optional part (``make test`` installs
+    ``.[all]``, ``shared/`` lies beside the clone), so a test that skips there has lost the
+    thing it checks, and a green run would hide it."""
+    outcome = yield
+    report = outcome.get_result()
+    if IN_CI and report.skipped and not hasattr(report, "wasxfail"):
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        report.outcome = "failed"
+        report.longrepr = f"skipped under CI=true, where every optional part is installed: {reason}"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector: pytest.Collector) -> Iterator[Any]:
+    """The same for a whole module skipped at import (``pytest.skip(allow_module_level=True)``,
+    a module-level ``importorskip``): under CI it is a collection error."""
+    outcome = yield
+    report = outcome.get_result()
+    if IN_CI and report.outcome == "skipped":
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        report.outcome = "failed"
+        report.longrepr = f"{collector.nodeid} skipped under CI=true, where every optional part is installed: {reason}"
+
+
+@pytest.fixture(scope="session")
+def opensees() -> Any:
+    """``openseespy.opensees``, or a skip saying how to install it (a failure under CI)."""
+    try:
+        import openseespy.opensees as ops
+    except (ImportError, OSError) as err:  # OSError: libblas3 / liblapack3 missing
+        pytest.skip(f"openseespy unavailable ({err}); pip install openseespy and apt-get install "
+                    "libblas3 liblapack3 (make test installs both)")
+    return ops
 
 STIFFNESS_FIELDS = {
     "nut": ("axial", "radial", "tilt", "torsion"),
@@ -81,3 +131,106 @@ def configurations(draw) -> tuple[Machine, float, str, Workpiece | None]:
         workpiece = Workpiece(draw(st.floats(0.5, 200.0)),
                               (draw(st.floats(-half_l, half_l)), draw(st.floats(-half_w, half_w))), side)
     return m, stroke, support, workpiece
+
+
+# ------------------------------------------------------------- machines varying every field
+def _log(lo: float, hi: float) -> st.SearchStrategy[float]:
+    """Log-uniform on [lo, hi]: stiffnesses and sizes vary by factors, not by steps."""
+    return st.floats(math.log(lo), math.log(hi)).map(math.exp)
+
+
+def _signed(lo: float, hi: float) -> st.SearchStrategy[float]:
+    """A real in [lo, hi], exactly 0 instead of a |value| below 1e-9 (the schema refuses a
+    non-zero |value| < 1e-12 as outside what bs_pin computes with)."""
+    return st.floats(lo, hi).map(lambda v: 0.0 if abs(v) < 1e-9 else v)
+
+
+def _around(value: float, spread: float) -> st.SearchStrategy[float]:
+    """``value`` times a log-uniform factor in [1/spread, spread]."""
+    return _log(1.0 / spread, spread).map(lambda f: value * f)
+
+
+@st.composite
+def machines(draw: st.DrawFn, analysable: bool = True) -> Machine:
+    """A random valid machine in which every field of the machine file varies on its own.
+
+    Built as the TOML-shaped dict and validated by ``machine_from_dict``, so it is a machine a
+    user could write. ``analysable=False`` also allows what the schema allows but a real axis
+    would not have (zero radial, tilt and torsion stiffnesses, a guide set of three blocks
+    anywhere under the table): good for the layout, which must place and size them anyway.
+    ``analysable=True`` keeps every spring positive and the blocks on two rails, so the axis is
+    held and reasonably conditioned (every stiffness within x10 of the reference machine's).
+    """
+    ref = reference_machine()
+    spread = 10.0 if analysable else 100.0
+
+    def stiffness(value: float, zero_allowed: bool) -> float:
+        if zero_allowed and not analysable and draw(st.integers(0, 4)) == 0:
+            return 0.0
+        return draw(_around(value, spread))
+
+    span = draw(_log(0.4, 4.0))
+    nut_length = span * draw(st.floats(0.02, 0.3))
+    travel = span - nut_length
+    stroke_min = nut_length / 2 + travel * draw(st.floats(0.005, 0.4))
+    stroke_max = span - nut_length / 2 - travel * draw(st.floats(0.005, 0.4))
+    poisson = draw(st.floats(0.0, 0.49))
+    youngs = draw(_around(ref.screw.youngs_modulus, 2.0))
+    size = (draw(st.floats(0.15, 2.0)), draw(st.floats(0.15, 1.5)), draw(st.floats(0.02, 0.4)))
+    half_l, half_w = size[0] / 2, size[1] / 2
+    if analysable:  # two rails (y = +-w), two or three carriages each (x spread over the table)
+        w = half_w * draw(st.floats(0.3, 1.0))
+        xs = draw(st.lists(st.floats(-half_l, half_l), min_size=2, max_size=3, unique=True)
+                  .filter(lambda v: max(v) - min(v) > 0.1 * half_l))
+        blocks = [[x, y] for y in (w, -w) for x in xs]
+    else:
+        blocks = draw(st.lists(st.tuples(st.floats(-half_l, half_l), st.floats(-half_w, half_w)),
+                               min_size=3, max_size=7)
+                      .filter(lambda b: len({x for x, _ in b}) > 1 and len({y for _, y in b}) > 1))
+        blocks = [list(b) for b in blocks]
+    raw = {
+        "name": "random",
+        "screw": {"span": span, "diameter": draw(_log(0.008, 0.08)), "lead": draw(_log(0.002, 0.04)),
+                  "youngs_modulus": youngs, "shear_modulus": youngs / (2.0 * (1.0 + poisson)),
+                  "density": draw(_log(2000.0, 16000.0))},
+        "nut": {"length": nut_length, "model": draw(st.sampled_from(("lead", "diagonal"))),
+                "axial": draw(_around(ref.nut.axial, spread)),
+                "radial": stiffness(ref.nut.radial, True), "tilt": stiffness(ref.nut.tilt, True),
+                "torsion": stiffness(1e3, True)},
+        "bearing": {"axial": draw(_around(ref.bearing.axial, spread)),
+                    "radial": stiffness(ref.bearing.radial, True), "tilt": stiffness(ref.bearing.tilt, True)},
+        "coupling": {"torsion": draw(_around(ref.coupling.torsion, spread)), "motor": "locked"},
+        "table": {"mass": draw(_log(20.0, 2000.0)), "size": list(size),
+                  "cog_height": draw(_signed(-0.1, 0.4)),
+                  "nut_offset": [draw(_signed(-half_l, half_l)), draw(_signed(-half_w, half_w))]},
+        "guides": {"normal": draw(_around(ref.guides.normal, spread)),
+                   "lateral": draw(_around(ref.guides.lateral, spread)),
+                   "depth": draw(_signed(-0.2, 0.3)), "blocks": blocks},
+        "stroke": {"min": stroke_min, "max": stroke_max},
+        "workpiece": {"side": min(size[0], size[1]) * draw(st.floats(0.05, 1.0)),
+                      "mass": draw(_log(0.5, 300.0))},
+    }
+    return machine_from_dict(raw)
+
+
+@st.composite
+def workpieces(draw: st.DrawFn, m: Machine) -> Workpiece | None:
+    """No workpiece, or a cube of any mass and side anywhere on the table top."""
+    if draw(st.booleans()):
+        return None
+    side = min(m.table.size[:2]) * draw(st.floats(0.05, 1.0))
+    half_l, half_w = m.table.size[0] / 2 - side / 2, m.table.size[1] / 2 - side / 2
+    return Workpiece(draw(_log(0.1, 500.0)), (draw(st.floats(-half_l, half_l)), draw(st.floats(-half_w, half_w))),
+                     side)
+
+
+@st.composite
+def any_configuration(draw: st.DrawFn, analysable: bool = True,
+                      max_segments: int = 24) -> tuple[Machine, float, str, Workpiece | None, int]:
+    """(machine, stroke, support, workpiece, segments): a :func:`machines` machine, any stroke
+    of its travel (ends included), either support, maybe a workpiece, and the paper's three
+    screw bodies or a refined screw of 4..``max_segments`` bodies (odd and even N alike)."""
+    m = draw(machines(analysable))
+    stroke = draw(st.one_of(st.sampled_from((m.stroke.min, m.stroke.max)), st.floats(m.stroke.min, m.stroke.max)))
+    segments = draw(st.one_of(st.just(3), st.integers(4, max_segments)))
+    return m, stroke, draw(st.sampled_from(SUPPORTS)), draw(workpieces(m)), segments
