@@ -24,6 +24,7 @@ from bs_pin.layout import (
 )
 from bs_pin.machine import SUPPORTS, Machine
 
+from . import springs
 from .conftest import scale_masses, scale_stiffnesses
 
 PATHS = ("multibody", "lumped")
@@ -112,6 +113,11 @@ def series(*k: float) -> float:
     return 1.0 / sum(1.0 / v for v in k)
 
 
+# The off-axis springs are 1e8 times stiffer, not infinite: the network formula is met to
+# 6e-10 .. 3.6e-9 (measured, both paths, every stroke and support); 1e-8 is a few times that.
+NETWORK = 1e-8
+
+
 @pytest.mark.parametrize("stroke", [0.2, 0.55, 0.9, 1.3])
 @pytest.mark.parametrize("support", SUPPORTS)
 def test_axial_stiffness_tends_to_spring_network(machine: Machine, stroke: float, support: str) -> None:
@@ -124,7 +130,7 @@ def test_axial_stiffness_tends_to_spring_network(machine: Machine, stroke: float
     expected = series(m.nut.axial, left + right)
     for path in PATHS:
         got = analyse(build_layout(m, stroke, support), path).static_stiffness_n_per_m
-        assert got == pytest.approx(expected, rel=1e-5), path
+        assert got == pytest.approx(expected, rel=NETWORK), path
 
 
 @pytest.mark.parametrize("support", SUPPORTS)
@@ -136,7 +142,7 @@ def test_rigid_bearings_give_the_catalogue_rigidity(machine: Machine, support: s
     l2 = m.screw.span - stroke - m.nut.length / 2
     screw = ea * (l1 + l2) / (l1 * l2) if support == "fixed-fixed" else ea / l1
     got = analyse(build_layout(m, stroke, support)).static_stiffness_n_per_m
-    assert got == pytest.approx(series(m.nut.axial, screw), rel=1e-5)
+    assert got == pytest.approx(series(m.nut.axial, screw), rel=NETWORK)
 
 
 # ------------------------------------------------------------------- mass properties
@@ -173,19 +179,43 @@ def test_fixed_floating_drops_only_the_axial_stiffness_of_bearing_2(machine: Mac
     assert all(ff[n] == fl[n] for n in ff if n != "bearing_2")
 
 
-def test_static_stiffness_is_the_displacement_under_a_unit_force(machine: Machine) -> None:
-    system = build_system(build_layout(machine, 0.9, "fixed-floating"), "multibody")
-    u = np.linalg.solve(system.stiffness, 1000.0 * system.load)  # 1 kN along x at the table
-    result = analyse_system(system)
-    assert 1000.0 / u[system.labels.index(("table", "x"))] == pytest.approx(result.static_stiffness_n_per_m)
+@pytest.mark.parametrize("path", PATHS)
+@pytest.mark.parametrize("support, workpiece, segments", [
+    ("fixed-floating", None, 3), ("fixed-fixed", Workpiece(40.0, (0.2, -0.1), 0.15), 3),
+    ("fixed-fixed", Workpiece(15.6, (-0.25, 0.15), 0.15), 7)])
+def test_under_the_static_load_the_ground_holds_the_machine(machine: Machine, path: str, support: str,
+                                                            workpiece: Workpiece | None, segments: int) -> None:
+    """Solve K u = g for 1 kN along x at the table's (moving) centre of gravity, then take the
+    forces of the grounded springs at u from their own deflections (tests/springs.py): they
+    balance the load in force and moment (global equilibrium, which a K that is not the springs'
+    would break), and the static stiffness is the load over the displacement along it there."""
+    layout = build_layout(machine, 0.9, support, workpiece, segments)
+    system = build_system(layout, path)
+    u = np.linalg.solve(system.stiffness, 1000.0 * system.load)
+    force, moment = springs.ground_reactions(layout, system.labels, u)
+    load_point = np.asarray(layout.load.point_world)
+    np.testing.assert_allclose(force, [-1000.0, 0.0, 0.0], rtol=0, atol=1e-9 * 1000.0)
+    np.testing.assert_allclose(moment, -np.cross(load_point, [1000.0, 0.0, 0.0]), rtol=0, atol=1e-9 * 1000.0)
+    along = springs.point_motion(layout, system.labels, u, "table", load_point)[0]
+    assert analyse_system(system).static_stiffness_n_per_m == pytest.approx(1000.0 / along, rel=1e-10)
 
 
-def test_matrices_are_symmetric_and_definite(machine: Machine) -> None:
-    for path in PATHS:
-        s = build_system(build_layout(machine, 0.4, "fixed-fixed", Workpiece(60.0, (0.1, 0.1), 0.15)), path)
-        np.testing.assert_array_equal(s.mass, s.mass.T)
-        np.testing.assert_array_equal(s.stiffness, s.stiffness.T)
-        assert np.linalg.eigvalsh(s.mass).min() > 0 and np.linalg.eigvalsh(s.stiffness).min() > 0
+@pytest.mark.parametrize("path", PATHS)
+@pytest.mark.parametrize("support, workpiece, segments", [
+    ("fixed-fixed", Workpiece(60.0, (0.1, 0.1), 0.15), 3), ("fixed-floating", None, 3),
+    ("fixed-floating", Workpiece(30.0, (-0.2, -0.1), 0.1), 6)])
+def test_matrices_are_the_kinetic_and_strain_energy_of_the_parts_and_springs(
+        machine: Machine, path: str, support: str, workpiece: Workpiece | None, segments: int) -> None:
+    """M and K of each engine, in its own coordinate order, are the quadratic forms of the kinetic
+    energy (part by part, no parallel-axis formula) and of the springs' strain energy written from
+    MODEL.md's definitions in tests/springs.py; g is the work of the unit load. Both definite."""
+    layout = build_layout(machine, 0.4, support, workpiece, segments)
+    s = build_system(layout, path)
+    mass, stiffness = springs.mass_matrix(layout, s.labels), springs.stiffness_matrix(layout, s.labels)
+    np.testing.assert_allclose(s.mass, mass, rtol=0, atol=1e-12 * np.abs(mass).max())
+    np.testing.assert_allclose(s.stiffness, stiffness, rtol=0, atol=1e-12 * np.abs(stiffness).max())
+    np.testing.assert_allclose(s.load, springs.load_vector(layout, s.labels), rtol=0, atol=1e-12)
+    assert np.linalg.eigvalsh(s.mass).min() > 0 and np.linalg.eigvalsh(s.stiffness).min() > 0
 
 
 def test_mode_shapes_are_mass_normalised(machine: Machine) -> None:
