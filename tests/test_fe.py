@@ -13,12 +13,6 @@ import math
 import numpy as np
 import pytest
 
-try:
-    import openseespy.opensees  # noqa: F401
-except (ImportError, OSError) as err:  # OSError: libblas3 / liblapack3 missing
-    pytest.skip(f"openseespy unavailable ({err}); pip install openseespy and "
-                "apt-get install libblas3 liblapack3", allow_module_level=True)
-
 from bs_pin.analysis import analyse
 from bs_pin.engines import fe
 from bs_pin.engines.lumped import merged_mass_properties
@@ -27,8 +21,18 @@ from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import SUPPORTS, Machine
 from bs_pin.studies import validation
 
-TEXTBOOK = 0.01  # engine checks: within 1 % of Blevins / Rao
-PAPER = 0.10  # the paper's lumped-vs-FE criterion
+# Every test needs OpenSees: without it each one skips saying why (and fails under CI).
+pytestmark = pytest.mark.usefixtures("opensees")
+
+# Engine checks against Blevins / Rao, 20 elements: each tolerance a few times the error measured
+# on the reference screw (so a lost mass term or a wrong element stiffness shows, while a
+# change of platform or OpenSees version does not).
+BENDING = 2e-7  # measured 5.4e-8 (clamped-free, beta L to 16 digits; 2.6e-6 with beta L = 1.8751)
+PINNED = 2e-6  # measured 4.2e-7
+BAR = 1e-3  # measured 2.57e-4, axial and torsion alike: the lumped/consistent mass of 20 elements
+PAPER = 0.10  # the paper's lumped-vs-FE criterion (MODEL.md finding 7): what the model must meet
+RIGID_NUT = 0.01  # FE with the screw rigid over the nut vs lumped: measured 0.27 % (fixed-fixed),
+# 0.40 % (fixed-floating), 0.22 % (off-centre workpiece)
 STROKES = np.round(np.arange(0.2, 1.3001, 0.1), 10)  # 12 positions over the whole travel
 CLAMPED, FREE = (1,) * 6, (0,) * 6
 
@@ -49,11 +53,14 @@ def beam_constants(machine: Machine, length: float = 1.5) -> dict[str, float]:
 
 
 def test_clamped_free_bending_matches_textbook(machine: Machine) -> None:
-    """f1 = (beta L)^2 / (2 pi L^2) sqrt(EI / rho A), beta L = 1.8751 (Blevins table 8-1), in y and z."""
+    """f1 = (beta L)^2 / (2 pi L^2) sqrt(EI / rho A), beta L = 1.8751040687 (Blevins table 8-1,
+    the root of cos(bL) cosh(bL) = -1), in y and z."""
     k = beam_constants(machine)
     f = fe.beam_frequencies(machine.screw, k["L"], 20, CLAMPED, FREE, (0, 1, 1, 0, 1, 1), 4)
-    expected = 1.8751**2 / (2 * math.pi * k["L"] ** 2) * k["c"]
-    assert f[:2] == pytest.approx([expected, expected], rel=TEXTBOOK)
+    beta_l = 1.875104068711961
+    assert math.cos(beta_l) * math.cosh(beta_l) == pytest.approx(-1.0, abs=1e-12)
+    expected = beta_l**2 / (2 * math.pi * k["L"] ** 2) * k["c"]
+    assert f[:2] == pytest.approx([expected, expected], rel=BENDING)
 
 
 def test_pinned_pinned_bending_matches_textbook(machine: Machine) -> None:
@@ -61,14 +68,14 @@ def test_pinned_pinned_bending_matches_textbook(machine: Machine) -> None:
     k = beam_constants(machine)
     f = fe.beam_frequencies(machine.screw, k["L"], 20, (1, 1, 1, 1, 0, 0), (0, 1, 1, 0, 0, 0),
                             (0, 1, 0, 0, 0, 1), 3)
-    assert f[0] == pytest.approx(math.pi / (2 * k["L"] ** 2) * k["c"], rel=TEXTBOOK)
+    assert f[0] == pytest.approx(math.pi / (2 * k["L"] ** 2) * k["c"], rel=PINNED)
 
 
 def test_clamped_free_axial_matches_textbook(machine: Machine) -> None:
     """f1 = sqrt(E / rho) / (4 L) (Rao, longitudinal bar)."""
     k = beam_constants(machine)
     f = fe.beam_frequencies(machine.screw, k["L"], 20, CLAMPED, FREE, (1, 0, 0, 0, 0, 0), 3)
-    assert f[0] == pytest.approx(k["bar"] / (4 * k["L"]), rel=TEXTBOOK)
+    assert f[0] == pytest.approx(k["bar"] / (4 * k["L"]), rel=BAR)
 
 
 def test_cmass_includes_torsional_rotary_inertia(machine: Machine) -> None:
@@ -76,7 +83,7 @@ def test_cmass_includes_torsional_rotary_inertia(machine: Machine) -> None:
     whole mass of the problem is -cMass's rho J per length; without it M would be singular."""
     k = beam_constants(machine)
     f = fe.beam_frequencies(machine.screw, k["L"], 20, CLAMPED, FREE, (0, 0, 0, 1, 0, 0), 3)
-    assert f[0] == pytest.approx(k["shaft"] / (4 * k["L"]), rel=TEXTBOOK)
+    assert f[0] == pytest.approx(k["shaft"] / (4 * k["L"]), rel=BAR)
 
 
 def test_full_beam_contains_the_torsion_mode(machine: Machine) -> None:
@@ -84,7 +91,7 @@ def test_full_beam_contains_the_torsion_mode(machine: Machine) -> None:
     massless rotation pushes it away)."""
     k = beam_constants(machine)
     f = fe.beam_frequencies(machine.screw, k["L"], 20, CLAMPED, FREE, n_modes=16)
-    assert np.min(np.abs(f / (k["shaft"] / (4 * k["L"])) - 1.0)) < TEXTBOOK
+    assert np.min(np.abs(f / (k["shaft"] / (4 * k["L"])) - 1.0)) < BAR
 
 
 # ------------------------------------------------------------------ building blocks
@@ -112,9 +119,10 @@ def test_eigen_is_consistent_and_solvers_agree(diagonal: Machine) -> None:
     layout = build_layout(diagonal, 0.9, "fixed-floating")
     arpack = fe.fe_modes(layout, diagonal.screw, n_modes=12)
     lapack = fe.fe_modes(layout, diagonal.screw, n_modes=12, solver="fullGenLapack")
-    assert lapack.frequencies_hz == pytest.approx(arpack.frequencies_hz, rel=1e-7)
-    assert max(arpack.eigen_residual, lapack.eigen_residual) < 1e-6
-    assert abs(lapack.load_response[arpack.feed_mode]) == pytest.approx(abs(arpack.load_response[arpack.feed_mode]), rel=1e-6)
+    assert lapack.frequencies_hz == pytest.approx(arpack.frequencies_hz, rel=1e-8)  # measured 2.8e-9
+    assert max(arpack.eigen_residual, lapack.eigen_residual) < 5e-8  # measured 4.3e-10 and 1.0e-8
+    assert abs(lapack.load_response[arpack.feed_mode]) == pytest.approx(
+        abs(arpack.load_response[arpack.feed_mode]), rel=1e-12)  # measured 3e-15
     assert np.all(np.diff(arpack.frequencies_hz) >= 0)
 
 
@@ -123,17 +131,18 @@ def test_fe_does_not_depend_on_the_lumped_discretisation(diagonal: Machine) -> N
     three = fe.fe_modes(build_layout(diagonal, 0.63, "fixed-fixed"), diagonal.screw, n_modes=8)
     refined = fe.fe_modes(build_layout(diagonal, 0.63, "fixed-fixed", segments=20), diagonal.screw,
                           n_modes=8)
-    assert refined.frequencies_hz == pytest.approx(three.frequencies_hz, rel=1e-5)
+    assert refined.frequencies_hz == pytest.approx(three.frequencies_hz, rel=1e-5)  # measured 3.6e-6
 
 
 @pytest.mark.parametrize("support", SUPPORTS)
 def test_mesh_convergence(diagonal: Machine, support: str) -> None:
-    """Doubling the element count moves the first 10 FE frequencies by less than 0.1 %."""
+    """Doubling the element count moves the first 10 FE frequencies by less than 5e-5 (measured
+    1.2e-5 for both supports: the mesh of 40 elements per metre is converged)."""
     layout = build_layout(diagonal, 0.9, support)
     coarse = fe.fe_modes(layout, diagonal.screw, elements_per_metre=40.0, n_modes=10)
     fine = fe.fe_modes(layout, diagonal.screw, elements_per_metre=80.0, n_modes=10)
     assert fine.n_elements >= 2 * coarse.n_elements - 2
-    assert np.max(np.abs(coarse.frequencies_hz / fine.frequencies_hz - 1.0)) < 1e-3
+    assert np.max(np.abs(coarse.frequencies_hz / fine.frequencies_hz - 1.0)) < 5e-5
 
 
 # ------------------------------------------------------------------ feed axis vs lumped
@@ -155,21 +164,25 @@ def sweep(diagonal: Machine) -> dict[str, np.ndarray]:
 
 @pytest.mark.parametrize("support", SUPPORTS)
 def test_feed_mode_fe_within_paper_criterion_of_lumped(sweep, support: str) -> None:
-    """Measured on the reference machine: FE below lumped by 1.8-3.7 % (fixed-floating at
-    s = 0.2 m the worst), the screw inside the nut being flexible in FE and rigid in lumped."""
+    """Measured on the reference machine: FE below lumped by 1.9-3.0 % (fixed-fixed) and
+    1.8-3.7 % (fixed-floating, s = 0.2 m the worst), the screw inside the nut being flexible in
+    FE and rigid in lumped. The paper's 10 % is the finding; the band around the measured
+    error is the regression check (a model change of a percent shows)."""
     lumped, fe_hz, _ = sweep[support].T
     error = fe_hz / lumped - 1.0
     assert np.max(np.abs(error)) < PAPER
-    assert np.all(error < 0.0)
+    assert np.all(error < -0.01) and np.all(error > -0.06)
 
 
 @pytest.mark.parametrize("support", SUPPORTS)
 def test_rigid_nut_block_explains_the_difference(sweep, support: str) -> None:
     """With the screw rigid over the nut, as the lumped model has it, FE and lumped agree within
-    0.5 %: the cantilever idealisation itself is accurate for the feed mode (what is left is the
-    screw's distributed mass, measured 0.0-0.4 %)."""
-    lumped, _, rigid = sweep[support].T
-    assert np.max(np.abs(rigid / lumped - 1.0)) < 0.005
+    1 %: the cantilever idealisation itself is accurate for the feed mode (what is left is the
+    screw's distributed mass, measured 0.0-0.4 %). The rigid nut block is 4-7 times closer to
+    the lumped model than the flexible one: the nut explains the difference."""
+    lumped, fe_hz, rigid = sweep[support].T
+    assert np.max(np.abs(rigid / lumped - 1.0)) < RIGID_NUT
+    assert np.max(np.abs(rigid / lumped - 1.0)) < 0.5 * np.min(np.abs(fe_hz / lumped - 1.0))
 
 
 def test_fe_reproduces_the_stroke_findings(sweep) -> None:
@@ -182,13 +195,15 @@ def test_fe_reproduces_the_stroke_findings(sweep) -> None:
 
 
 def test_workpiece_off_centre_feed_mode(diagonal: Machine) -> None:
-    """With a workpiece off-centre (products of inertia) FE still meets the paper's criterion,
-    and with a rigid nut block it matches the lumped model within 0.5 %."""
+    """With a workpiece off-centre (products of inertia) FE still meets the paper's criterion
+    (measured -1.94 %: checked in [-4 %, -1 %]), and with a rigid nut block it matches the
+    lumped model within 1 % (measured -0.22 %)."""
     layout = build_layout(diagonal, 0.9, "fixed-fixed", Workpiece(60.0, (0.25, 0.15), 0.15))
     lumped = analyse(layout, "lumped").feed_frequency_hz
-    assert fe.fe_modes(layout, diagonal.screw).feed_frequency_hz / lumped - 1.0 == pytest.approx(0.0, abs=PAPER)
+    error = fe.fe_modes(layout, diagonal.screw).feed_frequency_hz / lumped - 1.0
+    assert abs(error) < PAPER and -0.04 < error < -0.01
     rigid = fe.fe_modes(layout, diagonal.screw, rigid_nut=True).feed_frequency_hz
-    assert rigid / lumped - 1.0 == pytest.approx(0.0, abs=0.005)
+    assert rigid / lumped - 1.0 == pytest.approx(0.0, abs=RIGID_NUT)
 
 
 def test_feed_modes_pair_by_mac(diagonal: Machine) -> None:
@@ -200,4 +215,4 @@ def test_feed_modes_pair_by_mac(diagonal: Machine) -> None:
     assert at_points.shape[0] == result.shapes.shape[0] == 6 * len(result.points)
     mac = validation.mac_matrix(result.shapes, at_points)
     assert int(np.argmax(mac[result.feed_mode])) == lumped.feed_mode
-    assert mac[result.feed_mode, lumped.feed_mode] > 0.9
+    assert mac[result.feed_mode, lumped.feed_mode] > 0.9  # measured 0.946; the next best 0.21

@@ -95,10 +95,16 @@ def test_single_spring_mass_gives_the_textbook_peak(zeta: float) -> None:
 @pytest.mark.parametrize("support", SUPPORTS)
 @pytest.mark.parametrize("stroke", [0.2, 0.75, 1.3])
 def test_minimum_along_x_is_at_the_feed_mode(machine: Machine, support: str, stroke: float) -> None:
+    """The dynamic stiffness along x is least at the feed mode's damped peak, f_n sqrt(1 - 2 zeta^2):
+    9.0e-4 below f_n at zeta = 0.03, a shift the tolerance must see. Measured off the damped
+    peak by at most 1.5e-5 (the other modes' tails, s = 0.2 m fixed-fixed the worst)."""
+    zeta = 0.03
     layout = build_layout(machine, stroke, support)
     result = analyse(layout, "lumped")
-    response = frf.frequency_response(result, layout, "x", 0.03, points=50)
-    assert response.min_frequency_hz == pytest.approx(result.feed_frequency_hz, rel=0.01)
+    response = frf.frequency_response(result, layout, "x", zeta, points=50)
+    damped_peak = result.feed_frequency_hz * math.sqrt(1 - 2 * zeta**2)
+    assert response.min_frequency_hz == pytest.approx(damped_peak, rel=5e-5)
+    assert abs(response.min_frequency_hz / result.feed_frequency_hz - 1) > 5e-4  # the shift is seen
     load = frf.table_load_vector(result.system, layout, "x")
     assert frf.dominant_mode(result.modes, load, response.min_frequency_hz, 0.03) == result.feed_mode
 

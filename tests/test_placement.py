@@ -45,7 +45,8 @@ def test_optimum_is_on_the_nuts_side_and_mirrors_with_it(machine: Machine, suppo
     mirrored = dataclasses.replace(machine, table=dataclasses.replace(
         machine.table, nut_offset=(machine.table.nut_offset[0], -machine.table.nut_offset[1])))
     mirrored_v = placement.best_placement(mirrored, MASS, (0.9,), support, grid=5).best_at_m[1]
-    assert best_v > 0.0 and mirrored_v == pytest.approx(-best_v, abs=1e-3)
+    # measured exactly -best_v: the grid and the refinement are mirror-symmetric in v
+    assert best_v > 0.0 and mirrored_v == pytest.approx(-best_v, abs=1e-9)
 
 
 def test_dynamic_stiffness_optimum_is_on_the_nuts_side(machine: Machine) -> None:

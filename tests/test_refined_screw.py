@@ -15,7 +15,7 @@ from bs_pin.machine import Machine
 from bs_pin.studies.crosscheck import TOLERANCE, compare_layout
 from bs_pin.urdf import layout_to_urdf, read_springs
 
-from .test_physics import axial_only, series
+from .test_physics import NETWORK, axial_only, series
 
 
 @pytest.mark.parametrize("segments", [4, 7, 20])
@@ -44,7 +44,7 @@ def test_refined_axial_stiffness_is_exact(machine: Machine, segments: int, suppo
     right = series(ea / l2, m.bearing.axial) if support == "fixed-fixed" else 0.0
     expected = series(m.nut.axial, series(ea / l1, m.bearing.axial) + right)
     got = analyse(build_layout(m, stroke, support, segments=segments)).static_stiffness_n_per_m
-    assert got == pytest.approx(expected, rel=1e-5)
+    assert got == pytest.approx(expected, rel=NETWORK)  # measured 1.2e-9
 
 
 @pytest.mark.parametrize("segments", [4, 9, 16])
@@ -54,11 +54,12 @@ def test_two_paths_agree_on_refined_screws(machine: Machine, segments: int) -> N
 
 
 def test_lateral_screw_modes_converge(machine: Machine) -> None:
-    """The lowest bending mode changes less and less as N doubles (O(1/N^2) for rigid elements)."""
+    """The lowest bending mode converges as O(1/N^2) (rigid elements): each doubling of N cuts
+    the step by 4 (measured ratios 0.243 and 0.248), and at N = 65 the step is 1.1e-3 relative."""
     f = [analyse(build_layout(machine, 0.9, "fixed-fixed", segments=n), "lumped").modes.frequencies_hz[0]
          for n in (9, 17, 33, 65)]
     steps = np.abs(np.diff(f))
-    assert steps[1] < 0.5 * steps[0] and steps[2] < 0.5 * steps[1]
+    assert 0.2 < steps[1] / steps[0] < 0.3 and 0.2 < steps[2] / steps[1] < 0.3
     assert steps[-1] / f[-1] < 2e-3
 
 

@@ -7,11 +7,13 @@ import json
 import numpy as np
 import pytest
 
-pytest.importorskip("openseespy.opensees", reason="OpenSeesPy is not installed (make test installs it)")
-
-from bs_pin.cli.main import main  # noqa: E402
-from bs_pin.machine import Machine  # noqa: E402
-from bs_pin.studies.validation import (  # noqa: E402
+from bs_pin.analysis import analyse
+from bs_pin.cli.main import main
+from bs_pin.layout import build_layout
+from bs_pin.machine import Machine
+from bs_pin.studies.validation import (
+    COMPARED_MODES,
+    CONVERGENCE_TOL,
     FEED_CRITERION,
     REFINED_CRITERION,
     diagonal_nut_machine,
@@ -21,13 +23,21 @@ from bs_pin.studies.validation import (  # noqa: E402
 )
 
 
+# Every test needs OpenSees: without it each one skips saying why (and fails under CI).
+pytestmark = pytest.mark.usefixtures("opensees")
+
+
 @pytest.fixture(scope="module")
-def result(machine: Machine):
+def result(machine: Machine, opensees):
     return validate(machine, np.array([0.3, 0.75, 1.2]))
 
 
 def test_feed_mode_meets_the_paper_criterion_and_refined_modes_meet_two_percent(result) -> None:
+    """The paper's criteria (FEED_CRITERION 10 %, REFINED_CRITERION 2 %) are the findings; the
+    regression bounds sit a few times above the measured errors: feed mode 0.37 %, refined
+    model's first ten modes 0.97 %."""
     assert result.max_feed_error_lumped_vs_fe < FEED_CRITERION
+    assert result.max_feed_error_lumped_vs_fe < 0.015
     assert result.max_error_refined_vs_fe_first10 < REFINED_CRITERION
     assert len(result.rows) == 3 * 2 * 2
 
@@ -38,11 +48,24 @@ def test_three_block_lateral_modes_are_reported_as_far_off(result) -> None:
     assert min(r.lumped_mac.min() for r in result.rows) < 0.5
 
 
-def test_refinement_was_chosen_by_convergence(result) -> None:
+def test_refinement_was_chosen_by_convergence(machine: Machine, result) -> None:
+    """The history is what the refined screw gives at each N (recomputed here on the lumped path,
+    not the fast one that made it), the chosen N is the first whose step falls below the
+    tolerance, and the chosen model is converged: within 1 % of a model four times finer
+    (N = 129; measured 0.30 % for N = 33)."""
+    m = diagonal_nut_machine(machine)
+    mid = 0.75  # the middle of the fixture's strokes, where validate() runs the convergence
+
+    def first_ten(n: int) -> np.ndarray:
+        return analyse(build_layout(m, mid, "fixed-fixed", segments=n), "lumped").modes.frequencies_hz[:COMPARED_MODES]
+
     ns = [n for n, _ in result.convergence]
-    assert ns[-1] == result.segments and ns == sorted(ns)
-    last, before = result.convergence[-1][1], result.convergence[-2][1]
-    assert np.max(np.abs(last / before - 1)) < 1e-2
+    assert ns[-1] == result.segments and ns == sorted(ns) and len(ns) >= 2
+    for n, f in result.convergence:
+        np.testing.assert_allclose(f, first_ten(n), rtol=1e-9)
+    steps = [np.max(np.abs(b / a - 1)) for (_, a), (_, b) in zip(result.convergence, result.convergence[1:])]
+    assert steps[-1] < CONVERGENCE_TOL and all(step >= CONVERGENCE_TOL for step in steps[:-1])
+    assert np.max(np.abs(result.convergence[-1][1] / first_ten(4 * result.segments - 3) - 1)) < CONVERGENCE_TOL
 
 
 def test_mac_pairing_is_one_to_one_and_finds_a_permutation() -> None:
@@ -65,4 +88,4 @@ def test_validate_command_json_is_alone_on_stdout(capsys, tmp_path) -> None:
     png = tmp_path / "conv.png"
     assert main(["validate", "--points", "3", "--json", "--png", str(png)]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["max_feed_error_lumped_vs_fe"] < FEED_CRITERION and png.stat().st_size > 1000
+    assert data["max_feed_error_lumped_vs_fe"] < 0.015 and png.stat().st_size > 1000  # measured 0.37 %
