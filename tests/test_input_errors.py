@@ -177,6 +177,8 @@ MACHINE_CASES = [
                  ("= 'a'", "finite number [m]"), id="nut_offset-string-item"),
     pytest.param(set_value("table", "nut_offset", "[0.0, 0.5]"), "table.nut_offset[1]",
                  ("= 0.5", "|y| <= 0.3 m"), id="nut_offset-off-the-table"),
+    pytest.param(set_value("table", "nut_offset", "[-0.45, 0.05]"), "table.nut_offset[0]",
+                 ("= -0.45", "|x| <= 0.4 m"), id="nut_offset-off-the-table-in-x"),
     # guide blocks
     pytest.param(set_value("guides", "blocks", BLOCKS.replace("[-0.25, 0.22]", "[-0.25, 0.9]")), "guides.blocks[2]",
                  ("= [-0.25, 0.9]", "under the table", "|y| <= 0.3 m"), id="block-outside-in-y"),
@@ -267,7 +269,9 @@ def test_unreadable_machine_file(tmp_path: Path, make: Callable[[Path], Path],
     assert_message(info.value, (f"--machine = {str(path)!r}",) + fragments)
 
 
-@pytest.mark.skipif(not SHARED.exists(), reason=f"{SHARED} is not present")
+@pytest.mark.skipif(not SHARED.exists(), reason=f"{SHARED} is not present: this test compares the embedded "
+                    "reference machine with shared/reference-machine.toml beside the clone (CI lays it "
+                    "there, so under CI=true this skip is a failure: see conftest.py)")
 def test_shared_reference_file_loads_unchanged() -> None:
     assert load_machine(SHARED) == reference_machine()
     assert SHARED.read_text(encoding="utf-8") == REF
