@@ -1,7 +1,8 @@
 """Multibody vs lumped: the same configuration by both paths, compared number by number.
 
 Relative difference of two arrays: max |a - b| / max |b| (so entries that are zero on one
-side and round-off on the other do not blow up). Frequencies compare one by one, ascending;
+side and round-off on the other do not blow up). Frequencies compare one by one, ascending,
+relative to themselves down to the round-off floor of the eigensolver (:func:`frequency_difference`);
 rigid modes (0 Hz on both sides) count as equal.
 """
 
@@ -27,11 +28,24 @@ def relative_difference(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.abs(a - b).max()) / scale if scale > 0 else float(np.abs(a).max())
 
 
+# A backward-stable symmetric eigensolver gives each eigenvalue omega^2 to an absolute error of a
+# few eps x the largest one, so two correct solves of the same (M, K) differ in a low mode by
+# about eps lambda_max / lambda_i relative. Eigenvalues are therefore compared relative to
+# themselves, but never to less than ROUND_OFF_FLOOR x the largest: above it (every mode of a
+# spread below 4.5e5, the whole reference machine) the measure is the plain relative difference.
+ROUND_OFF_FLOOR = 10.0 * np.finfo(float).eps / TOLERANCE  # 2.2e-6
+
+
 def frequency_difference(fa: np.ndarray, fb: np.ndarray) -> float:
-    """Largest relative difference of paired frequencies [-]."""
-    scale = np.maximum(np.abs(fb), np.finfo(float).tiny)
+    """Largest relative difference of paired frequencies [-], to first order |fa - fb| / fb:
+    |fa^2 - fb^2| / (2 max(fb^2, ROUND_OFF_FLOOR fb_max^2)), i.e. of the eigenvalues, halved, with
+    the round-off floor above (a low mode of an ill-conditioned but sound model, with M and K
+    equal to 1e-16, differed by 1.2e-9 between the paths: round-off, not a model difference)."""
+    fa, fb = np.asarray(fa, dtype=float), np.asarray(fb, dtype=float)
+    scale = np.maximum(np.maximum(fb**2, ROUND_OFF_FLOOR * float(np.max(fb**2, initial=0.0))),
+                       np.finfo(float).tiny)
     both_zero = (fa == 0) & (fb == 0)
-    return float(np.where(both_zero, 0.0, np.abs(fa - fb) / scale).max())
+    return float(np.where(both_zero, 0.0, np.abs(fa**2 - fb**2) / (2.0 * scale)).max())
 
 
 @dataclass(frozen=True)
