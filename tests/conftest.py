@@ -232,5 +232,5 @@ def any_configuration(draw: st.DrawFn, analysable: bool = True,
     screw bodies or a refined screw of 4..``max_segments`` bodies (odd and even N alike)."""
     m = draw(machines(analysable))
     stroke = draw(st.one_of(st.sampled_from((m.stroke.min, m.stroke.max)), st.floats(m.stroke.min, m.stroke.max)))
-    segments = draw(st.one_of(st.just(3), st.integers(4, max_segments)))
+    segments = draw(st.one_of(st.just(3), st.integers(4, max_segments)) if max_segments > 3 else st.just(3))
     return m, stroke, draw(st.sampled_from(SUPPORTS)), draw(workpieces(m)), segments

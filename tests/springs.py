@@ -34,10 +34,13 @@ def point_motion(layout: Layout, labels: Sequence[Label], q: np.ndarray, body: s
 
 def deflection(layout: Layout, labels: Sequence[Label], spring: Bushing) -> np.ndarray:
     """D (6 x n): the spring's deflection delta = D q, B's point motion minus A's, the axial row
-    lead-coupled (delta_x + lead delta_rx)."""
+    lead-coupled (delta_x + lead delta_rx). Column by column: D's column j is delta for the unit
+    coordinate j (only the two bodies' coordinates move the spring)."""
     n = len(labels)
     d = np.zeros((6, n))
-    for j in range(n):
+    for j, (body, _) in enumerate(labels):
+        if body not in (spring.body_a, spring.body_b):
+            continue
         q = np.zeros(n)
         q[j] = 1.0
         delta = (point_motion(layout, labels, q, spring.body_b, spring.point_world)
@@ -104,3 +107,51 @@ def ground_reactions(layout: Layout, labels: Sequence[Label], q: np.ndarray) -> 
         force += f[:3]
         moment += np.cross(np.asarray(s.point_world), f[:3]) + couple
     return force, moment
+
+
+def static_stiffness_bounds(layout: Layout) -> tuple[float, float]:
+    """(lower, upper) [N/m] bounds of the static stiffness along the load, from the springs alone.
+
+    Upper (parallel, kinematic): k = min over u with g.u = 1 of u^T K u, so any such u bounds it;
+    the rigid translations by 1 m along x of the table with a run of screw bodies around the
+    nut (or of the table alone) are such u, each giving the x stiffness of the springs it cuts.
+
+    Lower (series, complementary energy): the compliance is at most sum f^2 / k over any spring
+    forces f that balance the load; the forces here take the load one way only: the nut's axial
+    row, the screw to the left of the nut (axial and torsion), bearing 1 and the coupling, with the
+    guide blocks (y, z) holding the table's moments. Asserted to balance (the path is admissible).
+    """
+    labels = [(b.name, c) for b in layout.bodies for c in COMPONENTS]
+    ds = [deflection(layout, labels, s) for s in layout.bushings]
+    screw = [b.name for b in layout.bodies if b.kind == "screw"]
+    nut = screw.index("screw_nut")
+    sets = [{layout.load.body}] + [{layout.load.body, *screw[i:j + 1]}
+                                   for i in range(nut + 1) for j in range(nut, len(screw))]
+
+    def translation_energy(moving: set[str]) -> float:  # q^T K q, the set moved 1 m along x
+        q = np.array([1.0 if body in moving and c == "x" else 0.0 for body, c in labels])
+        return sum(float(np.sum(np.asarray(s.stiffness) * (d @ q) ** 2)) for s, d in zip(layout.bushings, ds))
+
+    upper = min(translation_energy(moving) for moving in sets)
+
+    left = set(screw[:nut + 1])
+    columns = []
+    for s, d in zip(layout.bushings, ds):
+        if s.kind == "nut":
+            used = [0]
+        elif s.kind == "segment" and {s.body_a, s.body_b} <= left:
+            used = [0, 3]
+        elif s.name == "bearing_1":
+            used = [0]
+        elif s.kind == "coupling":
+            used = [3]
+        elif s.kind == "guide":
+            used = [1, 2]
+        else:
+            used = []
+        columns += [d[c] * np.sqrt(s.stiffness[c]) for c in used if s.stiffness[c] > 0]
+    a = np.array(columns).T  # sum_c D_c^T f_c = g with f_c = sqrt(k_c) y_c
+    g = load_vector(layout, labels)
+    y = np.linalg.lstsq(a, g, rcond=None)[0]
+    assert np.linalg.norm(a @ y - g) < 1e-9 * np.linalg.norm(g), "the series load path does not balance the load"
+    return 1.0 / float(y @ y), upper

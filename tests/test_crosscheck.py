@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+import pytest
+from hypothesis import given
 
 from bs_pin.analysis import analyse_system, build_system
 from bs_pin.cli.main import main
@@ -13,10 +14,11 @@ from bs_pin.studies.crosscheck import (
     TOLERANCE,
     compare_layout,
     crosscheck,
+    frequency_difference,
     relative_difference,
 )
 
-from .conftest import configurations
+from .conftest import any_configuration, fuzz
 
 
 def test_reference_machine_agrees_everywhere(machine: Machine) -> None:
@@ -25,11 +27,12 @@ def test_reference_machine_agrees_everywhere(machine: Machine) -> None:
     assert max(r.worst for r in rows) <= TOLERANCE
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(configurations())
+@fuzz(300)
+@given(any_configuration(max_segments=3))
 def test_random_machines_agree(config) -> None:
-    m, stroke, support, workpiece = config
-    layout = build_layout(m, stroke, support, workpiece)
+    """Every field of the machine varies (conftest.machines); refined screws: test_properties.py."""
+    m, stroke, support, workpiece, segments = config
+    layout = build_layout(m, stroke, support, workpiece, segments)
     comparison = compare_layout(layout)
     assert comparison.worst <= TOLERANCE, comparison
     result = analyse_system(build_system(layout, "multibody"))
@@ -45,6 +48,18 @@ def test_comparison_detects_a_difference(machine: Machine) -> None:
     k2 = k.copy()
     k2[0, 0] *= 1 + 1e-6
     assert relative_difference(k2, k) > TOLERANCE
+
+
+def test_frequencies_compare_relative_to_themselves_down_to_the_round_off_floor() -> None:
+    """A 1e-6 change of the lowest of two modes 100 times apart is seen in full; a change of
+    10 eps lambda_max in a mode 1e4 times below the largest (a spread of 1e8: the round-off a
+    correct eigensolver may leave there, 1.1e-7 relative) is not a difference between the models."""
+    assert frequency_difference(np.array([1.0 + 1e-6, 100.0]), np.array([1.0, 100.0])) == \
+        pytest.approx(1e-6, rel=1e-3)
+    f_max = 1e4
+    low = np.sqrt(1.0 + 10 * np.finfo(float).eps * f_max**2)
+    assert frequency_difference(np.array([low, f_max]), np.array([1.0, f_max])) < TOLERANCE
+    assert frequency_difference(np.array([0.0, 5.0]), np.array([0.0, 5.0])) == 0.0
 
 
 def test_crosscheck_command_passes_and_prints_a_table(capsys) -> None:
