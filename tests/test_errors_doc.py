@@ -44,13 +44,42 @@ def write_fixtures(tmp: Path) -> None:
     (tmp / "existing.urdf").write_text("an existing file")
 
 
+HEADER = "| error | machine change | command | exit | message |"
+SECTION = "## Every error, with the message the user gets"
+
+
+def table_lines() -> list[str]:
+    """Every row of the table under SECTION (header and separator left out), as written."""
+    text = DOC.read_text(encoding="utf-8")
+    section = text.split(SECTION, 1)[1].split("\n## ", 1)[0]
+    lines = [line.strip() for line in section.splitlines() if line.strip().startswith("|")]
+    assert lines[0] == HEADER and set(lines[1]) <= set("|-: "), lines[:2]
+    return lines[2:]
+
+
+def parse(line: str) -> tuple[str, str, str, int, str]:
+    """(what, machine change, command after 'bs-pin ', exit code, message) of one row; a row of
+    another shape is an error naming it (a silently dropped row would be an untested one)."""
+    cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
+    if len(cells) != 5:
+        raise ValueError(f"{len(cells)} cells, not 5, in: {line}")
+    what, change, command, code, message = cells
+    if not (command.startswith("`bs-pin ") and command.endswith("`")):
+        raise ValueError(f"the command cell is not `bs-pin ...`: {line}")
+    if not code.isdigit():
+        raise ValueError(f"the exit cell is not a number: {line}")
+    if not (message.startswith("`") and message.endswith("`")) or (change and not change.startswith("`")):
+        raise ValueError(f"the message (and a machine change) must be in backticks: {line}")
+    return what, change.strip("`"), command.strip("`")[len("bs-pin "):], int(code), message.strip("`")
+
+
 def rows() -> list[tuple[str, str, str, int, str]]:
     out = []
-    for line in DOC.read_text(encoding="utf-8").splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split(" | ")]
-        if len(cells) == 5 and cells[2].startswith("`bs-pin "):
-            what, change, command, code, message = cells
-            out.append((what, change.strip("`"), command.strip("`")[len("bs-pin "):], int(code), message.strip("`")))
+    for line in table_lines():
+        try:
+            out.append(parse(line))
+        except ValueError:
+            continue  # reported by test_every_row_of_the_table_is_well_formed
     return out
 
 
@@ -63,8 +92,23 @@ def run(command: str, change: str, tmp: Path, capsys) -> tuple[int, str]:
     return code, err.replace(str(machine), "{machine}").replace(str(tmp), "{tmp}")
 
 
-def test_the_table_lists_every_kind_of_error() -> None:
-    assert len(rows()) >= 30
+def test_every_row_of_the_table_is_well_formed() -> None:
+    """No row is dropped: every line of the table parses, so every row is executed below."""
+    for line in table_lines():
+        parse(line)
+    assert len(rows()) == len(table_lines()) >= 30
+
+
+@pytest.mark.parametrize("line", ["| a | | `bs-pin modes` | 2 |", "| a | | `modes` | 2 | `x` |",
+                                  "| a | | `bs-pin modes` | two | `x` |", "| a | | `bs-pin modes` | 2 | x |",
+                                  "| a | | `bs-pin modes` | 2 | `x` | extra |"])
+def test_a_malformed_row_is_refused_not_dropped(line: str) -> None:
+    with pytest.raises(ValueError, match="in|cell|backticks"):
+        parse(line)
+
+
+def test_an_escaped_bar_stays_inside_its_cell() -> None:
+    assert parse(r"| a | | `bs-pin modes` | 2 | `x \| y` |")[4] == r"x \| y"
 
 
 @pytest.mark.parametrize("what, change, command, code, message", rows(), ids=[r[0] for r in rows()])

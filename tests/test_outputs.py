@@ -33,15 +33,25 @@ def one_error_line(capsys, code: int) -> str:
 @pytest.mark.parametrize("argv, needle", [
     (["report", "--out", "/proc/nope"], "--out = '/proc/nope': cannot write in '/proc'"),
     (["frf", "--stroke", "0.9", "--csv", "/proc/x.csv"], "--csv = '/proc/x.csv': cannot write in '/proc'"),
-    (["frf", "--stroke", "0.9", "--png", "/nonexistent/dir/f.png"], "the folder '/nonexistent/dir' does not exist"),
+    (["frf", "--stroke", "0.9", "--png", "{tmp}/no-such-dir/f.png"], "the folder '{tmp}/no-such-dir' does not exist"),
     (["view", "--stroke", "0.9", "--html", "/proc/v.html", "--no-browser"], "--html = '/proc/v.html'"),
     (["urdf", "--stroke", "0.9", "-o", "/proc/x.urdf"], "-o = '/proc/x.urdf'"),
     (["validate", "--png", "/proc/v.png"], "--png = '/proc/v.png'"),
 ])
-def test_an_unwritable_output_is_one_line_before_any_work(argv, needle, capsys) -> None:
-    started = time.perf_counter()
-    assert needle in one_error_line(capsys, main(argv))
-    assert time.perf_counter() - started < 5.0  # refused before the models (validate takes a minute)
+def test_an_unwritable_output_is_one_line_before_any_work(argv, needle, capsys, tmp_path: Path,
+                                                          monkeypatch) -> None:
+    """Refused before the models: every command builds its configurations through
+    build_layout_batch, whose first step is check_stroke; here that step fails the test, so an
+    output checked only after the work shows (no stopwatch: a busy machine is no evidence). The
+    missing folder is made under tmp_path: a fixed /nonexistent/... may exist on some machine."""
+    import bs_pin.layout
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("a layout was built before the output was checked")
+
+    monkeypatch.setattr(bs_pin.layout, "check_stroke", no_work)
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    assert needle.replace("{tmp}", str(tmp_path)) in one_error_line(capsys, main(argv))
 
 
 def test_a_file_in_the_way_of_the_report_folder(tmp_path: Path, capsys) -> None:
@@ -55,11 +65,11 @@ def test_a_file_in_the_way_of_the_report_folder(tmp_path: Path, capsys) -> None:
     ["study", "stroke", "--points", "2"],
     ["study", "map", "--grid", "1", "5"],
     ["report", "--jobs", "0", "--no-fe", "--no-viewer"],
-    ["report", "--machine", "/nonexistent.toml"],
+    ["report", "--machine", "{tmp}/no-such-machine.toml"],
 ])
 def test_a_failed_run_leaves_no_folder(argv, tmp_path: Path, capsys) -> None:
     out = tmp_path / "deep" / "out"
-    assert main([*argv, "--out", str(out)]) == 2
+    assert main([*[a.replace("{tmp}", str(tmp_path)) for a in argv], "--out", str(out)]) == 2
     capsys.readouterr()
     assert list(tmp_path.iterdir()) == [], list(tmp_path.rglob("*"))
 
@@ -96,7 +106,7 @@ def _interrupted_report(out: Path, delay_s: float, sig: int) -> subprocess.Compl
     proc = subprocess.Popen([*BS_PIN, "report", "--out", str(out), "--no-fe"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(delay_s)
+    time.sleep(delay_s)  # the moment of the interrupt is what is drawn at random: not a readiness wait
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=120)
     return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)

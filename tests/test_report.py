@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import itertools
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +49,30 @@ def test_findings_one_to_six_hold_and_seven_is_not_hard_coded(report_dir: Path) 
     assert [f["id"] for f in findings] == list(range(1, 8))
     assert all(set(f) >= {"id", "statement", "holds", "evidence"} for f in findings)
     assert all(f["holds"] is True for f in findings[:6])
-    assert findings[6]["holds"] is not True or "FE" in findings[6]["evidence"]
+
+
+def validation_errors(report_dir: Path) -> list[float]:
+    """The "error" column [%] of the report's validation table, one row per FE configuration."""
+    lines = (report_dir / "index.md").read_text(encoding="utf-8").splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("| support | s [m] | workpiece [kg] | feed FE"))
+    header = [c.strip() for c in lines[start].strip("|").split("|")]
+    column = header.index("error")
+    rows = [[c.strip() for c in line.strip("|").split("|")]
+            for line in itertools.takewhile(lambda line: line.startswith("|"), lines[start + 2:])]
+    return [float(row[column].rstrip(" %")) for row in rows]
+
+
+def test_finding_seven_is_decided_by_the_fe_run_of_the_report(report_dir: Path, opensees) -> None:
+    """With OpenSees (always under CI) the report runs the FE validation, and finding 7 is
+    decided by its worst row: evaluated, true, and its measured error is the largest of the
+    validation table's twenty rows (5 strokes x 2 supports x with/without workpiece), itself
+    a few times below the paper's 10 % (measured 0.37 %)."""
+    finding = json.loads((report_dir / "findings.json").read_text())[6]
+    assert finding["evaluated"] is True and finding["holds"] is True
+    measured = float(re.search(r"measured ([0-9.]+) %", finding["evidence"]).group(1))
+    errors = validation_errors(report_dir)
+    assert len(errors) == 5 * 2 * 2
+    assert measured == pytest.approx(max(errors), abs=0.005) and measured < 1.5
 
 
 def test_sensitivity_equals_an_independent_recomputation_from_the_csv(report_dir: Path, machine: Machine) -> None:
@@ -92,11 +117,32 @@ def test_centred_nut_breaks_the_placement_finding(machine: Machine) -> None:
 
 
 def test_support_blind_machine_breaks_the_support_findings(machine: Machine) -> None:
-    """A bearing 2 that is axially rigid-free anyway (tiny axial stiffness) makes both supports alike:
-    fixed-fixed is then no longer U-shaped nor clearly stiffer."""
+    """Bearings with almost no axial stiffness (1e3 N/m against the nut's 8e8) make both supports
+    alike: fixed-fixed is then no longer U-shaped (finding 1 false). Finding 3 cannot turn false
+    on a real machine: fixed-fixed is fixed-floating plus bearing 2's axial spring, and adding a
+    spring stiffens every stroke (its rule is strict, not "clearly"); what is left of it is that
+    spring alone: margins of 1e3 N/m (0.001 N/um) and 0.12 Hz, against 37 N/um and 10 Hz on the
+    reference machine."""
     soft = dataclasses.replace(machine, bearing=dataclasses.replace(machine.bearing, axial=1e3))
     findings = decide_findings(small_studies(soft), soft.table.nut_offset)
     assert findings[0]["holds"] is False
+    assert findings[2]["holds"] is True
+    margins = re.search(r"smallest margins ([0-9.]+) N/um and ([0-9.]+) Hz", findings[2]["evidence"])
+    assert float(margins.group(1)) < 0.01 and float(margins.group(2)) < 0.5
+    reference = re.search(r"smallest margins ([0-9.]+) N/um and ([0-9.]+) Hz",
+                          decide_findings(small_studies(machine), machine.table.nut_offset)[2]["evidence"])
+    assert float(reference.group(1)) > 1.0 and float(reference.group(2)) > 1.0
+
+
+def test_swapped_supports_break_findings_one_two_and_three(machine: Machine) -> None:
+    """The stroke rules have teeth: the same curves with the supports' names swapped make findings
+    1, 2 and 3 false together (fixed-floating is monotone, not U-shaped, and lower everywhere)."""
+    studies = small_studies(machine)
+    swapped = dataclasses.replace(studies, stroke={"fixed-fixed": studies.stroke["fixed-floating"],
+                                                   "fixed-floating": studies.stroke["fixed-fixed"]})
+    findings = decide_findings(swapped, machine.table.nut_offset)
+    assert [f["holds"] for f in findings[:3]] == [False, False, False]
+    assert [f["holds"] for f in findings[3:6]] == [True, True, True]
 
 
 def test_finding_seven_follows_the_fe_error(machine: Machine) -> None:
@@ -115,8 +161,6 @@ def test_study_command_writes_csv_and_png(tmp_path: Path) -> None:
 
 def test_every_html_table_row_has_as_many_cells_as_its_header(report_dir: Path) -> None:
     """Cells holding a "|" (|H_a| > |H_b|) must not split into extra columns."""
-    import re
-
     page = (report_dir / "index.html").read_text()
     for table in re.findall(r"<table>(.*?)</table>", page, flags=re.S):
         rows = re.findall(r"<tr>(.*?)</tr>", table, flags=re.S)
