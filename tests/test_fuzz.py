@@ -11,7 +11,7 @@ import re
 from importlib import resources
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bs_pin.analysis import analyse, analyse_system, multibody_system
@@ -27,12 +27,11 @@ from bs_pin.machine import (
 )
 from bs_pin.urdf import layout_to_urdf
 
+from .conftest import fuzz
+
 FIELD_CASES, TOML_CASES, URDF_CASES, CLI_CASES = 300, 300, 200, 100
 REFERENCE_TOML = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")
 REFERENCE_URDF = layout_to_urdf(build_layout(reference_machine(), 0.9, "fixed-floating"))
-def fuzz(cases: int) -> settings:
-    return settings(max_examples=cases, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 BAD_VALUES = st.one_of(
     st.sampled_from([0, 0.0, -1.0, -1e9, math.nan, math.inf, -math.inf, "x", "", True, [], [1.0], {}, 10**400]),
@@ -51,16 +50,33 @@ def sane(machine) -> None:
     assert math.isfinite(result.static_stiffness_n_per_m) and result.static_stiffness_n_per_m >= 0
 
 
+# check_consistency's rules that span fields: a value that passes its own field's rule can make
+# another field's value impossible, and the error then names that other field (its message
+# names this one: "must be shorter than screw.span = ..."). Nothing else may be named.
+NAMED_INSTEAD = {
+    "screw.span": {"nut.length", "stroke.min", "stroke.max"},
+    "nut.length": {"stroke.min", "stroke.max"},
+    "stroke.max": {"stroke.min"},
+    "table.size": {"table.nut_offset", "guides.blocks", "workpiece.side"},
+}
+
+
 @fuzz(FIELD_CASES)
 @given(st.sampled_from([(s, k) for s, (_, rules) in SCHEMA.items() for k in rules]), BAD_VALUES)
 def test_any_bad_field_value_is_a_config_error_or_a_sane_machine(field, value) -> None:
+    """The error names the field that was set (an element of it for a vector), or one of the
+    fields a cross-field rule names instead; then the value itself passed its own rule."""
     section, key = field
+    name = f"{section}.{key}"
     raw = machine_to_dict(reference_machine())
     raw[section][key] = value
     try:
         machine = machine_from_dict(raw)
     except ConfigError as err:
-        assert err.field.startswith(section) or err.field.split(".")[0] in SCHEMA or err.field == "segments"
+        base = err.field.split("[")[0]
+        if base != name:
+            assert base in NAMED_INSTEAD.get(name, set()), (name, value, str(err))
+            SCHEMA[section][1][key](name, value)  # the value is fine for its own field
         return
     sane(machine)
 
@@ -117,7 +133,7 @@ def test_mutated_urdf_never_escapes_as_another_exception(data) -> None:
 ARGS = st.lists(st.sampled_from(["modes", "urdf", "crosscheck", "study", "frf", "place", "--stroke", "0.9", "-3",
                                  "nan", "--support", "fixed-fixed", "bogus", "--workpiece-mass", "15", "--workpiece-at",
                                  "0.1", "9", "--count", "0", "--json", "--segments", "2", "5", "--zeta", "1.5",
-                                 "--mass", "-o", "-", "--machine", "/nonexistent.toml", "--points", "1"]),
+                                 "--mass", "-o", "-", "--machine", "no-such-dir/machine.toml", "--points", "1"]),
                 min_size=1, max_size=8)
 
 
@@ -166,7 +182,7 @@ OUTPUT_COMMANDS = [
 @fuzz(OUTPUT_CASES)
 @given(command=st.sampled_from(OUTPUT_COMMANDS),
        where=st.sampled_from(["new", "nested/new", "a-file/below", "a-folder", "existing-file", "/proc/x",
-                              "/nonexistent/dir/x", "", "other-files"]))
+                              "no-such-dir/deeper/x", "", "other-files"]))
 def test_random_output_paths_give_a_result_or_one_line_and_leave_no_trace(command, where, capsys, tmp_path_factory) -> None:
     """Any output path: exit 0 with the output written, or exit 2 with one line and the folder
     exactly as it was (no empty folders, no temporary files, nothing replaced)."""

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from bs_pin.analysis import analyse, build_system
 from bs_pin.layout import Layout, build_layout
-from bs_pin.studies.crosscheck import TOLERANCE, compare_layout
+from bs_pin.studies.crosscheck import TOLERANCE, compare_layout, frequency_difference
 
 from . import springs
 from .conftest import any_configuration, fuzz
@@ -77,7 +77,8 @@ def test_a_rigid_translation_of_the_whole_machine_changes_nothing(config, t, pat
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * scale * np.abs(b).max())
     np.testing.assert_allclose(there.load, here.load, rtol=0, atol=1e-12 * scale)
     moved, base = analyse(translated(layout, np.asarray(t)), path), analyse(layout, path)
-    np.testing.assert_allclose(moved.modes.frequencies_hz, base.modes.frequencies_hz, rtol=1e-8)
+    # relative, down to the eigensolver's round-off floor (crosscheck.frequency_difference)
+    assert frequency_difference(moved.modes.frequencies_hz, base.modes.frequencies_hz) <= TOLERANCE
     assert moved.feed_mode == base.feed_mode
     assert abs(moved.static_stiffness_n_per_m / base.static_stiffness_n_per_m - 1) < 1e-8
 
