@@ -11,7 +11,7 @@ REPORT_DIR ?= report
 # Debian packages: headless Chromium for the viewer tests, BLAS/LAPACK runtime for OpenSeesPy.
 DEBIAN_PACKAGES := chromium chromium-driver libblas3 liblapack3
 
-.PHONY: install install-all system-deps venv run test urdf-models bench
+.PHONY: install install-all system-deps venv run test urdf-models bench mutation
 
 $(PYTHON):
 	$(SYSTEM_PYTHON) -m venv $(VENV)
@@ -49,3 +49,13 @@ urdf-models: install
 # Side-by-side timings of the naive, fast and bare-LAPACK paths (see docs/performance.md).
 bench: install
 	$(PYTHON) scripts/bench_sweep.py
+
+# Mutation testing of the physics and studies modules (slow, not in CI; docs/testing.md).
+# MUTATION_CHILDREN: parallel mutants (the machine has 2 cores, shared); MUTATION_TIMEOUT [s]
+# bounds the whole run (mutmut resumes where it stopped: run it again to go on).
+MUTATION_CHILDREN ?= 1
+MUTATION_TIMEOUT ?= 7200
+mutation: install
+	$(PIP) install -q -e ".[mutation]"
+	timeout $(MUTATION_TIMEOUT) $(VENV)/bin/mutmut run --max-children $(MUTATION_CHILDREN) $(MUTANTS) || true
+	$(VENV)/bin/mutmut results
