@@ -52,10 +52,14 @@ bench: install
 
 # Mutation testing of the physics and studies modules (slow, not in CI; docs/testing.md).
 # MUTATION_CHILDREN: parallel mutants (the machine has 2 cores, shared); MUTATION_TIMEOUT [s]
-# bounds the whole run (mutmut resumes where it stopped: run it again to go on).
+# bounds the whole run (mutmut resumes where it stopped: run it again to go on); MUTANTS: a
+# pattern of mutant names, e.g. MUTANTS='bs_pin.layout*'. BS_PIN_DERANDOMIZE=1 fixes the
+# hypothesis examples; the mutated copy comes first through pytest's pythonpath (pyproject).
 MUTATION_CHILDREN ?= 1
 MUTATION_TIMEOUT ?= 7200
 mutation: install
 	$(PIP) install -q -e ".[mutation]"
-	timeout $(MUTATION_TIMEOUT) $(VENV)/bin/mutmut run --max-children $(MUTATION_CHILDREN) $(MUTANTS) || true
+	BS_PIN_DERANDOMIZE=1 timeout $(MUTATION_TIMEOUT) \
+	  $(VENV)/bin/mutmut run --max-children $(MUTATION_CHILDREN) $(MUTANTS); \
+	  status=$$?; [ $$status -eq 0 ] || [ $$status -eq 124 ] || exit $$status
 	$(VENV)/bin/mutmut results

@@ -21,9 +21,11 @@ from bs_pin.machine import SUPPORTS, Machine, machine_from_dict, reference_machi
 
 # CI runs the same examples every time (a red CI must be reproducible); locally each run explores
 # new ones. CI=true is set by the CI runner.
+# BS_PIN_DERANDOMIZE=1 asks for the same without the rest of CI (make mutation: a mutant must be
+# killed or survive by the same examples every time, not by chance).
 settings.register_profile("ci", derandomize=True, print_blob=True)
-settings.load_profile("ci" if os.environ.get("CI") == "true" else "default")
 IN_CI = os.environ.get("CI") == "true"
+settings.load_profile("ci" if IN_CI or os.environ.get("BS_PIN_DERANDOMIZE") == "1" else "default")
 
 
 def fuzz(cases: int) -> settings:
