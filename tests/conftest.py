@@ -212,7 +212,9 @@ def machines(draw: st.DrawFn, analysable: bool = True) -> Machine:
         "workpiece": {"side": min(size[0], size[1]) * draw(st.floats(0.05, 1.0)),
                       "mass": draw(_log(0.5, 300.0))},
     }
-    return machine_from_dict(raw)
+    # research-range values on purpose (the engines must agree on any machine a user may force
+    # through with --allow-implausible): the plausibility check is not what is tested here
+    return machine_from_dict(raw, plausibility="off")
 
 
 @st.composite

@@ -76,6 +76,8 @@ def configuration_flags(draw: st.DrawFn, m: Machine) -> tuple[list[str], float, 
 
 
 def run(argv: list[str], capsys) -> tuple[int, str, str]:
+    if "--machine" in argv:  # the strategies reach beyond the plausible ranges on purpose
+        argv = [*argv, "--allow-implausible"]
     code = main(argv)
     out, err = capsys.readouterr()
     assert "Traceback" not in err
