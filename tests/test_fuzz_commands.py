@@ -178,11 +178,7 @@ def test_study_on_random_machines(m: Machine, study: str, data, tmp_path_factory
         argv += ["--stroke", number(stroke)]
     argv += {"mass": ["--points", "3"], "map": ["--grid", "2", "3"]}.get(study, [])
     code, _, err = run(argv, capsys)
-    if study == "position" and not paper_places_fit(m):
-        # the paper's five places are in metres, not scaled to the table (MODEL.md's "studies on
-        # any machine" is an open extension): a table too small for them is refused, in one line
-        assert code == 2 and err.startswith("bs-pin: error: ") and err.count("\n") == 1, err
-        return
+    # the placements scale with the table (studies.paper.study_plan): every study runs on any machine
     assert code == 0, err
     rows = read_csv(folder / "out" / f"{study}.csv")
     assert rows and all(float(r["feed_mode_hz"]) > 0 for r in rows)

@@ -163,7 +163,9 @@ def test_place_takes_the_shared_workpiece_flags_and_the_old_ones(capsys) -> None
     assert main([*common, "--workpiece-mass", "40", "--workpiece-side", "0.2"]) == 0
     new = json.loads(capsys.readouterr().out)
     assert main([*common, "--mass", "40", "--side", "0.2"]) == 0
-    assert json.loads(capsys.readouterr().out) == new
+    old = json.loads(capsys.readouterr().out)
+    assert old.pop("provenance")["command"] != new.pop("provenance")["command"]  # each says how it was called
+    assert old == new
     assert new["grid_points"] == [3, 3]
     assert main(["place", "--stroke", "0.9", "--workpiece-mass", "40", "--grid", "3", "4", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["grid_points"] == [3, 4]

@@ -99,8 +99,8 @@ def test_sensitivity_is_at_0_9_m_and_the_papers_masses(machine: Machine) -> None
 
 
 def test_every_study_shares_the_papers_stroke(machine: Machine) -> None:
-    studies = paper.run_paper_studies(machine, stroke_points=3, mass_points=2, map_grid=(2, 2),
-                                      how=paper.Sweep("lumped"))
+    studies = paper.run_paper_studies(machine, stroke_points=3, mass_points=2,
+                                      plan=paper.study_plan(machine, map_grid=(2, 2)), how=paper.Sweep("lumped"))
     for support in ("fixed-fixed", "fixed-floating"):
         assert studies.mass[support].stroke_m == PAPER_S
         assert studies.position[support].stroke_m == PAPER_S
