@@ -28,9 +28,16 @@ IN_CI = os.environ.get("CI") == "true"
 settings.load_profile("ci" if IN_CI or os.environ.get("BS_PIN_DERANDOMIZE") == "1" else "default")
 
 
+MUTATION_CASES = 25  # at most this many examples per property under BS_PIN_DERANDOMIZE=1
+
+
 def fuzz(cases: int) -> settings:
     """Hypothesis settings of a fuzz or property test: ``cases`` examples, no per-example
-    deadline (a machine on two shared cores is no stopwatch), no too-slow health check."""
+    deadline (a machine on two shared cores is no stopwatch), no too-slow health check. A
+    mutation run (BS_PIN_DERANDOMIZE=1) runs each property on its first MUTATION_CASES fixed
+    examples: thousands of mutants each rerun the suite."""
+    if os.environ.get("BS_PIN_DERANDOMIZE") == "1" and not IN_CI:
+        cases = min(cases, MUTATION_CASES)
     return settings(max_examples=cases, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
