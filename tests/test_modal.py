@@ -134,7 +134,8 @@ def test_a_rigid_mode_is_exactly_zero_hz_even_from_a_round_off_negative_eigenval
 
 
 @pytest.mark.parametrize("mass, message", [
-    (np.array([[1.0, np.nan], [np.nan, 1.0]]), "mass matrix has non-finite entries: a machine value is too large"),
+    (np.array([[1.0, np.nan], [np.nan, 1.0]]), r"mass matrix has non-finite entries: a machine value is too large "
+                                                r"\(or small\) to compute with in double precision$"),
     (np.array([[1.0, 0.5], [0.0, 1.0]]), "mass matrix is not symmetric"),
     (np.array([[1.0, 0.0], [0.0, 0.0]]), "mass matrix is not positive definite: a coordinate has no inertia"),
 ])
@@ -173,3 +174,12 @@ def test_the_negative_eigenvalue_threshold_scales_with_the_spectrum() -> None:
     assert modal.solve_modes(np.eye(2), np.diag([-1e-3, 1e6])).rigid[0]
     with pytest.raises(ModelError, match="not positive semidefinite"):
         modal.solve_modes(np.eye(2), np.diag([-1.0, 1e6]))
+
+
+def test_each_threshold_belongs_to_the_side_its_rule_says() -> None:
+    """At exactly the threshold: an eigenvalue of RIGID_TOL x the largest is rigid (<=); a
+    negative eigenvalue of exactly -1e-8 x the largest is still round-off (refused only below
+    it); a free share of exactly 1e-9 |load| is still round-off (infinite only above it)."""
+    np.testing.assert_array_equal(modal.rigid_mask(np.array([modal.RIGID_TOL, 1.0])), [True, False])
+    assert modal.solve_modes(np.eye(2), np.diag([-1e-8, 1.0])).rigid[0]
+    assert np.isfinite(modal.static_compliance(np.diag([0.0, 2.0]), np.array([1e-9, 1.0])))
