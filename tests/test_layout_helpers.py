@@ -67,3 +67,83 @@ def test_other_segment_counts_are_refused_naming_the_range(bad: object) -> None:
     with pytest.raises(ConfigError, match=r"^segments = .*: must be an integer in \[3, 400\] \(3: the paper's "
                                           r"three-block screw\)$"):
         check_segments(bad)  # type: ignore[arg-type]
+
+
+# ----------------------------------------------------------------- the workpiece's checks
+@pytest.mark.parametrize("workpiece, message", [
+    (Workpiece(1.0, (0.0, 0.0), 0.7), "workpiece side = 0.7: the cube must fit on the table top: side <= 0.6 m"),
+    (Workpiece(1.0, (0.0,), 0.1), "workpiece at = (0.0,): must be (u, v), 2 finite numbers [m]"),  # type: ignore[arg-type]
+    (Workpiece(1.0, (0.0, float("nan")), 0.1), "workpiece at[1] (v) = nan: must be a finite number [m]"),
+    (Workpiece(1.0, (float("inf"), 0.0), 0.1), "workpiece at[0] (u) = inf: must be a finite number [m]"),
+    (Workpiece(1.0, (0.4, 0.0), 0.15), "workpiece at[0] (u) = 0.4: the cube (side 0.15 m) must stay on the table: "
+                                       "|u| <= 0.325 m"),
+    (Workpiece(1.0, (0.0, -0.3), 0.15), "workpiece at[1] (v) = -0.3: the cube (side 0.15 m) must stay on the "
+                                        "table: |v| <= 0.225 m"),
+])
+def test_a_workpiece_off_the_table_is_refused_in_words(machine: Machine, workpiece: Workpiece, message: str) -> None:
+    from bs_pin.errors import WorkpieceError
+
+    with pytest.raises(WorkpieceError) as info:
+        build_layout(machine, 0.9, workpiece=workpiece)
+    assert str(info.value) == message
+
+
+@pytest.mark.parametrize("workpiece", [Workpiece(1.0, (0.0, 0.0), 0.6),  # as wide as the table
+                                       Workpiece(1.0, (0.325, 0.225), 0.15),  # touching two edges
+                                       Workpiece(1.0, (-0.325, -0.225), 0.15)])
+def test_a_workpiece_on_the_edge_is_on_the_table(machine: Machine, workpiece: Workpiece) -> None:
+    """The limits belong to the table: a cube flush with its edges is accepted."""
+    layout = build_layout(machine, 0.9, workpiece=workpiece)
+    assert layout.workpiece == workpiece and layout.machine_name == machine.name
+
+
+@pytest.mark.parametrize("segments", [3, 6])
+def test_the_nut_block_is_drawn_in_the_nut_colour(machine: Machine, segments: int) -> None:
+    from bs_pin.layout import NUT_RGBA, SCREW_RGBA, TABLE_RGBA
+
+    layout = build_layout(machine, 0.9, segments=segments)
+    colours = {b.name: b.parts[0].rgba for b in layout.bodies}
+    assert colours.pop("screw_nut") == NUT_RGBA and colours.pop("table") == TABLE_RGBA
+    assert set(colours.values()) == {SCREW_RGBA} and NUT_RGBA != SCREW_RGBA
+
+
+@pytest.mark.parametrize("size, at", [((0.4, 0.8, 0.12), (0.3, 0.0)),  # longer across than along: off in u
+                                      ((0.8, 0.3, 1.0), (0.0, 0.3)),  # taller than wide: off in v
+                                      ((0.8, 0.6, 0.12), (0.0, 0.29))])
+def test_a_batch_refuses_what_one_configuration_refuses(machine: Machine, size, at) -> None:
+    """The batch screens its workpieces in one vectorised pass first; whatever the table's
+    proportions, a cube off the table is refused as build_layout refuses it."""
+    from bs_pin.errors import WorkpieceError
+
+    table = dataclasses.replace(machine, table=dataclasses.replace(machine.table, size=size, nut_offset=(0.0, 0.0)))
+    wp = Workpiece(10.0, at, 0.1)
+    with pytest.raises(WorkpieceError) as single:
+        build_layout(table, 0.9, workpiece=wp)
+    with pytest.raises(WorkpieceError) as batch:
+        build_layout_batch(table, [0.5, 0.9], workpieces=[Workpiece(10.0, (0.0, 0.0), 0.1), wp])
+    assert str(batch.value) == str(single.value)
+
+
+def test_the_batch_defaults_are_fixed_fixed_without_workpieces(machine: Machine) -> None:
+    batch = build_layout_batch(machine, [0.5, 0.9])
+    assert batch.support == "fixed-fixed" and batch.workpieces == (None, None) and batch.segments == 3
+    bearing_2 = next(b for b in batch.bushings if b.name == "bearing_2")
+    assert bearing_2.stiffness[:, 0].tolist() == [machine.bearing.axial] * 2
+
+
+def test_a_batch_takes_one_workpiece_per_stroke(machine: Machine) -> None:
+    with pytest.raises(ValueError, match=r"^1 workpieces for 2 strokes$"):
+        build_layout_batch(machine, [0.5, 0.6], workpieces=[None])
+
+
+@pytest.mark.parametrize("stroke", [0.05, 1.45])
+def test_a_nut_at_a_bearing_leaves_no_screw_segment(machine: Machine, stroke: float) -> None:
+    """A machine whose travel (unchecked, built with replace) reaches the bearings: the nut
+    centre at nut.length/2 or span - nut.length/2 leaves a segment of zero length, refused."""
+    from bs_pin.errors import StrokeError
+
+    loose = dataclasses.replace(machine, stroke=dataclasses.replace(machine.stroke, min=0.05, max=1.45))
+    with pytest.raises(StrokeError) as info:
+        build_layout(loose, stroke)
+    assert str(info.value) == f"stroke = {stroke!r} m: must lie in [0.05, 1.45] m (a screw segment would have no length)"
+    build_layout(loose, 0.0501)  # just inside: a short segment, but a segment

@@ -229,7 +229,8 @@ REFERENCE_CASES = [(0.9, "fixed-fixed", None, 3), (0.2, "fixed-floating", None, 
 def test_reference_machine_layout_is_the_spec(machine: Machine, stroke: float, support: str,
                                               workpiece: Workpiece | None, segments: int) -> None:
     layout = build_layout(machine, stroke, support, workpiece, segments)
-    assert (layout.stroke, layout.support, layout.workpiece, layout.segments) == (stroke, support, workpiece, segments)
+    assert (layout.machine_name, layout.stroke, layout.support, layout.workpiece, layout.segments) == \
+        (machine.name, stroke, support, workpiece, segments)
     assert_layout_is_the_spec(layout, spec_layout(machine, stroke, support, workpiece, segments), machine)
 
 
