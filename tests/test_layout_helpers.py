@@ -64,9 +64,9 @@ def test_segment_counts_from_3_to_400(good: int) -> None:
 
 @pytest.mark.parametrize("bad", [2, 401, 3.0, True, "5", None])
 def test_other_segment_counts_are_refused_naming_the_range(bad: object) -> None:
-    with pytest.raises(ConfigError, match=r"^segments = .*: must be an integer in \[3, 400\] \(3: the paper's "
-                                          r"three-block screw\)$"):
+    with pytest.raises(ConfigError) as info:
         check_segments(bad)  # type: ignore[arg-type]
+    assert str(info.value) == f"segments = {bad!r}: must be an integer in [3, 400] (3: the paper's three-block screw)"
 
 
 # ----------------------------------------------------------------- the workpiece's checks
@@ -147,3 +147,27 @@ def test_a_nut_at_a_bearing_leaves_no_screw_segment(machine: Machine, stroke: fl
         build_layout(loose, stroke)
     assert str(info.value) == f"stroke = {stroke!r} m: must lie in [0.05, 1.45] m (a screw segment would have no length)"
     build_layout(loose, 0.0501)  # just inside: a short segment, but a segment
+
+
+@pytest.mark.parametrize("workpiece", [Workpiece(1.0, (0.0, 0.0), 0.6), Workpiece(1.0, (0.325, 0.225), 0.15),
+                                       Workpiece(1.0, (-0.325, -0.225), 0.15)])
+def test_check_workpiece_itself_puts_the_edge_on_the_table(machine: Machine, workpiece: Workpiece) -> None:
+    """build_layout screens valid cubes in a vectorised pass and calls check_workpiece only for
+    a bad one, so the single check is asked directly here."""
+    from bs_pin.layout import check_workpiece
+
+    assert check_workpiece(machine, workpiece) is workpiece
+
+
+def test_a_batch_takes_one_workpiece_side(machine: Machine) -> None:
+    with pytest.raises(ValueError, match=r"^a batch of configurations takes one workpiece side$"):
+        build_layout_batch(machine, [0.5, 0.6], workpieces=[Workpiece(1.0, (0.0, 0.0), 0.1),
+                                                            Workpiece(1.0, (0.0, 0.0), 0.2)])
+
+
+def test_a_stroke_that_is_no_number_is_refused_in_words(machine: Machine) -> None:
+    from bs_pin.errors import StrokeError
+
+    with pytest.raises(StrokeError) as info:
+        build_layout(machine, float("nan"))
+    assert str(info.value) == "stroke = nan m: must lie in [0.2, 1.3] m (must be a finite number)"
