@@ -171,3 +171,13 @@ def test_a_stroke_that_is_no_number_is_refused_in_words(machine: Machine) -> Non
     with pytest.raises(StrokeError) as info:
         build_layout(machine, float("nan"))
     assert str(info.value) == "stroke = nan m: must lie in [0.2, 1.3] m (must be a finite number)"
+
+
+@pytest.mark.parametrize("mass", [True, np.float32(10.0)])
+def test_a_mass_that_is_no_plain_number_is_refused_in_a_batch_too(machine: Machine, mass) -> None:
+    """The vectorised screen converts whatever it gets to floats (True -> 1.0); only the types
+    it knows pass it, the rest go to check_workpiece, which refuses them by name."""
+    from bs_pin.errors import WorkpieceError
+
+    with pytest.raises(WorkpieceError, match=r"^workpiece mass = .*: must be a positive finite number \[kg\]$"):
+        build_layout_batch(machine, [0.9], workpieces=[Workpiece(mass, (0.0, 0.0), 0.1)])
