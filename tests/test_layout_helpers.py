@@ -57,16 +57,16 @@ def test_a_body_is_a_screw_body_by_its_name(name: str, kind: str) -> None:
     assert body_kind(name) == kind
 
 
-@pytest.mark.parametrize("good", [3, 4, 400])
-def test_segment_counts_from_3_to_400(good: int) -> None:
+@pytest.mark.parametrize("good", [3, 4, 400, 1000])
+def test_segment_counts_from_3_to_1000(good: int) -> None:
     assert check_segments(good) == good
 
 
-@pytest.mark.parametrize("bad", [2, 401, 3.0, True, "5", None])
+@pytest.mark.parametrize("bad", [2, 1001, 3.0, True, "5", None])
 def test_other_segment_counts_are_refused_naming_the_range(bad: object) -> None:
     with pytest.raises(ConfigError) as info:
         check_segments(bad)  # type: ignore[arg-type]
-    assert str(info.value) == f"segments = {bad!r}: must be an integer in [3, 400] (3: the paper's three-block screw)"
+    assert str(info.value) == f"segments = {bad!r}: must be an integer in [3, 1000] (3: the paper's three-block screw)"
 
 
 # ----------------------------------------------------------------- the workpiece's checks

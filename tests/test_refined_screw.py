@@ -69,9 +69,9 @@ def test_paper_model_is_the_default_and_unchanged(machine: Machine) -> None:
     assert names == ["screw_left", "screw_nut", "screw_right", "table"]
 
 
-@pytest.mark.parametrize("bad", [2, 0, -5, 401, 3.5, True])
+@pytest.mark.parametrize("bad", [2, 0, -5, 1001, 3.5, True])
 def test_bad_segment_counts_are_refused(machine: Machine, bad) -> None:
-    with pytest.raises(ConfigError, match=r"segments = .*must be an integer in \[3, 400\]"):
+    with pytest.raises(ConfigError, match=r"segments = .*must be an integer in \[3, 1000\]"):
         build_layout(machine, 0.9, segments=bad)
 
 

@@ -7,20 +7,28 @@ whose coordinates are labelled (body, component), so results can be compared by 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.linalg
 
 from . import modal
 from .engines import lumped
-from .errors import ImplausibleValue, ModelError
+from .errors import BsPinError, ImplausibleValue, ModelError
 from .layout import COMPONENTS, Layout, body_kind, build_layout, dof_labels
 from .machine import SUPPORTS, Machine
 from .modal import System
 from .urdf import layout_to_urdf
 
-PATHS = ("multibody", "lumped")
+PATHS = ("multibody", "lumped", "banded")
+# The paper's three-block screw holds the feed mode; its lateral and torsional modes are rigid
+# screw blocks rocking on the bearing-tilt and cantilever springs, not the beam's bending and
+# twisting (docs/validation.md: up to 1576 % off in frequency, low MAC).
+THREE_BLOCK_INVALID_KINDS = ("lateral y", "lateral z", "torsion")
+SCREW_SHARE = 0.1  # a mode with at least this share of its kinetic energy in the screw is the screw's
+THREE_BLOCK_REASON = ("outside the three-block model's validity: its screw is three rigid blocks, so its "
+                      "lateral and torsional modes are blocks rocking on the bearing and cantilever springs, "
+                      "not the screw's bending or twisting (use a refined screw)")
 
 
 @dataclass(frozen=True)
@@ -64,6 +72,20 @@ class Analysis:
     feed_mode: int
     static_stiffness_n_per_m: float
     body_kinds: dict[str, str] = field(default_factory=dict)
+    segments: int | None = None  # screw bodies of the layout (None: a URDF)
+    complete: bool = True  # all modes (False: the banded path's lowest ones only)
+
+    def outside_validity(self, index: int) -> str | None:
+        """Why mode ``index`` (from 0) is outside the model's validity, or None: a lateral or
+        torsional mode of the paper's three-block screw with at least SCREW_SHARE of its kinetic
+        energy in the screw (THREE_BLOCK_REASON)."""
+        if self.segments != 3:
+            return None
+        info = self.mode_info(index)
+        screw = sum(v for body, v in info.energy_by_body.items() if self.body_kinds.get(body) == "screw")
+        if info.kind in THREE_BLOCK_INVALID_KINDS and screw >= SCREW_SHARE:
+            return THREE_BLOCK_REASON
+        return None
 
     @property
     def feed_frequency_hz(self) -> float:
@@ -151,13 +173,15 @@ def analyse_system(system: System, body_kinds: dict[str, str] | None = None) -> 
                     modal.static_stiffness(system.stiffness, system.load), body_kinds or {})
 
 
-def analyse(layout: Layout, path: str = "multibody") -> Analysis:
+def analyse(layout: Layout, path: str = "multibody", count: int = 10) -> Analysis:
     """Analyse one configuration of the feed axis: all modes, the feed mode, the static stiffness.
 
     Args:
         layout: The configuration, from :func:`bs_pin.build_layout`.
         path: ``"multibody"`` (layout -> URDF text -> Pinocchio's CRBA and frame Jacobians; the
-            default) or ``"lumped"`` (the hand-derived equations). They agree to ~1e-12.
+            default), ``"lumped"`` (the hand-derived equations) or ``"banded"`` (O(N): the lowest
+            modes only, see :func:`analyse_banded`). They agree to ~1e-12 (banded: 1e-9).
+        count: modes the banded path computes at least (the dense paths compute all).
 
     Example:
         >>> import bs_pin
@@ -167,7 +191,112 @@ def analyse(layout: Layout, path: str = "multibody") -> Analysis:
         (140.07, 5)
     """
     kinds = {b.name: b.kind for b in layout.bodies}
-    return analyse_system(build_system(layout, path), kinds)
+    if path == "banded":
+        return analyse_banded(layout, count)
+    if path not in PATHS:
+        raise ValueError(f"path must be one of {PATHS}, not {path!r}")
+    check_memory(dense_memory_bytes(6 * len(layout.bodies), path), f"the {path} path", len(layout.bodies) * 6)
+    return replace(analyse_system(build_system(layout, path), kinds), segments=layout.segments)
+
+
+AUTO_SEQUENCE = (8, 16, 32, 64, 128, 256, 512)  # N, doubling
+AUTO_TOL = 5e-3  # the first ten frequencies move less than this from N to 2N
+AUTO_MODES = 10
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """The screw refinement chosen by convergence: ``segments`` N, and the first ten
+    frequencies [Hz] of every N tried (``history``), the last pair within AUTO_TOL."""
+
+    segments: int
+    history: tuple[tuple[int, tuple[float, ...]], ...]
+    converged: bool
+
+    @property
+    def rule(self) -> str:
+        """The rule, as said where the result is printed."""
+        if not self.converged:
+            return (f"auto: N = {self.segments}, the largest tried; the first {AUTO_MODES} frequencies still "
+                    f"moved more than {100 * AUTO_TOL:g} % from N/2 to N")
+        return (f"auto: N = {self.segments}, the first {AUTO_MODES} frequencies move less than "
+                f"{100 * AUTO_TOL:g} % from N to 2N")
+
+    def as_json(self) -> dict:
+        return {"segments": self.segments, "rule": self.rule, "converged": self.converged,
+                "history": [{"segments": n, "frequencies_hz": list(f)} for n, f in self.history]}
+
+
+def auto_segments(machine: Machine, stroke: float, support: str = "fixed-fixed",
+                  workpiece=None, sequence: tuple[int, ...] = AUTO_SEQUENCE) -> Refinement:
+    """The refined screw's N chosen by convergence at this configuration: the smallest N of
+    ``sequence`` whose first ten natural frequencies change by less than AUTO_TOL (0.5 %) from N
+    to the next (2N); by the banded path, so each try costs O(N)."""
+    history: list[tuple[int, tuple[float, ...]]] = []
+    for n in sequence:
+        f = analyse_banded(build_layout(machine, stroke, support, workpiece, n), AUTO_MODES).frequencies_hz
+        history.append((n, tuple(float(v) for v in f[:AUTO_MODES])))
+        if len(history) > 1:
+            before, now = np.array(history[-2][1]), np.array(history[-1][1])
+            if np.max(np.abs(now / before - 1.0)) < AUTO_TOL:
+                return Refinement(history[-2][0], tuple(history), True)
+    return Refinement(sequence[-1], tuple(history), False)
+
+
+def analyse_banded(layout: Layout, count: int = 10, below_hz: float = 1000.0) -> Analysis:
+    """The banded path (:mod:`bs_pin.banded`): the lowest modes only, at least ``count``, every
+    one below ``below_hz`` [Hz] and the feed mode, in O(N) time and memory; M and K are sparse."""
+    from . import banded
+
+    r = banded.layout_modes(layout, count, below_hz)
+    modes = modal.Modes(r.frequencies_hz, r.shapes, np.zeros(len(r.frequencies_hz), dtype=bool))
+    return Analysis(System(r.mass, r.stiffness, r.load, list(r.labels)), modes, r.feed_mode,
+                    r.static_stiffness_n_per_m, r.body_kinds, layout.segments, complete=False)
+
+
+# Measured on the 2-core reference machine (docs/performance.md): Pinocchio's Data of a model of
+# nv coordinates takes ~62 nv^3 bytes (73 MB at nv = 102, 0.50 GB at 198, 1.6 GB at 294); the
+# dense paths hold M, K, the eigenvectors and LAPACK's work arrays, ~8 nv^2 bytes each.
+PINOCCHIO_BYTES_PER_NV3 = 62.0
+DENSE_ARRAYS = 8
+
+
+def dense_memory_bytes(nv: int, path: str = "multibody") -> float:
+    """[bytes] an estimate of what a dense path needs for a model of nv coordinates."""
+    arrays = DENSE_ARRAYS * 8.0 * nv**2
+    return arrays + (PINOCCHIO_BYTES_PER_NV3 * nv**3 if path == "multibody" else 0.0)
+
+
+def available_memory_bytes() -> float:
+    """[bytes] what this process may use: ``BS_PIN_MEMORY_LIMIT`` (bytes, or with a unit: "2 GB")
+    if set, else the machine's MemAvailable (/proc/meminfo), else unlimited."""
+    import os
+
+    limit = os.environ.get("BS_PIN_MEMORY_LIMIT")
+    if limit:
+        from .units import parse_quantity_bytes
+
+        try:
+            return parse_quantity_bytes(limit)
+        except ValueError as err:
+            raise BsPinError(f"BS_PIN_MEMORY_LIMIT = {limit!r}: {err}") from None
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    return float("inf")
+
+
+def check_memory(needed: float, what: str, nv: int) -> None:
+    """Refuse (ModelError) a computation estimated to need more memory than is available."""
+    available = available_memory_bytes()
+    if needed > available:
+        raise ModelError(f"{what} at {nv} coordinates needs about {needed / 1e9:.1f} GB, more than the "
+                         f"{available / 1e9:.1f} GB available: use the banded path (O(N) memory) or fewer "
+                         "screw segments")
 
 
 def analyse_urdf(urdf_text: str) -> Analysis:

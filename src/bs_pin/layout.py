@@ -221,7 +221,7 @@ NUT_RGBA = (0.85, 0.55, 0.15, 1.0)
 TABLE_RGBA = (0.20, 0.40, 0.75, 1.0)
 WORKPIECE_RGBA = (0.75, 0.20, 0.20, 1.0)
 PAPER_SEGMENTS = 3
-MAX_SEGMENTS = 400
+MAX_SEGMENTS = 1000
 
 
 def check_segments(segments: int) -> int:
@@ -309,8 +309,11 @@ class LayoutBatch:
     def reference_points(self) -> dict[str, np.ndarray]:
         """Centre of gravity (n, 3) [m] of each body's parts (eq. 11)."""
         out = {}
+        by_body: dict[str, list[PartBatch]] = {body: [] for body in self.body_names}
+        for p in self.parts:
+            by_body[p.body].append(p)
         for body in self.body_names:
-            parts = [p for p in self.parts if p.body == body]
+            parts = by_body[body]
             mass = sum(p.mass for p in parts)
             out[body] = sum(p.mass[:, None] * p.centre for p in parts) / mass[:, None]
         return out
@@ -324,19 +327,19 @@ class LayoutBatch:
         parts = [Part(p.name, float(p.mass[i]), vec(p.centre[i]),  # type: ignore[arg-type]
                       _tuple3x3(np.diag(p.inertia[i])), p.shape, vec(p.dims[i]), p.rgba)
                  for p in self.parts if wp is not None or p.name != "workpiece"]
+        owner = {p.name: p.body for p in self.parts}  # one pass: a refined screw has 1000 bodies
+        by_body: dict[str, list[Part]] = {name: [] for name in self.body_names}
+        for p in parts:
+            by_body[owner[p.name]].append(p)
         bodies = []
         for name, kind in zip(self.body_names, self.body_kinds):
-            own = tuple(p for p in parts if _part_body(self, p.name) == name)
+            own = tuple(by_body[name])
             bodies.append(Body(name, kind, centre_of_gravity(own), own))
         bushings = tuple(Bushing(b.name, b.kind, b.body_a, b.body_b, vec(b.point[i]),  # type: ignore[arg-type]
                                  vec(b.stiffness[i]), b.lead) for b in self.bushings)  # type: ignore[arg-type]
         table = next(b for b in bodies if b.name == "table")
         return Layout(self.machine_name, float(self.strokes[i]), self.support, tuple(bodies), bushings,
                       LoadPoint(table.name, table.reference_world, (1.0, 0.0, 0.0)), wp, self.segments)
-
-
-def _part_body(batch: LayoutBatch, part_name: str) -> str:
-    return next(p.body for p in batch.parts if p.name == part_name)
 
 
 def _screw_part(machine: Machine, name: str, x0: np.ndarray, x1: np.ndarray, rgba) -> PartBatch:
@@ -540,3 +543,22 @@ def build_layout(machine: Machine, stroke: float, support: str = "fixed-fixed",
 def dof_labels(layout: Layout) -> list[tuple[str, str]]:
     """(body, component) of every coordinate, in layout order."""
     return [(b.name, c) for b in layout.bodies for c in COMPONENTS]
+
+
+def as_batch(layout: Layout) -> LayoutBatch:
+    """One layout as a batch of one configuration (its parts axis-aligned, as every layout of
+    :func:`build_layout` is): the inverse of :meth:`LayoutBatch.at`."""
+    parts = []
+    for body in layout.bodies:
+        for p in body.parts:
+            inertia = np.asarray(p.inertia_about_centre, dtype=float)
+            if np.any(inertia != np.diag(np.diag(inertia))):
+                raise ValueError(f"part {p.name!r}: a batch takes axis-aligned parts (a diagonal inertia)")
+            parts.append(PartBatch(p.name, body.name, p.shape, p.rgba, np.array([p.mass]),
+                                   np.array([p.centre_world], dtype=float), np.diag(inertia)[None, :],
+                                   np.array([p.dims], dtype=float)))
+    bushings = tuple(BushingBatch(b.name, b.kind, b.body_a, b.body_b, np.array([b.point_world], dtype=float),
+                                  np.array([b.stiffness], dtype=float), b.lead) for b in layout.bushings)
+    return LayoutBatch(layout.machine_name, layout.support, layout.segments, np.array([layout.stroke]),
+                       tuple(b.name for b in layout.bodies), tuple(b.kind for b in layout.bodies),
+                       tuple(parts), bushings, (layout.workpiece,))

@@ -75,3 +75,18 @@ def engineering(value: float, unit: str) -> str:
     if unit == "m" and abs(value) >= 1.0:
         shown, per = "m", 1.0  # a span of 3.2 m, not 3200 mm
     return f"{value / per:.4g} {shown}".rstrip()
+
+
+def parse_quantity_bytes(text: str) -> float:
+    """A memory size [bytes] from ``"2 GB"``, ``"512 MiB"`` or a plain number of bytes;
+    ValueError for anything else."""
+    try:
+        value = float(text)
+    except ValueError:
+        try:
+            value = float(_registry().Quantity(text.strip()).to("byte").magnitude)
+        except Exception:  # noqa: BLE001 - pint raises anything on junk
+            raise ValueError(f"{text!r} is not a memory size (bytes, or e.g. '2 GB')") from None
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{text!r} is not a positive memory size")
+    return value

@@ -16,12 +16,14 @@ from . import options
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser("modes", help="natural frequencies, mode kinds and static stiffness")
-    options.add_configuration(p, stroke_required=False)
+    options.add_configuration(p, stroke_required=False, segments=options.AUTO)
     p.add_argument("--urdf", metavar="FILE",
                    help="analyse this URDF (any robot with bs_pin:bushing elements) instead of a machine")
     p.add_argument("--count", type=int, default=10, metavar="N", help="modes to list (default 10)")
-    p.add_argument("--path", choices=PATHS, default="multibody",
-                   help="which model computes (default: multibody, through the URDF)")
+    p.add_argument("--path", choices=PATHS, default=None,
+                   help="which model computes (default: multibody, through the URDF, for the paper's "
+                        "three-block screw; banded, O(N), for a refined screw; multibody and lumped hold "
+                        "every mode in dense matrices)")
     p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     p.add_argument("--shapes", metavar="FILE.csv",
                    help="also write the mass-normalised mode shapes of the listed modes as CSV: one row per "
@@ -47,8 +49,13 @@ def run(args: argparse.Namespace) -> int:
         if args.stroke is None:
             raise BsPinError("--stroke S is required (or --urdf FILE)")
         layout = options.layout_from_args(args)
-        result = analyse(layout, args.path)
+        path = args.path or ("multibody" if layout.segments == 3 else "banded")
+        result = analyse(layout, path, count=args.count)
         title, meta = describe(layout), configuration_json(layout)
+        meta["path"] = path
+        if args.refinement is not None:
+            meta["refinement"] = args.refinement.as_json()
+            title += f"\nscrew: {layout.segments} bodies ({args.refinement.rule})"
     if shapes_file is not None:
         write_shapes_csv(shapes_file, result, args.count)
     if args.json:

@@ -13,10 +13,10 @@ import warnings
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from ..analysis import check_layout, check_machine
+from ..analysis import auto_segments, check_layout, check_machine
 from ..errors import BsPinError, ImplausibleValue
 from ..io_files import check_file_output, check_folder_output
-from ..layout import Layout, Workpiece, build_layout, check_segments
+from ..layout import Layout, Workpiece, build_layout, check_segments, check_stroke
 from ..machine import SUPPORTS, Machine, load_machine, reference_machine
 from ..studies.paper import StudyPlan, Sweep, study_plan
 
@@ -33,10 +33,28 @@ def add_machine(p: argparse.ArgumentParser) -> None:
                         "(research cases)")
 
 
-def add_segments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--segments", type=int, default=3, metavar="N",
-                   help="rigid screw bodies: 3 = the paper's three-block screw (default); "
-                        "N >= 4 = refined rigid-finite-element screw")
+AUTO = "auto"
+
+
+def segments_value(text: str) -> int | str:
+    """``--segments``: an integer, or ``auto``."""
+    if text == AUTO:
+        return AUTO
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer in [3, 1000] or 'auto', not {text!r}") from None
+
+
+def add_segments(p: argparse.ArgumentParser, default: int | str = 3) -> None:
+    if default == AUTO:
+        text = ("rigid screw bodies: auto = refined until the first ten frequencies move less than 0.5 %% "
+                "from N to 2N (default); 3 = the paper's three-block screw (its lateral and torsional "
+                "modes are marked as outside its validity); N = 4..1000 = that refined screw")
+    else:
+        text = ("rigid screw bodies: 3 = the paper's three-block screw (default); N >= 4 = refined "
+                "rigid-finite-element screw")
+    p.add_argument("--segments", type=segments_value, default=default, metavar="N", help=text)
 
 
 def add_support(p: argparse.ArgumentParser) -> None:
@@ -44,7 +62,8 @@ def add_support(p: argparse.ArgumentParser) -> None:
                    help="bearing arrangement (default: fixed-fixed)")
 
 
-def add_configuration(p: argparse.ArgumentParser, stroke_required: bool = True) -> None:
+def add_configuration(p: argparse.ArgumentParser, stroke_required: bool = True,
+                      segments: int | str = 3) -> None:
     """--machine, --stroke, --support, --workpiece-mass/-at/-side and --segments."""
     add_machine(p)
     p.add_argument("--stroke", type=float, required=stroke_required, metavar="S",
@@ -56,7 +75,7 @@ def add_configuration(p: argparse.ArgumentParser, stroke_required: bool = True) 
                    help="workpiece centre from the table centre in the table plane [m] (default 0 0)")
     p.add_argument("--workpiece-side", type=float, metavar="M",
                    help="workpiece cube side [m] (default: workpiece.side of the machine)")
-    add_segments(p)
+    add_segments(p, segments)
 
 
 def add_sweep_options(p: argparse.ArgumentParser) -> None:
@@ -122,6 +141,9 @@ def provenance(args: argparse.Namespace, segments: int | None = None) -> dict[st
     out = {"bs_pin": VERSION, "machine": name, "sha256": hashlib.sha256(data).hexdigest()}
     if segments is not None:
         out["segments"] = str(segments)
+        refinement = getattr(args, "refinement", None)
+        if refinement is not None:
+            out["segments_rule"] = refinement.rule
     out["date"] = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     out["command"] = shlex.join(["bs-pin", *getattr(args, "argv", [])])
     return out
@@ -170,11 +192,30 @@ def layout_from_args(args: argparse.Namespace) -> Layout:
     warning is printed on stderr."""
     machine = machine_from_args(args)
     workpiece = workpiece_from_args(args, machine)
-    layout = build_layout(machine, args.stroke, args.support, workpiece, args.segments)
-    warning = check_layout(layout)
+    segments = resolve_segments(args, machine, args.stroke, args.support, workpiece)
+    # the free-body and conditioning screen solves the dense lumped model: on a long refined
+    # screw it looks at the paper's model of the same configuration (the same springs)
+    screened = build_layout(machine, args.stroke, args.support, workpiece,
+                            segments if segments <= SCREEN_MAX_SEGMENTS else 3)
+    warning = check_layout(screened)
     if warning:
         print(f"bs-pin: warning: {warning}", file=sys.stderr)
-    return layout
+    return screened if segments <= SCREEN_MAX_SEGMENTS else build_layout(
+        machine, args.stroke, args.support, workpiece, segments)
+
+
+SCREEN_MAX_SEGMENTS = 64
+
+
+def resolve_segments(args: argparse.Namespace, machine: Machine, stroke: float, support: str,
+                     workpiece: Workpiece | None) -> int:
+    """``--segments`` as a number: ``auto`` is chosen by convergence at this configuration
+    (kept in ``args.refinement`` for the outputs)."""
+    if args.segments == AUTO:
+        args.refinement = auto_segments(machine, check_stroke(machine, stroke), support, workpiece)
+        return args.refinement.segments
+    args.refinement = None
+    return check_segments(args.segments)
 
 
 def sweep_from_args(args: argparse.Namespace) -> Sweep:

@@ -41,16 +41,23 @@ def modes_table(title: str, result: Analysis, count: int) -> str:
              "",
              f"{'#':>3}  {'f [Hz]':>10}  {'kind':<14} dominant bodies (kinetic energy)"]
     n = len(result.modes.frequencies_hz)
+    reasons = []
     for j in range(min(count, n)):
         info = result.mode_info(j)
         mark = "  <- feed" if j == result.feed_mode else ""
         rigid = " (rigid)" if info.rigid else ""
-        lines.append(f"{j + 1:>3}  {info.frequency_hz:>10.2f}  {info.kind + rigid:<14} "
+        reason = result.outside_validity(j)
+        reasons += [reason] if reason else []
+        lines.append(f"{j + 1:>3}  {info.frequency_hz:>10.2f}{'* ' if reason else '  '}{info.kind + rigid:<14} "
                      f"{_dominant(info.energy_by_body)}{mark}")
     if result.feed_mode >= count:
         info = result.mode_info(result.feed_mode)
         lines.append(f"...\n{result.feed_mode + 1:>3}  {info.frequency_hz:>10.2f}  {info.kind:<14} "
                      f"{_dominant(info.energy_by_body)}  <- feed")
+    if reasons:
+        lines.append(f"\n* {reasons[0]}")
+    if not result.complete and count > n:
+        lines.append(f"\n(the banded path computed the lowest {n} modes)")
     return "\n".join(lines)
 
 
@@ -67,8 +74,10 @@ def modes_json(meta: dict[str, Any], result: Analysis, count: int) -> dict[str, 
     modes = []
     for j in range(min(count, len(result.modes.frequencies_hz))):
         info = result.mode_info(j)
+        reason = result.outside_validity(j)
         modes.append({"index": j + 1, "number": j + 1, "frequency_hz": info.frequency_hz, "kind": info.kind,
                       "rigid": info.rigid, "feed": j == result.feed_mode,
+                      "valid": reason is None, "validity": reason,
                       "energy_fractions": info.energy_by_body,
                       "energy_fractions_by_kind": info.energy_by_kind})
     return {

@@ -1,0 +1,622 @@
+r"""The refined screw at O(N) a configuration: block-tridiagonal assembly, shift-invert block
+Lanczos, and a Sturm count that proves no mode was missed.
+
+The screw is a chain, so with the bodies in band order (reverse Cuthill-McKee over the springs:
+the table lands next to the screw's nut body, the rotor next to the first screw body) a spring
+joins bodies at most ``w`` places apart. Grouping ``w`` consecutive bodies into one super-block
+of ``s = 6 w`` coordinates makes the mass-reduced stiffness
+
+.. math:: A = L^{-1} K L^{-T},\qquad M = L L^T \ (\text{block diagonal: } m E_3,\ I_c),
+
+block tridiagonal: diagonal blocks D_i and sub-diagonal blocks B_i = A_{i+1,i}, each s x s.
+Every step below is O(N) in time and memory:
+
+1. :func:`assemble`: each bushing end's rigid transfer ``T = [[E, -[r]x], [0, E]]`` (the lead
+   row applied) times its body's ``L_b^{-T}``, then ``A_ab += J_a^T diag(k) J_b`` scattered into
+   D and B; ``h = L^{-1} g`` for the unit load along x at the table's centre of gravity.
+2. :func:`factor`: the block Cholesky factor of ``A - sigma E`` (diagonal blocks L_i and
+   sub-diagonal blocks C_i = B_i L_i^{-T}); :func:`solve` applies ``(A - sigma E)^{-1}``.
+3. :func:`lowest_modes`: block Lanczos on ``A^{-1}`` (shift-invert at 0, blocks of 3 vectors:
+   the load direction h and two fixed pseudo-random ones, so that near-degenerate y/z pairs of
+   the screw come together), full re-orthogonalisation, Rayleigh-Ritz; a Ritz pair counts
+   once its residual ``|A^{-1} y - theta y| < RESIDUAL_TOL theta``. It stops when every
+   configuration has ``count`` modes, every mode below ``below_hz``, and a proven feed mode
+   (``max_j (h^ . y_j)^2 > 1 - sum_j (h^ . y_j)^2``: no mode not found can carry more of the load).
+4. The Sturm check: the number of negative eigenvalues of the block LDL^T factors of
+   ``A - sigma E`` (Sylvester's law of inertia), sigma just above the highest mode found, must
+   equal the number of modes found. A configuration that fails it (a missed degenerate partner)
+   is solved again with a larger block, then by the dense LAPACK eigensolver.
+
+The static stiffness along the load is ``1 / (h^T A^{-1} h)``. Pinocchio's frame Jacobians are
+the rigid transfers used here for every world-aligned free body (checked in ``batch.plan_sweep``
+for every model the dense fast path builds); the tests hold this path to the dense Pinocchio
+path to 1e-9 on random machines.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse
+from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+from .errors import ModelError
+from .layout import COMPONENTS, GROUND, Layout, LayoutBatch, LoadPoint, Workpiece, as_batch, build_layout_batch
+from .machine import Machine
+from .modal import Label, coordinate_kinds, frequencies_from_eigenvalues
+from .rigid import point_transfer, skew_batch
+
+BLOCK = 3  # Lanczos block size: the load and two more (a y/z pair of the screw converges together)
+RESIDUAL_TOL = 1e-9  # |A^-1 y - theta y| / theta of a converged Ritz pair (eigenvalue error ~ its square)
+STURM_MARGIN = 1e-7  # sigma = (1 + margin) x the highest mode found, for the inertia count
+CHECK_EVERY = 3  # Lanczos blocks between convergence checks
+DEFAULT_COUNT = 10
+DEFAULT_BELOW_HZ = 1000.0
+WORK_BYTES = 256 * 2**20  # bound on the stacked arrays of one chunk of configurations
+SEED = 20261215  # the fixed start vectors: the same modes on every run
+
+
+@dataclass(frozen=True, eq=False)
+class BandPlan:
+    """What stays fixed over a sweep of one (machine, support, segments, workpiece side).
+
+    Attributes:
+        body_order: the bodies in band order; body ``body_order[i]`` owns coordinates 6i..6i+5
+            (ux, uy, uz, rx, ry, rz of its centre of gravity, world axes).
+        width: bodies per super-block (the band's half-width in bodies); ``size = 6 width``.
+        blocks: super-blocks; the last one is padded with decoupled unit coordinates.
+        labels, body_kinds, coordinate_kinds: of the ``nv`` real coordinates, band order.
+        end_spring, end_body, end_sign: per bushing end on a moving body (A: -1, B: +1).
+        pair_first, pair_second: ends of one spring taken two by two (e1, e2).
+        scatter: sparse 0/1 matrix summing the 36 entries of every pair into D and B (flat).
+        load_body: the body the unit load acts on (along x, at its centre of gravity).
+    """
+
+    machine: Machine | None
+    support: str
+    segments: int
+    workpiece_side: float | None
+    body_order: tuple[str, ...]
+    body_kinds: tuple[str, ...]
+    labels: tuple[Label, ...]
+    coordinate_kinds: tuple[str, ...]
+    nv: int
+    width: int
+    blocks: int
+    n_springs: int
+    end_spring: np.ndarray
+    end_body: np.ndarray
+    end_sign: np.ndarray
+    end_lead: np.ndarray
+    pair_first: np.ndarray
+    pair_second: np.ndarray
+    scatter: scipy.sparse.csr_matrix
+    load_body: int
+
+    @property
+    def size(self) -> int:
+        """Coordinates per super-block."""
+        return 6 * self.width
+
+    @property
+    def padded(self) -> int:
+        """Coordinates including the padding of the last super-block."""
+        return self.blocks * self.size
+
+
+@dataclass(frozen=True)
+class BandResult:
+    """The lowest modes of every configuration of a batch.
+
+    Attributes:
+        frequencies_hz: (n, k) [Hz] ascending, the same k for every configuration.
+        feed_mode: (n,) index (from 0) of the feed mode among them; feed_frequency_hz (n,) [Hz].
+        static_stiffness_n_per_m: (n,) [N/m] along the load.
+        shapes: (n, nv, k) mass-normalised shapes in the plan's band order, when asked for.
+        sturm_checked: (n,) True where the inertia count confirmed that no lower mode is missing.
+        fallback: (n,) True where the configuration needed the larger block or the dense solver.
+    """
+
+    frequencies_hz: np.ndarray
+    feed_mode: np.ndarray
+    feed_frequency_hz: np.ndarray
+    static_stiffness_n_per_m: np.ndarray
+    shapes: np.ndarray | None
+    sturm_checked: np.ndarray
+    fallback: np.ndarray
+
+
+# ------------------------------------------------------------------------------ the plan
+def band_order(batch: LayoutBatch) -> tuple[list[str], int]:
+    """The bodies in reverse Cuthill-McKee order of the spring graph, and the band's half-width
+    in bodies (the largest distance, in that order, between the two bodies of a spring)."""
+    names = list(batch.body_names)
+    index = {b: i for i, b in enumerate(names)}
+    rows, cols = [], []
+    for b in batch.bushings:
+        if b.body_a != GROUND and b.body_b != GROUND:
+            rows += [index[b.body_a], index[b.body_b]]
+            cols += [index[b.body_b], index[b.body_a]]
+    graph = scipy.sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(names),) * 2)
+    perm = reverse_cuthill_mckee(graph, symmetric_mode=True)
+    order = [names[i] for i in perm]
+    position = {b: i for i, b in enumerate(order)}
+    width = max([abs(position[b.body_a] - position[b.body_b]) for b in batch.bushings
+                 if b.body_a != GROUND and b.body_b != GROUND] or [1])
+    return order, max(width, 1)
+
+
+def plan_band(machine: Machine, support: str = "fixed-fixed", segments: int = 33,
+              workpiece_side: float | None = None) -> BandPlan:
+    """The band plan of every sweep of this machine, support, screw and workpiece side [m]."""
+    mid = 0.5 * (machine.stroke.min + machine.stroke.max)
+    wp = Workpiece(1.0, (0.0, 0.0), workpiece_side) if workpiece_side is not None else None
+    return plan_of(build_layout_batch(machine, [mid], support, [wp], segments), machine, workpiece_side)
+
+
+def plan_of(reference: LayoutBatch, machine: Machine | None = None, workpiece_side: float | None = None) -> BandPlan:
+    """The band plan of the bodies and springs of ``reference`` (any layout batch)."""
+    order, width = band_order(reference)
+    position = {b: i for i, b in enumerate(order)}
+    nb = len(order)
+    blocks = -(-nb // width)
+    size = 6 * width
+    spring, body, sign, lead = [], [], [], []
+    for index, b in enumerate(reference.bushings):
+        for name, sgn in ((b.body_a, -1.0), (b.body_b, 1.0)):
+            if name != GROUND:
+                spring.append(index), body.append(position[name]), sign.append(sgn), lead.append(b.lead)
+    pairs = [(e1, e2) for e1 in range(len(spring)) for e2 in range(len(spring)) if spring[e1] == spring[e2]]
+    # where entry (i, j) of pair (e1, e2) lands: D (blocks, s, s) then B (blocks - 1, s, s), flat
+    n_d = blocks * size * size
+    targets, sources = [], []
+    for p, (e1, e2) in enumerate(pairs):
+        b1, b2 = body[e1], body[e2]
+        i1, i2 = b1 // width, b2 // width
+        o1, o2 = 6 * (b1 % width), 6 * (b2 % width)
+        if i1 == i2:
+            base = i1 * size * size
+        elif i1 == i2 + 1:
+            base = n_d + i2 * size * size
+        else:  # the upper triangle: B holds its transpose, added by the pair (e2, e1)
+            continue
+        for i in range(6):
+            for j in range(6):
+                targets.append(base + (o1 + i) * size + o2 + j)
+                sources.append(36 * p + 6 * i + j)
+    scatter = scipy.sparse.csr_matrix((np.ones(len(targets)), (targets, sources)),
+                                      shape=(n_d + (blocks - 1) * size * size, 36 * len(pairs)))
+    kinds = dict(zip(reference.body_names, reference.body_kinds))
+    labels = tuple((b, c) for b in order for c in COMPONENTS)
+    plan = BandPlan(machine, reference.support, reference.segments, workpiece_side, tuple(order),
+                    tuple(kinds[b] for b in order), labels, tuple(coordinate_kinds(list(labels), kinds)),
+                    6 * nb, width, blocks, len(reference.bushings),
+                    np.array(spring, dtype=int), np.array(body, dtype=int), np.array(sign), np.array(lead),
+                    np.array([p[0] for p in pairs], dtype=int), np.array([p[1] for p in pairs], dtype=int),
+                    scatter, position["table"] if "table" in position else 0)
+    for a in (plan.end_spring, plan.end_body, plan.end_sign, plan.end_lead, plan.pair_first, plan.pair_second):
+        a.setflags(write=False)
+    return plan
+
+
+# ------------------------------------------------------------------------------ assembly
+def mass_factors(plan: BandPlan, batch: LayoutBatch) -> tuple[np.ndarray, np.ndarray]:
+    """Centres of gravity (n, nb, 3) [m] and the 6 x 6 blocks (n, nb, 6, 6) of L^-1, M = L L^T:
+    E3 / sqrt(m) and the inverse Cholesky factor of the inertia about the centre of gravity
+    (parallel-axis theorem over the body's parts)."""
+    n, eye3 = len(batch.strokes), np.eye(3)
+    refs = batch.reference_points()
+    centres = np.stack([refs[b] for b in plan.body_order], axis=1)
+    l_inv = np.zeros((n, len(plan.body_order), 6, 6))
+    by_body: dict[str, list] = {b: [] for b in plan.body_order}
+    for p in batch.parts:
+        by_body[p.body].append(p)
+    for i, b in enumerate(plan.body_order):
+        inertia = np.zeros((n, 3, 3))
+        for p in by_body[b]:
+            d = p.centre - refs[b]
+            inertia += (p.inertia[:, :, None] * eye3 + p.mass[:, None, None]
+                        * ((d * d).sum(axis=1)[:, None, None] * eye3 - d[:, :, None] * d[:, None, :]))
+        mass = sum(p.mass for p in by_body[b])
+        if np.any(mass <= 0):
+            raise ModelError(f"body {b!r} has no mass: its mass matrix is not positive definite")
+        try:
+            l_inv[:, i, 3:, 3:] = np.linalg.inv(np.linalg.cholesky(inertia))
+        except np.linalg.LinAlgError:
+            raise ModelError(f"body {b!r}: its rotary inertia is not positive definite") from None
+        l_inv[:, i, :3, :3] = eye3 / np.sqrt(mass)[:, None, None]
+    return centres, l_inv
+
+
+def assemble(plan: BandPlan, batch: LayoutBatch,
+             load: LoadPoint | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    r"""The mass-reduced stiffness A = L^-1 K L^-T of every configuration as block-tridiagonal
+    blocks D (n, blocks, s, s) and B (n, blocks - 1, s, s) [1/s^2], ``h = L^-1 g`` (n, padded)
+    and the 6 x 6 blocks of L^-1 (n, nb, 6, 6), band order.
+
+    ``g = d^T T(P)[:3]`` on the load body's columns, a unit force along d at P; default
+    (``load`` None) along x at the table's centre of gravity, as :meth:`LayoutBatch.at` puts it.
+    """
+    if len(batch.bushings) != plan.n_springs or set(batch.body_names) != set(plan.body_order):
+        raise ValueError("the batch is not a layout of this band plan (other bodies or springs)")
+    n, s, nb = len(batch.strokes), plan.size, len(plan.body_order)
+    centres, l_inv = mass_factors(plan, batch)
+    points = np.stack([b.point for b in batch.bushings], axis=1)  # (n, S, 3)
+    stiffness = np.stack([b.stiffness for b in batch.bushings], axis=1)  # (n, S, 6)
+    jac = np.zeros((n, len(plan.end_spring), 6, 6))
+    jac[:] = np.eye(6)
+    jac[:, :, :3, 3:] = -skew_batch(points[:, plan.end_spring] - centres[:, plan.end_body])
+    jac[:, :, 0, :] += plan.end_lead[:, None] * jac[:, :, 3, :]  # the nut's thread
+    jac *= plan.end_sign[:, None, None]
+    jac = jac @ np.swapaxes(l_inv[:, plan.end_body], 2, 3)  # J L^-T: straight into A's coordinates
+    weighted = stiffness[:, plan.end_spring, :, None] * jac
+    pair = np.swapaxes(jac[:, plan.pair_first], 2, 3) @ weighted[:, plan.pair_second]  # (n, P, 6, 6)
+    flat = (plan.scatter @ pair.reshape(n, -1).T).T
+    n_d = plan.blocks * s * s
+    d = flat[:, :n_d].reshape(n, plan.blocks, s, s)
+    b = flat[:, n_d:].reshape(n, plan.blocks - 1, s, s)
+    d = 0.5 * (d + np.swapaxes(d, 2, 3))
+    pad = plan.padded - plan.nv
+    if pad:  # decoupled unit coordinates: far above every mode, and never in a start vector
+        scale = np.abs(d).max(axis=(1, 2, 3))
+        idx = np.arange(s - pad, s)
+        d[:, -1, idx, idx] = 1e3 * scale[:, None]
+    h = np.zeros((n, plan.padded))
+    if load is None:
+        at, g = plan.load_body, np.eye(6)[0]
+    else:
+        at = plan.body_order.index(load.body)
+        g = np.asarray(load.direction, dtype=float) @ point_transfer(centres[0, at], load.point_world)[:3]
+    h[:, 6 * at:6 * at + 6] = l_inv[:, at] @ g
+    return d, b, h, l_inv
+
+
+# ------------------------------------------------------------------------------ factor and solve
+@dataclass(frozen=True)
+class Factor:
+    """Block Cholesky factor L L^T of a block-tridiagonal matrix, kept as what the two sweeps of
+    :func:`solve` multiply by: the inverses of the diagonal blocks L_i (n, blocks, s, s) and
+    G_i = L_(i+1)^-1 C_i (n, blocks - 1, s, s), C_i = B_i L_i^-T its sub-diagonal blocks."""
+
+    l_inv: np.ndarray
+    g: np.ndarray
+
+
+def factor(d: np.ndarray, b: np.ndarray, sigma: np.ndarray | float = 0.0) -> Factor:
+    """L L^T = A - sigma E for block-tridiagonal A (D, B). Raises ModelError when it is not
+    positive definite (sigma = 0: a free direction, a singular K)."""
+    n, blocks, s, _ = d.shape
+    eye = np.eye(s) * np.broadcast_to(np.asarray(sigma, dtype=float), (n,))[:, None, None]
+    l_inv = np.empty_like(d)
+    c = np.empty_like(b)
+    schur = d[:, 0] - eye
+    try:
+        for i in range(blocks):
+            l_inv[:, i] = np.linalg.inv(np.linalg.cholesky(schur))
+            if i + 1 < blocks:
+                c[:, i] = b[:, i] @ np.swapaxes(l_inv[:, i], 1, 2)
+                schur = d[:, i + 1] - eye - c[:, i] @ np.swapaxes(c[:, i], 1, 2)
+    except np.linalg.LinAlgError:
+        raise ModelError("a stiffness matrix of the sweep is singular (a free direction)") from None
+    return Factor(l_inv, l_inv[:, 1:] @ c)
+
+
+def solve(f: Factor, r: np.ndarray) -> np.ndarray:
+    """(A - sigma E)^-1 r for r (n, padded, m): O(N m).
+
+    Forward, L y = r: y_0 = L_0^-1 r_0, y_(i+1) = L_(i+1)^-1 r_(i+1) - G_i y_i. Backward,
+    L^T x = y, i.e. L_i^T x_i + C_i^T x_(i+1) = y_i: with w_i = L_i^T x_i this is
+    w_i = y_i - G_i^T w_(i+1) (w_last = y_last), then x_i = L_i^-T w_i.
+    """
+    n, blocks, s, _ = f.l_inv.shape
+    y = f.l_inv @ r.reshape(n, blocks, s, -1)  # every L_i^-1 r_i in one call; the sweep subtracts
+    for i in range(1, blocks):
+        y[:, i] -= f.g[:, i - 1] @ y[:, i - 1]
+    for i in range(blocks - 2, -1, -1):
+        y[:, i] -= np.swapaxes(f.g[:, i], 1, 2) @ y[:, i + 1]
+    return (np.swapaxes(f.l_inv, 2, 3) @ y).reshape(n, blocks * s, -1)
+
+
+def negative_count(d: np.ndarray, b: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """The number of eigenvalues of A below sigma (n,), by Sylvester's law of inertia: the
+    negative eigenvalues of the Schur complements S_0 = D_0 - sigma E,
+    S_(i+1) = D_(i+1) - sigma E - B_i S_i^-1 B_i^T of the block LDL^T factorisation."""
+    n, blocks, s, _ = d.shape
+    eye = np.eye(s) * sigma[:, None, None]
+    count = np.zeros(n, dtype=int)
+    schur = d[:, 0] - eye
+    for i in range(blocks):
+        count += np.sum(np.linalg.eigvalsh(schur) < 0.0, axis=1)
+        if i + 1 < blocks:
+            schur = (d[:, i + 1] - eye - b[:, i] @ np.linalg.solve(schur, np.swapaxes(b[:, i], 1, 2)))
+            schur = 0.5 * (schur + np.swapaxes(schur, 1, 2))
+    return count
+
+
+def dense(d: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The full A (n, padded, padded) of block-tridiagonal (D, B): for the fallback and tests."""
+    n, blocks, s, _ = d.shape
+    a = np.zeros((n, blocks * s, blocks * s))
+    for i in range(blocks):
+        a[:, i * s:(i + 1) * s, i * s:(i + 1) * s] = d[:, i]
+        if i + 1 < blocks:
+            a[:, (i + 1) * s:(i + 2) * s, i * s:(i + 1) * s] = b[:, i]
+            a[:, i * s:(i + 1) * s, (i + 1) * s:(i + 2) * s] = np.swapaxes(b[:, i], 1, 2)
+    return a
+
+
+# ------------------------------------------------------------------------------ the modes
+def _wanted(theta: np.ndarray, converged: np.ndarray, count: int, below: float) -> np.ndarray:
+    """How many of the lowest eigenvalues 1/theta each configuration needs: ``count``, and every
+    one below ``below`` [rad^2/s^2] and the first above it (theta descending)."""
+    low = np.sum((1.0 / theta < below) & converged, axis=1)
+    return np.maximum(count, low + 1)
+
+
+def _lanczos(f: Factor, start: np.ndarray, count: int, below: float, max_dim: int):
+    """Block Lanczos on A^-1 from ``start`` (n, padded, b), fully re-orthogonalised (block
+    Arnoldi: A^-1 Q_j = sum_i Q_i H_ij + Q_(j+1) R_j). Returns eigenvalues (n, m) of A
+    ascending, Ritz vectors (n, padded, m) and per configuration the number of leading converged
+    pairs (the residual of Ritz pair (theta, V s) is |R_j s_j|, s_j its last block)."""
+    n, p, block = start.shape
+    basis = np.zeros((n, p, max_dim + block))
+    hess = np.zeros((n, max_dim + block, max_dim + block))
+    basis[:, :, :block], _ = np.linalg.qr(start)
+    dim, steps = block, 0
+    while True:
+        w = solve(f, basis[:, :, dim - block:dim])
+        v = basis[:, :, :dim]
+        coeff = np.swapaxes(v, 1, 2) @ w
+        w = w - v @ coeff
+        again = np.swapaxes(v, 1, 2) @ w  # the second pass keeps the basis orthogonal to round-off
+        w = w - v @ again
+        q, r = np.linalg.qr(w)
+        hess[:, :dim, dim - block:dim] = coeff + again
+        hess[:, dim:dim + block, dim - block:dim] = r
+        basis[:, :, dim:dim + block] = q
+        steps += 1
+        last = dim + block > max_dim
+        if (dim >= 2 * count and steps % CHECK_EVERY == 0) or last:
+            h = hess[:, :dim, :dim]
+            theta, s = np.linalg.eigh(np.ascontiguousarray(0.5 * (h + np.swapaxes(h, 1, 2))))
+            theta, s = theta[:, ::-1], s[:, :, ::-1]  # largest 1/lambda first: the lowest modes
+            residual = np.linalg.norm(r @ s[:, dim - block:dim, :], axis=1)
+            converged = (theta > 0) & (residual < RESIDUAL_TOL * np.abs(theta))
+            leading = np.argmin(np.concatenate([converged, np.zeros((n, 1), bool)], axis=1), axis=1)
+            need = _wanted(theta, converged, count, below)
+            if last or np.all(leading >= need):
+                ritz = v @ s
+                if last or np.all(_feed_proven(ritz, theta, leading, start[:, :, 0])):
+                    return 1.0 / theta, ritz, leading
+        dim += block
+
+
+def _feed_proven(ritz: np.ndarray, theta: np.ndarray, leading: np.ndarray, h_unit: np.ndarray) -> np.ndarray:
+    """Per configuration: does the feed mode lie among the first ``leading`` converged modes,
+    proven? (its share (h^ . y)^2 exceeds what all modes not found could carry together)."""
+    shares = (np.swapaxes(ritz, 1, 2) @ h_unit[:, :, None])[:, :, 0] ** 2
+    mask = np.arange(theta.shape[1])[None, :] < leading[:, None]
+    found = np.where(mask, shares, 0.0)
+    return found.max(axis=1) > 1.0 - found.sum(axis=1)
+
+
+def lowest_modes(plan: BandPlan, batch: LayoutBatch, count: int = DEFAULT_COUNT,
+                 below_hz: float = DEFAULT_BELOW_HZ, shapes: bool = False) -> BandResult:
+    """The lowest modes of every configuration: at least ``count``, every one below ``below_hz``
+    [Hz], the first above it, and the feed mode (see the module's docstring); the same number k
+    for every configuration of the batch; and the static stiffness along the load."""
+    n = len(batch.strokes)
+    chunk = max(1, min(n, int(WORK_BYTES // (8 * plan.padded * (4 * count + 24 * BLOCK)))))
+    pieces = [_slice(batch, i, min(i + chunk, n)) for i in range(0, n, chunk)]
+    parts = [_lowest(plan, piece, count, below_hz, shapes) for piece in pieces]
+    k = max(p.needed for p in parts)
+    # one k for the whole batch; a chunk that found fewer (rare: a mode crossing below_hz
+    # between chunks) is solved again asking for k
+    parts = [p if p.frequencies_hz.shape[1] >= k else _lowest(plan, piece, k, below_hz, shapes)
+             for p, piece in zip(parts, pieces)]
+    return _join([p.truncated(k) for p in parts])
+
+
+@dataclass(frozen=True)
+class _Chunk:
+    result: BandResult
+    needed: int
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.result.frequencies_hz
+
+    def truncated(self, k: int) -> BandResult:
+        r = self.result
+        if np.any(r.feed_mode >= k):
+            raise ModelError("internal: a feed mode beyond the modes kept")
+        return BandResult(r.frequencies_hz[:, :k], r.feed_mode, r.feed_frequency_hz, r.static_stiffness_n_per_m,
+                          None if r.shapes is None else r.shapes[:, :, :k], r.sturm_checked, r.fallback)
+
+
+DENSE_FALLBACK_MAX = 1500  # coordinates up to which a configuration the Sturm check refuses goes dense
+
+
+def _lowest(plan: BandPlan, batch: LayoutBatch, count: int, below_hz: float, shapes: bool) -> _Chunk:
+    return _lowest_assembled(plan, *assemble(plan, batch), count, below_hz, shapes)
+
+
+def _lowest_assembled(plan: BandPlan, d: np.ndarray, b: np.ndarray, h: np.ndarray, l_inv: np.ndarray,
+                      count: int, below_hz: float, shapes: bool) -> _Chunk:
+    n = d.shape[0]
+    if not np.all(np.any(h != 0.0, axis=1)):
+        raise ModelError("the static load does no work on any coordinate (zero load vector)")
+    f = factor(d, b)
+    static = 1.0 / np.einsum("ni,ni->n", h, solve(f, h[:, :, None])[:, :, 0])
+    below = (2.0 * math.pi * below_hz) ** 2
+    count = min(count, plan.nv)
+    h_unit = h / np.linalg.norm(h, axis=1, keepdims=True)
+    lam, vec, leading, need = _certified(plan, f, d, b, h_unit, count, below, BLOCK)
+    fallback = leading < need
+    if np.any(fallback):  # a second try: a larger block and other start vectors
+        again = _certified(plan, f, d[fallback], b[fallback], h_unit[fallback], count, below, 2 * BLOCK,
+                           sub=fallback)
+        lam, vec, leading, need = _merge((lam, vec, leading, need), again, fallback)
+    still = leading < need
+    if np.any(still):
+        if plan.nv > DENSE_FALLBACK_MAX:
+            raise ModelError(f"the banded eigensolver could not certify the lowest modes of {int(still.sum())} "
+                             f"configuration(s) of {plan.nv} coordinates, too many for the dense solver")
+        k = max(int(need.max()), 1)
+        dl, dv = _dense_modes(d[still], b[still], k)
+        lam, vec, leading, need = _merge((lam, vec, leading, need),
+                                         (dl, dv, np.full(int(still.sum()), k), np.minimum(need[still], k)), still)
+    k = int(leading.min())
+    lam, vec = lam[:, :k], vec[:, :, :k]
+    frequencies, _ = frequencies_from_eigenvalues(lam)
+    feed = np.argmax(np.abs(np.einsum("np,npk->nk", h_unit, vec)), axis=1)
+    phi = None
+    if shapes:
+        nb = len(plan.body_order)
+        y = vec[:, :plan.nv].reshape(n, nb, 6, k)
+        phi = (np.swapaxes(l_inv, 2, 3) @ y).reshape(n, plan.nv, k)  # L^-T y, body by body
+    result = BandResult(frequencies, feed, frequencies[np.arange(n), feed], static, phi, ~still, fallback)
+    return _Chunk(result, int(need.max()))
+
+
+def _certified(plan: BandPlan, f: Factor, d: np.ndarray, b: np.ndarray, h_unit: np.ndarray, count: int,
+               below: float, block: int, sub: np.ndarray | None = None):
+    """Lanczos, then the Sturm check of the modes it found: (eigenvalues (n, m), vectors
+    (n, padded, m), the number k of lowest modes certified (0: none), the number needed).
+    The check counts the eigenvalues below sigma = (1 + STURM_MARGIN) lambda_k at the largest k
+    whose next Ritz value lies clear of that margin."""
+    if sub is not None:
+        f = Factor(f.l_inv[sub], f.g[sub])
+    max_dim = min(plan.padded, max(4 * count, 96) + 6 * block)
+    lam, vec, leading = _lanczos(f, _start(h_unit, plan, block), count, below, max_dim)
+    n, m = lam.shape
+    converged = np.arange(m)[None, :] < leading[:, None]
+    need = _wanted(1.0 / lam, converged, count, below)
+    rows = np.arange(n)
+    k = leading.copy()
+    nxt = np.minimum(k, m - 1)
+    clear = lam[rows, nxt] > lam[rows, np.maximum(k - 1, 0)] * (1.0 + 100 * STURM_MARGIN)
+    k = np.where(clear | (k >= m), k, k - 1)  # step back from a boundary inside a close pair
+    k = np.maximum(k, 0)
+    ok = (k >= need) & _feed_proven(vec, 1.0 / lam, k, h_unit)
+    sigma = lam[rows, np.maximum(k - 1, 0)] * (1.0 + STURM_MARGIN)
+    if np.any(ok):
+        ok &= negative_count(d, b, np.where(ok, sigma, -1.0)) == np.where(ok, k, 0)
+    return lam, vec, np.where(ok, k, 0), need
+
+
+def _merge(first, second, where: np.ndarray):
+    """The arrays of ``first`` with the rows ``where`` replaced by ``second``'s (padded to one m)."""
+    lam, vec, leading, need = first
+    lam2, vec2, leading2, need2 = second
+    m = max(lam.shape[1], lam2.shape[1])
+
+    def pad(a: np.ndarray, axis: int) -> np.ndarray:
+        widths = [(0, 0)] * a.ndim
+        widths[axis] = (0, m - a.shape[axis])
+        return np.pad(a, widths, constant_values=np.inf if a.ndim == 2 else 0.0)
+
+    lam, vec, lam2, vec2 = pad(lam, 1), pad(vec, 2), pad(lam2, 1), pad(vec2, 2)
+    lam[where], vec[where] = lam2, vec2
+    leading, need = leading.copy(), need.copy()
+    leading[where], need[where] = leading2, need2
+    return lam, vec, leading, need
+
+
+def _dense_modes(d: np.ndarray, b: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The lowest k eigenpairs by LAPACK on the dense A: the last resort, O(nv^3)."""
+    lam, vec = np.linalg.eigh(dense(d, b))
+    return lam[:, :k], vec[:, :, :k]
+
+
+def _start(h_unit: np.ndarray, plan: BandPlan, block: int) -> np.ndarray:
+    """The first Lanczos block: the load direction and block - 1 fixed pseudo-random vectors,
+    zero on the padding (which stays decoupled)."""
+    n, p = h_unit.shape
+    rng = np.random.default_rng(SEED)
+    start = np.zeros((n, p, block))
+    start[:, :, 0] = h_unit
+    start[:, :plan.nv, 1:] = rng.standard_normal((plan.nv, block - 1))[None]
+    return start
+
+
+def _slice(batch: LayoutBatch, i: int, j: int) -> LayoutBatch:
+    from dataclasses import replace
+
+    if i == 0 and j == len(batch.strokes):
+        return batch
+    parts = tuple(replace(p, mass=p.mass[i:j], centre=p.centre[i:j], inertia=p.inertia[i:j], dims=p.dims[i:j])
+                  for p in batch.parts)
+    springs = tuple(replace(b, point=b.point[i:j], stiffness=b.stiffness[i:j]) for b in batch.bushings)
+    return replace(batch, strokes=batch.strokes[i:j], parts=parts, bushings=springs,
+                   workpieces=batch.workpieces[i:j])
+
+
+def _join(parts: list[BandResult]) -> BandResult:
+    """Results of consecutive chunks (one k) as one, in order."""
+    if len(parts) == 1:
+        return parts[0]
+    names = ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m", "shapes",
+             "sturm_checked", "fallback")
+    return BandResult(*(np.concatenate([getattr(p, f) for p in parts]) if getattr(parts[0], f) is not None
+                        else None for f in names))
+
+
+# ------------------------------------------------------------------------------ one layout
+@dataclass(frozen=True)
+class LayoutModes:
+    """The lowest modes of one layout by this path, band order.
+
+    Attributes:
+        labels: (body, component) of the nv coordinates.
+        frequencies_hz: (k,) [Hz]; shapes (nv, k) mass-normalised.
+        feed_mode: index (from 0) among them; static_stiffness_n_per_m [N/m] along the load.
+        mass, stiffness: M and K as sparse (CSR) matrices [kg, kg*m^2; N/m, N, N*m/rad].
+        load: (nv,) g of the layout's load.
+        sturm_checked, fallback: see :class:`BandResult`.
+    """
+
+    labels: tuple[Label, ...]
+    body_kinds: dict[str, str]
+    frequencies_hz: np.ndarray
+    shapes: np.ndarray
+    feed_mode: int
+    static_stiffness_n_per_m: float
+    mass: scipy.sparse.csr_matrix
+    stiffness: scipy.sparse.csr_matrix
+    load: np.ndarray
+    sturm_checked: bool
+    fallback: bool
+
+
+def layout_modes(layout: Layout, count: int = DEFAULT_COUNT, below_hz: float = DEFAULT_BELOW_HZ) -> LayoutModes:
+    """The lowest modes (at least ``count``, all below ``below_hz`` [Hz], and the feed mode)
+    and the static stiffness of one layout, O(N)."""
+    batch = as_batch(layout)
+    plan = plan_of(batch)
+    d, b, h, l_inv = assemble(plan, batch, layout.load)
+    result = _lowest_assembled(plan, d, b, h, l_inv, count, below_hz, True).result
+    nv = plan.nv
+    l_blocks = np.linalg.inv(l_inv[0])  # (nb, 6, 6): M = L L^T body by body
+    l_full = scipy.sparse.block_diag(list(l_blocks), format="csr")
+    mass = (l_full @ l_full.T).tocsr()
+    a = scipy.sparse.csr_matrix(dense_sparse_blocks(d[0], b[0]))[:nv, :nv]
+    stiffness = (l_full @ a @ l_full.T).tocsr()
+    g = (np.linalg.inv(l_inv[0]) @ h[0, :nv].reshape(-1, 6, 1)).reshape(nv)  # g = L h
+    kinds = {body: kind for body, kind in zip(plan.body_order, plan.body_kinds)}
+    return LayoutModes(plan.labels, kinds, result.frequencies_hz[0], result.shapes[0], int(result.feed_mode[0]),
+                       float(result.static_stiffness_n_per_m[0]), mass, stiffness, g,
+                       bool(result.sturm_checked[0]), bool(result.fallback[0]))
+
+
+def dense_sparse_blocks(d: np.ndarray, b: np.ndarray) -> scipy.sparse.coo_matrix:
+    """A block-tridiagonal matrix (D (blocks, s, s), B (blocks - 1, s, s)) as a sparse matrix."""
+    blocks, s, _ = d.shape
+    grid = np.empty((blocks, blocks), dtype=object)  # object: bmat must not see a 4-D array
+    for i in range(blocks):
+        grid[i, i] = scipy.sparse.coo_matrix(d[i])
+        if i + 1 < blocks:
+            grid[i + 1, i], grid[i, i + 1] = scipy.sparse.coo_matrix(b[i]), scipy.sparse.coo_matrix(b[i].T)
+    return scipy.sparse.bmat(grid, format="coo")
