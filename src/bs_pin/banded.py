@@ -35,6 +35,7 @@ path to 1e-9 on random machines.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -43,7 +44,16 @@ import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from .errors import ModelError
-from .layout import COMPONENTS, GROUND, Layout, LayoutBatch, LoadPoint, Workpiece, as_batch, build_layout_batch
+from .layout import (
+    COMPONENTS,
+    GROUND,
+    Layout,
+    LayoutBatch,
+    LoadPoint,
+    Workpiece,
+    as_batch,
+    build_layout_batch,
+)
 from .machine import Machine
 from .modal import Label, coordinate_kinds, frequencies_from_eigenvalues
 from .rigid import point_transfer, skew_batch
@@ -114,7 +124,8 @@ class BandResult:
         frequencies_hz: (n, k) [Hz] ascending, the same k for every configuration.
         feed_mode: (n,) index (from 0) of the feed mode among them; feed_frequency_hz (n,) [Hz].
         static_stiffness_n_per_m: (n,) [N/m] along the load.
-        shapes: (n, nv, k) mass-normalised shapes in the plan's band order, when asked for.
+        shapes: (n, nv, k) mass-normalised shapes in the plan's band order, when asked for;
+            energy (n, nv, k) their kinetic-energy terms phi_i (M phi)_i then.
         sturm_checked: (n,) True where the inertia count confirmed that no lower mode is missing.
         fallback: (n,) True where the configuration needed the larger block or the dense solver.
     """
@@ -126,6 +137,7 @@ class BandResult:
     shapes: np.ndarray | None
     sturm_checked: np.ndarray
     fallback: np.ndarray
+    energy: np.ndarray | None = None  # (n, nv, k) phi_i (M phi)_i of every mode, with the shapes
 
 
 # ------------------------------------------------------------------------------ the plan
@@ -154,6 +166,13 @@ def plan_band(machine: Machine, support: str = "fixed-fixed", segments: int = 33
     mid = 0.5 * (machine.stroke.min + machine.stroke.max)
     wp = Workpiece(1.0, (0.0, 0.0), workpiece_side) if workpiece_side is not None else None
     return plan_of(build_layout_batch(machine, [mid], support, [wp], segments), machine, workpiece_side)
+
+
+@functools.lru_cache(maxsize=16)
+def band_plan_for(machine: Machine, support: str = "fixed-fixed", segments: int = 33,
+                  side: float | None = None) -> BandPlan:
+    """:func:`plan_band`, cached per process (a sweep's chunks and tasks share it)."""
+    return plan_band(machine, support, segments, side)
 
 
 def plan_of(reference: LayoutBatch, machine: Machine | None = None, workpiece_side: float | None = None) -> BandPlan:
@@ -241,7 +260,7 @@ def assemble(plan: BandPlan, batch: LayoutBatch,
     """
     if len(batch.bushings) != plan.n_springs or set(batch.body_names) != set(plan.body_order):
         raise ValueError("the batch is not a layout of this band plan (other bodies or springs)")
-    n, s, nb = len(batch.strokes), plan.size, len(plan.body_order)
+    n, s = len(batch.strokes), plan.size
     centres, l_inv = mass_factors(plan, batch)
     points = np.stack([b.point for b in batch.bushings], axis=1)  # (n, S, 3)
     stiffness = np.stack([b.stiffness for b in batch.bushings], axis=1)  # (n, S, 6)
@@ -355,12 +374,12 @@ def _wanted(theta: np.ndarray, converged: np.ndarray, count: int, below: float) 
     return np.maximum(count, low + 1)
 
 
-def _lanczos(f: Factor, start: np.ndarray, count: int, below: float, max_dim: int):
+def _lanczos(f: Factor, start: np.ndarray, count: int, below: float, max_dim: int, mask: np.ndarray):
     """Block Lanczos on A^-1 from ``start`` (n, padded, b), fully re-orthogonalised (block
     Arnoldi: A^-1 Q_j = sum_i Q_i H_ij + Q_(j+1) R_j). Returns eigenvalues (n, m) of A
     ascending, Ritz vectors (n, padded, m) and per configuration the number of leading converged
     pairs (the residual of Ritz pair (theta, V s) is |R_j s_j|, s_j its last block)."""
-    n, p, block = start.shape
+    n, p, block = start.shape  # mask (p,): 1 on the real coordinates, 0 on the padding
     basis = np.zeros((n, p, max_dim + block))
     hess = np.zeros((n, max_dim + block, max_dim + block))
     basis[:, :, :block], _ = np.linalg.qr(start)
@@ -368,11 +387,22 @@ def _lanczos(f: Factor, start: np.ndarray, count: int, below: float, max_dim: in
     while True:
         w = solve(f, basis[:, :, dim - block:dim])
         v = basis[:, :, :dim]
+        before = np.linalg.norm(w, axis=1)
         coeff = np.swapaxes(v, 1, 2) @ w
         w = w - v @ coeff
         again = np.swapaxes(v, 1, 2) @ w  # the second pass keeps the basis orthogonal to round-off
         w = w - v @ again
         q, r = np.linalg.qr(w)
+        lost = np.linalg.norm(w, axis=1) < 1e-10 * before  # (n, block): an invariant subspace found
+        if np.any(lost):
+            # breakdown: go on from fresh directions orthogonal to the basis, with no coupling
+            # to it (A^-1 V = V H exactly there), so that the Arnoldi relation still holds
+            rows = np.flatnonzero(lost.any(axis=1))
+            fresh = np.random.default_rng(SEED + dim).standard_normal((len(rows), p, block)) * mask[None, :, None]
+            for _ in range(2):
+                fresh = fresh - v[rows] @ (np.swapaxes(v[rows], 1, 2) @ fresh)
+            q[rows], _ = np.linalg.qr(fresh)
+            r[rows] = 0.0
         hess[:, :dim, dim - block:dim] = coeff + again
         hess[:, dim:dim + block, dim - block:dim] = r
         basis[:, :, dim:dim + block] = q
@@ -433,9 +463,11 @@ class _Chunk:
         if np.any(r.feed_mode >= k):
             raise ModelError("internal: a feed mode beyond the modes kept")
         return BandResult(r.frequencies_hz[:, :k], r.feed_mode, r.feed_frequency_hz, r.static_stiffness_n_per_m,
-                          None if r.shapes is None else r.shapes[:, :, :k], r.sturm_checked, r.fallback)
+                          None if r.shapes is None else r.shapes[:, :, :k], r.sturm_checked, r.fallback,
+                          None if r.energy is None else r.energy[:, :, :k])
 
 
+DENSE_DIRECT_MAX = 90  # coordinates up to which the dense LAPACK solve is the cheaper one
 DENSE_FALLBACK_MAX = 1500  # coordinates up to which a configuration the Sturm check refuses goes dense
 
 
@@ -453,8 +485,13 @@ def _lowest_assembled(plan: BandPlan, d: np.ndarray, b: np.ndarray, h: np.ndarra
     below = (2.0 * math.pi * below_hz) ** 2
     count = min(count, plan.nv)
     h_unit = h / np.linalg.norm(h, axis=1, keepdims=True)
-    lam, vec, leading, need = _certified(plan, f, d, b, h_unit, count, below, BLOCK)
-    fallback = leading < need
+    if plan.nv <= DENSE_DIRECT_MAX:  # a small model: LAPACK on the dense A costs less than Lanczos
+        lam, vec, k = _dense_modes(d, b, plan.nv, count, below)
+        leading = need = np.full(n, k)
+        fallback = np.zeros(n, dtype=bool)
+    else:
+        lam, vec, leading, need = _certified(plan, f, d, b, h_unit, count, below, BLOCK)
+        fallback = leading < need
     if np.any(fallback):  # a second try: a larger block and other start vectors
         again = _certified(plan, f, d[fallback], b[fallback], h_unit[fallback], count, below, 2 * BLOCK,
                            sub=fallback)
@@ -464,20 +501,20 @@ def _lowest_assembled(plan: BandPlan, d: np.ndarray, b: np.ndarray, h: np.ndarra
         if plan.nv > DENSE_FALLBACK_MAX:
             raise ModelError(f"the banded eigensolver could not certify the lowest modes of {int(still.sum())} "
                              f"configuration(s) of {plan.nv} coordinates, too many for the dense solver")
-        k = max(int(need.max()), 1)
-        dl, dv = _dense_modes(d[still], b[still], k)
+        dl, dv, k = _dense_modes(d[still], b[still], plan.nv, count, below)
         lam, vec, leading, need = _merge((lam, vec, leading, need),
-                                         (dl, dv, np.full(int(still.sum()), k), np.minimum(need[still], k)), still)
+                                         (dl, dv, np.full(int(still.sum()), k), np.full(int(still.sum()), k)), still)
     k = int(leading.min())
     lam, vec = lam[:, :k], vec[:, :, :k]
     frequencies, _ = frequencies_from_eigenvalues(lam)
     feed = np.argmax(np.abs(np.einsum("np,npk->nk", h_unit, vec)), axis=1)
-    phi = None
+    phi = energy = None
     if shapes:
         nb = len(plan.body_order)
         y = vec[:, :plan.nv].reshape(n, nb, 6, k)
         phi = (np.swapaxes(l_inv, 2, 3) @ y).reshape(n, plan.nv, k)  # L^-T y, body by body
-    result = BandResult(frequencies, feed, frequencies[np.arange(n), feed], static, phi, ~still, fallback)
+        energy = phi * (np.linalg.inv(l_inv) @ y).reshape(n, plan.nv, k)  # M phi = L L^T L^-T y = L y
+    result = BandResult(frequencies, feed, frequencies[np.arange(n), feed], static, phi, ~still, fallback, energy)
     return _Chunk(result, int(need.max()))
 
 
@@ -489,8 +526,9 @@ def _certified(plan: BandPlan, f: Factor, d: np.ndarray, b: np.ndarray, h_unit: 
     whose next Ritz value lies clear of that margin."""
     if sub is not None:
         f = Factor(f.l_inv[sub], f.g[sub])
-    max_dim = min(plan.padded, max(4 * count, 96) + 6 * block)
-    lam, vec, leading = _lanczos(f, _start(h_unit, plan, block), count, below, max_dim)
+    max_dim = min(plan.nv - block, max(4 * count, 96) + 6 * block)
+    mask = (np.arange(plan.padded) < plan.nv).astype(float)
+    lam, vec, leading = _lanczos(f, _start(h_unit, plan, block), count, below, max_dim, mask)
     n, m = lam.shape
     converged = np.arange(m)[None, :] < leading[:, None]
     need = _wanted(1.0 / lam, converged, count, below)
@@ -525,10 +563,13 @@ def _merge(first, second, where: np.ndarray):
     return lam, vec, leading, need
 
 
-def _dense_modes(d: np.ndarray, b: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """The lowest k eigenpairs by LAPACK on the dense A: the last resort, O(nv^3)."""
+def _dense_modes(d: np.ndarray, b: np.ndarray, nv: int, count: int,
+                 below: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """The lowest k eigenpairs by LAPACK on the dense A, O(nv^3): k = count, or every one below
+    ``below`` and the first above it (the most any configuration needs), at most nv."""
     lam, vec = np.linalg.eigh(dense(d, b))
-    return lam[:, :k], vec[:, :, :k]
+    k = min(nv, max(count, int(np.max(np.sum(lam[:, :nv] < below, axis=1))) + 1))
+    return lam[:, :k], vec[:, :, :k], k
 
 
 def _start(h_unit: np.ndarray, plan: BandPlan, block: int) -> np.ndarray:
@@ -559,7 +600,7 @@ def _join(parts: list[BandResult]) -> BandResult:
     if len(parts) == 1:
         return parts[0]
     names = ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m", "shapes",
-             "sturm_checked", "fallback")
+             "sturm_checked", "fallback", "energy")
     return BandResult(*(np.concatenate([getattr(p, f) for p in parts]) if getattr(parts[0], f) is not None
                         else None for f in names))
 

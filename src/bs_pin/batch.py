@@ -55,6 +55,7 @@ PLAN_CACHE_SIZE = 32  # plans kept per process: a study uses 2 supports x (with,
 # SECONDS_PER_CONFIG[0] + SECONDS_PER_CONFIG[1] nv^3 a configuration, measured there (one BLAS
 # thread: 48 us for nv = 24, 5.1 ms for nv = 204).
 SECONDS_PER_CONFIG = (40e-6, 6e-10)
+BANDED_SECONDS_PER_CONFIG = (2e-4, 3e-6)  # the banded path, a + b nv (docs/performance.md)
 POOL_MIN_SECONDS = 2.0
 TASKS_PER_JOB = 8  # tasks per worker: the workers finish together although they start apart
 TASK_SECONDS = 0.1  # but no task longer than this: a long last task leaves a worker idle
@@ -137,10 +138,13 @@ class SweepPlan:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """Per configuration: frequencies (n, nv) [Hz] ascending (rigid modes 0 Hz), feed-mode
-    index and frequency [Hz], static stiffness along the load [N/m]; shapes (n, nv, nv)
-    mass-normalised columns phi (phi^T M phi = E) and the mass matrices (n, nv, nv) when asked
-    for."""
+    """Per configuration: frequencies (n, k) [Hz] ascending (rigid modes 0 Hz), feed-mode
+    index and frequency [Hz], static stiffness along the load [N/m]; shapes (n, nv, k)
+    mass-normalised columns phi (phi^T M phi = E) and the mass matrices (n, nv, nv) (dense path)
+    or the kinetic-energy terms phi_i (M phi)_i (n, nv, k) (banded path) when asked for.
+
+    k = nv on the dense path (N < BANDED_MIN_SEGMENTS); the banded path of a refined screw
+    gives the lowest modes only: at least 10, every one below 1 kHz, and the feed mode."""
 
     frequencies_hz: np.ndarray
     feed_mode: np.ndarray
@@ -148,6 +152,8 @@ class SweepResult:
     static_stiffness_n_per_m: np.ndarray
     shapes: np.ndarray | None = None
     mass: np.ndarray | None = None
+    energy: np.ndarray | None = None
+    coordinate_kinds: tuple[str, ...] | None = None
 
 
 # ------------------------------------------------------------------------------ the plan
@@ -456,10 +462,13 @@ def solve(plan: SweepPlan, batch: LayoutBatch, shapes: bool = False) -> SweepRes
     return _join([solve_batch(plan, *assemble(plan, chunk), shapes=shapes) for chunk in chunks])
 
 
-def mode_kinds(plan: SweepPlan, result: SweepResult, count: int) -> list[list[str]]:
+def mode_kinds(plan: SweepPlan | None, result: SweepResult, count: int) -> list[list[str]]:
     """Kind of each of the lowest ``count`` modes of every configuration: the kind holding the
-    largest share of its kinetic energy phi_i (M phi)_i (:func:`bs_pin.modal.mode_kinds`)."""
-    if result.shapes is None or result.mass is None:
+    largest share of its kinetic energy phi_i (M phi)_i (:func:`bs_pin.modal.mode_kinds`).
+    A banded result carries its energies and coordinate kinds (``plan`` unused)."""
+    if result.energy is not None and result.coordinate_kinds is not None:
+        return classify_modes(result.energy[:, :, :count], result.coordinate_kinds).tolist()
+    if plan is None or result.shapes is None or result.mass is None:
         raise ValueError("mode kinds need the shapes: solve with shapes=True first")
     phi = result.shapes[:, :, :count]
     energy = phi * np.einsum("nij,njm->nim", result.mass, phi)  # (n, nv, count)
@@ -479,9 +488,11 @@ def _join(results: list[SweepResult]) -> SweepResult:
     """Results of consecutive chunks as one, in order."""
     if len(results) == 1:
         return results[0]
-    names = ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m", "shapes", "mass")
+    names = ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m", "shapes", "mass",
+             "energy")
     return SweepResult(*(np.concatenate([getattr(r, f) for r in results])
-                         if getattr(results[0], f) is not None else None for f in names))
+                         if getattr(results[0], f) is not None else None for f in names),
+                       coordinate_kinds=results[0].coordinate_kinds)
 
 
 # ----------------------------------------------------------------- sweeps, in parallel too
@@ -492,11 +503,31 @@ def _side(workpieces: Sequence[Workpiece | None]) -> float | None:
     return sides.pop() if sides else None
 
 
+BANDED_MIN_SEGMENTS = 16  # from here a sweep takes the banded path (docs/performance.md)
+
+
 def _solve_part(args: tuple) -> SweepResult:
     """One task of a sweep; in a pool worker the plan comes from that process's own cache."""
     machine, support, segments, side, strokes, workpieces, shapes = args
+    if segments >= BANDED_MIN_SEGMENTS:
+        return banded_sweep_part(machine, support, segments, side, strokes, workpieces, shapes)
     plan = plan_for(machine, support, segments, side)
     return solve(plan, layout_batch(plan, strokes, workpieces), shapes)
+
+
+def banded_sweep_part(machine: Machine, support: str, segments: int, side: float | None, strokes,
+                      workpieces, shapes: bool = False, count: int = 10) -> SweepResult:
+    """A refined screw's sweep on the banded path (:mod:`bs_pin.banded`): the lowest modes."""
+    from . import banded
+
+    plan = banded.band_plan_for(machine, support, segments, side)
+    if workpieces is not None and side is None and any(w is not None for w in workpieces):
+        raise ValueError("this sweep plan was built without a workpiece")
+    batch = build_layout_batch(machine, strokes, support, list(workpieces) if workpieces is not None else None,
+                               segments)
+    r = banded.lowest_modes(plan, batch, count=count, shapes=shapes)
+    return SweepResult(r.frequencies_hz, r.feed_mode, r.feed_frequency_hz, r.static_stiffness_n_per_m,
+                       r.shapes, None, r.energy, plan.coordinate_kinds if shapes else None)
 
 
 def task_size(n: int, nv: int, jobs: int) -> int | None:
@@ -508,6 +539,8 @@ def task_size(n: int, nv: int, jobs: int) -> int | None:
     Tasks: n / (TASKS_PER_JOB jobs) configurations, but none of more than TASK_SECONDS.
     """
     seconds = SECONDS_PER_CONFIG[0] + SECONDS_PER_CONFIG[1] * nv**3
+    if nv >= 6 * (BANDED_MIN_SEGMENTS + 1):  # the banded path: O(nv)
+        seconds = BANDED_SECONDS_PER_CONFIG[0] + BANDED_SECONDS_PER_CONFIG[1] * nv
     if jobs == 1 or n * seconds < POOL_MIN_SECONDS:
         return None
     return max(1, min(-(-n // (TASKS_PER_JOB * jobs)), math.ceil(TASK_SECONDS / seconds)))
@@ -586,4 +619,9 @@ def sweep(machine: Machine, support: str, strokes, workpieces: Sequence[Workpiec
         if pool is not None:
             pool.close()
             pool.join()
+    k = max(r.frequencies_hz.shape[1] for r in results)
+    # banded tasks each keep the modes they needed (every one below 1 kHz): one k for the
+    # sweep, by solving a task that kept fewer again for k
+    results = [r if r.frequencies_hz.shape[1] == k else
+               banded_sweep_part(*task[:-1], shapes=shapes, count=k) for r, task in zip(results, tasks)]
     return _join(results)

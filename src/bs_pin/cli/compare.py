@@ -75,8 +75,9 @@ def run(args: argparse.Namespace) -> int:
         provenance["machine"] = ", ".join(args.machines)
         body = ("Each machine over its whole stroke, both supports; in brackets the difference from "
                 f"`{first}`, absolute and relative. Stiffness along x at the table, frequencies of the "
-                f"three-block screw except the lateral and torsional modes (refined screw, "
-                f"{paper.HEADLINE_SEGMENTS} bodies). Data: [compare.csv](compare.csv).\n\n"
+                f"three-block screw except the lateral and torsional modes (refined screw, N chosen by "
+                f"convergence: {', '.join(f'{n} {next(iter(h.values())).segments}' for n, h in heads.items())} "
+                f"bodies). Data: [compare.csv](compare.csv).\n\n"
                 + build.markdown_table(["machine", "support", *[label for _, label, _, _ in QUANTITIES]], table)
                 + "\n\n![the stroke curves](compare.png)")
         sections = [("Side by side", body), build.provenance_section(provenance)]

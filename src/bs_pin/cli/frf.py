@@ -20,7 +20,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         "frf", help="dynamic stiffness |F/X| at the table vs frequency (modal damping)",
         description="Receptance X/F and dynamic stiffness F/X at the table's centre of gravity "
                     "by modal superposition with modal damping ratio zeta.")
-    options.add_configuration(p)
+    options.add_configuration(p, segments=options.AUTO)
     p.add_argument("--zeta", type=float, default=frf.DEFAULT_ZETA, metavar="ZETA",
                    help=f"modal damping ratio of every mode, 0 < zeta < 1 (default {frf.DEFAULT_ZETA})")
     p.add_argument("--direction", nargs="+", choices=frf.DIRECTIONS, default=["x"],

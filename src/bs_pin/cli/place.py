@@ -47,6 +47,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--path", choices=placement.PLACEMENT_PATHS, default=placement.DEFAULT_PATH,
                    help=f"which model computes (default: {placement.DEFAULT_PATH}; the paths agree "
                         "to 1e-9)")
+    options.add_segments(p, options.AUTO)
     p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
     p.set_defaults(func=run)
     return p
@@ -66,11 +67,17 @@ def run(args: argparse.Namespace) -> int:
         strokes = (check_stroke(machine, args.stroke),)
     else:
         strokes = placement.whole_stroke(machine, args.stroke_points, "--stroke-points")
+    side = args.workpiece_side if args.workpiece_side is not None else machine.workpiece.side
+    mid = 0.5 * (min(strokes) + max(strokes))  # auto: N converged at the middle of the strokes, cube centred
+    segments = options.resolve_segments(args, machine, mid, args.support,
+                                        options.Workpiece(args.workpiece_mass, (0.0, 0.0), side))
     result = placement.best_placement(machine, args.workpiece_mass, strokes, support=args.support,
                                       objective=args.objective, side_m=args.workpiece_side, grid=grid,
-                                      zeta=args.zeta, path=args.path)
+                                      zeta=args.zeta, path=args.path, segments=segments)
     if args.json:
-        print(json.dumps({**place_json(result), "provenance": options.provenance(args)}, indent=2))
+        print(json.dumps({**place_json(result), "provenance": options.provenance(args, segments)}, indent=2))
     else:
         print(place_summary(result))
+        if args.refinement is not None:
+            print(f"screw: {segments} bodies ({args.refinement.rule})")
     return 0

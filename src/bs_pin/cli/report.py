@@ -60,10 +60,11 @@ def run(args: argparse.Namespace) -> int:
             fe_error = validation.max_feed_error_lumped_vs_fe
         bar, tick = options.progress_bar(2 * len(results.stroke["fixed-fixed"].strokes_m), "report: summary")
         with bar:
-            heads = paper.headline(machine, results.stroke, how)
+            refined = paper.refined_sweeps(machine, results.stroke, how, progress=tick)
+            heads = paper.headline(machine, results.stroke, how, refined=refined)
         extra[1:1] = [build.frf_section(stage, machine, heads), build.placement_section(machine, plan)]
         build.write_report(stage, machine, results, rows, extra, fe_error, heads,
-                           options.provenance(args, how.segments))
+                           options.provenance(args, how.segments), refined=refined)
     findings = json.loads((out / "findings.json").read_text())
     for f in findings:
         print(f"finding {f['id']}: {VERDICTS[f['holds']]} - {f['statement']}")

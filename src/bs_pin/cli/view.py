@@ -24,7 +24,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                     "in slow motion, with each spring drawn as a marker coloured by its share of the "
                     "mode's strain energy. Live: serves it on 127.0.0.1 until Ctrl-C. --html: writes a "
                     "self-contained page that works offline.")
-    options.add_configuration(p)
+    options.add_configuration(p, segments=options.AUTO)
     p.add_argument("--mode", default="feed", metavar="feed|N|all",
                    help="which mode: the feed mode (default), number N (1 = lowest), or all of the "
                         "first --count modes (an index page with --html; in turn when live)")

@@ -113,8 +113,10 @@ class ReportFiles:
     tables: dict[str, str] = field(default_factory=dict)  # key -> csv file
 
 
-def write_study_files(out: Path, studies: PaperStudies, machine: Machine) -> ReportFiles:
-    """CSV and PNG of every study."""
+def write_study_files(out: Path, studies: PaperStudies, machine: Machine,
+                      refined: dict[str, StrokeSweep] | None = None) -> ReportFiles:
+    """CSV and PNG of every study; the stroke figure's mode-kind panel from ``refined`` (the
+    refined screw's stroke sweeps) when given."""
     files = ReportFiles(out)
     both = SUPPORTS
     write_stroke_csv(out / "stroke.csv", [studies.stroke[s] for s in both])
@@ -123,7 +125,8 @@ def write_study_files(out: Path, studies: PaperStudies, machine: Machine) -> Rep
     write_map_csv(out / "map.csv", [studies.surface[s] for s in both])
     files.tables.update(stroke="stroke.csv", mass="mass.csv", position="position.csv", map="map.csv")
     figures = {
-        "stroke": (plots.stroke_figure([studies.stroke[s] for s in both]),
+        "stroke": (plots.stroke_figure([studies.stroke[s] for s in both],
+                                       [refined[s] for s in both] if refined else None),
                    "Static axial stiffness at the table, feed-mode frequency and the lowest modes "
                    "(by kind) as the nut travels, both supports."),
         "mass": (plots.mass_figure([studies.mass[s] for s in both], tuple(studies.mass_sensitivity.masses_kg)),
@@ -320,12 +323,13 @@ def _markdown_to_html(body: str) -> str:
 def write_report(out: Path, machine: Machine, studies: PaperStudies, crosscheck_rows: list[Comparison],
                  extra_sections: list[tuple[str, str]] = (), fe_feed_error: float | None = None,
                  heads: dict[str, Headline] | None = None,
-                 provenance: dict[str, str] | None = None) -> ReportFiles:
+                 provenance: dict[str, str] | None = None,
+                 refined: dict[str, StrokeSweep] | None = None) -> ReportFiles:
     """Write the whole report into ``out``: CSV, PNG, findings.json, sensitivity.json,
     provenance.json, headline.json, index.md/html. ``provenance`` (version, machine file and its
     SHA-256, screw refinement, date, command line) goes into the page and every JSON object."""
     out.mkdir(parents=True, exist_ok=True)
-    files = write_study_files(out, studies, machine)
+    files = write_study_files(out, studies, machine, refined)
     write_crosscheck_csv(out / "crosscheck.csv", crosscheck_rows)
     findings = decide_findings(studies, machine.table.nut_offset, fe_feed_error=fe_feed_error)
     atomic_write_text(out / "findings.json", json.dumps(findings, indent=2) + "\n")

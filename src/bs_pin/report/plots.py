@@ -39,8 +39,12 @@ def subplots(nrows: int = 1, ncols: int = 1, figsize: tuple[float, float] = (7, 
     return fig, axes
 
 
-def stroke_figure(sweeps: list[StrokeSweep]) -> Figure:
-    """Static axial stiffness, feed-mode frequency and the lowest modes over the stroke."""
+def stroke_figure(sweeps: list[StrokeSweep], modes_of: list[StrokeSweep] | None = None) -> Figure:
+    """Static axial stiffness, feed-mode frequency and the lowest modes over the stroke; the
+    mode-kind panel from ``modes_of`` (the refined screw's sweeps) when given, else from
+    ``sweeps`` (the three-block screw: its lateral and torsional modes are outside its validity,
+    which the panel's title says)."""
+    kinds_from = modes_of or sweeps
     fig, axes = subplots(1, 3, figsize=(15, 4.4))
     for sw in sweeps:
         style = SUPPORT_STYLE.get(sw.support, {})
@@ -51,14 +55,18 @@ def stroke_figure(sweeps: list[StrokeSweep]) -> Figure:
     axes[1].set(xlabel="nut position s [m]", ylabel="feed-mode frequency [Hz]",
                 title="Feed-mode frequency (paper Figs 6, 9)")
     kinds_seen: set[str] = set()
-    for sw in sweeps:
+    n_low = 4
+    for sw in kinds_from:
         color = SUPPORT_STYLE.get(sw.support, {}).get("color")
         for i, s in enumerate(sw.strokes_m):
-            for f, kind in zip(sw.lowest_frequencies_hz[i], sw.lowest_kinds[i]):
+            for f, kind in zip(sw.lowest_frequencies_hz[i][:n_low], sw.lowest_kinds[i][:n_low]):
                 axes[2].plot(s, f, KIND_MARKERS.get(kind, "x"), color=color, ms=5, mfc="none")
                 kinds_seen.add(kind)
+    n_shown = min(n_low, kinds_from[0].lowest_frequencies_hz.shape[1])
+    screw = (f"refined screw, N = {kinds_from[0].segments}" if kinds_from[0].segments != 3 else
+             "three-block screw: lateral/torsion\noutside its validity")
     axes[2].set(xlabel="nut position s [m]", ylabel="frequency [Hz]",
-                title=f"Lowest {sweeps[0].lowest_frequencies_hz.shape[1]} modes by kind")
+                title=f"Lowest {n_shown} modes by kind ({screw})")
     # Two legends: colour = support, marker = kind of mode.
     support_handles = [Line2D([], [], color=SUPPORT_STYLE[sw.support]["color"], lw=3, label=sw.support)
                        for sw in sweeps if sw.support in SUPPORT_STYLE]

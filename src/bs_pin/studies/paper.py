@@ -76,6 +76,7 @@ class StrokeSweep:
     feed_frequency_hz: np.ndarray
     lowest_frequencies_hz: np.ndarray  # (n_strokes, n_lowest)
     lowest_kinds: list[list[str]]
+    segments: int = 3  # rigid screw bodies of the model swept
 
 
 def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = None,
@@ -91,9 +92,10 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
         result = sweep(machine, support, strokes_m, [workpiece] * len(strokes_m), how.segments,
                        shapes=True, jobs=how.jobs, progress=progress)
         side = workpiece.side if workpiece is not None else None
-        kinds = mode_kinds(plan_for(machine, support, how.segments, side), result, n_lowest)
+        plan = None if result.energy is not None else plan_for(machine, support, how.segments, side)
+        kinds = mode_kinds(plan, result, n_lowest)
         return StrokeSweep(support, strokes_m, result.static_stiffness_n_per_m, result.feed_frequency_hz,
-                           result.frequencies_hz[:, :n_lowest], kinds)
+                           result.frequencies_hz[:, :n_lowest], kinds, how.segments)
     k, f, low, kinds = [], [], [], []
     for s in strokes_m:
         one = analyse(build_layout(machine, float(s), support, workpiece, how.segments), how.path)
@@ -102,7 +104,7 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
         low.append(one.modes.frequencies_hz[:n_lowest])
         kinds.append([one.mode_info(j).kind for j in range(n_lowest)])
         _tick(progress)
-    return StrokeSweep(support, strokes_m, np.array(k), np.array(f), np.array(low), kinds)
+    return StrokeSweep(support, strokes_m, np.array(k), np.array(f), np.array(low), kinds, how.segments)
 
 
 # ---------------------------------------------------------------------- the plan
@@ -385,7 +387,6 @@ def _counted_sensitivity(machine: Machine, plan: StudyPlan, how: Sweep, progress
 
 
 # ---------------------------------------------------------------------- the headline
-HEADLINE_SEGMENTS = 33  # the refined screw for the first lateral and torsional modes (3 blocks miss them)
 
 
 @dataclass(frozen=True)
@@ -403,19 +404,44 @@ class Headline:
     segments: int
 
 
+def refined_segments(machine: Machine) -> int:
+    """The refined screw of the summary: N chosen by convergence (:func:`bs_pin.analysis.auto_segments`)
+    at mid-stroke, the larger of the two supports'."""
+    from ..analysis import auto_segments
+
+    mid = 0.5 * (machine.stroke.min + machine.stroke.max)
+    return max(auto_segments(machine, mid, support).segments for support in SUPPORTS)
+
+
+def refined_sweeps(machine: Machine, sweeps: dict[str, StrokeSweep], how: Sweep = DEFAULT,
+                   segments: int | None = None, n_lowest: int = 12,
+                   progress: Progress = None) -> dict[str, StrokeSweep]:
+    """The stroke sweeps of ``sweeps`` again with a refined screw (``segments``; None: by
+    convergence, :func:`refined_segments`): the lateral and torsional modes the three-block
+    screw misses."""
+    n = refined_segments(machine) if segments is None else segments
+    return {support: stroke_sweep(machine, support, sw.strokes_m, n_lowest=n_lowest,
+                                  how=Sweep(how.path, how.jobs, n), progress=progress)
+            for support, sw in sweeps.items()}
+
+
 def headline(machine: Machine, sweeps: dict[str, StrokeSweep], how: Sweep = DEFAULT,
-             segments: int = HEADLINE_SEGMENTS) -> dict[str, Headline]:
+             segments: int | None = None, refined: dict[str, StrokeSweep] | None = None) -> dict[str, Headline]:
     """Per support: the extremes of static stiffness and feed mode from ``sweeps`` (the paper's
     stroke sweeps) and the lowest lateral and torsional modes over the same strokes with a
-    refined screw of ``segments`` bodies (the three-block screw misses the lateral modes)."""
+    refined screw (``refined``, or :func:`refined_sweeps` of ``segments`` bodies; None: by
+    convergence): the three-block screw misses the lateral modes."""
+    if refined is None:
+        refined = refined_sweeps(machine, sweeps, how, segments)
     out = {}
     for support, sw in sweeps.items():
-        refined = stroke_sweep(machine, support, sw.strokes_m, n_lowest=12,
-                               how=Sweep(how.path, how.jobs, segments))
+        refined_sweep = refined[support]
+        n_refined = refined_sweep.segments
 
         def lowest(prefix: str) -> tuple[float, float]:
             best = (math.inf, math.nan)
-            for s, freqs, kinds in zip(refined.strokes_m, refined.lowest_frequencies_hz, refined.lowest_kinds):
+            for s, freqs, kinds in zip(refined_sweep.strokes_m, refined_sweep.lowest_frequencies_hz,
+                                       refined_sweep.lowest_kinds):
                 for f, kind in zip(freqs, kinds):
                     if kind.startswith(prefix) and f > 0.0:
                         best = min(best, (float(f), float(s)))
@@ -425,5 +451,5 @@ def headline(machine: Machine, sweeps: dict[str, StrokeSweep], how: Sweep = DEFA
         k, f, x = sw.static_stiffness_n_per_m, sw.feed_frequency_hz, sw.strokes_m
         out[support] = Headline(support, (float(k.min()), float(x[k.argmin()])), (float(k.max()), float(x[k.argmax()])),
                                 (float(f.min()), float(x[f.argmin()])), (float(f.max()), float(x[f.argmax()])),
-                                lowest("lateral"), lowest("torsion"), segments)
+                                lowest("lateral"), lowest("torsion"), n_refined)
     return out

@@ -124,17 +124,17 @@ def whole_stroke(machine: Machine, points: int = DEFAULT_STROKE_POINTS,
 
 def objective_value(machine: Machine, at_m: tuple[float, float], strokes_m: tuple[float, ...],
                     support: str, mass_kg: float, side_m: float, objective: str,
-                    zeta: float = frf.DEFAULT_ZETA, path: str = DEFAULT_PATH) -> float:
+                    zeta: float = frf.DEFAULT_ZETA, path: str = DEFAULT_PATH, segments: int = 3) -> float:
     """J(u, v) = min over strokes of the objective with the cube centred at ``at_m`` [m]."""
     workpiece = Workpiece(mass_kg, (float(at_m[0]), float(at_m[1])), side_m)
     if objective == "frequency" and path == "fast":
         from .paper import Sweep, feed_frequencies
 
         return float(feed_frequencies(machine, support, list(strokes_m), [workpiece] * len(strokes_m),
-                                      Sweep("fast")).min())
+                                      Sweep("fast", segments=segments)).min())
     values = []
     for s in strokes_m:
-        layout = build_layout(machine, s, support, workpiece)
+        layout = build_layout(machine, s, support, workpiece, segments)
         result = analyse(layout, "lumped" if path == "fast" else path)
         if objective == "frequency":
             values.append(result.feed_frequency_hz)
@@ -147,7 +147,7 @@ def best_placement(machine: Machine, mass_kg: float, strokes_m: tuple[float, ...
                    support: str = "fixed-fixed", objective: str = "frequency",
                    side_m: float | None = None, grid: int | tuple[int, int] = DEFAULT_GRID,
                    zeta: float = frf.DEFAULT_ZETA, path: str = DEFAULT_PATH,
-                   refine: bool = True) -> Placement:
+                   refine: bool = True, segments: int = 3) -> Placement:
     """Grid search then bounded local refinement of J(u, v) over the admissible rectangle.
 
     Args:
@@ -161,6 +161,7 @@ def best_placement(machine: Machine, mass_kg: float, strokes_m: tuple[float, ...
         zeta: modal damping ratio for "dynamic-stiffness".
         path: "fast" (default), "lumped" or "multibody" (see DEFAULT_PATH).
         refine: run the local refinement after the grid.
+        segments: rigid screw bodies (3: the paper's three-block screw).
     """
     check_objective(objective)
     nu, nv = check_grid(grid)
@@ -174,7 +175,7 @@ def best_placement(machine: Machine, mass_kg: float, strokes_m: tuple[float, ...
     strokes_m = tuple(float(s) for s in strokes_m)
 
     def value(at: tuple[float, float]) -> float:
-        return objective_value(machine, at, strokes_m, support, mass_kg, side_m, objective, zeta, path)
+        return objective_value(machine, at, strokes_m, support, mass_kg, side_m, objective, zeta, path, segments)
 
     grid_u, grid_v = even_points(u_lo, u_hi, nu), even_points(v_lo, v_hi, nv)
     values = np.array([[value((u, v)) for v in grid_v] for u in grid_u])
