@@ -28,7 +28,7 @@ import scipy.linalg
 
 from bs_pin.analysis import analyse
 from bs_pin.batch import assemble, layout_batch, plan_for, sweep, task_size
-from bs_pin.layout import Workpiece, build_layout, workpiece_bounds
+from bs_pin.layout import Workpiece, build_layout, build_layout_batch, workpiece_bounds
 from bs_pin.machine import SUPPORTS, reference_machine
 
 
@@ -91,6 +91,87 @@ def measure(machine, configs, repeats: int, segments: int = 3, naive_sample: int
             "fast_s_per_config": fast, "lapack_s_per_config": lapack}
 
 
+REFINED_N = 33
+
+
+def refined_rows(machine, strokes: int, repeats: int, n1000_strokes: int = 8) -> dict:
+    """The refined screw, measured side by side in this run: stroke sweeps of both supports,
+    every mode below 1 kHz and the feed mode, on the banded path (N = 33, 100, 1000) and on the
+    dense fast path (the path before the banded one: one Pinocchio model, stacked eigh) at N = 33."""
+    from bs_pin import banded
+    from bs_pin.batch import solve
+
+    def banded_run(n: int, points: int) -> None:
+        for support in SUPPORTS:
+            plan = banded.band_plan_for(machine, support, n, None)
+            batch = build_layout_batch(machine, np.linspace(machine.stroke.min, machine.stroke.max, points),
+                                       support, None, n)
+            banded.lowest_modes(plan, batch)
+
+    def dense_run(n: int, points: int) -> None:
+        for support in SUPPORTS:
+            plan = plan_for(machine, support, n, None)
+            solve(plan, layout_batch(plan, np.linspace(machine.stroke.min, machine.stroke.max, points)))
+
+    banded_run(REFINED_N, 4), banded_run(100, 4), banded_run(1000, 2), dense_run(REFINED_N, 4)  # warm-up
+    per = 2 * strokes
+    return {"refined_n": REFINED_N,
+            "refined_s_per_config": time_it(lambda: banded_run(REFINED_N, strokes), repeats) / per,
+            "dense_refined_s_per_config": time_it(lambda: dense_run(REFINED_N, strokes), repeats) / per,
+            "n100_s_per_config": time_it(lambda: banded_run(100, strokes), repeats) / per,
+            "n1000_s_per_config": time_it(lambda: banded_run(1000, n1000_strokes), repeats) / (2 * n1000_strokes)}
+
+
+def refined_scan(machine, ns: list[int], repeats: int, dense_max: int = 64) -> list[dict]:
+    """Cost per configuration against N on the banded path and (N <= dense_max) the dense fast
+    path, side by side: stroke sweeps of both supports, fewer strokes for larger N."""
+    from bs_pin import banded
+    from bs_pin.batch import solve
+
+    rows = []
+    for n in ns:
+        points = max(4, min(100, 4000 // n))
+        strokes = np.linspace(machine.stroke.min, machine.stroke.max, points)
+
+        def banded_run() -> None:
+            for support in SUPPORTS:
+                banded.lowest_modes(banded.band_plan_for(machine, support, n, None),
+                                    build_layout_batch(machine, strokes, support, None, n))
+
+        def dense_run() -> None:
+            for support in SUPPORTS:
+                plan = plan_for(machine, support, n, None)
+                solve(plan, layout_batch(plan, strokes))
+
+        banded_run()
+        row = {"segments": n, "nv": 6 * (n + 1), "configs": 2 * points,
+               "banded_s_per_config": time_it(banded_run, repeats) / (2 * points)}
+        if n <= dense_max:
+            dense_run()
+            row["dense_s_per_config"] = time_it(dense_run, repeats) / (2 * points)
+        rows.append(row)
+    return rows
+
+
+def plot_scan(rows: list[dict], path: str) -> None:
+    """Cost per configuration against N, log-log, both paths."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.2))
+    ax = fig.subplots()
+    n = [r["segments"] for r in rows]
+    ax.loglog(n, [1e3 * r["banded_s_per_config"] for r in rows], "o-", label="banded (block Lanczos, O(N))")
+    dense = [r for r in rows if "dense_s_per_config" in r]
+    ax.loglog([r["segments"] for r in dense], [1e3 * r["dense_s_per_config"] for r in dense], "s--",
+              label="dense fast path (stacked eigh, O(N^3))")
+    ax.set(xlabel="screw bodies N", ylabel="ms per configuration",
+           title="Refined screw: cost of one configuration (modes < 1 kHz + feed mode)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 def pool_rows(machine, cases: str, repeats: int) -> list[dict]:
     """jobs=1 against jobs=2 for each N:n of ``cases`` (n configurations of the placement grid at
     s = 0.9 m, N screw bodies): min of ``repeats`` alternating runs [s]."""
@@ -122,10 +203,27 @@ def main() -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON object only")
     parser.add_argument("--segments-scan", metavar="N,N,...",
                         help="time per configuration vs the number of screw bodies (stroke sweep)")
+    parser.add_argument("--refined-scan", metavar="N,N,...",
+                        help="banded against dense fast path per configuration vs N (and --plot FILE.png)")
+    parser.add_argument("--plot", metavar="FILE.png", help="with --refined-scan: the cost-vs-N plot")
     parser.add_argument("--pool", metavar="N:n,N:n,...",
                         help="wall time of n-configuration sweeps of N screw bodies on jobs=1 and jobs=2")
     args = parser.parse_args()
     machine = reference_machine()
+    if args.refined_scan:
+        rows = refined_scan(machine, [int(x) for x in args.refined_scan.split(",")], args.repeats)
+        if args.plot:
+            plot_scan(rows, args.plot)
+        if args.json:
+            print(json.dumps(rows))
+            return 0
+        print(f"{'N':>5} {'nv':>6} {'banded [ms]':>12} {'dense [ms]':>11} {'dense/banded':>13}")
+        for r in rows:
+            d, b = r.get("dense_s_per_config"), r["banded_s_per_config"]
+            dense_ms = f"{1e3 * d:.3f}" if d else "-"
+            ratio = f"{d / b:.2f}" if d else "-"
+            print(f"{r['segments']:>5} {r['nv']:>6} {1e3 * b:>12.3f} {dense_ms:>11} {ratio:>13}")
+        return 0
     if args.pool:
         rows = pool_rows(machine, args.pool, args.repeats)
         if args.json:
@@ -153,6 +251,11 @@ def main() -> int:
                       f"{r['fast_s_per_config'] / r['lapack_s_per_config']:>12.2f}")
         return 0
     result = measure(machine, configurations(machine, args.strokes, args.grid), args.repeats)
+    result.update(refined_rows(machine, max(8, args.strokes // 4), args.repeats))
+    fast = result["fast_s_per_config"]
+    result.update(refined_over_fast=result["refined_s_per_config"] / fast,
+                  n100_over_fast=result["n100_s_per_config"] / fast,
+                  dense_refined_over_refined=result["dense_refined_s_per_config"] / result["refined_s_per_config"])
     if args.json:
         print(json.dumps(result))
         return 0
@@ -164,6 +267,14 @@ def main() -> int:
         print(f"  {key:<7} {1e6 * result[key + '_s_per_config']:10.1f} us per configuration")
     print(f"  naive/fast  = {result['naive_s_per_config'] / result['fast_s_per_config']:.1f}x")
     print(f"  fast/lapack = {result['fast_s_per_config'] / result['lapack_s_per_config']:.2f}x")
+    print("refined screw (banded path, modes below 1 kHz and the feed mode, stroke sweeps):")
+    print(f"  N = 33    {1e6 * result['refined_s_per_config']:10.1f} us per configuration "
+          f"(refined/fast = {result['refined_over_fast']:.1f}; target <= 3)")
+    print(f"  N = 33 on the dense fast path {1e6 * result['dense_refined_s_per_config']:10.1f} us "
+          f"({result['dense_refined_over_refined']:.1f}x the banded path)")
+    print(f"  N = 100   {1e6 * result['n100_s_per_config']:10.1f} us (n100/fast = {result['n100_over_fast']:.1f}; "
+          "target <= 10)")
+    print(f"  N = 1000  {1e3 * result['n1000_s_per_config']:10.1f} ms per configuration (target < 50 ms)")
     return 0
 
 

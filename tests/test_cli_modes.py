@@ -17,7 +17,7 @@ from bs_pin.machine import Machine
 
 def test_modes_json_is_one_object_with_the_contract_keys(capsys, machine: Machine) -> None:
     assert main(["modes", "--stroke", "0.9", "--support", "fixed-floating", "--workpiece-mass", "60",
-                 "--count", "6", "--json"]) == 0
+                 "--count", "6", "--json", "--segments", "3"]) == 0
     data = json.loads(capsys.readouterr().out)
     expected = analyse(build_layout(machine, 0.9, "fixed-floating", Workpiece(60.0, (0.0, 0.0), 0.15)), "lumped")
     np.testing.assert_allclose(data["frequencies_hz"], expected.modes.frequencies_hz, rtol=1e-9)
@@ -37,8 +37,13 @@ def test_feed_mode_is_axial_and_table_dominated(capsys) -> None:
     feed = data["modes"][data["feed_mode_index"] - 1]
     assert feed["kind"] == "axial" and feed["feed"]
     assert feed["energy_fractions"]["table"] > 0.5
-    # the lowest mode of the whole system is a lateral screw mode, reported separately
-    assert data["modes"][0]["kind"].startswith("lateral") and data["frequencies_hz"][0] < data["feed_mode_hz"]
+    # refined by default: at s = 0.75 m the feed mode (139.6 Hz) is the lowest, the screw's first
+    # bending pair (146.9 Hz) next; the three-block screw put "lateral" modes at 60.5 Hz below it,
+    # and marks them as outside its validity
+    assert data["segments"] > 3 and data["modes"][0]["feed"] and data["modes"][1]["kind"].startswith("lateral")
+    assert main(["modes", "--stroke", "0.75", "--json", "--segments", "3"]) == 0
+    paper = json.loads(capsys.readouterr().out)
+    assert paper["modes"][0]["kind"].startswith("lateral") and not paper["modes"][0]["valid"]
 
 
 def test_modes_table_marks_the_feed_mode(capsys) -> None:
@@ -59,8 +64,11 @@ def test_an_ill_conditioned_machine_is_warned_about_with_the_springs_named(capsy
     text = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text()
     machine = tmp_path / "stiff-guides.toml"
     machine.write_text(text.replace("normal = 8.0e8", "normal = 1.0e15", 1))
-    # 1e15 N/m is far beyond any guide block: a research case, let through with a warning
-    assert main(["modes", "--machine", str(machine), "--stroke", "0.9", "--count", "1", "--allow-implausible"]) == 0
+    # 1e15 N/m is far beyond any guide block: a research case, let through with a warning; the
+    # spread is the three-block model's (its 22 Hz block rocking against the guides' 1e15; the
+    # refined screw's lowest mode is 3.5x higher and its spread below the 1e8 of the warning)
+    assert main(["modes", "--machine", str(machine), "--stroke", "0.9", "--count", "1", "--allow-implausible",
+                 "--segments", "3"]) == 0
     err = capsys.readouterr().err
     assert err.startswith("bs-pin: warning: implausible, let through: guides.normal = 1e+15 N/m")
     assert "bs-pin: warning: ill-conditioned model" in err and "guide_1 k_z = 1e+15" in err
@@ -104,7 +112,7 @@ def test_modes_exports_the_shapes_it_lists(tmp_path, capsys) -> None:
     from bs_pin import analyse, build_layout, reference_machine
 
     path = tmp_path / "shapes.csv"
-    assert main(["modes", "--stroke", "0.75", "--count", "6", "--shapes", str(path)]) == 0
+    assert main(["modes", "--stroke", "0.75", "--count", "6", "--shapes", str(path), "--segments", "3"]) == 0
     rows = list(csv.reader(path.open()))
     result = analyse(build_layout(reference_machine(), 0.75))
     assert rows[0][:4] == ["body", "coordinate", "unit", f"mode1_{result.frequencies_hz[0]:.6g}hz"]

@@ -151,7 +151,8 @@ def test_frf_cli_writes_csv_and_png(tmp_path: Path, capsys) -> None:
 
 def test_frf_cli_json_matches_the_library(capsys, machine: Machine) -> None:
     assert run_cli(["frf", "--stroke", "0.5", "--support", "fixed-floating", "--workpiece-mass", "30",
-                    "--workpiece-at", "0.1", "0.1", "--zeta", "0.05", "--path", "lumped", "--json"]) == 0
+                    "--workpiece-at", "0.1", "0.1", "--zeta", "0.05", "--path", "lumped", "--json",
+                    "--segments", "3"]) == 0
     data = json.loads(capsys.readouterr().out)
     layout = build_layout(machine, 0.5, "fixed-floating", Workpiece(30.0, (0.1, 0.1), 0.15))
     expected = frf.frequency_response(analyse(layout, "lumped"), layout, "x", 0.05)

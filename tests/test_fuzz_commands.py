@@ -208,7 +208,7 @@ def test_place_on_random_machines(m: Machine, data, tmp_path_factory, capsys) ->
     objective = data.draw(st.sampled_from(["frequency", "dynamic-stiffness"]))
     code, out, err = run(["place", "--machine", str(path), "--workpiece-mass", number(mass), "--workpiece-side",
                           number(side), "--stroke", number(stroke), "--grid", "3", "--objective", objective,
-                          "--json"], capsys)
+                          "--json", "--segments", data.draw(st.sampled_from(["3", "8"]))], capsys)
     assert code == 0, err
     got = json.loads(out)
     (u_lo, u_hi), (v_lo, v_hi) = got["bounds_m"]["u"], got["bounds_m"]["v"]

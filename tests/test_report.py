@@ -195,6 +195,13 @@ def test_the_report_opens_with_the_answers_and_says_what_made_it(tmp_path) -> No
         assert f"| {support} | {min(k):.1f} at s = {h['stiffness_min'][1]:.3g} m |" in text
     # the lowest lateral mode of the refined screw: far above the three-block model's (issue 12)
     assert head["supports"]["fixed-fixed"]["first_lateral"][0] == pytest.approx(76.7, abs=0.1)
+    # its N chosen by convergence (the first ten frequencies within 0.5 % from N to 2N)
+    from bs_pin.analysis import auto_segments
+    from bs_pin.machine import reference_machine
+
+    auto = max(auto_segments(reference_machine(), 0.75, s).segments for s in ("fixed-fixed", "fixed-floating"))
+    assert head["supports"]["fixed-fixed"]["segments"] == auto > 3
+    assert f"Lowest 4 modes by kind (refined screw, N = {auto})" not in text  # (a figure title, not text)
     prov = json.loads((out / "provenance.json").read_text())
     reference = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_bytes()
     assert prov["sha256"] == hashlib.sha256(reference).hexdigest() and prov["segments"] == "3"

@@ -23,6 +23,9 @@ def test_bench_json_has_the_contract_keys_and_sane_ratios() -> None:
     assert set(data) >= {"configs", "naive_s_per_config", "fast_s_per_config", "lapack_s_per_config"}
     assert data["configs"] == 2 * (40 + 25)
     assert data["fast_s_per_config"] < data["naive_s_per_config"]
+    refined = {"refined_n", "refined_s_per_config", "dense_refined_s_per_config", "n1000_s_per_config"}
+    assert set(data) >= refined and data["refined_n"] == 33
+    assert all(data[key] > 0 for key in refined)
 
 
 def test_committed_urdf_models_are_current() -> None:

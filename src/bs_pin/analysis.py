@@ -7,6 +7,7 @@ whose coordinates are labelled (body, component), so results can be compared by 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -227,6 +228,7 @@ class Refinement:
                 "history": [{"segments": n, "frequencies_hz": list(f)} for n, f in self.history]}
 
 
+@functools.lru_cache(maxsize=64)  # a command run again on the same configuration (tests, the report)
 def auto_segments(machine: Machine, stroke: float, support: str = "fixed-fixed",
                   workpiece=None, sequence: tuple[int, ...] = AUTO_SEQUENCE) -> Refinement:
     """The refined screw's N chosen by convergence at this configuration: the smallest N of

@@ -61,7 +61,8 @@ from .rigid import point_transfer, skew_batch
 BLOCK = 3  # Lanczos block size: the load and two more (a y/z pair of the screw converges together)
 RESIDUAL_TOL = 1e-9  # |A^-1 y - theta y| / theta of a converged Ritz pair (eigenvalue error ~ its square)
 STURM_MARGIN = 1e-7  # sigma = (1 + margin) x the highest mode found, for the inertia count
-CHECK_EVERY = 3  # Lanczos blocks between convergence checks
+CHECK_EVERY = 3  # Lanczos blocks between convergence checks (each is a dense eigh of the projection)
+FIRST_CHECK = 2  # the first check once the basis holds this many x the modes wanted
 DEFAULT_COUNT = 10
 DEFAULT_BELOW_HZ = 1000.0
 WORK_BYTES = 256 * 2**20  # bound on the stacked arrays of one chunk of configurations
@@ -408,7 +409,7 @@ def _lanczos(f: Factor, start: np.ndarray, count: int, below: float, max_dim: in
         basis[:, :, dim:dim + block] = q
         steps += 1
         last = dim + block > max_dim
-        if (dim >= 2 * count and steps % CHECK_EVERY == 0) or last:
+        if (dim >= FIRST_CHECK * count and steps % CHECK_EVERY == 0) or last:
             h = hess[:, :dim, :dim]
             theta, s = np.linalg.eigh(np.ascontiguousarray(0.5 * (h + np.swapaxes(h, 1, 2))))
             theta, s = theta[:, ::-1], s[:, :, ::-1]  # largest 1/lambda first: the lowest modes

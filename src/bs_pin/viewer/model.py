@@ -15,7 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..analysis import Analysis, analyse_system, system_of_multibody
+from ..analysis import (
+    Analysis,
+    analyse_system,
+    check_memory,
+    dense_memory_bytes,
+    system_of_multibody,
+)
 from ..engines.multibody import MultibodyModel, load_multibody, relative_jacobians
 from ..layout import Layout
 from ..modal import energy_shares, spring_energies
@@ -74,6 +80,8 @@ def _solid_visuals(model: pin.Model, urdf_text: str) -> pin.GeometryModel:
 
 def build_view_model(layout: Layout) -> ViewModel:
     """Everything drawn about one configuration, from its URDF text through one Pinocchio model."""
+    nv = 6 * len(layout.bodies)
+    check_memory(dense_memory_bytes(nv), "the viewer (one Pinocchio model, every mode)", nv)
     text = layout_to_urdf(layout)
     mb = load_multibody(text)
     # the modes come from this very model (not a second one built from the same text), so the
