@@ -139,15 +139,59 @@ def energy_fractions(m: np.ndarray, shape: np.ndarray) -> np.ndarray:
 
 
 MODE_KINDS = ("axial", "lateral y", "lateral z", "torsion", "table rocking")
+OTHER_KIND = "other"  # a coordinate that is no motion along or about one world axis
+AXES = ("x", "y", "z")
+MOTION_TOL = 1e-9  # |off-axis part| of a unit motion below which it is along (about) a world axis
+
+
+def _direction_text(v: np.ndarray) -> str:
+    return "(" + " ".join(f"{float(c) + 0.0:.4g}" for c in v) + ")"
+
+
+def motion_component(twist: Sequence[float], tol: float = MOTION_TOL) -> str:
+    """The component name of a coordinate from the motion it makes, a twist (linear then
+    angular velocity, world axes, at the joint's origin) per unit coordinate velocity.
+
+    A pure translation along (rotation about) a world axis is that axis: ``"x"`` .. ``"z"``
+    (``"rx"`` .. ``"rz"``), ``"-x"`` for the negative axis (a revolute about ``0 0 -1``). Any
+    other translation is ``"along (a b c)"``, rotation ``"about (a b c)"`` (unit direction), and
+    a motion that is both (a helical joint) ``"mixed"``: their kind is :data:`OTHER_KIND`.
+    """
+    t = np.asarray(twist, dtype=float).reshape(6)
+    scale = max(float(np.abs(t).max()), np.finfo(float).tiny)
+    linear, angular = t[:3] / scale, t[3:] / scale
+    for part, prefix, rest, word in ((linear, "", angular, "along"), (angular, "r", linear, "about")):
+        if np.abs(rest).max() > tol:
+            continue
+        unit = part / np.linalg.norm(part)
+        i = int(np.argmax(np.abs(unit)))
+        if np.abs(np.delete(unit, i)).max() <= tol:
+            return ("-" if unit[i] < 0 else "") + prefix + AXES[i]
+        return f"{word} {_direction_text(unit)}"
+    return "mixed"
+
+
+def is_translation(component: str) -> bool:
+    """Whether a coordinate of this component is a length [m] (else an angle [rad] or mixed)."""
+    return component.lstrip("-") in AXES or component.startswith("along")
 
 
 def kind_of_coordinate(body_kind: str, component: str) -> str:
-    """Which kind of motion a coordinate stands for (a screw's tilt about y bends it in z)."""
-    if component in ("x", "y", "z"):
-        return {"x": "axial", "y": "lateral y", "z": "lateral z"}[component]
+    """Which kind of motion a coordinate stands for (a screw's tilt about y bends it in z); a
+    coordinate along or about no world axis is :data:`OTHER_KIND`."""
+    axis = component.lstrip("-")  # a motion along -x is still axial
+    if axis in AXES:
+        return {"x": "axial", "y": "lateral y", "z": "lateral z"}[axis]
+    if axis not in ("rx", "ry", "rz"):
+        return OTHER_KIND
     if body_kind in ("screw", "rotor"):  # the drive train turns about x
-        return {"rx": "torsion", "ry": "lateral z", "rz": "lateral y"}[component]
+        return {"rx": "torsion", "ry": "lateral z", "rz": "lateral y"}[axis]
     return "table rocking"
+
+
+def kinds_present(kinds: Sequence[str]) -> tuple[str, ...]:
+    """:data:`MODE_KINDS`, and :data:`OTHER_KIND` after them when a coordinate is of that kind."""
+    return MODE_KINDS + ((OTHER_KIND,) if OTHER_KIND in kinds else ())
 
 
 def coordinate_kinds(labels: Sequence[Label], body_kinds: Mapping[str, str]) -> list[str]:
@@ -156,8 +200,9 @@ def coordinate_kinds(labels: Sequence[Label], body_kinds: Mapping[str, str]) -> 
 
 
 def kind_energies(energy: np.ndarray, kinds: Sequence[str]) -> np.ndarray:
-    """Energy per mode kind: ``energy`` (..., nv, m) per coordinate and mode -> (..., len(MODE_KINDS), m)."""
-    masks = np.array([[kd == kind for kd in kinds] for kind in MODE_KINDS], dtype=float)
+    """Energy per mode kind: ``energy`` (..., nv, m) per coordinate and mode -> (..., k, m), the
+    k kinds of :func:`kinds_present` (``len(MODE_KINDS)``, one more with an ``"other"``)."""
+    masks = np.array([[kd == kind for kd in kinds] for kind in kinds_present(kinds)], dtype=float)
     return np.einsum("kd,...dm->...km", masks, energy)
 
 
@@ -168,16 +213,17 @@ def mode_kinds(energy: np.ndarray, kinds: Sequence[str]) -> np.ndarray:
     leading batch axis is allowed); ``kinds`` from :func:`coordinate_kinds`. Returns (..., m)
     kind names (ties go to the first of ``MODE_KINDS``).
     """
-    return np.asarray(MODE_KINDS, dtype=object)[np.argmax(kind_energies(energy, kinds), axis=-2)]
+    return np.asarray(kinds_present(kinds), dtype=object)[np.argmax(kind_energies(energy, kinds), axis=-2)]
 
 
 def classify(fractions: np.ndarray, labels: Sequence[Label],
              body_kinds: Mapping[str, str]) -> tuple[str, dict[str, float], dict[str, float]]:
     """(kind, energy fraction per kind, energy fraction per body) of one mode (the kind as
     :func:`mode_kinds` picks it)."""
-    by_kind = {kind: 0.0 for kind in MODE_KINDS}
+    kinds = coordinate_kinds(labels, body_kinds)
+    by_kind = {kind: 0.0 for kind in kinds_present(kinds)}
     by_body: dict[str, float] = {}
-    for fraction, kind, (body, _) in zip(fractions, coordinate_kinds(labels, body_kinds), labels):
+    for fraction, kind, (body, _) in zip(fractions, kinds, labels):
         by_kind[kind] += float(fraction)
         by_body[body] = by_body.get(body, 0.0) + float(fraction)
     return max(by_kind, key=lambda kind: by_kind[kind]), by_kind, by_body

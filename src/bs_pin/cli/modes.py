@@ -10,6 +10,7 @@ from typing import Any
 from ..analysis import PATHS, analyse, analyse_urdf
 from ..errors import BsPinError
 from ..io_files import write_csv
+from ..modal import is_translation
 from ..report.text import configuration_json, describe, modes_json, modes_table
 from . import options
 
@@ -64,6 +65,6 @@ def write_shapes_csv(path, result, count: int) -> None:
     rad/sqrt(kg)."""
     n = min(count, len(result.frequencies_hz))
     header = ["body", "coordinate", "unit"] + [f"mode{j + 1}_{result.frequencies_hz[j]:.6g}hz" for j in range(n)]
-    rows = [[body, comp, "m/sqrt(kg)" if comp in ("x", "y", "z") else "rad/sqrt(kg)",
+    rows = [[body, comp, "m/sqrt(kg)" if is_translation(comp) else "rad/sqrt(kg)",
              *(float(v) for v in result.shapes[i, :n])] for i, (body, comp) in enumerate(result.labels)]
     write_csv(path, header, rows)

@@ -19,7 +19,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import UrdfError
-from ..layout import COMPONENTS, GROUND
+from ..layout import GROUND
+from ..modal import motion_component
 from ..urdf import UrdfSprings, read_springs
 
 FRAME_PREFIX = "bs_pin"
@@ -85,18 +86,27 @@ def _add_point_frame(model: pin.Model, rest: list[pin.SE3], link: str, name: str
     return frame_id
 
 
-def _dof_labels(model: pin.Model) -> list[tuple[str, str]]:
+def _dof_labels(model: pin.Model, data: pin.Data, q0: np.ndarray) -> list[tuple[str, str]]:
+    """(body, component) of every velocity coordinate: the body is the joint's child link, the
+    component what the coordinate moves, from the joint's own Jacobian columns at its origin,
+    world axes (:func:`bs_pin.modal.motion_component`): a world-aligned free-flyer gives x .. rz,
+    a revolute about world z ``rz``, a prismatic along a tilted axis ``along (a b c)``."""
+    pin.computeJointJacobians(model, data, q0)
     labels: list[tuple[str, str]] = [("", "")] * model.nv
     for j in range(1, model.njoints):
         joint = model.joints[j]
+        if joint.nv == 0:
+            continue
         body = next((f.name for f in model.frames
                      if f.type == pin.FrameType.BODY and f.parentJoint == j), model.names[j])
-        if joint.nv == 6:  # a free-flyer: world axes only when its placement is world-aligned
-            aligned = np.allclose(model.jointPlacements[j].rotation, np.eye(3), atol=1e-12)
-            comps = COMPONENTS if aligned else tuple(f"{c} (joint axes)" for c in COMPONENTS)
-        else:
-            comps = tuple(f"v{i}" for i in range(joint.nv))
-        for i, comp in enumerate(comps):
+        columns = np.asarray(pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED))
+        columns = columns.reshape(6, model.nv)[:, joint.idx_v:joint.idx_v + joint.nv]
+        seen: set[str] = set()
+        for i in range(joint.nv):
+            comp = motion_component(columns[:, i])
+            if comp in seen:  # a degenerate joint: keep the labels unique
+                comp = f"{comp} v{i}"
+            seen.add(comp)
             labels[joint.idx_v + i] = (body, comp)
     return labels
 
@@ -130,7 +140,7 @@ def load_multibody(urdf_text: str) -> MultibodyModel:
             raise UrdfError(f"URDF <bs_pin:load>: body={springs.load.body!r} is fixed to the ground, "
                             "a load there moves nothing; put it on a moving link")
     data = model.createData()  # once, after the frames: Pinocchio's Data costs ~nv^3 to build
-    return MultibodyModel(model, data, q0, springs, frames, load_frame, _dof_labels(model))
+    return MultibodyModel(model, data, q0, springs, frames, load_frame, _dof_labels(model, data, q0))
 
 
 def mass_matrix(mb: MultibodyModel) -> np.ndarray:

@@ -24,7 +24,7 @@ import yourdfpy
 
 from ..errors import BsPinError, UrdfError
 from ..layout import Bushing
-from ..modal import System
+from ..modal import System, motion_component
 from ..urdf import NAMESPACE, bushing_element, read_springs, vector_text
 
 DISTRIBUTION = "example-robot-data"
@@ -151,8 +151,16 @@ class _Motion:
         return np.column_stack(columns)
 
 
+def _component(robot: yourdfpy.URDF, joint: yourdfpy.Joint) -> str:
+    """What a revolute (continuous) or prismatic joint moves, from its axis in world axes."""
+    axis = robot.get_transform(joint.child)[:3, :3] @ np.asarray(joint.axis, dtype=float)
+    twist = np.concatenate([np.zeros(3), axis] if joint.type in ROTARY else [axis, np.zeros(3)])
+    return motion_component(twist)
+
+
 def reference_system(urdf_text: str, step: float = FD_STEP) -> System:
-    """(M, K, load) of a URDF with bushings, without Pinocchio; labels (child link, "v0")."""
+    """(M, K, load) of a URDF with bushings, without Pinocchio; labels (child link, component of
+    the joint's axis in world axes, :func:`bs_pin.modal.motion_component`)."""
     robot = load_yourdfpy(urdf_text)
     springs = read_springs(urdf_text)
     motion = _Motion(robot, step)
@@ -176,5 +184,6 @@ def reference_system(urdf_text: str, step: float = FD_STEP) -> System:
     if springs.load is not None:
         load = np.asarray(springs.load.direction) @ motion.jacobian(
             springs.load.body, np.asarray(springs.load.point_world))[:3]
-    labels = [(robot.joint_map[name].child, "v0") for name in robot.actuated_joint_names]
+    labels = [(robot.joint_map[name].child, _component(robot, robot.joint_map[name]))
+              for name in robot.actuated_joint_names]
     return System(0.5 * (mass + mass.T), 0.5 * (stiffness + stiffness.T), load, labels)
