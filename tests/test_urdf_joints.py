@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -146,3 +147,40 @@ def test_other_coordinates_get_their_own_kind_in_the_batched_classifier() -> Non
 def test_motion_component_names_the_world_axis_or_says_what_it_is(twist, component) -> None:
     assert modal.motion_component(twist) == component
     assert modal.is_translation(component) == (component.lstrip("-") in "xyz" or component.startswith("along"))
+
+
+# ------------------------------------------------------------------ without a bs_pin:load
+def test_modes_need_no_load_and_the_load_results_are_not_available(tmp_path: Path, capsys) -> None:
+    text = robot(link("screw_a"), joint("j", "revolute", "world", "screw_a", "0.5 0 0", axis="1 0 0"),
+                 link("slide"), joint("s", "prismatic", "world", "slide", "0 1 0", axis="1 0 0"),
+                 bushing("hold", "world", "screw_a", "0.5 0 0"), bushing("rail", "world", "slide", "0 1 0"))
+    result = analyse_urdf(text)
+    with_load = analyse_urdf(text.replace("</robot>", '<bs_pin:load body="slide" xyz="0 1 0" direction="1 0 0" '
+                                                      'frame="world" unit="m"/></robot>'))
+    np.testing.assert_array_equal(result.frequencies_hz, with_load.frequencies_hz)
+    assert result.system.load is None and not result.has_load and with_load.has_load
+    assert (result.feed_mode, result.feed_mode_number, result.feed_mode_hz) == (None, None, None)
+    assert result.static_stiffness_n_per_m is None and result.static_axial_stiffness_n_per_m is None
+    assert [result.mode_info(j).kind for j in range(2)] == [with_load.mode_info(j).kind for j in range(2)]
+    assert result.system.permuted_to(result.labels[::-1]).load is None
+    path = tmp_path / "no-load.urdf"
+    path.write_text(text)
+    assert main(["modes", "--urdf", str(path)]) == 0
+    out = capsys.readouterr()
+    assert out.err == "" and "n/a" in out.out and "<bs_pin:load>" in out.out and not re.search(r"\bnan\b", out.out, re.I)
+    assert "<- feed" not in out.out
+    assert main(["modes", "--urdf", str(path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert "static_axial_stiffness_n_per_m" not in data and "feed_mode_hz" not in data
+    assert "bs_pin:load" in data["note"] and len(data["frequencies_hz"]) == 2
+    assert not any(m["feed"] for m in data["modes"])
+
+
+def test_what_needs_the_load_says_which_element_is_missing() -> None:
+    from bs_pin.engines import multibody
+    from bs_pin.errors import UrdfError
+
+    text = robot(link("slide"), joint("s", "prismatic", "world", "slide", "0 1 0", axis="1 0 0"),
+                 bushing("rail", "world", "slide", "0 1 0"))
+    with pytest.raises(UrdfError, match=r"^URDF has no <bs_pin:load> element: the static stiffness"):
+        multibody.load_vector(multibody.load_multibody(text))

@@ -57,31 +57,43 @@ class Analysis:
         static_stiffness_n_per_m: [N/m] 1 / (g^T K^-1 g), the static stiffness along the load
             (a unit force along x at the table's centre of gravity: the axial stiffness).
         body_kinds: ``"screw"`` or ``"table"`` of each body (for the mode kinds).
+        warnings: what the user should know about this result (an ill-conditioned model:
+            :func:`analyse_urdf` fills it; the machine path warns from ``check_layout``).
+
+    Without a load (a URDF with no ``bs_pin:load`` element, ``system.load`` None) the modes
+    are all there, and ``feed_mode``, ``static_stiffness_n_per_m`` and the properties derived
+    from them are None: not available, never NaN.
     """
 
     system: System
     modes: modal.Modes
-    feed_mode: int
-    static_stiffness_n_per_m: float
+    feed_mode: int | None
+    static_stiffness_n_per_m: float | None
     body_kinds: dict[str, str] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
     @property
-    def feed_frequency_hz(self) -> float:
+    def has_load(self) -> bool:
+        """Whether there is a static load (and so a feed mode and a static stiffness)."""
+        return self.feed_mode is not None
+
+    @property
+    def feed_frequency_hz(self) -> float | None:
         """[Hz] the feed mode's natural frequency (same as :attr:`feed_mode_hz`)."""
-        return float(self.modes.frequencies_hz[self.feed_mode])
+        return None if self.feed_mode is None else float(self.modes.frequencies_hz[self.feed_mode])
 
     @property
-    def feed_mode_hz(self) -> float:
+    def feed_mode_hz(self) -> float | None:
         """[Hz] the feed mode's natural frequency."""
         return self.feed_frequency_hz
 
     @property
-    def feed_mode_number(self) -> int:
+    def feed_mode_number(self) -> int | None:
         """The feed mode's number, counted from 1 (as ``bs-pin modes`` prints it)."""
-        return self.feed_mode + 1
+        return None if self.feed_mode is None else self.feed_mode + 1
 
     @property
-    def static_axial_stiffness_n_per_m(self) -> float:
+    def static_axial_stiffness_n_per_m(self) -> float | None:
         """[N/m] static stiffness along the load at the table (divide by 1e6 for N/um)."""
         return self.static_stiffness_n_per_m
 
@@ -125,8 +137,8 @@ def system_of_multibody(mb) -> System:
     (building one costs ~nv^3: reuse it)."""
     from .engines import multibody
 
-    return System(multibody.mass_matrix(mb), multibody.stiffness_matrix(mb),
-                  multibody.load_vector(mb), mb.dof_labels)
+    load = None if mb.springs.load is None else multibody.load_vector(mb)
+    return System(multibody.mass_matrix(mb), multibody.stiffness_matrix(mb), load, mb.dof_labels)
 
 
 def lumped_system(layout: Layout) -> System:
@@ -145,8 +157,11 @@ def build_system(layout: Layout, path: str = "multibody") -> System:
 
 
 def analyse_system(system: System, body_kinds: dict[str, str] | None = None) -> Analysis:
-    """Modes, feed mode and static stiffness of a system."""
+    """Modes, feed mode and static stiffness of a system (without a load: the modes, and None
+    for the other two)."""
     modes = modal.solve_modes(system.mass, system.stiffness)
+    if system.load is None:
+        return Analysis(system, modes, None, None, body_kinds or {})
     return Analysis(system, modes, modal.feed_mode_index(modes, system.load),
                     modal.static_stiffness(system.stiffness, system.load), body_kinds or {})
 

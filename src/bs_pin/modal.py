@@ -30,20 +30,21 @@ class System:
     (body, component), in the engine's own coordinate order.
 
     Every observable is defined from these: the feed mode is the mode with the largest
-    |g . phi|, the static stiffness along the load is 1 / (g^T K^-1 g).
+    |g . phi|, the static stiffness along the load is 1 / (g^T K^-1 g). ``load`` is None for a
+    URDF without a ``bs_pin:load`` element: the modes are there, those two are not.
     """
 
     mass: np.ndarray
     stiffness: np.ndarray
-    load: np.ndarray
+    load: np.ndarray | None
     labels: list[Label]
 
     def permuted_to(self, labels: Sequence[Label]) -> "System":
         """The same system with its coordinates reordered to ``labels``."""
         index = {label: i for i, label in enumerate(self.labels)}
         p = np.array([index[label] for label in labels])
-        return System(self.mass[np.ix_(p, p)], self.stiffness[np.ix_(p, p)], self.load[p],
-                      list(labels))
+        return System(self.mass[np.ix_(p, p)], self.stiffness[np.ix_(p, p)],
+                      None if self.load is None else self.load[p], list(labels))
 
 
 def rigid_mask(eigenvalues: np.ndarray) -> np.ndarray:

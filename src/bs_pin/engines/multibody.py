@@ -189,6 +189,7 @@ def stiffness_matrix(mb: MultibodyModel) -> np.ndarray:
 def load_vector(mb: MultibodyModel) -> np.ndarray:
     """g: generalised force of a unit force along the load direction at the load point."""
     if mb.load_frame is None or mb.springs.load is None:
-        raise UrdfError("URDF has no <bs_pin:load> element: no point for the static stiffness")
+        raise UrdfError("URDF has no <bs_pin:load> element: the static stiffness and the frequency "
+                        "response need one (the body, point and direction of a unit force)")
     _frame_jacobians(mb)
     return np.asarray(mb.springs.load.direction) @ _jacobian(mb, mb.load_frame)[:3]

@@ -14,6 +14,7 @@ from ..studies.findings import significance_text
 from ..studies.validation import FEED_CRITERION, REFINED_CRITERION, Validation
 
 MICRO = 1e6  # [N/m] per [N/um]: stiffnesses are printed in N/um, the catalogue unit
+NO_LOAD = "the URDF has no <bs_pin:load> element"  # the load that defines both
 
 
 def _dominant(by_body: dict[str, float], share: float = 0.2) -> str:
@@ -35,9 +36,12 @@ def describe(layout: Layout) -> str:
 
 def modes_table(title: str, result: Analysis, count: int) -> str:
     """A readable table of the first ``count`` modes, feed mode marked."""
-    lines = [title,
-             f"static axial stiffness at the table: {result.static_stiffness_n_per_m / 1e6:.2f} N/um",
-             f"feed mode: #{result.feed_mode + 1} at {result.feed_frequency_hz:.2f} Hz",
+    if result.feed_mode is None or result.static_stiffness_n_per_m is None:
+        head = [f"static axial stiffness: n/a ({NO_LOAD})", f"feed mode: n/a ({NO_LOAD})"]
+    else:
+        head = [f"static axial stiffness at the table: {result.static_stiffness_n_per_m / 1e6:.2f} N/um",
+                f"feed mode: #{result.feed_mode + 1} at {result.feed_frequency_hz:.2f} Hz"]
+    lines = [title, *head,
              "",
              f"{'#':>3}  {'f [Hz]':>10}  {'kind':<14} dominant bodies (kinetic energy)"]
     n = len(result.modes.frequencies_hz)
@@ -47,7 +51,7 @@ def modes_table(title: str, result: Analysis, count: int) -> str:
         rigid = " (rigid)" if info.rigid else ""
         lines.append(f"{j + 1:>3}  {info.frequency_hz:>10.2f}  {info.kind + rigid:<14} "
                      f"{_dominant(info.energy_by_body)}{mark}")
-    if result.feed_mode >= count:
+    if result.feed_mode is not None and result.feed_mode >= count:
         info = result.mode_info(result.feed_mode)
         lines.append(f"...\n{result.feed_mode + 1:>3}  {info.frequency_hz:>10.2f}  {info.kind:<14} "
                      f"{_dominant(info.energy_by_body)}  <- feed")
@@ -71,6 +75,9 @@ def modes_json(meta: dict[str, Any], result: Analysis, count: int) -> dict[str, 
                       "rigid": info.rigid, "feed": j == result.feed_mode,
                       "energy_fractions": info.energy_by_body,
                       "energy_fractions_by_kind": info.energy_by_kind})
+    if result.feed_mode is None:  # no load: no feed mode, no static stiffness (omitted, not NaN)
+        return {**meta, "frequencies_hz": [float(f) for f in result.modes.frequencies_hz],
+                "note": f"no feed mode and no static stiffness: {NO_LOAD}", "modes": modes}
     return {
         **meta,
         "frequencies_hz": [float(f) for f in result.modes.frequencies_hz],
