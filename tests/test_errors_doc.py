@@ -41,6 +41,8 @@ def write_fixtures(tmp: Path) -> None:
     (tmp / "missing-link.urdf").write_text(urdf.replace('body_a="screw_nut" body_b="table"',
                                                         'body_a="screw_nut" body_b="carriage"'))
     (tmp / "bad-number.urdf").write_text(urdf.replace('translational="800000000.0 ', 'translational="8e8x ', 1))
+    (tmp / "bad-rpy.urdf").write_text(urdf.replace('body_a="screw_nut" body_b="table">',
+                                                   'body_a="screw_nut" body_b="table" rpy="0 0.5">'))
     (tmp / "existing.urdf").write_text("an existing file")
 
 

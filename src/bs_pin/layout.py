@@ -73,7 +73,9 @@ class Bushing:
 
     Deflection: delta = J_b(P) q - J_a(P) q (linear then angular, world axes); energy
     1/2 delta^T diag(stiffness) delta. With ``lead`` = p/(2 pi) [m/rad] non-zero, the axial
-    row becomes delta_x + lead * delta_rx (the nut's screw-thread coupling).
+    row becomes delta_x + lead * delta_rx (the nut's screw-thread coupling). ``rpy`` [rad]
+    turns the spring frame from world (URDF convention R = Rz(y) Ry(p) Rx(r)): stiffness and
+    lead are then in the spring frame's axes, delta = R6^T (J_b - J_a) q, R6 = blockdiag(R, R).
     """
 
     name: str
@@ -83,6 +85,7 @@ class Bushing:
     point_world: tuple[float, float, float]
     stiffness: tuple[float, float, float, float, float, float]
     lead: float = 0.0
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)

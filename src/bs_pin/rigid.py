@@ -16,7 +16,7 @@ from typing import Sequence
 import numpy as np
 
 __all__ = ["skew", "skew_batch", "point_transfer", "merge_mass", "cylinder_x_principal",
-           "box_principal", "circular_section"]
+           "box_principal", "circular_section", "rotation_from_rpy", "spring_frame_rotation"]
 
 
 def skew(r: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -42,6 +42,28 @@ def point_transfer(reference: Sequence[float] | np.ndarray, point: Sequence[floa
     t = np.eye(6)
     t[:3, 3:] = -skew(np.asarray(point, dtype=float) - np.asarray(reference, dtype=float))
     return t
+
+
+def rotation_from_rpy(rpy: Sequence[float]) -> np.ndarray:
+    r"""R, 3 x 3, of roll-pitch-yaw angles [rad], URDF's convention (fixed axes x, then y, then z):
+
+    .. math:: R = R_z(y)\,R_y(p)\,R_x(r).
+    """
+    r, p, y = (float(a) for a in rpy)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return rz @ ry @ rx
+
+
+def spring_frame_rotation(rpy: Sequence[float]) -> np.ndarray:
+    """R6 = blockdiag(R, R), 6 x 6, of a spring frame at ``rpy`` to world: a deflection
+    (translation, rotation) in world axes is R6^T times it in the spring frame's axes."""
+    r = rotation_from_rpy(rpy)
+    out = np.zeros((6, 6))
+    out[:3, :3] = out[3:, 3:] = r
+    return out
 
 
 def merge_mass(masses: Sequence[float], centres: Sequence[Sequence[float]],

@@ -17,7 +17,11 @@ parsers (urdfdom inside Pinocchio, yourdfpy) skip::
     <bs_pin:load body="table" xyz="..." direction="1 0 0" frame="world" unit="m"/>
 
 ``body_a = "world"`` grounds the spring. The point is where the spring sits at rest, world
-frame (the neutral configuration of the model).
+frame (the neutral configuration of the model). A bushing may carry ``rpy="r p y"`` [rad], the
+orientation of its spring frame relative to world (URDF convention R = Rz(y) Ry(p) Rx(r)), for
+a spring along a member at any angle: its stiffness (and lead coupling, along the spring
+frame's x) is then in the spring frame; without it the spring frame is world. The load element
+is optional: without it the modes are computed, the feed mode and static stiffness are not.
 """
 
 from __future__ import annotations
@@ -154,10 +158,12 @@ def _body_links(layout: Layout, body: Body, marker: str) -> list[str]:
 
 
 def bushing_element(b: Bushing) -> list[str]:
-    """The lines of one ``bs_pin:bushing`` element (point [m] and stiffness in world axes)."""
+    """The lines of one ``bs_pin:bushing`` element (point [m] in world, stiffness in the spring
+    frame's axes: world unless ``rpy`` is written)."""
     k = b.stiffness
+    rpy = f' rpy="{vector_text(b.rpy)}"' if any(b.rpy) else ""
     lines = [
-        f'  <bs_pin:bushing name="{b.name}" kind="{b.kind}" body_a="{b.body_a}" body_b="{b.body_b}">',
+        f'  <bs_pin:bushing name="{b.name}" kind="{b.kind}" body_a="{b.body_a}" body_b="{b.body_b}"{rpy}>',
         f'    <bs_pin:point xyz="{vector_text(b.point_world)}" frame="world" unit="m"/>',
         f'    <bs_pin:stiffness translational="{vector_text(k[:3])}" translational_unit="N/m" '
         f'rotational="{vector_text(k[3:])}" rotational_unit="N*m/rad"/>',
@@ -256,7 +262,12 @@ def _read_bushing(element: ET.Element, links: tuple[str, ...], index: int) -> Bu
                             f"(links: {', '.join(links)})")
     if a == b:
         raise UrdfError(f"{where}: body_a and body_b are both {a!r}")
-    point = _floats(_child(element, "point", where), "xyz", 3, where + " <point>")  # type: ignore[arg-type]
+    point_el = _child(element, "point", where)
+    if point_el.get("rpy") is not None:  # type: ignore[union-attr]
+        raise UrdfError(f"{where} <point>: attribute 'rpy' belongs on the <bs_pin:bushing> element "
+                        "(the orientation of the spring frame)")
+    point = _floats(point_el, "xyz", 3, where + " <point>")  # type: ignore[arg-type]
+    rpy = _floats(element, "rpy", 3, where) if element.get("rpy") is not None else (0.0, 0.0, 0.0)
     stiffness_el = _child(element, "stiffness", where)
     k = (_floats(stiffness_el, "translational", 3, where + " <stiffness>")  # type: ignore[arg-type]
          + _floats(stiffness_el, "rotational", 3, where + " <stiffness>"))  # type: ignore[arg-type]
@@ -266,4 +277,4 @@ def _read_bushing(element: ET.Element, links: tuple[str, ...], index: int) -> Bu
                             "stiffness must be >= 0 [N/m, N*m/rad]")
     lead_el = _child(element, "lead_coupling", where, required=False)
     lead = _floats(lead_el, "coefficient", 1, where + " <lead_coupling>")[0] if lead_el is not None else 0.0
-    return Bushing(name, element.get("kind", "bushing"), a, b, point, k, lead)  # type: ignore[arg-type]
+    return Bushing(name, element.get("kind", "bushing"), a, b, point, k, lead, rpy)  # type: ignore[arg-type]

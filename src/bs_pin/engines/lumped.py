@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..layout import GROUND, Body, Layout
-from ..rigid import merge_mass, point_transfer
+from ..rigid import merge_mass, point_transfer, spring_frame_rotation
 
 DOF_PER_BODY = 6
 
@@ -52,14 +52,17 @@ def body_centres(layout: Layout) -> dict[str, tuple[int, np.ndarray]]:
 
 
 def deflection_matrix(layout: Layout, centres, body_a: str, body_b: str, point,
-                      lead: float = 0.0) -> np.ndarray:
-    """D (6 x n) with delta = D q for a spring from body_a to body_b at ``point``."""
+                      lead: float = 0.0, rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """D (6 x n) with delta = D q for a spring from body_a to body_b at ``point``, in the axes
+    of the spring frame at ``rpy`` (world when zero)."""
     d = np.zeros((6, DOF_PER_BODY * len(layout.bodies)))
     for name, sign in ((body_b, 1.0), (body_a, -1.0)):
         if name == GROUND:
             continue
         i, centre = centres[name]
         d[:, DOF_PER_BODY * i:DOF_PER_BODY * (i + 1)] += sign * point_transfer(centre, point)
+    if any(rpy):
+        d = spring_frame_rotation(rpy).T @ d
     if lead:
         d[0] += lead * d[3]
     return d
@@ -68,7 +71,7 @@ def deflection_matrix(layout: Layout, centres, body_a: str, body_b: str, point,
 def deflection_matrices(layout: Layout) -> list[np.ndarray]:
     """D (6 x n) of every spring of the layout, in layout order (delta = D q)."""
     centres = body_centres(layout)
-    return [deflection_matrix(layout, centres, b.body_a, b.body_b, b.point_world, b.lead)
+    return [deflection_matrix(layout, centres, b.body_a, b.body_b, b.point_world, b.lead, b.rpy)
             for b in layout.bushings]
 
 
@@ -88,6 +91,8 @@ def stiffness_matrix(layout: Layout) -> np.ndarray:
                 continue
             i, centre = centres[name]
             t = sign * point_transfer(centre, b.point_world)
+            if any(b.rpy):  # the spring frame's axes
+                t = spring_frame_rotation(b.rpy).T @ t
             if b.lead:
                 t[0] += b.lead * t[3]
             blocks.append((slice(DOF_PER_BODY * i, DOF_PER_BODY * (i + 1)), t))

@@ -6,8 +6,9 @@ Everything is evaluated at the neutral configuration q0 = ``pin.neutral(model)``
 Mass: M = CRBA(q0), the joint-space inertia.
 Stiffness: for a bushing joining body B to body A at point P,
     J_rel = J_B(P) - J_A(P),   J = 6 x nv frame Jacobian of a frame placed at P, LOCAL_WORLD_ALIGNED
-    (linear rows first), the axial row optionally lead-coupled: J_rel[0] += lead * J_rel[3],
-    K = sum_bushings J_rel^T diag(k) J_rel    [N/m], [N*m/rad].
+    D = R6^T J_rel in the spring frame's axes (R6 = blockdiag(R, R), R of the bushing's rpy,
+    identity without one), the axial row optionally lead-coupled: D[0] += lead * D[3],
+    K = sum_bushings D^T diag(k) D    [N/m], [N*m/rad].
 Load: g = d^T J_lin(P_load), the generalised force of a unit force along d at P_load.
 """
 
@@ -21,6 +22,7 @@ import pinocchio as pin
 from ..errors import UrdfError
 from ..layout import GROUND
 from ..modal import motion_component
+from ..rigid import spring_frame_rotation
 from ..urdf import UrdfSprings, read_springs
 
 FRAME_PREFIX = "bs_pin"
@@ -168,10 +170,14 @@ def relative_jacobians_by_end(mb: MultibodyModel) -> list[tuple[np.ndarray, np.n
 
 
 def relative_jacobians(mb: MultibodyModel) -> list[np.ndarray]:
-    """J_rel of every bushing (6 x nv, lead coupling applied), in URDF order."""
+    """The deflection rows D of every bushing (6 x nv), in URDF order: J_rel in the spring
+    frame's axes, R6^T J_rel (world axes for a bushing without ``rpy``), lead coupling applied
+    along the spring frame's x."""
     out = []
     for b, (j_a, j_b) in zip(mb.springs.bushings, relative_jacobians_by_end(mb)):
         j_rel = j_b - j_a
+        if any(b.rpy):
+            j_rel = spring_frame_rotation(b.rpy).T @ j_rel
         if b.lead:
             j_rel[0] += b.lead * j_rel[3]
         out.append(j_rel)
@@ -179,7 +185,7 @@ def relative_jacobians(mb: MultibodyModel) -> list[np.ndarray]:
 
 
 def stiffness_matrix(mb: MultibodyModel) -> np.ndarray:
-    """K = sum J_rel^T diag(k) J_rel over the bushings [N/m, N, N*m/rad]."""
+    """K = sum D^T diag(k) D over the bushings (D of :func:`relative_jacobians`) [N/m, N, N*m/rad]."""
     k_total = np.zeros((mb.model.nv, mb.model.nv))
     for b, j_rel in zip(mb.springs.bushings, relative_jacobians(mb)):
         k_total += j_rel.T @ (np.asarray(b.stiffness)[:, None] * j_rel)

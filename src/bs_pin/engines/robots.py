@@ -25,6 +25,7 @@ import yourdfpy
 from ..errors import BsPinError, UrdfError
 from ..layout import Bushing
 from ..modal import System, motion_component
+from ..rigid import spring_frame_rotation
 from ..urdf import NAMESPACE, bushing_element, read_springs, vector_text
 
 DISTRIBUTION = "example-robot-data"
@@ -178,6 +179,7 @@ def reference_system(urdf_text: str, step: float = FD_STEP) -> System:
     for b in springs.bushings:
         point = np.asarray(b.point_world)
         j_rel = motion.jacobian(b.body_b, point) - motion.jacobian(b.body_a, point)
+        j_rel = spring_frame_rotation(b.rpy).T @ j_rel  # the spring frame's axes
         j_rel[0] += b.lead * j_rel[3]
         stiffness += j_rel.T @ (np.asarray(b.stiffness)[:, None] * j_rel)
     load = np.zeros(n)
