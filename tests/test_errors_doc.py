@@ -43,9 +43,11 @@ def write_fixtures(tmp: Path) -> None:
     (tmp / "bad-number.urdf").write_text(urdf.replace('translational="800000000.0 ', 'translational="8e8x ', 1))
     (tmp / "bad-rpy.urdf").write_text(urdf.replace('body_a="screw_nut" body_b="table">',
                                                    'body_a="screw_nut" body_b="table" rpy="0 0.5">'))
+    (tmp / "large.urdf").write_text(layout_to_urdf(build_layout(reference_machine(), 0.9, segments=120)))
     (tmp / "existing.urdf").write_text("an existing file")
 
 
+MEMORY_LIMIT = "16e9"  # [B] BS_PIN_MEMORY_LIMIT while the rows run
 HEADER = "| error | machine change | command | exit | message |"
 SECTION = "## Every error, with the message the user gets"
 
@@ -114,6 +116,8 @@ def test_an_escaped_bar_stays_inside_its_cell() -> None:
 
 
 @pytest.mark.parametrize("what, change, command, code, message", rows(), ids=[r[0] for r in rows()])
-def test_each_documented_message_is_what_the_user_gets(what, change, command, code, message, tmp_path, capsys) -> None:
+def test_each_documented_message_is_what_the_user_gets(what, change, command, code, message, tmp_path, capsys,
+                                                       monkeypatch) -> None:
+    monkeypatch.setenv("BS_PIN_MEMORY_LIMIT", MEMORY_LIMIT)  # the memory row's message, on any machine
     got_code, got = run(command, change, tmp_path, capsys)
     assert (got_code, got) == (code, message.replace("\\|", "|"))

@@ -184,3 +184,41 @@ def test_what_needs_the_load_says_which_element_is_missing() -> None:
                  bushing("rail", "world", "slide", "0 1 0"))
     with pytest.raises(UrdfError, match=r"^URDF has no <bs_pin:load> element: the static stiffness"):
         multibody.load_vector(multibody.load_multibody(text))
+
+
+# ------------------------------------------------------------------ ill-conditioning
+def two_sliders(k_soft: float, k_stiff: float) -> str:
+    """A 1 kg slider on a spring k_soft and a 1 t slider on k_stiff, each on a prismatic x."""
+    def held(name: str, mass: float, y: float, spring: str, k: float) -> str:
+        return (link(name, mass) + joint(f"{name}_x", "prismatic", "world", name, f"0 {y} 0", axis="1 0 0")
+                + f'<bs_pin:bushing name="{spring}" kind="joint" body_a="world" body_b="{name}">'
+                  f'<bs_pin:point xyz="0 {y} 0" frame="world" unit="m"/>'
+                  f'<bs_pin:stiffness translational="{k} 0 0" translational_unit="N/m" rotational="0 0 0" '
+                  f'rotational_unit="N*m/rad"/></bs_pin:bushing>')
+    return robot(held("light", 1.0, 0.0, "soft", k_soft), held("heavy", 1000.0, 1.0, "stiff", k_stiff), load="light")
+
+
+def test_an_ill_conditioned_urdf_warns_naming_its_springs(tmp_path: Path, capsys) -> None:
+    """Springs 1e12 apart (1e3 and 1e15 N/m), masses 1 and 1000 kg: eigenvalue spread 1e9."""
+    result = analyse_urdf(two_sliders(1.0e3, 1.0e15))
+    np.testing.assert_allclose(result.frequencies_hz, np.sqrt([1.0e3, 1.0e12]) / (2 * math.pi), rtol=1e-6)
+    assert len(result.warnings) == 1
+    warning = result.warnings[0]
+    assert warning.startswith("ill-conditioned model: eigenvalue spread 1.00e+09 > 1e+08")
+    assert warning.endswith("the highest mode is held by stiff k_x = 1e+15, the lowest by soft k_x = 1e+03: "
+                            "their stiffness ratio causes it")
+    assert analyse_urdf(two_sliders(1.0e3, 1.0e9)).warnings == ()  # spread 1e3
+    path = tmp_path / "spread.urdf"
+    path.write_text(two_sliders(1.0e3, 1.0e15))
+    assert main(["modes", "--urdf", str(path)]) == 0
+    err = capsys.readouterr().err
+    assert err == f"bs-pin: warning: {warning}\n"
+
+
+def test_the_warning_names_the_spring_component_in_its_own_frame() -> None:
+    """The stiff spring turned 90 deg about z: its k_y is world x, and the warning says k_y."""
+    text = two_sliders(1.0e3, 1.0e15)
+    assert 'translational="1000000000000000.0 0 0"' in text
+    text = text.replace('translational="1000000000000000.0 0 0"', 'translational="0 1e15 0"')
+    text = text.replace('body_b="heavy">', f'body_b="heavy" rpy="0 0 {math.pi / 2}">')
+    assert "held by stiff k_y = 1e+15, the lowest by soft k_x = 1e+03" in analyse_urdf(text).warnings[0]

@@ -7,7 +7,9 @@ whose coordinates are labelled (body, component), so results can be compared by 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 import scipy.linalg
@@ -15,7 +17,7 @@ import scipy.linalg
 from . import modal
 from .engines import lumped
 from .errors import ImplausibleValue, ModelError
-from .layout import COMPONENTS, Layout, body_kind, build_layout, dof_labels
+from .layout import COMPONENTS, Bushing, Layout, body_kind, build_layout, dof_labels
 from .machine import SUPPORTS, Machine
 from .modal import System
 from .urdf import layout_to_urdf
@@ -185,15 +187,24 @@ def analyse(layout: Layout, path: str = "multibody") -> Analysis:
     return analyse_system(build_system(layout, path), kinds)
 
 
-def analyse_urdf(urdf_text: str) -> Analysis:
-    """Analyse any URDF whose springs are ``bs_pin:bushing`` elements (and whose static load is
-    a ``bs_pin:load`` element), through Pinocchio: the generic engine, not only feed axes.
+def analyse_urdf(urdf_text: str, memory_limit_bytes: int | None = None) -> Analysis:
+    """Analyse any URDF whose springs are ``bs_pin:bushing`` elements (and whose static load, if
+    any, is a ``bs_pin:load`` element), through Pinocchio: the generic engine, not only feed axes.
 
     Links whose names start with ``screw`` count as screw bodies for the mode kinds, every
-    other link as a table-like body.
+    other link as a table-like body; any joint type works (``modal.motion_component``). Without
+    a load the feed mode and static stiffness are None. An eigenvalue spread of (K, M) above
+    :data:`CONDITION_WARNING` puts a warning naming the springs behind it in ``warnings``.
+    A model too large for the memory (``multibody.check_memory``; ``memory_limit_bytes``
+    overrides the available memory) is refused before Pinocchio's Data is built.
     """
-    system = multibody_system(urdf_text)
-    return analyse_system(system, {body: body_kind(body) for body, _ in system.labels})
+    from .engines import multibody
+
+    mb = multibody.load_multibody(urdf_text, memory_limit_bytes)
+    system = system_of_multibody(mb)
+    result = analyse_system(system, {body: body_kind(body) for body, _ in system.labels})
+    warning = spring_conditioning_warning(mb.springs.bushings, multibody.relative_jacobians(mb), result.modes)
+    return dataclasses.replace(result, warnings=(warning,)) if warning else result
 
 
 def free_directions(system: System, modes: modal.Modes) -> list[list[tuple[str, str, float]]]:
@@ -321,12 +332,28 @@ def conditioning_warning(layout: Layout) -> str | None:
     return _conditioning_warning(layout, _lumped_modes(layout)[1])
 
 
-def _conditioning_warning(layout: Layout, modes: modal.Modes) -> str | None:
+def _ill_conditioned(modes: modal.Modes) -> bool:
     omega2 = (2 * np.pi * modes.frequencies_hz) ** 2
     elastic = np.flatnonzero(~modes.rigid)
-    if len(elastic) < 2 or omega2[elastic[-1]] / omega2[elastic[0]] <= CONDITION_WARNING:
+    return len(elastic) >= 2 and omega2[elastic[-1]] / omega2[elastic[0]] > CONDITION_WARNING
+
+
+def _conditioning_warning(layout: Layout, modes: modal.Modes) -> str | None:
+    if not _ill_conditioned(modes):
         return None
     return _conditioning_text(layout, modes, f"> {CONDITION_WARNING:.0e}") + ": their stiffness ratio causes it"
+
+
+def spring_conditioning_warning(bushings: Sequence[Bushing], deflections: Sequence[np.ndarray],
+                                modes: modal.Modes) -> str | None:
+    """:func:`conditioning_warning` for any model: its springs, their deflection matrices D
+    (6 x nv each, in the springs' own axes, ``multibody.relative_jacobians``) and its modes.
+    Names the springs by their ``bs_pin:bushing`` names."""
+    if not _ill_conditioned(modes):
+        return None
+    eigenvalues = (2 * np.pi * modes.frequencies_hz) ** 2
+    return (_spread_text(eigenvalues, modes, bushings, deflections, f"> {CONDITION_WARNING:.0e}")
+            + ": their stiffness ratio causes it")
 
 
 def _conditioning_text(layout: Layout, modes: modal.Modes, verdict: str) -> str:
@@ -335,15 +362,21 @@ def _conditioning_text(layout: Layout, modes: modal.Modes, verdict: str) -> str:
     eigenvalues = scipy.linalg.eigh(lumped.stiffness_matrix(layout), lumped.mass_matrix(layout),
                                     eigvals_only=True) if verdict.startswith("is too") else (
         (2 * np.pi * modes.frequencies_hz) ** 2)
+    return _spread_text(eigenvalues, modes, layout.bushings, lumped.deflection_matrices(layout), verdict)
+
+
+def _spread_text(eigenvalues: np.ndarray, modes: modal.Modes, bushings: Sequence[Bushing],
+                 deflections: Sequence[np.ndarray], verdict: str) -> str:
+    """The text of :func:`_conditioning_text` from the eigenvalues and the springs' deflection
+    matrices (any engine's: the lumped D, or the multibody's in each spring frame)."""
     positive = np.flatnonzero(eigenvalues > 0.0)
     low, high = int(positive[0]), int(np.argmax(eigenvalues))
-    deflections = lumped.deflection_matrices(layout)
-    stiffnesses = [b.stiffness for b in layout.bushings]
+    stiffnesses = [b.stiffness for b in bushings]
 
     def dominant(j: int) -> str:
         energies = modal.spring_component_energies(deflections, stiffnesses, modes.shapes[:, j])
         spring, component = np.unravel_index(int(np.argmax(energies)), energies.shape)
-        b = layout.bushings[spring]
+        b = bushings[spring]
         return f"{b.name} k_{COMPONENTS[component]} = {b.stiffness[component]:.3g}"
 
     spread = eigenvalues[high] / eigenvalues[low]

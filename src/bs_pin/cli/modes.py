@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -42,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
             text = Path(args.urdf).read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as err:
             raise BsPinError(f"--urdf = {args.urdf!r}: must be a readable UTF-8 file ({err})") from None
-        result = analyse_urdf(text)
+        result = _analyse_urdf_file(text)
         title, meta = f"URDF {args.urdf}", {"urdf": args.urdf}
     else:
         if args.stroke is None:
@@ -57,6 +58,25 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(modes_table(title, result, args.count))
     return 0
+
+
+LARGE_MODEL_BYTES = 500e6  # [B] above this, say how much memory the model needs before building it
+
+
+def _analyse_urdf_file(text: str):
+    """analyse_urdf, with the model's memory checked first (one line, exit 2, when it does not
+    fit), a note on stderr when it is large, and the result's warnings on stderr."""
+    from ..engines import multibody  # Pinocchio only when a URDF is analysed
+
+    nv = multibody.degrees_of_freedom(text)
+    need = multibody.check_memory(nv)
+    if need > LARGE_MODEL_BYTES:
+        print(f"bs-pin: note: the URDF has {nv} degrees of freedom: building its model needs about "
+              f"{multibody.memory_text(need)} of memory", file=sys.stderr)
+    result = analyse_urdf(text)
+    for warning in result.warnings:
+        print(f"bs-pin: warning: {warning}", file=sys.stderr)
+    return result
 
 
 def write_shapes_csv(path, result, count: int) -> None:

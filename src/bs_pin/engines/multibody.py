@@ -14,12 +14,14 @@ Load: g = d^T J_lin(P_load), the generalised force of a unit force along d at P_
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from ..errors import UrdfError
+from ..errors import ModelError, UrdfError
 from ..layout import GROUND
 from ..modal import motion_component
 from ..rigid import spring_frame_rotation
@@ -113,8 +115,79 @@ def _dof_labels(model: pin.Model, data: pin.Data, q0: np.ndarray) -> list[tuple[
     return labels
 
 
-def load_multibody(urdf_text: str) -> MultibodyModel:
-    """Build the Pinocchio model, its bushing frames and load frame from a URDF text."""
+# ------------------------------------------------------------------------- memory
+DATA_BYTES_PER_NV3 = 66  # [B] peak memory of building a Pinocchio Data, per nv^3 (measured below)
+MEMORY_LIMIT_VARIABLE = "BS_PIN_MEMORY_LIMIT"  # environment: the memory [bytes] a model may take
+
+
+def estimated_memory_bytes(nv: int) -> int:
+    """[B] the memory building a Pinocchio ``Data`` of a model with ``nv`` velocity coordinates
+    takes at its peak: 66 nv^3. The Data holds dense nv x nv x nv tensors (second-order
+    derivatives), so it grows as nv^3 whatever the joints; the ``Model`` itself is ~1 MB and
+    built in ~2 ms at nv = 360.
+
+    Measured (pin 4.1.0, x86_64, free-flyer chains; resident memory after ``createData`` and the
+    process's peak, both above the ~85 MB of Python with Pinocchio imported)::
+
+        nv     after createData   peak      peak / nv^3   createData time
+        102      38 MB              71 MB   67 B          0.04 s
+        150     115 MB             221 MB   65 B          0.17 s
+        198     260 MB             507 MB   65 B          0.26 s
+        294     829 MB            1652 MB   65 B          0.90 s
+        360    1516 MB            3025 MB   65 B          1.69 s
+
+    The peak is twice what stays (the tensors are built, then copied into place); a model of
+    774 coordinates would need ~31 GB, which is how such a model was killed by the OOM killer.
+    """
+    return int(DATA_BYTES_PER_NV3 * int(nv) ** 3)
+
+
+def memory_text(n_bytes: float) -> str:
+    """A memory size for a message: ``"1.6 GB"``, ``"73 MB"``."""
+    return f"{n_bytes / 1e9:.3g} GB" if n_bytes >= 1e9 else f"{n_bytes / 1e6:.3g} MB"
+
+
+def available_memory_bytes() -> tuple[int | None, str]:
+    """([B] the memory a model may take, where that figure comes from): the environment variable
+    ``BS_PIN_MEMORY_LIMIT`` (bytes) if set, else ``MemAvailable`` of /proc/meminfo, else
+    (None, "unknown") where neither exists. The source is ``"BS_PIN_MEMORY_LIMIT"``,
+    ``"MemAvailable"`` or ``"unknown"``."""
+    text = os.environ.get(MEMORY_LIMIT_VARIABLE)
+    if text is not None:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not value >= 0 or value == float("inf"):
+            raise ModelError(f"{MEMORY_LIMIT_VARIABLE} = {text!r}: must be a number of bytes >= 0 (e.g. 8e9)")
+        return int(value), MEMORY_LIMIT_VARIABLE
+    try:
+        for line in Path("/proc/meminfo").read_text(encoding="ascii").splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024, "MemAvailable"
+    except (OSError, ValueError, IndexError):
+        pass
+    return None, "unknown"
+
+
+def check_memory(nv: int, limit_bytes: int | None = None) -> int:
+    """The estimated memory of a model with ``nv`` coordinates (:func:`estimated_memory_bytes`),
+    refused with a :class:`~bs_pin.errors.ModelError` when it exceeds ``limit_bytes`` (default:
+    :func:`available_memory_bytes`; no check where that is unknown)."""
+    need = estimated_memory_bytes(nv)
+    source = "memory_limit_bytes"
+    if limit_bytes is None:
+        limit_bytes, source = available_memory_bytes()
+    if limit_bytes is not None and need > limit_bytes:
+        have = (f"{memory_text(limit_bytes)} is available (MemAvailable in /proc/meminfo)" if source == "MemAvailable"
+                else f"the limit {source} is {memory_text(limit_bytes)}")
+        raise ModelError(f"the model has nv = {nv} degrees of freedom: building its Pinocchio data needs about "
+                         f"{memory_text(need)} of memory, and {have}; use fewer bodies or more memory")
+    return need
+
+
+def _build_model(urdf_text: str) -> tuple[UrdfSprings, pin.Model]:
+    """The springs and the Pinocchio Model (no Data: cheap) of a URDF text, every field checked."""
     springs = read_springs(urdf_text)
     try:
         model = pin.buildModelFromXML(urdf_text)
@@ -122,6 +195,23 @@ def load_multibody(urdf_text: str) -> MultibodyModel:
         raise UrdfError(f"Pinocchio cannot build a model from the URDF ({err})") from None
     if model.nv == 0:
         raise UrdfError("URDF has no degrees of freedom (no moving joint)")
+    return springs, model
+
+
+def degrees_of_freedom(urdf_text: str) -> int:
+    """nv, the number of velocity coordinates of a URDF's model, without building a Data (the
+    URDF and its bs_pin elements are checked as :func:`load_multibody` checks them)."""
+    return int(_build_model(urdf_text)[1].nv)
+
+
+def load_multibody(urdf_text: str, memory_limit_bytes: int | None = None) -> MultibodyModel:
+    """Build the Pinocchio model, its bushing frames and load frame from a URDF text.
+
+    Before Pinocchio's Data is built, its memory is checked (:func:`check_memory`): a model too
+    large for ``memory_limit_bytes`` (default: what the machine has available) is refused.
+    """
+    springs, model = _build_model(urdf_text)
+    check_memory(model.nv, memory_limit_bytes)
     q0 = pin.neutral(model)
     rest = _rest_placements(model)
     frames: list[tuple[int | None, int | None]] = []
