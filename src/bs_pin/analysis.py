@@ -7,17 +7,20 @@ whose coordinates are labelled (body, component), so results can be compared by 
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass, field, replace
+from typing import Sequence
 
 import numpy as np
 import scipy.linalg
 
 from . import modal
 from .engines import lumped
-from .errors import BsPinError, ImplausibleValue, ModelError
-from .layout import COMPONENTS, Layout, body_kind, build_layout, dof_labels
+from .errors import ImplausibleValue, ModelError
+from .layout import COMPONENTS, Bushing, Layout, body_kind, build_layout, dof_labels
 from .machine import SUPPORTS, Machine
+from .memory import available_memory_bytes, dense_memory_bytes, memory_text
 from .modal import System
 from .urdf import layout_to_urdf
 
@@ -66,13 +69,20 @@ class Analysis:
         static_stiffness_n_per_m: [N/m] 1 / (g^T K^-1 g), the static stiffness along the load
             (a unit force along x at the table's centre of gravity: the axial stiffness).
         body_kinds: ``"screw"`` or ``"table"`` of each body (for the mode kinds).
+        warnings: what the user should know about this result (an ill-conditioned model:
+            :func:`analyse_urdf` fills it; the machine path warns from ``check_layout``).
+
+    Without a load (a URDF with no ``bs_pin:load`` element, ``system.load`` None) the modes
+    are all there, and ``feed_mode``, ``static_stiffness_n_per_m`` and the properties derived
+    from them are None: not available, never NaN.
     """
 
     system: System
     modes: modal.Modes
-    feed_mode: int
-    static_stiffness_n_per_m: float
+    feed_mode: int | None
+    static_stiffness_n_per_m: float | None
     body_kinds: dict[str, str] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
     segments: int | None = None  # screw bodies of the layout (None: a URDF)
     complete: bool = True  # all modes (False: the banded path's lowest ones only)
 
@@ -89,22 +99,27 @@ class Analysis:
         return None
 
     @property
-    def feed_frequency_hz(self) -> float:
-        """[Hz] the feed mode's natural frequency (same as :attr:`feed_mode_hz`)."""
-        return float(self.modes.frequencies_hz[self.feed_mode])
+    def has_load(self) -> bool:
+        """Whether there is a static load (and so a feed mode and a static stiffness)."""
+        return self.feed_mode is not None
 
     @property
-    def feed_mode_hz(self) -> float:
+    def feed_frequency_hz(self) -> float | None:
+        """[Hz] the feed mode's natural frequency (same as :attr:`feed_mode_hz`)."""
+        return None if self.feed_mode is None else float(self.modes.frequencies_hz[self.feed_mode])
+
+    @property
+    def feed_mode_hz(self) -> float | None:
         """[Hz] the feed mode's natural frequency."""
         return self.feed_frequency_hz
 
     @property
-    def feed_mode_number(self) -> int:
+    def feed_mode_number(self) -> int | None:
         """The feed mode's number, counted from 1 (as ``bs-pin modes`` prints it)."""
-        return self.feed_mode + 1
+        return None if self.feed_mode is None else self.feed_mode + 1
 
     @property
-    def static_axial_stiffness_n_per_m(self) -> float:
+    def static_axial_stiffness_n_per_m(self) -> float | None:
         """[N/m] static stiffness along the load at the table (divide by 1e6 for N/um)."""
         return self.static_stiffness_n_per_m
 
@@ -148,8 +163,8 @@ def system_of_multibody(mb) -> System:
     (building one costs ~nv^3: reuse it)."""
     from .engines import multibody
 
-    return System(multibody.mass_matrix(mb), multibody.stiffness_matrix(mb),
-                  multibody.load_vector(mb), mb.dof_labels)
+    load = None if mb.springs.load is None else multibody.load_vector(mb)
+    return System(multibody.mass_matrix(mb), multibody.stiffness_matrix(mb), load, mb.dof_labels)
 
 
 def lumped_system(layout: Layout) -> System:
@@ -168,8 +183,11 @@ def build_system(layout: Layout, path: str = "multibody") -> System:
 
 
 def analyse_system(system: System, body_kinds: dict[str, str] | None = None) -> Analysis:
-    """Modes, feed mode and static stiffness of a system."""
+    """Modes, feed mode and static stiffness of a system (without a load: the modes, and None
+    for the other two)."""
     modes = modal.solve_modes(system.mass, system.stiffness)
+    if system.load is None:
+        return Analysis(system, modes, None, None, body_kinds or {})
     return Analysis(system, modes, modal.feed_mode_index(modes, system.load),
                     modal.static_stiffness(system.stiffness, system.load), body_kinds or {})
 
@@ -256,60 +274,35 @@ def analyse_banded(layout: Layout, count: int = 10, below_hz: float = 1000.0) ->
                     r.static_stiffness_n_per_m, r.body_kinds, layout.segments, complete=False)
 
 
-# Measured on the 2-core reference machine (docs/performance.md): Pinocchio's Data of a model of
-# nv coordinates takes ~62 nv^3 bytes (73 MB at nv = 102, 0.50 GB at 198, 1.6 GB at 294); the
-# dense paths hold M, K, the eigenvectors and LAPACK's work arrays, ~8 nv^2 bytes each.
-PINOCCHIO_BYTES_PER_NV3 = 62.0
-DENSE_ARRAYS = 8
-
-
-def dense_memory_bytes(nv: int, path: str = "multibody") -> float:
-    """[bytes] an estimate of what a dense path needs for a model of nv coordinates."""
-    arrays = DENSE_ARRAYS * 8.0 * nv**2
-    return arrays + (PINOCCHIO_BYTES_PER_NV3 * nv**3 if path == "multibody" else 0.0)
-
-
-def available_memory_bytes() -> float:
-    """[bytes] what this process may use: ``BS_PIN_MEMORY_LIMIT`` (bytes, or with a unit: "2 GB")
-    if set, else the machine's MemAvailable (/proc/meminfo), else unlimited."""
-    import os
-
-    limit = os.environ.get("BS_PIN_MEMORY_LIMIT")
-    if limit:
-        from .units import parse_quantity_bytes
-
-        try:
-            return parse_quantity_bytes(limit)
-        except ValueError as err:
-            raise BsPinError(f"BS_PIN_MEMORY_LIMIT = {limit!r}: {err}") from None
-    try:
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024.0
-    except OSError:
-        pass
-    return float("inf")
-
-
 def check_memory(needed: float, what: str, nv: int) -> None:
-    """Refuse (ModelError) a computation estimated to need more memory than is available."""
-    available = available_memory_bytes()
-    if needed > available:
-        raise ModelError(f"{what} at {nv} coordinates needs about {needed / 1e9:.1f} GB, more than the "
-                         f"{available / 1e9:.1f} GB available: use the banded path (O(N) memory) or fewer "
+    """Refuse (ModelError) a computation estimated to need more memory than is available
+    (:func:`bs_pin.memory.available_memory_bytes`)."""
+    available, source = available_memory_bytes()
+    if available is not None and needed > available:
+        have = "available" if source == "MemAvailable" else f"allowed ({source})"
+        raise ModelError(f"{what} at {nv} coordinates needs about {memory_text(needed)}, more than the "
+                         f"{memory_text(available)} {have}: use the banded path (O(N) memory) or fewer "
                          "screw segments")
 
 
-def analyse_urdf(urdf_text: str) -> Analysis:
-    """Analyse any URDF whose springs are ``bs_pin:bushing`` elements (and whose static load is
-    a ``bs_pin:load`` element), through Pinocchio: the generic engine, not only feed axes.
+def analyse_urdf(urdf_text: str, memory_limit_bytes: int | None = None) -> Analysis:
+    """Analyse any URDF whose springs are ``bs_pin:bushing`` elements (and whose static load, if
+    any, is a ``bs_pin:load`` element), through Pinocchio: the generic engine, not only feed axes.
 
     Links whose names start with ``screw`` count as screw bodies for the mode kinds, every
-    other link as a table-like body.
+    other link as a table-like body; any joint type works (``modal.motion_component``). Without
+    a load the feed mode and static stiffness are None. An eigenvalue spread of (K, M) above
+    :data:`CONDITION_WARNING` puts a warning naming the springs behind it in ``warnings``.
+    A model too large for the memory (``multibody.check_memory``; ``memory_limit_bytes``
+    overrides the available memory) is refused before Pinocchio's Data is built.
     """
-    system = multibody_system(urdf_text)
-    return analyse_system(system, {body: body_kind(body) for body, _ in system.labels})
+    from .engines import multibody
+
+    mb = multibody.load_multibody(urdf_text, memory_limit_bytes)
+    system = system_of_multibody(mb)
+    result = analyse_system(system, {body: body_kind(body) for body, _ in system.labels})
+    warning = spring_conditioning_warning(mb.springs.bushings, multibody.relative_jacobians(mb), result.modes)
+    return dataclasses.replace(result, warnings=(warning,)) if warning else result
 
 
 def free_directions(system: System, modes: modal.Modes) -> list[list[tuple[str, str, float]]]:
@@ -437,12 +430,28 @@ def conditioning_warning(layout: Layout) -> str | None:
     return _conditioning_warning(layout, _lumped_modes(layout)[1])
 
 
-def _conditioning_warning(layout: Layout, modes: modal.Modes) -> str | None:
+def _ill_conditioned(modes: modal.Modes) -> bool:
     omega2 = (2 * np.pi * modes.frequencies_hz) ** 2
     elastic = np.flatnonzero(~modes.rigid)
-    if len(elastic) < 2 or omega2[elastic[-1]] / omega2[elastic[0]] <= CONDITION_WARNING:
+    return len(elastic) >= 2 and omega2[elastic[-1]] / omega2[elastic[0]] > CONDITION_WARNING
+
+
+def _conditioning_warning(layout: Layout, modes: modal.Modes) -> str | None:
+    if not _ill_conditioned(modes):
         return None
     return _conditioning_text(layout, modes, f"> {CONDITION_WARNING:.0e}") + ": their stiffness ratio causes it"
+
+
+def spring_conditioning_warning(bushings: Sequence[Bushing], deflections: Sequence[np.ndarray],
+                                modes: modal.Modes) -> str | None:
+    """:func:`conditioning_warning` for any model: its springs, their deflection matrices D
+    (6 x nv each, in the springs' own axes, ``multibody.relative_jacobians``) and its modes.
+    Names the springs by their ``bs_pin:bushing`` names."""
+    if not _ill_conditioned(modes):
+        return None
+    eigenvalues = (2 * np.pi * modes.frequencies_hz) ** 2
+    return (_spread_text(eigenvalues, modes, bushings, deflections, f"> {CONDITION_WARNING:.0e}")
+            + ": their stiffness ratio causes it")
 
 
 def _conditioning_text(layout: Layout, modes: modal.Modes, verdict: str) -> str:
@@ -451,15 +460,21 @@ def _conditioning_text(layout: Layout, modes: modal.Modes, verdict: str) -> str:
     eigenvalues = scipy.linalg.eigh(lumped.stiffness_matrix(layout), lumped.mass_matrix(layout),
                                     eigvals_only=True) if verdict.startswith("is too") else (
         (2 * np.pi * modes.frequencies_hz) ** 2)
+    return _spread_text(eigenvalues, modes, layout.bushings, lumped.deflection_matrices(layout), verdict)
+
+
+def _spread_text(eigenvalues: np.ndarray, modes: modal.Modes, bushings: Sequence[Bushing],
+                 deflections: Sequence[np.ndarray], verdict: str) -> str:
+    """The text of :func:`_conditioning_text` from the eigenvalues and the springs' deflection
+    matrices (any engine's: the lumped D, or the multibody's in each spring frame)."""
     positive = np.flatnonzero(eigenvalues > 0.0)
     low, high = int(positive[0]), int(np.argmax(eigenvalues))
-    deflections = lumped.deflection_matrices(layout)
-    stiffnesses = [b.stiffness for b in layout.bushings]
+    stiffnesses = [b.stiffness for b in bushings]
 
     def dominant(j: int) -> str:
         energies = modal.spring_component_energies(deflections, stiffnesses, modes.shapes[:, j])
         spring, component = np.unravel_index(int(np.argmax(energies)), energies.shape)
-        b = layout.bushings[spring]
+        b = bushings[spring]
         return f"{b.name} k_{COMPONENTS[component]} = {b.stiffness[component]:.3g}"
 
     spread = eigenvalues[high] / eigenvalues[low]

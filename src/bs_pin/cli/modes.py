@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
 from ..analysis import PATHS, analyse, analyse_urdf
 from ..errors import BsPinError
 from ..io_files import write_csv
+from ..modal import is_translation
 from ..report.text import configuration_json, describe, modes_json, modes_table
 from . import options
 
@@ -43,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
             text = Path(args.urdf).read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as err:
             raise BsPinError(f"--urdf = {args.urdf!r}: must be a readable UTF-8 file ({err})") from None
-        result = analyse_urdf(text)
+        result = _analyse_urdf_file(text)
         title, meta = f"URDF {args.urdf}", {"urdf": args.urdf}
     else:
         if args.stroke is None:
@@ -65,12 +67,31 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+LARGE_MODEL_BYTES = 500e6  # [B] above this, say how much memory the model needs before building it
+
+
+def _analyse_urdf_file(text: str):
+    """analyse_urdf, with the model's memory checked first (one line, exit 2, when it does not
+    fit), a note on stderr when it is large, and the result's warnings on stderr."""
+    from ..engines import multibody  # Pinocchio only when a URDF is analysed
+
+    nv = multibody.degrees_of_freedom(text)
+    need = multibody.check_memory(nv)
+    if need > LARGE_MODEL_BYTES:
+        print(f"bs-pin: note: the URDF has {nv} degrees of freedom: building its model needs about "
+              f"{multibody.memory_text(need)} of memory", file=sys.stderr)
+    result = analyse_urdf(text)
+    for warning in result.warnings:
+        print(f"bs-pin: warning: {warning}", file=sys.stderr)
+    return result
+
+
 def write_shapes_csv(path, result, count: int) -> None:
     """Mode shapes for other tools: rows (body, coordinate, unit), columns mode 1..count with the
     frequency in the header; phi^T M phi = 1, so a translation is in m/sqrt(kg), a rotation in
     rad/sqrt(kg)."""
     n = min(count, len(result.frequencies_hz))
     header = ["body", "coordinate", "unit"] + [f"mode{j + 1}_{result.frequencies_hz[j]:.6g}hz" for j in range(n)]
-    rows = [[body, comp, "m/sqrt(kg)" if comp in ("x", "y", "z") else "rad/sqrt(kg)",
+    rows = [[body, comp, "m/sqrt(kg)" if is_translation(comp) else "rad/sqrt(kg)",
              *(float(v) for v in result.shapes[i, :n])] for i, (body, comp) in enumerate(result.labels)]
     write_csv(path, header, rows)

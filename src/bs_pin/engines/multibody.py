@@ -6,8 +6,9 @@ Everything is evaluated at the neutral configuration q0 = ``pin.neutral(model)``
 Mass: M = CRBA(q0), the joint-space inertia.
 Stiffness: for a bushing joining body B to body A at point P,
     J_rel = J_B(P) - J_A(P),   J = 6 x nv frame Jacobian of a frame placed at P, LOCAL_WORLD_ALIGNED
-    (linear rows first), the axial row optionally lead-coupled: J_rel[0] += lead * J_rel[3],
-    K = sum_bushings J_rel^T diag(k) J_rel    [N/m], [N*m/rad].
+    D = R6^T J_rel in the spring frame's axes (R6 = blockdiag(R, R), R of the bushing's rpy,
+    identity without one), the axial row optionally lead-coupled: D[0] += lead * D[3],
+    K = sum_bushings D^T diag(k) D    [N/m], [N*m/rad].
 Load: g = d^T J_lin(P_load), the generalised force of a unit force along d at P_load.
 """
 
@@ -18,8 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..errors import UrdfError
-from ..layout import COMPONENTS, GROUND
+from ..errors import ModelError, UrdfError
+from ..layout import GROUND
+from ..memory import available_memory_bytes, memory_text, pinocchio_data_bytes
+from ..modal import motion_component
+from ..rigid import spring_frame_rotation
 from ..urdf import UrdfSprings, read_springs
 
 FRAME_PREFIX = "bs_pin"
@@ -85,24 +89,72 @@ def _add_point_frame(model: pin.Model, rest: list[pin.SE3], link: str, name: str
     return frame_id
 
 
-def _dof_labels(model: pin.Model) -> list[tuple[str, str]]:
+def _dof_labels(model: pin.Model, data: pin.Data, q0: np.ndarray) -> list[tuple[str, str]]:
+    """(body, component) of every velocity coordinate: the body is the joint's child link, the
+    component what the coordinate moves, from the joint's own Jacobian columns at its origin,
+    world axes (:func:`bs_pin.modal.motion_component`): a world-aligned free-flyer gives x .. rz,
+    a revolute about world z ``rz``, a prismatic along a tilted axis ``along (a b c)``."""
+    pin.computeJointJacobians(model, data, q0)
     labels: list[tuple[str, str]] = [("", "")] * model.nv
     for j in range(1, model.njoints):
         joint = model.joints[j]
+        if joint.nv == 0:
+            continue
         body = next((f.name for f in model.frames
                      if f.type == pin.FrameType.BODY and f.parentJoint == j), model.names[j])
-        if joint.nv == 6:  # a free-flyer: world axes only when its placement is world-aligned
-            aligned = np.allclose(model.jointPlacements[j].rotation, np.eye(3), atol=1e-12)
-            comps = COMPONENTS if aligned else tuple(f"{c} (joint axes)" for c in COMPONENTS)
-        else:
-            comps = tuple(f"v{i}" for i in range(joint.nv))
-        for i, comp in enumerate(comps):
+        columns = np.asarray(pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED))
+        columns = columns.reshape(6, model.nv)[:, joint.idx_v:joint.idx_v + joint.nv]
+        seen: set[str] = set()
+        for i in range(joint.nv):
+            comp = motion_component(columns[:, i])
+            if comp in seen:  # a degenerate joint: keep the labels unique
+                comp = f"{comp} v{i}"
+            seen.add(comp)
             labels[joint.idx_v + i] = (body, comp)
     return labels
 
 
-def load_multibody(urdf_text: str) -> MultibodyModel:
-    """Build the Pinocchio model, its bushing frames and load frame from a URDF text."""
+# ------------------------------------------------------------------------- memory
+def estimated_memory_bytes(nv: int) -> int:
+    """[B] the memory building a Pinocchio ``Data`` of a model with ``nv`` velocity coordinates
+    takes at its peak: 66 nv^3. The Data holds dense nv x nv x nv tensors (second-order
+    derivatives), so it grows as nv^3 whatever the joints; the ``Model`` itself is ~1 MB and
+    built in ~2 ms at nv = 360.
+
+    Measured (pin 4.1.0, x86_64, free-flyer chains; resident memory after ``createData`` and the
+    process's peak, both above the ~85 MB of Python with Pinocchio imported)::
+
+        nv     after createData   peak      peak / nv^3   createData time
+        102      38 MB              71 MB   67 B          0.04 s
+        150     115 MB             221 MB   65 B          0.17 s
+        198     260 MB             507 MB   65 B          0.26 s
+        294     829 MB            1652 MB   65 B          0.90 s
+        360    1516 MB            3025 MB   65 B          1.69 s
+
+    The peak is twice what stays (the tensors are built, then copied into place); a model of
+    774 coordinates would need ~31 GB, which is how such a model was killed by the OOM killer.
+    """
+    return pinocchio_data_bytes(nv)
+
+
+def check_memory(nv: int, limit_bytes: int | None = None) -> int:
+    """The estimated memory of a model with ``nv`` coordinates (:func:`estimated_memory_bytes`),
+    refused with a :class:`~bs_pin.errors.ModelError` when it exceeds ``limit_bytes`` (default:
+    :func:`available_memory_bytes`; no check where that is unknown)."""
+    need = estimated_memory_bytes(nv)
+    source = "memory_limit_bytes"
+    if limit_bytes is None:
+        limit_bytes, source = available_memory_bytes()
+    if limit_bytes is not None and need > limit_bytes:
+        have = (f"{memory_text(limit_bytes)} is available (MemAvailable in /proc/meminfo)" if source == "MemAvailable"
+                else f"the limit {source} is {memory_text(limit_bytes)}")
+        raise ModelError(f"the model has nv = {nv} degrees of freedom: building its Pinocchio data needs about "
+                         f"{memory_text(need)} of memory, and {have}; use fewer bodies or more memory")
+    return need
+
+
+def _build_model(urdf_text: str) -> tuple[UrdfSprings, pin.Model]:
+    """The springs and the Pinocchio Model (no Data: cheap) of a URDF text, every field checked."""
     springs = read_springs(urdf_text)
     try:
         model = pin.buildModelFromXML(urdf_text)
@@ -110,6 +162,23 @@ def load_multibody(urdf_text: str) -> MultibodyModel:
         raise UrdfError(f"Pinocchio cannot build a model from the URDF ({err})") from None
     if model.nv == 0:
         raise UrdfError("URDF has no degrees of freedom (no moving joint)")
+    return springs, model
+
+
+def degrees_of_freedom(urdf_text: str) -> int:
+    """nv, the number of velocity coordinates of a URDF's model, without building a Data (the
+    URDF and its bs_pin elements are checked as :func:`load_multibody` checks them)."""
+    return int(_build_model(urdf_text)[1].nv)
+
+
+def load_multibody(urdf_text: str, memory_limit_bytes: int | None = None) -> MultibodyModel:
+    """Build the Pinocchio model, its bushing frames and load frame from a URDF text.
+
+    Before Pinocchio's Data is built, its memory is checked (:func:`check_memory`): a model too
+    large for ``memory_limit_bytes`` (default: what the machine has available) is refused.
+    """
+    springs, model = _build_model(urdf_text)
+    check_memory(model.nv, memory_limit_bytes)
     q0 = pin.neutral(model)
     rest = _rest_placements(model)
     frames: list[tuple[int | None, int | None]] = []
@@ -130,7 +199,7 @@ def load_multibody(urdf_text: str) -> MultibodyModel:
             raise UrdfError(f"URDF <bs_pin:load>: body={springs.load.body!r} is fixed to the ground, "
                             "a load there moves nothing; put it on a moving link")
     data = model.createData()  # once, after the frames: Pinocchio's Data costs ~nv^3 to build
-    return MultibodyModel(model, data, q0, springs, frames, load_frame, _dof_labels(model))
+    return MultibodyModel(model, data, q0, springs, frames, load_frame, _dof_labels(model, data, q0))
 
 
 def mass_matrix(mb: MultibodyModel) -> np.ndarray:
@@ -158,10 +227,14 @@ def relative_jacobians_by_end(mb: MultibodyModel) -> list[tuple[np.ndarray, np.n
 
 
 def relative_jacobians(mb: MultibodyModel) -> list[np.ndarray]:
-    """J_rel of every bushing (6 x nv, lead coupling applied), in URDF order."""
+    """The deflection rows D of every bushing (6 x nv), in URDF order: J_rel in the spring
+    frame's axes, R6^T J_rel (world axes for a bushing without ``rpy``), lead coupling applied
+    along the spring frame's x."""
     out = []
     for b, (j_a, j_b) in zip(mb.springs.bushings, relative_jacobians_by_end(mb)):
         j_rel = j_b - j_a
+        if any(b.rpy):
+            j_rel = spring_frame_rotation(b.rpy).T @ j_rel
         if b.lead:
             j_rel[0] += b.lead * j_rel[3]
         out.append(j_rel)
@@ -169,7 +242,7 @@ def relative_jacobians(mb: MultibodyModel) -> list[np.ndarray]:
 
 
 def stiffness_matrix(mb: MultibodyModel) -> np.ndarray:
-    """K = sum J_rel^T diag(k) J_rel over the bushings [N/m, N, N*m/rad]."""
+    """K = sum D^T diag(k) D over the bushings (D of :func:`relative_jacobians`) [N/m, N, N*m/rad]."""
     k_total = np.zeros((mb.model.nv, mb.model.nv))
     for b, j_rel in zip(mb.springs.bushings, relative_jacobians(mb)):
         k_total += j_rel.T @ (np.asarray(b.stiffness)[:, None] * j_rel)
@@ -179,6 +252,7 @@ def stiffness_matrix(mb: MultibodyModel) -> np.ndarray:
 def load_vector(mb: MultibodyModel) -> np.ndarray:
     """g: generalised force of a unit force along the load direction at the load point."""
     if mb.load_frame is None or mb.springs.load is None:
-        raise UrdfError("URDF has no <bs_pin:load> element: no point for the static stiffness")
+        raise UrdfError("URDF has no <bs_pin:load> element: the static stiffness and the frequency "
+                        "response need one (the body, point and direction of a unit force)")
     _frame_jacobians(mb)
     return np.asarray(mb.springs.load.direction) @ _jacobian(mb, mb.load_frame)[:3]
