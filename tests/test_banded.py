@@ -128,8 +128,8 @@ def test_a_free_body_is_refused_not_solved() -> None:
 def test_a_dense_path_that_would_not_fit_is_refused_naming_the_memory(monkeypatch) -> None:
     monkeypatch.setenv("BS_PIN_MEMORY_LIMIT", "1 GB")
     layout = build_layout(reference_machine(), 0.5, "fixed-fixed", None, 100)
-    with pytest.raises(ModelError, match=r"the multibody path at 606 coordinates needs about \d+\.\d GB, "
-                                         r"more than the 1\.0 GB available: use the banded path"):
+    with pytest.raises(ModelError, match=r"^the multibody path at 606 coordinates needs about 14\.7 GB, more "
+                                         r"than the 1 GB allowed \(BS_PIN_MEMORY_LIMIT\): use the banded path"):
         analysis.analyse(layout, "multibody")
     assert analysis.analyse(layout, "banded").feed_mode_hz > 100.0  # O(N) memory: it runs
 
@@ -159,7 +159,7 @@ def test_the_multibody_path_too_large_is_exit_2_one_line(monkeypatch, capsys) ->
     monkeypatch.setenv("BS_PIN_MEMORY_LIMIT", "500 MB")
     assert main(["modes", "--stroke", "0.5", "--segments", "80", "--path", "multibody"]) == 2
     err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "486 coordinates needs about" in err and "0.5 GB available" in err
+    assert "\n" not in err and "486 coordinates needs about" in err and "500 MB allowed (BS_PIN_MEMORY_LIMIT)" in err
 
 
 # ------------------------------------------------------------------ auto and validity

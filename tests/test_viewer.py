@@ -334,7 +334,7 @@ def run_cli(argv: list[str]) -> int:
 
 @pytest.mark.parametrize("mode", ["0", "25", "-1", "two"])
 def test_bad_mode_index_exits_2(mode, capsys):
-    assert run_cli(["view", "--stroke", str(STROKE), "--mode", mode, "--no-browser"]) == 2
+    assert run_cli(["view", "--stroke", str(STROKE), "--mode", mode, "--no-browser", "--segments", "3"]) == 2
     err = capsys.readouterr().err
     assert "--mode" in err and mode in err and "1..24" in err and "feed" in err and "all" in err
 
