@@ -163,25 +163,16 @@ def test_given_amplitude_is_the_factor_on_the_mass_normalised_shape(vm):
     np.testing.assert_allclose(auto.shape @ vm.analysis.system.mass @ auto.shape, 1.0, rtol=1e-10)
 
 
-def test_strain_energy_shares(vm):
+def test_share_table_prints_each_spring_with_its_colour(vm):
+    """The printed table has a row per spring, in the layout's order, with the share [%] and the
+    marker colour. (The shares themselves are checked against independently computed strain
+    energies in tests/test_viewer_energy.py, the colours by their look in test_viewer_colours.py.)"""
     for j in range(6):
         view = viewer.mode_view(vm, j)
-        omega = 2 * np.pi * view.frequency_hz
-        total = sum(s.energy for s in view.shares)
-        assert total == pytest.approx(0.5 * omega**2, rel=1e-9)  # 1/2 phi^T K phi, phi^T M phi = 1
-        assert sum(s.share for s in view.shares) == pytest.approx(1.0, rel=1e-12)
-        assert [s.name for s in view.shares] == [b.name for b in vm.layout.bushings]
-        table = viewer.share_table(view)
-        for s in view.shares:
-            assert s.rgb == shapes.share_rgb(s.share, view.scale_max)
-            assert re.search(rf"^{s.name}\s.*{100 * s.share:.2f}%\s+{shapes.rgb_hex(s.rgb)}$", table, re.M)
-    feed = viewer.mode_view(vm, vm.analysis.feed_mode)  # the axial mode loads the axial springs
-    by_name = {s.name: s.share for s in feed.shares}
-    assert by_name["nut"] + by_name["segment_1"] + by_name["segment_2"] > 0.5
-    top = max(feed.shares, key=lambda s: s.share)  # the scale ends at the largest share
-    assert top.share == feed.scale_max and top.rgb == shapes.SCALE_STOPS[-1][1]
-    assert shapes.share_rgb(0.0, 0.3) == shapes.SCALE_STOPS[0][1]
-    assert shapes.share_rgb(0.15, 0.3) == shapes.SCALE_STOPS[1][1]
+        table = viewer.share_table(view).splitlines()
+        assert [row.split()[0] for row in table[1:len(view.shares) + 1]] == [b.name for b in vm.layout.bushings]
+        for s, row in zip(view.shares, table[1:]):
+            assert re.fullmatch(rf"{s.name}\s+{s.kind}\s+{100 * s.share:.2f}%\s+{shapes.rgb_hex(s.rgb)}", row)
 
 
 def test_index_page_links_one_page_per_mode(vm, tmp_path):

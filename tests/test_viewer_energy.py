@@ -2,8 +2,8 @@
 function that made them (``modal.spring_energies``): each spring's 1/2 delta^T diag(k) delta,
 delta from MODEL.md's point motion (tests/springs.py), in the viewer's own mode shape.
 
-(tests/test_viewer.py also compares each colour with ``shapes.share_rgb``, the function that
-made it; the colours are checked here against the scale's stops, interpolated independently.)
+The colours are checked here against the scale's stops, interpolated independently, and the zero
+colour below the threshold; tests/test_viewer_colours.py judges how they look.
 """
 
 from __future__ import annotations
@@ -23,7 +23,10 @@ CASES = [(0.9, "fixed-fixed", None, 3), (0.5, "fixed-floating", Workpiece(40.0, 
 
 
 def scale_colour(share: float, top: float) -> np.ndarray:
-    """Piecewise-linear colour between the scale's stops (0, 1/2, 1 of the largest share)."""
+    """The zero colour below the threshold, else the piecewise-linear colour between the scale's
+    stops (evenly spaced from 0 to the largest share)."""
+    if share < shapes.ZERO_SHARE:
+        return np.array(shapes.ZERO_RGB)
     stops = np.array([s for s, _ in shapes.SCALE_STOPS])
     colours = np.array([c for _, c in shapes.SCALE_STOPS])
     x = min(max(share / top, 0.0), 1.0)

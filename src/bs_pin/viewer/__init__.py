@@ -14,7 +14,8 @@ period (slow motion: a 140 Hz mode is shown at 0.5 Hz). The amplitude a is chose
 displacement, in the drawn motion, of any probe point of any body (cylinder end centres, box
 corners) is ``fraction`` x the screw span; a given amplitude is used as it is. Each bushing is a
 marker at its point, coloured by its share of the mode's strain energy,
-1/2 (J_rel phi)^T diag(k) (J_rel phi) / (1/2 phi^T K phi), on a scale up to the largest share.
+1/2 (J_rel phi)^T diag(k) (J_rel phi) / (1/2 phi^T K phi): viridis (dark to light) up to the
+largest share, light grey for none (below 0.005 %).
 
 Modules, in dependency order (each imports only those before it):
 
@@ -22,6 +23,8 @@ Modules, in dependency order (each imports only those before it):
   ``SpringShare``): probe points, body motion, peak displacement, automatic amplitude, span,
   share colours, key frames and phase, camera framing, marker offsets, the printed share table.
   No Pinocchio, no meshcat.
+- ``info``: :func:`info_box`, the HTML box over a page (title, scaling, colour legend, spring
+  shares), the same for a static page and the live one. Pure text.
 - ``model``: :class:`ViewModel` and :func:`build_view_model` (the Pinocchio model built once),
   :func:`mode_view` (one mode scaled, with its spring shares).
 - ``scene``: the meshcat side: :func:`load_scene`, :func:`show_mode`, the animation clip, the

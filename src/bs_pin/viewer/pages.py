@@ -1,6 +1,7 @@
 """Static, self-contained HTML pages of the modes: meshcat's ``static_html`` of the scene with
-the animation, plus an information box (title, scaling, timing, spring shares and their
-colours, links); with several modes, an index page and one page per mode beside it.
+the animation, plus the information box of ``info.info_box`` (title, scaling, timing, the colour
+legend, spring shares and their colours, links); with several modes, an index page and one page
+per mode beside it.
 
 A page inlines meshcat's JavaScript and the scene as data: URLs, so it opens from a file with no
 server and no network. Units in the text: Hz, ms, mm, m, % of the strain energy.
@@ -13,52 +14,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Sequence
 
 from ..io_files import atomic_write_text
+from .info import info_box
 from .model import ViewModel
 from .scene import load_scene, show_mode
 from .server import meshcat_server
-from .shapes import DEFAULT_PERIOD_S, SCALE_STOPS, ModeView, rgb_hex
+from .shapes import DEFAULT_PERIOD_S, ModeView
 
 if TYPE_CHECKING:
     import meshcat
-
-
-def _timing_text(view: ModeView, period_s: float) -> str:
-    """How the display period [s] relates to the real one (a rigid mode has none)."""
-    if view.rigid or view.frequency_hz <= 0.0:
-        return f"a rigid-body mode (0 Hz), shown with a period of {period_s:g} s"
-    return f"slow motion: one period shown in {period_s:g} s (the real one is " \
-           f"{1e3 / view.frequency_hz:.3g} ms)"
-
-
-def _overlay(vm: ViewModel, view: ModeView, period_s: float, links: str) -> str:
-    """The HTML box over a static page: title, scaling, springs with their colours, links."""
-    wp = vm.layout.workpiece
-    work = f"workpiece {wp.mass:g} kg at ({wp.at[0]:g}, {wp.at[1]:g}) m" if wp else "no workpiece"
-    rows = "".join(
-        f'<tr><td><span class="sw" style="background:{rgb_hex(s.rgb)}"></span>{html.escape(s.name)}</td>'
-        f"<td>{html.escape(s.kind)}</td><td class=n>{100 * s.share:.2f} %</td></tr>" for s in view.shares)
-    gradient = ", ".join(f"{rgb_hex(c)} {100 * s:g}%" for s, c in SCALE_STOPS)
-    ticks = "".join(f"<span>{100 * s * view.scale_max:.3g} %</span>" for s in (0.0, 0.5, 1.0))
-    return f"""
-<style>
-#bs-pin-info {{position: absolute; left: 8px; top: 8px; max-width: 27em; padding: 4px 8px;
-  background: rgba(255,255,255,0.85); font: 11px sans-serif; color: #111; border-radius: 4px}}
-#bs-pin-info h1 {{font-size: 14px; margin: 2px 0 4px}} #bs-pin-info table {{border-collapse: collapse}}
-#bs-pin-info td {{padding: 0 6px 0 0}} #bs-pin-info td.n {{text-align: right}}
-#bs-pin-info .sw {{display: inline-block; width: 10px; height: 10px; margin-right: 4px; border: 1px solid #444}}
-#bs-pin-scale {{height: 10px; margin: 4px 0 0; border: 1px solid #444; background: linear-gradient(to right, {gradient})}}
-</style>
-<div id="bs-pin-info">
-<h1>{html.escape(view.title())}</h1>
-<div>{html.escape(vm.layout.machine_name)}, stroke {vm.layout.stroke:g} m, {html.escape(vm.layout.support)}, {html.escape(work)}</div>
-<div>{html.escape(view.amplitude_text())}</div>
-<div>{html.escape(_timing_text(view, period_s))}</div>
-<div>springs, coloured by their share of the mode's strain energy (scale up to the largest):</div>
-<div id="bs-pin-scale"></div><div style="display:flex; justify-content:space-between">{ticks}</div>
-<details open><summary>spring shares</summary><table>{rows}</table></details>
-<div>{links}</div>
-</div>
-"""
 
 
 def static_page(vis: meshcat.Visualizer, vm: ViewModel, view: ModeView, node_names: dict[str, str],
@@ -71,7 +34,7 @@ def static_page(vis: meshcat.Visualizer, vm: ViewModel, view: ModeView, node_nam
     show_mode(vis, vm, view, node_names, period_s, legend_panel=False)
     page = vis.static_html()
     cut = page.rfind("</body>")
-    return page[:cut] + _overlay(vm, view, period_s, links) + page[cut:]
+    return page[:cut] + info_box(vm.layout, view, period_s, links) + page[cut:]
 
 
 def page_names(html_path: Path, indices: Sequence[int]) -> dict[int, Path]:

@@ -42,14 +42,15 @@ from .shapes import (
     DEFAULT_PERIOD_S,
     FPS,
     VIEW_DIRECTION,
+    ZERO_RGB,
     ModeView,
     camera_framing,
     frames_per_period,
     marker_offsets,
     phase,
     rgb_int,
+    scale_rgb,
     scene_bounds,
-    share_rgb,
 )
 
 ROOT = "bs_pin"  # meshcat node of everything bs_pin draws
@@ -105,23 +106,27 @@ def mode_animation(vm: ViewModel, view: ModeView, node_names: dict[str, str],
 
 
 def legend_png(scale_max: float, width: int = 512, height: int = 128) -> bytes:
-    """A colour-bar image of the strain-energy scale 0 .. ``scale_max`` with labels (PNG bytes,
-    ``width`` x ``height`` pixels)."""
+    """A colour-bar image of the strain-energy scale 0 .. ``scale_max`` with labels, and the zero
+    colour's swatch left of it (PNG bytes, ``width`` x ``height`` pixels)."""
     img = Image.new("RGB", (width, height), (255, 255, 255))
     draw = ImageDraw.Draw(img)
     try:
         font = ImageFont.load_default(size=height // 6)
     except TypeError:  # Pillow < 10.1: the fixed bitmap font
         font = ImageFont.load_default()
-    x0, x1, y0, y1 = width // 16, width - width // 16, height * 3 // 8, height * 5 // 8
+    anchor = "ma" if hasattr(font, "getbbox") else None
+    y0, y1 = height * 3 // 8, height * 5 // 8
+    z0, z1 = width // 16, width // 16 + (y1 - y0)  # the zero swatch: a square
+    x0, x1 = z1 + width // 10, width - width // 16
+    draw.rectangle([(z0, y0), (z1, y1)], fill=tuple(round(255 * c) for c in ZERO_RGB), outline=(0, 0, 0))
+    draw.text(((z0 + z1) / 2, y1 + height // 12), "none", fill=(0, 0, 0), font=font, anchor=anchor)
     for x in range(x0, x1):
-        draw.line([(x, y0), (x, y1)], fill=tuple(round(255 * c) for c in share_rgb((x - x0) / (x1 - x0 - 1))))
-    draw.text((x0, height // 16), "spring share of the strain energy", fill=(0, 0, 0), font=font)
+        draw.line([(x, y0), (x, y1)], fill=tuple(round(255 * c) for c in scale_rgb((x - x0) / (x1 - x0 - 1))))
+    draw.text((z0, height // 16), "spring share of the strain energy", fill=(0, 0, 0), font=font)
     for s in (0.0, 0.5, 1.0):
         x, label = x0 + s * (x1 - x0), f"{100 * s * scale_max:.3g} %"
         draw.line([(x, y1), (x, y1 + height // 16)], fill=(0, 0, 0), width=2)
-        draw.text((x, y1 + height // 12), label, fill=(0, 0, 0), font=font,
-                  anchor="ma" if hasattr(font, "getbbox") else None)
+        draw.text((x, y1 + height // 12), label, fill=(0, 0, 0), font=font, anchor=anchor)
     buffer = io.BytesIO()
     img.save(buffer, format="PNG")
     return buffer.getvalue()

@@ -24,11 +24,30 @@ DEFAULT_PERIOD_S = 2.0  # [s] one oscillation on screen
 FPS = 30  # animation key frames per second
 VIEW_DIRECTION = (0.55, -0.80, 0.50)  # camera offset from the scene centre: three-quarter view
 CAMERA_FOV_DEG = 40.0
-# Strain-energy colour scale, share 0 -> the mode's largest share: dark grey -> violet -> magenta
-# (relative, because the largest share is often 20-50 %: an absolute 0-100 % scale would leave
-# every marker dark). No body uses these hues (screw grey is lighter, table blue, nut orange,
-# workpiece red), so a marker never hides.
-SCALE_STOPS = ((0.0, (0.22, 0.22, 0.25)), (0.5, (0.50, 0.15, 0.70)), (1.0, (1.00, 0.05, 0.75)))
+# Strain-energy colour scale, share 0+ -> the mode's largest share: matplotlib's viridis (van der
+# Walt & Smith, 2015), sampled here at 33 evenly spaced points and linear between them (within
+# 3/255 of its 256-entry table). Viridis is perceptually uniform and its lightness L* rises
+# monotonically (15 -> 92), so a larger share always reads as a lighter marker, in grey print too.
+# The scale is relative, because the largest share is often 20-50 %: an absolute 0-100 % scale
+# would leave every marker dark.
+VIRIDIS = (
+    (0.2670, 0.0049, 0.3294), (0.2770, 0.0503, 0.3757), (0.2823, 0.0950, 0.4173), (0.2829, 0.1359, 0.4534),
+    (0.2788, 0.1755, 0.4834), (0.2706, 0.2141, 0.5071), (0.2590, 0.2515, 0.5247), (0.2450, 0.2877, 0.5373),
+    (0.2297, 0.3224, 0.5457), (0.2143, 0.3556, 0.5512), (0.1994, 0.3876, 0.5546), (0.1856, 0.4186, 0.5568),
+    (0.1727, 0.4488, 0.5579), (0.1607, 0.4785, 0.5581), (0.1490, 0.5081, 0.5573), (0.1378, 0.5375, 0.5549),
+    (0.1276, 0.5669, 0.5506), (0.1206, 0.5964, 0.5436), (0.1206, 0.6258, 0.5335), (0.1323, 0.6550, 0.5197),
+    (0.1579, 0.6838, 0.5017), (0.1966, 0.7118, 0.4792), (0.2461, 0.7389, 0.4520), (0.3041, 0.7647, 0.4199),
+    (0.3692, 0.7889, 0.3829), (0.4401, 0.8111, 0.3410), (0.5160, 0.8312, 0.2943), (0.5958, 0.8487, 0.2433),
+    (0.6785, 0.8637, 0.1895), (0.7624, 0.8764, 0.1371), (0.8456, 0.8873, 0.0997), (0.9261, 0.8973, 0.1041),
+    (0.9932, 0.9062, 0.1439),
+)
+SCALE_STOPS = tuple((i / (len(VIRIDIS) - 1), c) for i, c in enumerate(VIRIDIS))  # (share / largest, rgb)
+# A spring with no part in the mode gets a neutral light grey instead of the scale's dark end, so
+# "none" and "a little" never look alike (delta-E > 40 from every scale colour). "None" is a share
+# below 0.005 %: what the printed table rounds to 0.00 %, and a floor above round-off (a spring
+# the mode does not load, such as the coupling in a lateral mode, comes out near 1e-12).
+ZERO_SHARE = 5e-5
+ZERO_RGB = (0.80, 0.80, 0.80)
 SERIES_BELOW_RAD = 1e-4  # [rad] below it exp6 uses Taylor series (next terms < 1e-27)
 
 
@@ -103,7 +122,8 @@ class ModeView:
 def share_table(view: ModeView) -> str:
     """The printed table: spring -> share of the strain energy [%] -> marker colour."""
     w = max(len("spring"), *(len(s.name) for s in view.shares))
-    lines = [f"{'spring':<{w}} {'kind':<9} {'share':>8}  colour (scale 0 .. {100 * view.scale_max:.3g} %)",
+    lines = [f"{'spring':<{w}} {'kind':<9} {'share':>8}  colour ({rgb_hex(ZERO_RGB)}: none; "
+             f"viridis up to {100 * view.scale_max:.3g} %)",
              *(f"{s.name:<{w}} {s.kind:<9} {100 * s.share:>7.2f}%  {rgb_hex(s.rgb)}" for s in view.shares)]
     if view.rigid:
         lines.append("(rigid mode: no strain energy, every share is 0)")
@@ -216,9 +236,17 @@ def span_of(layout: Layout) -> float:
 
 # -------------------------------------------------------------------------------- colours
 def share_rgb(share: float, scale_max: float = 1.0) -> tuple[float, float, float]:
-    """Colour (r, g, b in [0, 1]) of a strain-energy share on the scale ``SCALE_STOPS`` from 0
-    to ``scale_max`` (piecewise linear, clipped)."""
-    s = min(max(float(share) / scale_max, 0.0), 1.0)
+    """Colour (r, g, b in [0, 1]) of a strain-energy share: ``ZERO_RGB`` below ``ZERO_SHARE`` (and
+    for NaN), else the scale ``SCALE_STOPS`` from 0 to ``scale_max`` (piecewise linear, clipped)."""
+    if not float(share) >= ZERO_SHARE:
+        return ZERO_RGB
+    return scale_rgb(float(share) / scale_max)
+
+
+def scale_rgb(fraction: float) -> tuple[float, float, float]:
+    """Colour of the scale ``SCALE_STOPS`` at ``fraction`` of its top (clipped to [0, 1]): what a
+    legend's colour bar shows; :func:`share_rgb` is what a spring is drawn in."""
+    s = min(max(float(fraction), 0.0), 1.0)
     for (s0, c0), (s1, c1) in zip(SCALE_STOPS, SCALE_STOPS[1:]):
         if s <= s1:
             w = (s - s0) / (s1 - s0)
