@@ -34,7 +34,14 @@ from bs_pin import viewer
 from bs_pin.cli import main as cli
 from bs_pin.cli.view import select_modes
 from bs_pin.errors import BsPinError
-from bs_pin.layout import SCREW_RGBA, TABLE_RGBA, build_layout
+from bs_pin.layout import (
+    NUT_RGBA,
+    SCREW_RGBA,
+    TABLE_RGBA,
+    WORKPIECE_RGBA,
+    Workpiece,
+    build_layout,
+)
 from bs_pin.machine import reference_machine
 from bs_pin.viewer import scene, shapes
 
@@ -194,6 +201,50 @@ def test_static_page_fetches_nothing_from_the_network(feed_page):
     assert "viewer.connect(" not in page  # no websocket to a server either
 
 
+def page_objects(page: str) -> dict[str, dict]:
+    """meshcat node -> the object of its last set_object command in a static page."""
+    return {c["path"]: c["object"] for c in page_commands(page) if c["type"] == "set_object"}
+
+
+def body_kinds(vm) -> dict[str, str]:
+    """Pinocchio geometry name -> the kind of the body it is drawn on."""
+    model, labels = vm.multibody.model, vm.analysis.system.labels
+    kinds = {b.name: b.kind for b in vm.layout.bodies}
+    return {obj.name: kinds[labels[model.joints[obj.parentJoint].idx_v][0]]
+            for obj in vm.visual_model.geometryObjects}
+
+
+def test_the_table_is_see_through_and_the_screw_opaque(vm, feed_page):
+    """The table's material is transparent with opacity 0.35, the screw segments' and the nut's
+    opaque; the spring markers come after the table in three.js's render order, so that a marker
+    under the table keeps its colour."""
+    objects = page_objects(feed_page[0].read_text(encoding="utf-8"))
+    kinds = body_kinds(vm)
+    assert sorted(kinds.values()).count("screw") == 3 and "table" in kinds.values()
+    for name, kind in kinds.items():
+        (material,) = objects[f"/meshcat/{scene.ROOT}/visuals/{name}"]["materials"]
+        if kind == "table":
+            assert material["transparent"] is True and material["opacity"] == pytest.approx(0.35), name
+        else:
+            assert not material.get("transparent") and material["opacity"] == 1.0, name
+    table_order = objects[f"/meshcat/{scene.ROOT}/visuals/table_0"]["object"].get("renderOrder", 0)
+    for b in vm.layout.bushings:
+        marker = objects[f"/meshcat/{scene.ROOT}/springs/{b.name}"]
+        assert marker["object"]["renderOrder"] > table_order, b.name
+        assert marker["materials"][0]["depthTest"] is False
+
+
+def test_the_workpiece_is_see_through_too():
+    """The workpiece sits on the table and can hide the screw from above: drawn like the table."""
+    layout = build_layout(reference_machine(), 0.5, workpiece=Workpiece(40.0, (0.1, 0.05), 0.15))
+    vm = viewer.build_view_model(layout)
+    colours = {obj.name: tuple(obj.meshColor) for obj in vm.visual_model.geometryObjects}
+    assert colours["workpiece_0"] == pytest.approx(WORKPIECE_RGBA[:3] + (0.35,))
+    assert colours["table_0"] == pytest.approx(TABLE_RGBA[:3] + (0.35,))
+    assert colours["screw_nut_0"] == pytest.approx(NUT_RGBA)
+    assert colours["screw_left_0"] == pytest.approx(SCREW_RGBA)
+
+
 # ---------------------------------------------------------------------- browser helpers
 def chrome(tmp_path: Path):
     """A headless Chromium driven by chromedriver, with a fresh profile."""
@@ -252,11 +303,25 @@ def outside_info_box(driver, shape) -> np.ndarray:
     return mask
 
 
+def tinted_pixels(image: np.ndarray, rgba, mask: np.ndarray | None = None) -> int:
+    """Pixels of a see-through solid of colour ``rgba`` over a neutral background: p = k c + g w
+    (w white, k >= 0.15, g >= 0) within 5/255, as alpha blending over grey gives. A neutral grey
+    alone (k = 0) does not count; the pure colour (g = 0) does."""
+    basis = np.stack([np.asarray(rgba[:3]) * 255.0, np.full(3, 255.0)], axis=1)
+    p = image.reshape(-1, 3).astype(float)
+    (k, g), *_ = np.linalg.lstsq(basis, p.T, rcond=None)
+    residual = np.linalg.norm(p.T - basis @ np.stack([k, g]), axis=0)
+    hits = ((residual < 5.0) & (k >= 0.15) & (g >= -0.02)).reshape(image.shape[:2])
+    if mask is not None:
+        hits &= mask
+    return int(hits.sum())
+
+
 def assert_machine_drawn(image: np.ndarray, mask: np.ndarray) -> None:
     assert image.shape[0] > 300 and image.shape[1] > 400
     distinct = len(np.unique(image.reshape(-1, 3), axis=0))
     assert distinct > 50, f"a blank page ({distinct} colours)"
-    screw, table = colour_pixels(image, SCREW_RGBA, mask), colour_pixels(image, TABLE_RGBA, mask)
+    screw, table = colour_pixels(image, SCREW_RGBA, mask), tinted_pixels(image, TABLE_RGBA, mask)
     assert screw > 300, f"screw grey: {screw} pixels"
     assert table > 5000, f"table blue: {table} pixels"
 
@@ -295,6 +360,44 @@ def test_static_page_in_headless_chromium_offline(feed_page, tmp_path):
         from PIL import Image
 
         Image.fromarray(first).save(target)
+
+
+def set_visible(driver, names, visible: bool) -> None:
+    """Show or hide meshcat's nodes of these Pinocchio geometries in the page."""
+    for name in names:
+        driver.execute_script(f"viewer.set_property(['meshcat', '{scene.ROOT}', 'visuals', '{name}'], "
+                              f"'visible', {'true' if visible else 'false'}); viewer.set_dirty();")
+
+
+@needs_chromium
+def test_the_screw_shows_through_the_table(vm, feed_page, tmp_path):
+    """Hiding the screw changes pixels inside the table's outline: the screw under the table is
+    seen through it. Pixels that change both when the screw is hidden and when the table is hidden
+    are where the screw shows through the table (an opaque table leaves next to none)."""
+    kinds = body_kinds(vm)
+    screw = [n for n, k in kinds.items() if k == "screw"]
+    table = [n for n, k in kinds.items() if k == "table"]
+    driver = chrome(tmp_path)
+    try:
+        driver.get(feed_page[0].resolve().as_uri())
+        wait_for_animation(driver)
+        everything = screenshot_at(driver, 0.0)  # at rest
+        mask = outside_info_box(driver, everything.shape)
+        set_visible(driver, screw, False)
+        no_screw = screenshot_at(driver, 0.0)
+        set_visible(driver, screw, True)
+        set_visible(driver, table, False)
+        no_table = screenshot_at(driver, 0.0)
+    finally:
+        driver.quit()
+
+    def changed(a, b):
+        return (np.abs(a.astype(int) - b.astype(int)).sum(axis=-1) > 30) & mask
+
+    screw_px, table_px = changed(everything, no_screw), changed(everything, no_table)
+    assert screw_px.sum() > 1000 and table_px.sum() > 20000, (screw_px.sum(), table_px.sum())
+    through = (screw_px & table_px).sum()
+    assert through > 1500, f"only {through} pixels of the screw show through the table"
 
 
 # --------------------------------------------------------------------- (c) the live server

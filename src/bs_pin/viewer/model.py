@@ -25,6 +25,7 @@ from .shapes import (
     ModeView,
     SpringShare,
     auto_amplitude,
+    drawn_rgba,
     peak_displacement,
     share_rgb,
     span_of,
@@ -39,7 +40,8 @@ class ViewModel:
         layout: the configuration (positions [m], masses [kg], stiffnesses).
         urdf_text: its URDF, the text both the model and the visuals are read from.
         multibody: the Pinocchio model with its bushing frames, q0 = neutral.
-        visual_model: the URDF's solids (spring markers left out: they are drawn by share).
+        visual_model: the URDF's solids (spring markers left out: they are drawn by share), in
+            the colours they are drawn in (the table and workpiece see-through).
         analysis: the modes of ``multibody`` (mass-normalised shapes, feed mode).
         j_rels: per bushing, J_rel (6 x nv) at q0: spring deflection per velocity coordinate.
     """
@@ -61,14 +63,23 @@ def _visual_names(urdf_text: str) -> dict[str, str]:
     return out
 
 
-def _solid_visuals(model: pin.Model, urdf_text: str) -> pin.GeometryModel:
-    """The URDF's visuals without its fixed-colour spring markers (drawn here by energy share)."""
-    full = pin.buildGeomFromUrdfString(model, urdf_text, pin.GeometryType.VISUAL)
+def _solid_visuals(mb: MultibodyModel, urdf_text: str, kinds: dict[str, str]) -> pin.GeometryModel:
+    """The URDF's visuals without its fixed-colour spring markers (drawn here by energy share),
+    each in the colour ``shapes.drawn_rgba`` gives its body's kind (the table see-through).
+
+    ``kinds``: body name -> its kind. A visual's body is the one its joint moves (the joint's
+    first velocity coordinate is labelled with it); Pinocchio's meshcat visualiser reads the
+    alpha of ``meshColor`` as the material's opacity.
+    """
+    full = pin.buildGeomFromUrdfString(mb.model, urdf_text, pin.GeometryType.VISUAL)
     names = _visual_names(urdf_text)
     solids = pin.GeometryModel()
     for obj in full.geometryObjects:
-        if not names.get(obj.name, "").startswith("marker_"):
-            solids.addGeometryObject(obj)
+        if names.get(obj.name, "").startswith("marker_"):
+            continue
+        body = mb.dof_labels[mb.model.joints[obj.parentJoint].idx_v][0]
+        obj.meshColor = np.array(drawn_rgba(obj.meshColor, kinds[body]))
+        solids.addGeometryObject(obj)
     return solids
 
 
@@ -80,7 +91,7 @@ def build_view_model(layout: Layout) -> ViewModel:
     # shapes index the velocity vector the animation integrates
     kinds = {b.name: b.kind for b in layout.bodies}
     result = analyse_system(system_of_multibody(mb), kinds)
-    return ViewModel(layout, text, mb, _solid_visuals(mb.model, text), result, relative_jacobians(mb))
+    return ViewModel(layout, text, mb, _solid_visuals(mb, text, kinds), result, relative_jacobians(mb))
 
 
 def mode_view(vm: ViewModel, index: int, amplitude: float | None = None,

@@ -23,6 +23,7 @@ from meshcat.geometry import (
     ImageTexture,
     LineBasicMaterial,
     LineSegments,
+    Mesh,
     MeshBasicMaterial,
     MeshLambertMaterial,
     PerspectiveCamera,
@@ -58,6 +59,18 @@ SPRINGS = f"{ROOT}/springs"
 LEGEND = f"{ROOT}/legend"
 REPETITIONS = 1_000_000  # browser-side loops of the clip: "forever" (1e6 x 2 s = 23 days)
 BACKGROUND = ((1.0, 1.0, 1.0), (0.85, 0.85, 0.85))  # top, bottom: neutral, unlike any part
+MARKER_RENDER_ORDER = 1  # the solids' is three.js's default 0
+
+
+class _MarkerMesh(Mesh):
+    """A spring marker's mesh, drawn after every see-through solid (three.js renderOrder 1 > 0):
+    drawn before the table, a marker under it would be tinted by the table's blue, and its
+    colour is what it says."""
+
+    def lower(self) -> dict:
+        data = super().lower()
+        data["object"]["renderOrder"] = MARKER_RENDER_ORDER
+        return data
 
 
 def configuration(model: pin.Model, q0: np.ndarray, shape: np.ndarray, amplitude: float,
@@ -202,10 +215,11 @@ def show_mode(vis: meshcat.Visualizer, vm: ViewModel, view: ModeView, node_names
     offsets = marker_offsets(vm.layout, radius)
     for s in view.shares:
         node = vis[f"{SPRINGS}/{s.name}"]
-        # x-ray markers: drawn after the opaque solids (transparent pass) without a depth test,
-        # so the nut, the screw segments and the guides show through the table above them
-        node.set_object(Sphere(radius), MeshLambertMaterial(color=rgb_int(s.rgb), transparent=True,
-                                                            opacity=1.0, depthTest=False))
+        # x-ray markers: drawn after the solids (transparent pass, then render order) without a
+        # depth test, so the markers of the nut, the screw segments and the guides show whole
+        # and in their own colour through the table above them
+        node.set_object(_MarkerMesh(Sphere(radius), MeshLambertMaterial(
+            color=rgb_int(s.rgb), transparent=True, opacity=1.0, depthTest=False)))
         node.set_transform(translation_matrix(np.asarray(s.point_world) + offsets[s.name]))
     if legend_panel:
         _legend_panel(vis, vm.layout, view.scale_max)

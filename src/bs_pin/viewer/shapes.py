@@ -48,6 +48,11 @@ SCALE_STOPS = tuple((i / (len(VIRIDIS) - 1), c) for i, c in enumerate(VIRIDIS)) 
 # the mode does not load, such as the coupling in a lateral mode, comes out near 1e-12).
 ZERO_SHARE = 5e-5
 ZERO_RGB = (0.80, 0.80, 0.80)
+# The table and its workpiece are drawn see-through: the screw and the nut run under the table,
+# and in a lateral screw mode an opaque table hid the very motion shown (only the markers, drawn
+# on top of everything, were seen moving). The screw, the nut and the rotor stay opaque.
+SEE_THROUGH_KINDS = frozenset({"table"})
+SEE_THROUGH_OPACITY = 0.35
 SERIES_BELOW_RAD = 1e-4  # [rad] below it exp6 uses Taylor series (next terms < 1e-27)
 
 
@@ -252,6 +257,13 @@ def scale_rgb(fraction: float) -> tuple[float, float, float]:
             w = (s - s0) / (s1 - s0)
             return tuple(float((1 - w) * a + w * b) for a, b in zip(c0, c1))  # type: ignore[return-value]
     return SCALE_STOPS[-1][1]
+
+
+def drawn_rgba(rgba: Sequence[float], kind: str) -> tuple[float, float, float, float]:
+    """The colour a solid of a body of ``kind`` (``layout.body_kind``) is drawn in: its own
+    (r, g, b), with opacity ``SEE_THROUGH_OPACITY`` for the kinds in ``SEE_THROUGH_KINDS``."""
+    r, g, b, a = (float(c) for c in rgba)
+    return (r, g, b, SEE_THROUGH_OPACITY if kind in SEE_THROUGH_KINDS else a)
 
 
 def rgb_hex(rgb: Sequence[float]) -> str:
