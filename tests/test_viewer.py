@@ -420,6 +420,121 @@ def test_live_server_in_headless_chromium(vm, tmp_path):
     assert_machine_drawn(image, np.ones(image.shape[:2], dtype=bool))
 
 
+def box_of(driver, timeout_s: float = 20.0) -> dict:
+    """What the page shows in its information box: title, text, spring rows, legend colours."""
+    deadline = time.monotonic() + timeout_s
+    while not driver.execute_script("return !!document.getElementById('bs-pin-info')"):
+        assert time.monotonic() < deadline, "the page never showed its information box"
+        time.sleep(0.1)
+    return driver.execute_script("""
+        var box = document.getElementById('bs-pin-info');
+        var rows = Array.from(box.querySelectorAll('table tr')).map(
+            tr => Array.from(tr.cells).map(td => td.innerText.trim()));
+        var swatches = Array.from(box.querySelectorAll('table .sw')).map(
+            e => getComputedStyle(e).backgroundColor);
+        return {doc_title: document.title, h1: box.querySelector('h1').innerText, text: box.innerText,
+                rows: rows, swatches: swatches,
+                zero: getComputedStyle(box.querySelector('.bs-pin-zero .sw')).backgroundColor,
+                scale: getComputedStyle(document.getElementById('bs-pin-scale')).backgroundImage,
+                scale_width: document.getElementById('bs-pin-scale').getBoundingClientRect().width};""")
+
+
+def css_rgb(rgb) -> str:
+    return "rgb({}, {}, {})".format(*(round(255 * c) for c in rgb))
+
+
+@needs_chromium
+def test_the_live_page_has_the_static_pages_title_legend_and_table(vm, feed_page, tmp_path):
+    """``run_live`` on a server: the page at its URL shows the box of the static page of the same
+    mode, word for word: the title, the legend (zero swatch, scale) and a row per spring."""
+    path, view = feed_page
+    with viewer.meshcat_server() as vis:
+        assert viewer.run_live(vm, [view], vis.window.zmq_url, duration_s=0.3, say=lambda s: None) == 0
+        driver = chrome(tmp_path)
+        try:
+            driver.get(vis.url())
+            wait_for_animation(driver)
+            live = box_of(driver)
+            driver.get(path.resolve().as_uri())
+            static = box_of(driver)
+        finally:
+            driver.quit()
+    assert live == static
+    assert live["doc_title"] == f"bs_pin {view.title()}" and live["h1"] == view.title()
+    assert live["rows"] == [[s.name, s.kind, f"{100 * s.share:.2f} %"] for s in view.shares]
+    assert live["swatches"] == [css_rgb(s.rgb) for s in view.shares]
+    assert live["zero"] == css_rgb(shapes.ZERO_RGB)
+    assert live["scale"].startswith("linear-gradient") and live["scale_width"] > 100
+    assert css_rgb(shapes.SCALE_STOPS[0][1]) in live["scale"] and css_rgb(shapes.SCALE_STOPS[-1][1]) in live["scale"]
+    assert "none" in live["text"] and f"{100 * view.scale_max:.3g} %" in live["text"]
+
+
+def test_the_live_box_is_the_static_pages_box(vm):
+    """The server serves exactly ``info.info_box`` of the mode shown, a new version per mode."""
+    import json
+
+    from bs_pin.viewer import info
+    from bs_pin.viewer.server import show_info
+
+    views = [viewer.mode_view(vm, j) for j in (0, vm.analysis.feed_mode)]
+    with viewer.meshcat_server() as vis:
+        url = vis.url().replace("/static/", "/bs-pin/info")
+        assert json.loads(urllib.request.urlopen(url, timeout=5).read())["version"] == 0
+        for n, view in enumerate(views, start=1):
+            box = info.info_box(vm.layout, view, 1.5)
+            assert show_info(vis, info.page_title(view), box)
+            served = json.loads(urllib.request.urlopen(url, timeout=5).read())
+            assert served == {"version": n, "title": f"bs_pin {view.title()}", "html": box}
+        page = urllib.request.urlopen(vis.url(), timeout=5).read().decode("utf-8")
+    assert "/bs-pin/info" in page and 'src="main.min.js"' in page  # meshcat's page, with the box's script
+
+
+def test_show_info_on_a_server_without_the_box_says_so():
+    """meshcat's own server does not know the box's command (it answers so): ``show_info`` says
+    False."""
+    import threading
+    import types
+
+    import zmq
+
+    from bs_pin.viewer.server import show_info
+
+    context = zmq.Context.instance()
+    rep, req = context.socket(zmq.REP), context.socket(zmq.REQ)
+    port = rep.bind_to_random_port("tcp://127.0.0.1")
+    req.connect(f"tcp://127.0.0.1:{port}")
+    received = []
+
+    def answer():
+        received.append(rep.recv_multipart())
+        rep.send(b"error: unrecognized comand")  # meshcat 0.3.2's reply, spelling included
+
+    thread = threading.Thread(target=answer)
+    thread.start()
+    try:
+        assert show_info(types.SimpleNamespace(window=types.SimpleNamespace(zmq_socket=req)), "t", "<p>x</p>") is False
+    finally:
+        thread.join(timeout=5)
+        rep.close(0)
+        req.close(0)
+    assert received == [[b"bs_pin_info", b"t", b"<p>x</p>"]]
+
+
+def test_run_live_draws_the_legend_into_the_scene_only_without_the_box(vm, monkeypatch):
+    from bs_pin.viewer import server
+
+    view = viewer.mode_view(vm, 0)
+    legend = f"/meshcat/{scene.ROOT}/legend/scale"
+    with viewer.meshcat_server() as vis:
+        assert viewer.run_live(vm, [view], vis.window.zmq_url, duration_s=0.1, say=lambda s: None) == 0
+        assert legend not in page_objects(vis.static_html())  # the page's box has it
+        monkeypatch.setattr(server, "show_info", lambda vis, title, box: False)
+        assert viewer.run_live(vm, [view], vis.window.zmq_url, duration_s=0.1, say=lambda s: None) == 0
+        panel = page_objects(vis.static_html())[legend]
+    png = base64.b64decode(panel["images"][0]["url"].split(",", 1)[1])
+    assert png == scene.legend_png(view.scale_max)
+
+
 # ------------------------------------------------------------------- (d) the command line
 def run_cli(argv: list[str]) -> int:
     """``bs-pin argv`` as ``cli.main`` runs it."""

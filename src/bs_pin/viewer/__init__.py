@@ -30,7 +30,8 @@ Modules, in dependency order (each imports only those before it):
 - ``scene``: the meshcat side: :func:`load_scene`, :func:`show_mode`, the animation clip, the
   colour-scale panel, camera and floor.
 - ``server``: :func:`meshcat_server` (a server on 127.0.0.1 or a given one), :func:`run_live`
-  (until Ctrl-C or SIGTERM), :func:`can_open_browser`.
+  (until Ctrl-C or SIGTERM, with the static page's information box over the live page through
+  ``show_info``), :func:`can_open_browser`. The server process itself is ``serve``.
 - ``pages``: self-contained static HTML: :func:`static_page`, :func:`write_pages` (one page,
   or an index page and one page per mode).
 

@@ -2,7 +2,8 @@
 the colour legend (the zero colour and the scale) and the table of spring shares.
 
 One function, :func:`info_box`, builds it for both faces: a static page appends it to meshcat's
-``static_html``, the live server shows it over its scene. Pure: a
+``static_html``, the live server shows it over its scene (``serve``); :func:`page_title` is the
+title of both. Pure: a
 :class:`~bs_pin.layout.Layout` and a :class:`~bs_pin.viewer.shapes.ModeView` in, a string out.
 Units in the text: Hz, ms, mm, m, % of the strain energy.
 """
@@ -22,6 +23,11 @@ from .shapes import (
 )
 
 BOX_ID = "bs-pin-info"  # the element id of the box, which a live page replaces as modes change
+
+
+def page_title(view: ModeView) -> str:
+    """The browser's title of a mode's page (the tab, the window)."""
+    return f"bs_pin {view.title()}"
 
 
 def timing_text(view: ModeView, period_s: float) -> str:

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Sequence
 
 from ..io_files import atomic_write_text
-from .info import info_box
+from .info import info_box, page_title
 from .model import ViewModel
 from .scene import load_scene, show_mode
 from .server import meshcat_server
@@ -32,7 +32,7 @@ def static_page(vis: meshcat.Visualizer, vm: ViewModel, view: ModeView, node_nam
     it returned); the mode is shown on it with a display period of ``period_s`` [s].
     """
     show_mode(vis, vm, view, node_names, period_s, legend_panel=False)
-    page = vis.static_html()
+    page = vis.static_html().replace("<title>MeshCat</title>", f"<title>{html.escape(page_title(view))}</title>", 1)
     cut = page.rfind("</body>")
     return page[:cut] + info_box(vm.layout, view, period_s, links) + page[cut:]
 

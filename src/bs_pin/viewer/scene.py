@@ -209,7 +209,7 @@ def floor_lines(low: np.ndarray, high: np.ndarray, step: float = 0.1, margin: fl
 def show_mode(vis: meshcat.Visualizer, vm: ViewModel, view: ModeView, node_names: dict[str, str],
               period_s: float = DEFAULT_PERIOD_S, legend_panel: bool = True) -> None:
     """Colour the spring markers for ``view``, draw its colour scale as a panel in the scene
-    (``legend_panel``; a static page has it in its information box) and start the looping
+    (``legend_panel``: for a page without ``info.info_box``, which has the legend) and start the looping
     animation of one ``period_s`` [s]."""
     radius = marker_radius(vm.layout)
     offsets = marker_offsets(vm.layout, radius)

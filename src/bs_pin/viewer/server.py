@@ -1,5 +1,6 @@
-"""The live viewer: a meshcat server on 127.0.0.1 (or a given one), the animation served until
-Ctrl-C, SIGTERM or a set duration, and whether a browser window can be opened here.
+"""The live viewer: a meshcat server on 127.0.0.1 (or a given one), the animation and the page's
+information box served until Ctrl-C, SIGTERM or a set duration, and whether a browser window can
+be opened here.
 
 Only :func:`run_live` prints (through ``say``): the viewer's URL, each mode as it is shown and
 "stopped". A server this process started is always ended on the way out. Units: s.
@@ -25,9 +26,10 @@ import meshcat
 import zmq
 
 from ..errors import BsPinError
+from .info import info_box, page_title
 from .model import ViewModel
 from .scene import load_scene, show_mode
-from .serve import LOOPBACK
+from .serve import INFO_COMMAND, LOOPBACK
 from .shapes import DEFAULT_PERIOD_S, ModeView, share_table
 
 
@@ -111,6 +113,14 @@ def can_open_browser() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+def show_info(vis: meshcat.Visualizer, title: str, box_html: str) -> bool:
+    """Put ``box_html`` (``info.info_box``) over the live page and ``title`` on its tab. True
+    when the server shows it: bs_pin's (``serve``) does; meshcat's own answers that it does not
+    know the command, and its page then has no box."""
+    vis.window.zmq_socket.send_multipart([INFO_COMMAND, title.encode("utf-8"), box_html.encode("utf-8")])
+    return vis.window.zmq_socket.recv() == b"ok"
+
+
 @contextlib.contextmanager
 def _sigterm_as_interrupt() -> Iterator[None]:
     """SIGTERM ends the live loop like Ctrl-C, so the server started here is still ended."""
@@ -132,8 +142,9 @@ def run_live(vm: ViewModel, views: Sequence[ModeView], zmq_url: str | None = Non
              open_browser: bool = False, duration_s: float | None = None,
              period_s: float = DEFAULT_PERIOD_S, periods_per_mode: int = 3,
              say: Callable[[str], None] = print, host: str = LOOPBACK) -> int:
-    """Serve the animation until Ctrl-C (or ``duration_s`` [s]); with several modes, show each
-    in turn for ``periods_per_mode`` display periods of ``period_s`` [s], round and round.
+    """Serve the animation until Ctrl-C (or ``duration_s`` [s]), with the page's information box
+    of a static page (title, legend, spring table); with several modes, show each in turn for
+    ``periods_per_mode`` display periods of ``period_s`` [s], round and round.
     A server started here serves its page on ``host`` only. Returns 0."""
     try:
         with _sigterm_as_interrupt(), meshcat_server(zmq_url, host) as vis:
@@ -143,7 +154,10 @@ def run_live(vm: ViewModel, views: Sequence[ModeView], zmq_url: str | None = Non
                 webbrowser.open(vis.url(), new=2)
             stop = math.inf if duration_s is None else time.monotonic() + duration_s
             for view in itertools.cycle(views):
-                show_mode(vis, vm, view, names, period_s)
+                # the page's box as on a static page; the legend goes into the scene only where
+                # the server cannot show the box
+                boxed = show_info(vis, page_title(view), info_box(vm.layout, view, period_s))
+                show_mode(vis, vm, view, names, period_s, legend_panel=not boxed)
                 say(f"{view.title()}\n{view.amplitude_text()}\n{share_table(view)}")
                 # the browser loops the clip by itself: here we only wait for the next mode
                 hold = periods_per_mode * period_s if len(views) > 1 else math.inf
