@@ -2,9 +2,11 @@
 
 (a) The exported animation, read back from the static page, moves every body by exactly the
     twist a sin(2 pi t / T) phi_body (pin.integrate is the exponential map), and the amplitude
-    rule holds on the drawn geometry.
-(b) Headless Chromium draws the static page offline: machine colours present, two instants differ.
-(c) The live meshcat server on 127.0.0.1 serves the same scene to headless Chromium.
+    rule holds on the drawn geometry; the table is see-through, the screw opaque.
+(b) Headless Chromium draws the static page offline: machine colours present, two instants differ,
+    the screw shows through the table.
+(c) The live meshcat server on 127.0.0.1 serves the same scene to headless Chromium, with the
+    static page's information box (title, legend, spring table).
 (d) Bad input through the command line ends with exit code 2.
 
 Browser tests need /usr/bin/chromium and /usr/bin/chromedriver (Debian chromium, chromium-driver)

@@ -209,15 +209,15 @@ def floor_lines(low: np.ndarray, high: np.ndarray, step: float = 0.1, margin: fl
 def show_mode(vis: meshcat.Visualizer, vm: ViewModel, view: ModeView, node_names: dict[str, str],
               period_s: float = DEFAULT_PERIOD_S, legend_panel: bool = True) -> None:
     """Colour the spring markers for ``view``, draw its colour scale as a panel in the scene
-    (``legend_panel``: for a page without ``info.info_box``, which has the legend) and start the looping
-    animation of one ``period_s`` [s]."""
+    (``legend_panel``: for a page without ``info.info_box``, which has the legend) and start
+    the looping animation of one ``period_s`` [s]."""
     radius = marker_radius(vm.layout)
     offsets = marker_offsets(vm.layout, radius)
     for s in view.shares:
         node = vis[f"{SPRINGS}/{s.name}"]
-        # x-ray markers: drawn after the solids (transparent pass, then render order) without a
-        # depth test, so the markers of the nut, the screw segments and the guides show whole
-        # and in their own colour through the table above them
+        # x-ray markers: in three.js's transparent pass, after the see-through table (render
+        # order), without a depth test: the markers of the nut, the screw segments and the
+        # guides show whole and in their own colour through the table above them
         node.set_object(_MarkerMesh(Sphere(radius), MeshLambertMaterial(
             color=rgb_int(s.rgb), transparent=True, opacity=1.0, depthTest=False)))
         node.set_transform(translation_matrix(np.asarray(s.point_world) + offsets[s.name]))
