@@ -2,9 +2,11 @@
 
 (a) The exported animation, read back from the static page, moves every body by exactly the
     twist a sin(2 pi t / T) phi_body (pin.integrate is the exponential map), and the amplitude
-    rule holds on the drawn geometry.
-(b) Headless Chromium draws the static page offline: machine colours present, two instants differ.
-(c) The live meshcat server on 127.0.0.1 serves the same scene to headless Chromium.
+    rule holds on the drawn geometry; the table is see-through, the screw opaque.
+(b) Headless Chromium draws the static page offline: machine colours present, two instants differ,
+    the screw shows through the table.
+(c) The live meshcat server on 127.0.0.1 serves the same scene to headless Chromium, with the
+    static page's information box (title, legend, spring table).
 (d) Bad input through the command line ends with exit code 2.
 
 Browser tests need /usr/bin/chromium and /usr/bin/chromedriver (Debian chromium, chromium-driver)
@@ -34,7 +36,14 @@ from bs_pin import viewer
 from bs_pin.cli import main as cli
 from bs_pin.cli.view import select_modes
 from bs_pin.errors import BsPinError
-from bs_pin.layout import SCREW_RGBA, TABLE_RGBA, build_layout
+from bs_pin.layout import (
+    NUT_RGBA,
+    SCREW_RGBA,
+    TABLE_RGBA,
+    WORKPIECE_RGBA,
+    Workpiece,
+    build_layout,
+)
 from bs_pin.machine import reference_machine
 from bs_pin.viewer import scene, shapes
 
@@ -163,25 +172,16 @@ def test_given_amplitude_is_the_factor_on_the_mass_normalised_shape(vm):
     np.testing.assert_allclose(auto.shape @ vm.analysis.system.mass @ auto.shape, 1.0, rtol=1e-10)
 
 
-def test_strain_energy_shares(vm):
+def test_share_table_prints_each_spring_with_its_colour(vm):
+    """The printed table has a row per spring, in the layout's order, with the share [%] and the
+    marker colour. (The shares themselves are checked against independently computed strain
+    energies in tests/test_viewer_energy.py, the colours by their look in test_viewer_colours.py.)"""
     for j in range(6):
         view = viewer.mode_view(vm, j)
-        omega = 2 * np.pi * view.frequency_hz
-        total = sum(s.energy for s in view.shares)
-        assert total == pytest.approx(0.5 * omega**2, rel=1e-9)  # 1/2 phi^T K phi, phi^T M phi = 1
-        assert sum(s.share for s in view.shares) == pytest.approx(1.0, rel=1e-12)
-        assert [s.name for s in view.shares] == [b.name for b in vm.layout.bushings]
-        table = viewer.share_table(view)
-        for s in view.shares:
-            assert s.rgb == shapes.share_rgb(s.share, view.scale_max)
-            assert re.search(rf"^{s.name}\s.*{100 * s.share:.2f}%\s+{shapes.rgb_hex(s.rgb)}$", table, re.M)
-    feed = viewer.mode_view(vm, vm.analysis.feed_mode)  # the axial mode loads the axial springs
-    by_name = {s.name: s.share for s in feed.shares}
-    assert by_name["nut"] + by_name["segment_1"] + by_name["segment_2"] > 0.5
-    top = max(feed.shares, key=lambda s: s.share)  # the scale ends at the largest share
-    assert top.share == feed.scale_max and top.rgb == shapes.SCALE_STOPS[-1][1]
-    assert shapes.share_rgb(0.0, 0.3) == shapes.SCALE_STOPS[0][1]
-    assert shapes.share_rgb(0.15, 0.3) == shapes.SCALE_STOPS[1][1]
+        table = viewer.share_table(view).splitlines()
+        assert [row.split()[0] for row in table[1:len(view.shares) + 1]] == [b.name for b in vm.layout.bushings]
+        for s, row in zip(view.shares, table[1:]):
+            assert re.fullmatch(rf"{s.name}\s+{s.kind}\s+{100 * s.share:.2f}%\s+{shapes.rgb_hex(s.rgb)}", row)
 
 
 def test_index_page_links_one_page_per_mode(vm, tmp_path):
@@ -201,6 +201,50 @@ def test_static_page_fetches_nothing_from_the_network(feed_page):
     assert set(re.findall(r"https?://[^\s\"'<>()]+", page)) <= NAMESPACE_URIS
     assert not re.search(r"""(?:src|href)\s*=\s*["']?(?:https?:)?//""", page)
     assert "viewer.connect(" not in page  # no websocket to a server either
+
+
+def page_objects(page: str) -> dict[str, dict]:
+    """meshcat node -> the object of its last set_object command in a static page."""
+    return {c["path"]: c["object"] for c in page_commands(page) if c["type"] == "set_object"}
+
+
+def body_kinds(vm) -> dict[str, str]:
+    """Pinocchio geometry name -> the kind of the body it is drawn on."""
+    model, labels = vm.multibody.model, vm.analysis.system.labels
+    kinds = {b.name: b.kind for b in vm.layout.bodies}
+    return {obj.name: kinds[labels[model.joints[obj.parentJoint].idx_v][0]]
+            for obj in vm.visual_model.geometryObjects}
+
+
+def test_the_table_is_see_through_and_the_screw_opaque(vm, feed_page):
+    """The table's material is transparent with opacity 0.35, the screw segments' and the nut's
+    opaque; the spring markers come after the table in three.js's render order, so that a marker
+    under the table keeps its colour."""
+    objects = page_objects(feed_page[0].read_text(encoding="utf-8"))
+    kinds = body_kinds(vm)
+    assert sorted(kinds.values()).count("screw") == 3 and "table" in kinds.values()
+    for name, kind in kinds.items():
+        (material,) = objects[f"/meshcat/{scene.ROOT}/visuals/{name}"]["materials"]
+        if kind == "table":
+            assert material["transparent"] is True and material["opacity"] == pytest.approx(0.35), name
+        else:
+            assert not material.get("transparent") and material["opacity"] == 1.0, name
+    table_order = objects[f"/meshcat/{scene.ROOT}/visuals/table_0"]["object"].get("renderOrder", 0)
+    for b in vm.layout.bushings:
+        marker = objects[f"/meshcat/{scene.ROOT}/springs/{b.name}"]
+        assert marker["object"]["renderOrder"] > table_order, b.name
+        assert marker["materials"][0]["depthTest"] is False
+
+
+def test_the_workpiece_is_see_through_too():
+    """The workpiece sits on the table and can hide the screw from above: drawn like the table."""
+    layout = build_layout(reference_machine(), 0.5, workpiece=Workpiece(40.0, (0.1, 0.05), 0.15))
+    vm = viewer.build_view_model(layout)
+    colours = {obj.name: tuple(obj.meshColor) for obj in vm.visual_model.geometryObjects}
+    assert colours["workpiece_0"] == pytest.approx(WORKPIECE_RGBA[:3] + (0.35,))
+    assert colours["table_0"] == pytest.approx(TABLE_RGBA[:3] + (0.35,))
+    assert colours["screw_nut_0"] == pytest.approx(NUT_RGBA)
+    assert colours["screw_left_0"] == pytest.approx(SCREW_RGBA)
 
 
 # ---------------------------------------------------------------------- browser helpers
@@ -261,11 +305,25 @@ def outside_info_box(driver, shape) -> np.ndarray:
     return mask
 
 
+def tinted_pixels(image: np.ndarray, rgba, mask: np.ndarray | None = None) -> int:
+    """Pixels of a see-through solid of colour ``rgba`` over a neutral background: p = k c + g w
+    (w white, k >= 0.15, g >= 0) within 5/255, as alpha blending over grey gives. A neutral grey
+    alone (k = 0) does not count; the pure colour (g = 0) does."""
+    basis = np.stack([np.asarray(rgba[:3]) * 255.0, np.full(3, 255.0)], axis=1)
+    p = image.reshape(-1, 3).astype(float)
+    (k, g), *_ = np.linalg.lstsq(basis, p.T, rcond=None)
+    residual = np.linalg.norm(p.T - basis @ np.stack([k, g]), axis=0)
+    hits = ((residual < 5.0) & (k >= 0.15) & (g >= -0.02)).reshape(image.shape[:2])
+    if mask is not None:
+        hits &= mask
+    return int(hits.sum())
+
+
 def assert_machine_drawn(image: np.ndarray, mask: np.ndarray) -> None:
     assert image.shape[0] > 300 and image.shape[1] > 400
     distinct = len(np.unique(image.reshape(-1, 3), axis=0))
     assert distinct > 50, f"a blank page ({distinct} colours)"
-    screw, table = colour_pixels(image, SCREW_RGBA, mask), colour_pixels(image, TABLE_RGBA, mask)
+    screw, table = colour_pixels(image, SCREW_RGBA, mask), tinted_pixels(image, TABLE_RGBA, mask)
     assert screw > 300, f"screw grey: {screw} pixels"
     assert table > 5000, f"table blue: {table} pixels"
 
@@ -306,6 +364,44 @@ def test_static_page_in_headless_chromium_offline(feed_page, tmp_path):
         Image.fromarray(first).save(target)
 
 
+def set_visible(driver, names, visible: bool) -> None:
+    """Show or hide meshcat's nodes of these Pinocchio geometries in the page."""
+    for name in names:
+        driver.execute_script(f"viewer.set_property(['meshcat', '{scene.ROOT}', 'visuals', '{name}'], "
+                              f"'visible', {'true' if visible else 'false'}); viewer.set_dirty();")
+
+
+@needs_chromium
+def test_the_screw_shows_through_the_table(vm, feed_page, tmp_path):
+    """Hiding the screw changes pixels inside the table's outline: the screw under the table is
+    seen through it. Pixels that change both when the screw is hidden and when the table is hidden
+    are where the screw shows through the table (an opaque table leaves next to none)."""
+    kinds = body_kinds(vm)
+    screw = [n for n, k in kinds.items() if k == "screw"]
+    table = [n for n, k in kinds.items() if k == "table"]
+    driver = chrome(tmp_path)
+    try:
+        driver.get(feed_page[0].resolve().as_uri())
+        wait_for_animation(driver)
+        everything = screenshot_at(driver, 0.0)  # at rest
+        mask = outside_info_box(driver, everything.shape)
+        set_visible(driver, screw, False)
+        no_screw = screenshot_at(driver, 0.0)
+        set_visible(driver, screw, True)
+        set_visible(driver, table, False)
+        no_table = screenshot_at(driver, 0.0)
+    finally:
+        driver.quit()
+
+    def changed(a, b):
+        return (np.abs(a.astype(int) - b.astype(int)).sum(axis=-1) > 30) & mask
+
+    screw_px, table_px = changed(everything, no_screw), changed(everything, no_table)
+    assert screw_px.sum() > 1000 and table_px.sum() > 20000, (screw_px.sum(), table_px.sum())
+    through = (screw_px & table_px).sum()
+    assert through > 1500, f"only {through} pixels of the screw show through the table"
+
+
 # --------------------------------------------------------------------- (c) the live server
 @needs_chromium
 def test_live_server_in_headless_chromium(vm, tmp_path):
@@ -324,6 +420,121 @@ def test_live_server_in_headless_chromium(vm, tmp_path):
             driver.quit()
     assert server.poll() is not None, "the meshcat server outlived its context"
     assert_machine_drawn(image, np.ones(image.shape[:2], dtype=bool))
+
+
+def box_of(driver, timeout_s: float = 20.0) -> dict:
+    """What the page shows in its information box: title, text, spring rows, legend colours."""
+    deadline = time.monotonic() + timeout_s
+    while not driver.execute_script("return !!document.getElementById('bs-pin-info')"):
+        assert time.monotonic() < deadline, "the page never showed its information box"
+        time.sleep(0.1)
+    return driver.execute_script("""
+        var box = document.getElementById('bs-pin-info');
+        var rows = Array.from(box.querySelectorAll('table tr')).map(
+            tr => Array.from(tr.cells).map(td => td.innerText.trim()));
+        var swatches = Array.from(box.querySelectorAll('table .sw')).map(
+            e => getComputedStyle(e).backgroundColor);
+        return {doc_title: document.title, h1: box.querySelector('h1').innerText, text: box.innerText,
+                rows: rows, swatches: swatches,
+                zero: getComputedStyle(box.querySelector('.bs-pin-zero .sw')).backgroundColor,
+                scale: getComputedStyle(document.getElementById('bs-pin-scale')).backgroundImage,
+                scale_width: document.getElementById('bs-pin-scale').getBoundingClientRect().width};""")
+
+
+def css_rgb(rgb) -> str:
+    return "rgb({}, {}, {})".format(*(round(255 * c) for c in rgb))
+
+
+@needs_chromium
+def test_the_live_page_has_the_static_pages_title_legend_and_table(vm, feed_page, tmp_path):
+    """``run_live`` on a server: the page at its URL shows the box of the static page of the same
+    mode, word for word: the title, the legend (zero swatch, scale) and a row per spring."""
+    path, view = feed_page
+    with viewer.meshcat_server() as vis:
+        assert viewer.run_live(vm, [view], vis.window.zmq_url, duration_s=0.3, say=lambda s: None) == 0
+        driver = chrome(tmp_path)
+        try:
+            driver.get(vis.url())
+            wait_for_animation(driver)
+            live = box_of(driver)
+            driver.get(path.resolve().as_uri())
+            static = box_of(driver)
+        finally:
+            driver.quit()
+    assert live == static
+    assert live["doc_title"] == f"bs_pin {view.title()}" and live["h1"] == view.title()
+    assert live["rows"] == [[s.name, s.kind, f"{100 * s.share:.2f} %"] for s in view.shares]
+    assert live["swatches"] == [css_rgb(s.rgb) for s in view.shares]
+    assert live["zero"] == css_rgb(shapes.ZERO_RGB)
+    assert live["scale"].startswith("linear-gradient") and live["scale_width"] > 100
+    assert css_rgb(shapes.SCALE_STOPS[0][1]) in live["scale"] and css_rgb(shapes.SCALE_STOPS[-1][1]) in live["scale"]
+    assert "none" in live["text"] and f"{100 * view.scale_max:.3g} %" in live["text"]
+
+
+def test_the_live_box_is_the_static_pages_box(vm):
+    """The server serves exactly ``info.info_box`` of the mode shown, a new version per mode."""
+    import json
+
+    from bs_pin.viewer import info
+    from bs_pin.viewer.server import show_info
+
+    views = [viewer.mode_view(vm, j) for j in (0, vm.analysis.feed_mode)]
+    with viewer.meshcat_server() as vis:
+        url = vis.url().replace("/static/", "/bs-pin/info")
+        assert json.loads(urllib.request.urlopen(url, timeout=5).read())["version"] == 0
+        for n, view in enumerate(views, start=1):
+            box = info.info_box(vm.layout, view, 1.5)
+            assert show_info(vis, info.page_title(view), box)
+            served = json.loads(urllib.request.urlopen(url, timeout=5).read())
+            assert served == {"version": n, "title": f"bs_pin {view.title()}", "html": box}
+        page = urllib.request.urlopen(vis.url(), timeout=5).read().decode("utf-8")
+    assert "/bs-pin/info" in page and 'src="main.min.js"' in page  # meshcat's page, with the box's script
+
+
+def test_show_info_on_a_server_without_the_box_says_so():
+    """meshcat's own server does not know the box's command (it answers so): ``show_info`` says
+    False."""
+    import threading
+    import types
+
+    import zmq
+
+    from bs_pin.viewer.server import show_info
+
+    context = zmq.Context.instance()
+    rep, req = context.socket(zmq.REP), context.socket(zmq.REQ)
+    port = rep.bind_to_random_port("tcp://127.0.0.1")
+    req.connect(f"tcp://127.0.0.1:{port}")
+    received = []
+
+    def answer():
+        received.append(rep.recv_multipart())
+        rep.send(b"error: unrecognized comand")  # meshcat 0.3.2's reply, spelling included
+
+    thread = threading.Thread(target=answer)
+    thread.start()
+    try:
+        assert show_info(types.SimpleNamespace(window=types.SimpleNamespace(zmq_socket=req)), "t", "<p>x</p>") is False
+    finally:
+        thread.join(timeout=5)
+        rep.close(0)
+        req.close(0)
+    assert received == [[b"bs_pin_info", b"t", b"<p>x</p>"]]
+
+
+def test_run_live_draws_the_legend_into_the_scene_only_without_the_box(vm, monkeypatch):
+    from bs_pin.viewer import server
+
+    view = viewer.mode_view(vm, 0)
+    legend = f"/meshcat/{scene.ROOT}/legend/scale"
+    with viewer.meshcat_server() as vis:
+        assert viewer.run_live(vm, [view], vis.window.zmq_url, duration_s=0.1, say=lambda s: None) == 0
+        assert legend not in page_objects(vis.static_html())  # the page's box has it
+        monkeypatch.setattr(server, "show_info", lambda vis, title, box: False)
+        assert viewer.run_live(vm, [view], vis.window.zmq_url, duration_s=0.1, say=lambda s: None) == 0
+        panel = page_objects(vis.static_html())[legend]
+    png = base64.b64decode(panel["images"][0]["url"].split(",", 1)[1])
+    assert png == scene.legend_png(view.scale_max)
 
 
 # ------------------------------------------------------------------- (d) the command line

@@ -23,6 +23,7 @@ from meshcat.geometry import (
     ImageTexture,
     LineBasicMaterial,
     LineSegments,
+    Mesh,
     MeshBasicMaterial,
     MeshLambertMaterial,
     PerspectiveCamera,
@@ -42,14 +43,15 @@ from .shapes import (
     DEFAULT_PERIOD_S,
     FPS,
     VIEW_DIRECTION,
+    ZERO_RGB,
     ModeView,
     camera_framing,
     frames_per_period,
     marker_offsets,
     phase,
     rgb_int,
+    scale_rgb,
     scene_bounds,
-    share_rgb,
 )
 
 ROOT = "bs_pin"  # meshcat node of everything bs_pin draws
@@ -57,6 +59,18 @@ SPRINGS = f"{ROOT}/springs"
 LEGEND = f"{ROOT}/legend"
 REPETITIONS = 1_000_000  # browser-side loops of the clip: "forever" (1e6 x 2 s = 23 days)
 BACKGROUND = ((1.0, 1.0, 1.0), (0.85, 0.85, 0.85))  # top, bottom: neutral, unlike any part
+MARKER_RENDER_ORDER = 1  # the solids' is three.js's default 0
+
+
+class _MarkerMesh(Mesh):
+    """A spring marker's mesh, drawn after every see-through solid (three.js renderOrder 1 > 0):
+    drawn before the table, a marker under it would be tinted by the table's blue, and its
+    colour is what it says."""
+
+    def lower(self) -> dict:
+        data = super().lower()
+        data["object"]["renderOrder"] = MARKER_RENDER_ORDER
+        return data
 
 
 def configuration(model: pin.Model, q0: np.ndarray, shape: np.ndarray, amplitude: float,
@@ -105,23 +119,27 @@ def mode_animation(vm: ViewModel, view: ModeView, node_names: dict[str, str],
 
 
 def legend_png(scale_max: float, width: int = 512, height: int = 128) -> bytes:
-    """A colour-bar image of the strain-energy scale 0 .. ``scale_max`` with labels (PNG bytes,
-    ``width`` x ``height`` pixels)."""
+    """A colour-bar image of the strain-energy scale 0 .. ``scale_max`` with labels, and the zero
+    colour's swatch left of it (PNG bytes, ``width`` x ``height`` pixels)."""
     img = Image.new("RGB", (width, height), (255, 255, 255))
     draw = ImageDraw.Draw(img)
     try:
         font = ImageFont.load_default(size=height // 6)
     except TypeError:  # Pillow < 10.1: the fixed bitmap font
         font = ImageFont.load_default()
-    x0, x1, y0, y1 = width // 16, width - width // 16, height * 3 // 8, height * 5 // 8
+    anchor = "ma" if hasattr(font, "getbbox") else None
+    y0, y1 = height * 3 // 8, height * 5 // 8
+    z0, z1 = width // 16, width // 16 + (y1 - y0)  # the zero swatch: a square
+    x0, x1 = z1 + width // 10, width - width // 16
+    draw.rectangle([(z0, y0), (z1, y1)], fill=tuple(round(255 * c) for c in ZERO_RGB), outline=(0, 0, 0))
+    draw.text(((z0 + z1) / 2, y1 + height // 12), "none", fill=(0, 0, 0), font=font, anchor=anchor)
     for x in range(x0, x1):
-        draw.line([(x, y0), (x, y1)], fill=tuple(round(255 * c) for c in share_rgb((x - x0) / (x1 - x0 - 1))))
-    draw.text((x0, height // 16), "spring share of the strain energy", fill=(0, 0, 0), font=font)
+        draw.line([(x, y0), (x, y1)], fill=tuple(round(255 * c) for c in scale_rgb((x - x0) / (x1 - x0 - 1))))
+    draw.text((z0, height // 16), "spring share of the strain energy", fill=(0, 0, 0), font=font)
     for s in (0.0, 0.5, 1.0):
         x, label = x0 + s * (x1 - x0), f"{100 * s * scale_max:.3g} %"
         draw.line([(x, y1), (x, y1 + height // 16)], fill=(0, 0, 0), width=2)
-        draw.text((x, y1 + height // 12), label, fill=(0, 0, 0), font=font,
-                  anchor="ma" if hasattr(font, "getbbox") else None)
+        draw.text((x, y1 + height // 12), label, fill=(0, 0, 0), font=font, anchor=anchor)
     buffer = io.BytesIO()
     img.save(buffer, format="PNG")
     return buffer.getvalue()
@@ -191,16 +209,17 @@ def floor_lines(low: np.ndarray, high: np.ndarray, step: float = 0.1, margin: fl
 def show_mode(vis: meshcat.Visualizer, vm: ViewModel, view: ModeView, node_names: dict[str, str],
               period_s: float = DEFAULT_PERIOD_S, legend_panel: bool = True) -> None:
     """Colour the spring markers for ``view``, draw its colour scale as a panel in the scene
-    (``legend_panel``; a static page has it in its information box) and start the looping
-    animation of one ``period_s`` [s]."""
+    (``legend_panel``: for a page without ``info.info_box``, which has the legend) and start
+    the looping animation of one ``period_s`` [s]."""
     radius = marker_radius(vm.layout)
     offsets = marker_offsets(vm.layout, radius)
     for s in view.shares:
         node = vis[f"{SPRINGS}/{s.name}"]
-        # x-ray markers: drawn after the opaque solids (transparent pass) without a depth test,
-        # so the nut, the screw segments and the guides show through the table above them
-        node.set_object(Sphere(radius), MeshLambertMaterial(color=rgb_int(s.rgb), transparent=True,
-                                                            opacity=1.0, depthTest=False))
+        # x-ray markers: in three.js's transparent pass, after the see-through table (render
+        # order), without a depth test: the markers of the nut, the screw segments and the
+        # guides show whole and in their own colour through the table above them
+        node.set_object(_MarkerMesh(Sphere(radius), MeshLambertMaterial(
+            color=rgb_int(s.rgb), transparent=True, opacity=1.0, depthTest=False)))
         node.set_transform(translation_matrix(np.asarray(s.point_world) + offsets[s.name]))
     if legend_panel:
         _legend_panel(vis, vm.layout, view.scale_max)
