@@ -297,30 +297,41 @@ def assemble(plan: BandPlan, batch: LayoutBatch,
 @dataclass(frozen=True)
 class Factor:
     """Block Cholesky factor L L^T of a block-tridiagonal matrix, kept as what the two sweeps of
-    :func:`solve` multiply by: the inverses of the diagonal blocks L_i (n, blocks, s, s) and
-    G_i = L_(i+1)^-1 C_i (n, blocks - 1, s, s), C_i = B_i L_i^-T its sub-diagonal blocks."""
+    :func:`solve` multiply by, block-major (each block's n matrices contiguous, which the
+    stacked products need to run at BLAS speed): the inverses of the diagonal blocks L_i
+    (blocks, n, s, s) and their transposes, and G_i = L_(i+1)^-1 C_i (blocks - 1, n, s, s) and
+    their transposes, C_i = B_i L_i^-T the sub-diagonal blocks."""
 
     l_inv: np.ndarray
+    l_inv_t: np.ndarray
     g: np.ndarray
+    g_t: np.ndarray
+
+    def rows(self, which: np.ndarray) -> Factor:
+        """The factor of the configurations ``which`` (a boolean or index array)."""
+        return Factor(self.l_inv[:, which], self.l_inv_t[:, which], self.g[:, which], self.g_t[:, which])
 
 
 def factor(d: np.ndarray, b: np.ndarray, sigma: np.ndarray | float = 0.0) -> Factor:
-    """L L^T = A - sigma E for block-tridiagonal A (D, B). Raises ModelError when it is not
-    positive definite (sigma = 0: a free direction, a singular K)."""
+    """L L^T = A - sigma E for block-tridiagonal A (D (n, blocks, s, s), B (n, blocks - 1, s, s)).
+    Raises ModelError when it is not positive definite (sigma = 0: a free direction)."""
     n, blocks, s, _ = d.shape
     eye = np.eye(s) * np.broadcast_to(np.asarray(sigma, dtype=float), (n,))[:, None, None]
-    l_inv = np.empty_like(d)
-    c = np.empty_like(b)
+    l_inv = np.empty((blocks, n, s, s))
+    g = np.empty((max(blocks - 1, 0), n, s, s))
     schur = d[:, 0] - eye
     try:
         for i in range(blocks):
-            l_inv[:, i] = np.linalg.inv(np.linalg.cholesky(schur))
+            l_inv[i] = np.linalg.inv(np.linalg.cholesky(schur))
             if i + 1 < blocks:
-                c[:, i] = b[:, i] @ np.swapaxes(l_inv[:, i], 1, 2)
-                schur = d[:, i + 1] - eye - c[:, i] @ np.swapaxes(c[:, i], 1, 2)
+                c = b[:, i] @ np.swapaxes(l_inv[i], 1, 2)
+                schur = d[:, i + 1] - eye - c @ np.swapaxes(c, 1, 2)
+                g[i] = c  # times L_(i+1)^-1 below, once that is known
     except np.linalg.LinAlgError:
         raise ModelError("a stiffness matrix of the sweep is singular (a free direction)") from None
-    return Factor(l_inv, l_inv[:, 1:] @ c)
+    g = l_inv[1:] @ g
+    return Factor(l_inv, np.ascontiguousarray(np.swapaxes(l_inv, 2, 3)), g,
+                  np.ascontiguousarray(np.swapaxes(g, 2, 3)))
 
 
 def solve(f: Factor, r: np.ndarray) -> np.ndarray:
@@ -330,13 +341,15 @@ def solve(f: Factor, r: np.ndarray) -> np.ndarray:
     L^T x = y, i.e. L_i^T x_i + C_i^T x_(i+1) = y_i: with w_i = L_i^T x_i this is
     w_i = y_i - G_i^T w_(i+1) (w_last = y_last), then x_i = L_i^-T w_i.
     """
-    n, blocks, s, _ = f.l_inv.shape
-    y = f.l_inv @ r.reshape(n, blocks, s, -1)  # every L_i^-1 r_i in one call; the sweep subtracts
+    blocks, n, s, _ = f.l_inv.shape
+    rb = np.ascontiguousarray(np.moveaxis(r.reshape(n, blocks, s, -1), 1, 0))  # (blocks, n, s, m)
+    y = f.l_inv @ rb  # every L_i^-1 r_i in one call; the sweeps subtract
     for i in range(1, blocks):
-        y[:, i] -= f.g[:, i - 1] @ y[:, i - 1]
+        y[i] -= f.g[i - 1] @ y[i - 1]
     for i in range(blocks - 2, -1, -1):
-        y[:, i] -= np.swapaxes(f.g[:, i], 1, 2) @ y[:, i + 1]
-    return (np.swapaxes(f.l_inv, 2, 3) @ y).reshape(n, blocks * s, -1)
+        y[i] -= f.g_t[i] @ y[i + 1]
+    x = f.l_inv_t @ y
+    return np.moveaxis(x, 0, 1).reshape(n, blocks * s, -1)
 
 
 def negative_count(d: np.ndarray, b: np.ndarray, sigma: np.ndarray) -> np.ndarray:
@@ -379,34 +392,36 @@ def _lanczos(f: Factor, start: np.ndarray, count: int, below: float, max_dim: in
     """Block Lanczos on A^-1 from ``start`` (n, padded, b), fully re-orthogonalised (block
     Arnoldi: A^-1 Q_j = sum_i Q_i H_ij + Q_(j+1) R_j). Returns eigenvalues (n, m) of A
     ascending, Ritz vectors (n, padded, m) and per configuration the number of leading converged
-    pairs (the residual of Ritz pair (theta, V s) is |R_j s_j|, s_j its last block)."""
+    pairs (the residual of Ritz pair (theta, V s) is |R_j s_j|, s_j its last block).
+
+    The basis is kept as rows (n, m, padded): each configuration's vectors contiguous."""
     n, p, block = start.shape  # mask (p,): 1 on the real coordinates, 0 on the padding
-    basis = np.zeros((n, p, max_dim + block))
+    rows = np.zeros((n, max_dim + block, p))
     hess = np.zeros((n, max_dim + block, max_dim + block))
-    basis[:, :, :block], _ = np.linalg.qr(start)
+    rows[:, :block] = np.swapaxes(np.linalg.qr(start)[0], 1, 2)
     dim, steps = block, 0
     while True:
-        w = solve(f, basis[:, :, dim - block:dim])
-        v = basis[:, :, :dim]
+        w = solve(f, np.swapaxes(rows[:, dim - block:dim], 1, 2))
+        v = rows[:, :dim]  # (n, dim, p)
         before = np.linalg.norm(w, axis=1)
-        coeff = np.swapaxes(v, 1, 2) @ w
-        w = w - v @ coeff
-        again = np.swapaxes(v, 1, 2) @ w  # the second pass keeps the basis orthogonal to round-off
-        w = w - v @ again
+        coeff = v @ w
+        w = w - np.swapaxes(v, 1, 2) @ coeff
+        again = v @ w  # the second pass keeps the basis orthogonal to round-off ("twice is enough")
+        w = w - np.swapaxes(v, 1, 2) @ again
         q, r = np.linalg.qr(w)
         lost = np.linalg.norm(w, axis=1) < 1e-10 * before  # (n, block): an invariant subspace found
         if np.any(lost):
             # breakdown: go on from fresh directions orthogonal to the basis, with no coupling
             # to it (A^-1 V = V H exactly there), so that the Arnoldi relation still holds
-            rows = np.flatnonzero(lost.any(axis=1))
-            fresh = np.random.default_rng(SEED + dim).standard_normal((len(rows), p, block)) * mask[None, :, None]
+            at = np.flatnonzero(lost.any(axis=1))
+            fresh = np.random.default_rng(SEED + dim).standard_normal((len(at), p, block)) * mask[None, :, None]
             for _ in range(2):
-                fresh = fresh - v[rows] @ (np.swapaxes(v[rows], 1, 2) @ fresh)
-            q[rows], _ = np.linalg.qr(fresh)
-            r[rows] = 0.0
+                fresh = fresh - np.swapaxes(v[at], 1, 2) @ (v[at] @ fresh)
+            q[at], _ = np.linalg.qr(fresh)
+            r[at] = 0.0
         hess[:, :dim, dim - block:dim] = coeff + again
         hess[:, dim:dim + block, dim - block:dim] = r
-        basis[:, :, dim:dim + block] = q
+        rows[:, dim:dim + block] = np.swapaxes(q, 1, 2)
         steps += 1
         last = dim + block > max_dim
         if (dim >= FIRST_CHECK * count and steps % CHECK_EVERY == 0) or last:
@@ -418,7 +433,7 @@ def _lanczos(f: Factor, start: np.ndarray, count: int, below: float, max_dim: in
             leading = np.argmin(np.concatenate([converged, np.zeros((n, 1), bool)], axis=1), axis=1)
             need = _wanted(theta, converged, count, below)
             if last or np.all(leading >= need):
-                ritz = v @ s
+                ritz = np.swapaxes(v, 1, 2) @ np.ascontiguousarray(s)
                 if last or np.all(_feed_proven(ritz, theta, leading, start[:, :, 0])):
                     return 1.0 / theta, ritz, leading
         dim += block
@@ -526,7 +541,7 @@ def _certified(plan: BandPlan, f: Factor, d: np.ndarray, b: np.ndarray, h_unit: 
     The check counts the eigenvalues below sigma = (1 + STURM_MARGIN) lambda_k at the largest k
     whose next Ritz value lies clear of that margin."""
     if sub is not None:
-        f = Factor(f.l_inv[sub], f.g[sub])
+        f = f.rows(sub)
     max_dim = min(plan.nv - block, max(4 * count, 96) + 6 * block)
     mask = (np.arange(plan.padded) < plan.nv).astype(float)
     lam, vec, leading = _lanczos(f, _start(h_unit, plan, block), count, below, max_dim, mask)

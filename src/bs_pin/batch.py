@@ -503,7 +503,7 @@ def _side(workpieces: Sequence[Workpiece | None]) -> float | None:
     return sides.pop() if sides else None
 
 
-BANDED_MIN_SEGMENTS = 16  # from here a sweep takes the banded path (docs/performance.md)
+BANDED_MIN_SEGMENTS = 24  # from here a sweep takes the banded path: it is the faster one (docs/performance.md)
 
 
 def _solve_part(args: tuple) -> SweepResult:
