@@ -91,12 +91,24 @@ def test_bad_arguments_name_the_value(machine: Machine, kwargs: dict, match: str
 
 # ------------------------------------------------------------------------------ the CLI
 def test_place_cli_json_matches_the_library(capsys, machine: Machine) -> None:
-    assert run_cli(["place", "--mass", "15.6", "--stroke", "0.9", "--grid", "5", "--json"]) == 0
+    assert run_cli(["place", "--mass", "15.6", "--stroke", "0.9", "--grid", "5", "--json", "--segments", "3"]) == 0
     data = json.loads(capsys.readouterr().out)
     expected = placement.best_placement(machine, MASS, (0.9,), grid=5)
     np.testing.assert_allclose(data["best_at_m"], expected.best_at_m, rtol=1e-12)
     assert data["best_value"] == pytest.approx(expected.best_value, rel=1e-12)
     assert data["margin_percent"] == pytest.approx(expected.margin_percent, rel=1e-9)
+
+
+def test_place_refines_the_screw_by_default(capsys, machine: Machine) -> None:
+    from bs_pin.analysis import auto_segments
+    from bs_pin.layout import Workpiece
+
+    assert run_cli(["place", "--mass", "15.6", "--stroke", "0.9", "--grid", "3", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    n = auto_segments(machine, 0.9, "fixed-fixed", Workpiece(MASS, (0.0, 0.0), machine.workpiece.side)).segments
+    assert data["provenance"]["segments"] == str(n) and n > 3
+    expected = placement.best_placement(machine, MASS, (0.9,), grid=3, segments=n)
+    assert data["best_value"] == pytest.approx(expected.best_value, rel=1e-9)
 
 
 def test_place_cli_whole_stroke_prints_the_margin(capsys) -> None:

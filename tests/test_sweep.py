@@ -119,7 +119,9 @@ def test_jobs_2_on_a_pool_equals_jobs_1(machine: Machine, monkeypatch) -> None:
 def test_a_pool_only_for_sweeps_it_speeds_up() -> None:
     assert fast.task_size(100_000, 24, 1) is None  # one job
     assert fast.task_size(475, 24, 2) is None  # the paper's surface map: ~20 ms, under the start-up
-    assert fast.task_size(475, 204, 2) == 20  # 33 screw bodies: ~2.4 s, 24 tasks of 0.1 s
+    assert fast.task_size(4000, 126, 2) == 81  # 20 screw bodies, dense: 1.24 ms each, tasks of 0.1 s
+    assert fast.task_size(475, 204, 2) is None  # 33 bodies, banded: 2.1 ms each, ~1 s in all
+    assert fast.task_size(2000, 204, 2) == 47  # 4.3 s: tasks of 0.1 s
     assert fast.task_size(120_000, 24, 2) == 2071  # 58 tasks of 0.1 s, not 16 of 0.36 s
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from bs_pin import analyse_urdf
+from bs_pin import analyse_urdf, memory
 from bs_pin.cli.main import main
 from bs_pin.engines import multibody
 from bs_pin.errors import ModelError
@@ -93,16 +93,16 @@ def test_a_model_over_the_limit_is_refused_naming_nv_the_estimate_and_the_limit(
 
 
 def test_the_limit_comes_from_the_environment_or_the_machine(monkeypatch, urdf_text: str) -> None:
-    monkeypatch.delenv(multibody.MEMORY_LIMIT_VARIABLE, raising=False)
+    monkeypatch.delenv(memory.MEMORY_LIMIT_VARIABLE, raising=False)
     available, source = multibody.available_memory_bytes()
     if Path("/proc/meminfo").exists():
         assert source == "MemAvailable" and available > 0
-    monkeypatch.setenv(multibody.MEMORY_LIMIT_VARIABLE, "5e5")
+    monkeypatch.setenv(memory.MEMORY_LIMIT_VARIABLE, "5e5")
     assert multibody.available_memory_bytes() == (500_000, "BS_PIN_MEMORY_LIMIT")
     with pytest.raises(ModelError, match=r"and the limit BS_PIN_MEMORY_LIMIT is 0.5 MB"):
         analyse_urdf(urdf_text)
     for bad in ("lots", "-1", "nan", "inf"):
-        monkeypatch.setenv(multibody.MEMORY_LIMIT_VARIABLE, bad)
+        monkeypatch.setenv(memory.MEMORY_LIMIT_VARIABLE, bad)
         with pytest.raises(ModelError, match=rf"^BS_PIN_MEMORY_LIMIT = '{bad}': must be a number of bytes >= 0"):
             multibody.check_memory(24)
 
@@ -113,7 +113,7 @@ def test_the_command_refuses_in_one_line_and_notes_a_large_model(monkeypatch, tm
 
     large = tmp_path / "large.urdf"
     large.write_text(large_text)
-    monkeypatch.setenv(multibody.MEMORY_LIMIT_VARIABLE, "16e9")
+    monkeypatch.setenv(memory.MEMORY_LIMIT_VARIABLE, "16e9")
     assert main(["modes", "--urdf", str(large)]) == 2
     assert capsys.readouterr().err == (
         "bs-pin: error: the model has nv = 726 degrees of freedom: building its Pinocchio data needs about 25.3 GB "

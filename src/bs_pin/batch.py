@@ -55,7 +55,7 @@ PLAN_CACHE_SIZE = 32  # plans kept per process: a study uses 2 supports x (with,
 # SECONDS_PER_CONFIG[0] + SECONDS_PER_CONFIG[1] nv^3 a configuration, measured there (one BLAS
 # thread: 48 us for nv = 24, 5.1 ms for nv = 204).
 SECONDS_PER_CONFIG = (40e-6, 6e-10)
-BANDED_SECONDS_PER_CONFIG = (2e-4, 3e-6)  # the banded path, a + b nv (docs/performance.md)
+BANDED_SECONDS_PER_CONFIG = (5e-4, 8e-6)  # the banded path, a + b nv [s] (docs/performance.md)
 POOL_MIN_SECONDS = 2.0
 TASKS_PER_JOB = 8  # tasks per worker: the workers finish together although they start apart
 TASK_SECONDS = 0.1  # but no task longer than this: a long last task leaves a worker idle
