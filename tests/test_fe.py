@@ -1,8 +1,10 @@
 """The OpenSeesPy FE model: the engine against textbook beams, then the feed axis against the
 lumped model (MODEL.md finding 7: within 10 %).
 
-Both sides use nut.model = "diagonal": an OpenSees zeroLength spring cannot express the lead
-coupling. nut.torsion = k_ax (p / 2 pi)^2, the torsional restraint the lead-coupled nut gives.
+The lead-coupled nut (the studies' nut) is built in the FE from thread springs on the ball
+circle (fe.lead_nut_springs), checked first on textbook cases (one rigid body on the nut, the
+two-mass feed drive), then on the feed axis. The older comparisons use nut.model = "diagonal"
+with nut.torsion = k_ax (p / 2 pi)^2 on both sides, the paper's literal K_n.
 """
 
 from __future__ import annotations
@@ -16,7 +18,6 @@ import pytest
 from bs_pin.analysis import analyse
 from bs_pin.engines import fe
 from bs_pin.engines.lumped import merged_mass_properties
-from bs_pin.errors import ModelError
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import SUPPORTS, Machine
 from bs_pin.studies import validation
@@ -107,10 +108,59 @@ def test_point_masses_reproduce_mass_centre_and_full_inertia(diagonal: Machine) 
     assert np.allclose(rebuilt, inertia, rtol=1e-12, atol=1e-12 * np.abs(inertia).max())
 
 
-def test_lead_coupled_nut_is_refused(machine: Machine) -> None:
-    assert machine.nut.model == "lead"
-    with pytest.raises(ModelError, match="lead"):
-        fe.fe_modes(build_layout(machine, 0.9), machine.screw)
+# ------------------------------------------------------------------ the lead-coupled nut
+TIE = 5e-6  # the thread springs' ties (fe.TIE = 1e6 times what they carry): measured 2.0e-6
+
+
+def test_thread_springs_are_thread_normals_on_the_ball_circle() -> None:
+    """Each spring is a unit vector perpendicular to the helix tangent (-L, r e_phi) at its
+    point of the ball circle, equally spaced, and the set's axial stiffness is k_ax."""
+    lead, radius, axial = 0.01 / (2 * math.pi), 0.017, 8e8
+    springs = fe.lead_nut_springs(axial, lead, radius, 4)
+    for i, spring in enumerate(springs):
+        phi = 2 * math.pi * i / 4
+        e_phi = np.array([0.0, -math.sin(phi), math.cos(phi)])
+        assert np.asarray(spring.offset) == pytest.approx(radius * np.array([0.0, math.cos(phi), math.sin(phi)]))
+        n = np.asarray(spring.direction)
+        assert n @ n == pytest.approx(1.0) and n @ np.asarray(spring.radial) == pytest.approx(0.0, abs=1e-15)
+        assert n @ (-lead * np.array([1.0, 0, 0]) + radius * e_phi) == pytest.approx(0.0, abs=1e-15)
+    assert sum(sp.stiffness * sp.direction[0] ** 2 for sp in springs) == pytest.approx(axial, rel=1e-14)
+    with pytest.raises(ValueError, match="at least 3"):
+        fe.lead_nut_springs(axial, lead, radius, 2)
+
+
+@pytest.mark.parametrize("radius", [0.005, 0.017, 0.05])
+def test_lead_nut_is_the_lumped_nut_on_one_rigid_body(machine: Machine, radius: float) -> None:
+    """A rigid body on the OpenSees lead nut (screw side fixed): K = k_ax [[1, L], [L, L^2]] on
+    (x, rx), the radial and tilt springs on their own diagonal, no lateral-tilt or y-z coupling
+    (the helix's own lateral-tilt coupling is tied out), whatever the ball-circle radius."""
+    nut, lead = machine.nut, machine.screw.lead / (2 * math.pi)
+    k = fe.lead_nut_stiffness(nut.axial, lead, radius, nut.radial, nut.tilt)
+    expected = np.diag([0.0, nut.radial, nut.radial, 0.0, nut.tilt, nut.tilt])
+    expected[np.ix_([0, 3], [0, 3])] = nut.axial * np.array([[1.0, lead], [lead, lead**2]])
+    scale = np.sqrt(np.outer(np.diag(expected), np.diag(expected)))  # each entry against its own size
+    assert np.all(np.abs(k - expected)[scale > 0] <= TIE * scale[scale > 0])
+    off = np.abs(k[np.ix_([1, 2, 4, 5], [1, 2, 4, 5])] - np.diag(np.diag(k)[[1, 2, 4, 5]]))
+    assert off.max() < 1e-9 * nut.radial  # measured ~1e-7 N/m of 3e8
+    assert np.abs(k[np.ix_([0, 3], [1, 2, 4, 5])]).max() < 1e-9 * nut.axial
+
+
+def test_lead_nut_feed_drive_matches_the_hand_formula(machine: Machine) -> None:
+    """The textbook two-mass feed drive: a table (300 kg, x only) on the nut, a screw that only
+    turns (J) held by the coupling; omega^2 from det(K - omega^2 M) = 0 with
+    K = [[k_c + k_ax L^2, -k_ax L], [-k_ax L, k_ax]]."""
+    nut, lead, kc, mass, inertia = machine.nut, machine.screw.lead / (2 * math.pi), machine.coupling.torsion, 300.0, 1e-3
+    k = np.array([[kc + nut.axial * lead**2, -nut.axial * lead], [-nut.axial * lead, nut.axial]])
+    m = np.diag([inertia, mass])
+    # the 2 x 2 pencil in closed form: det = 0 is a quadratic in omega^2
+    a, b, c = m[0, 0] * m[1, 1], -(k[0, 0] * m[1, 1] + k[1, 1] * m[0, 0]), np.linalg.det(k)
+    omega2 = np.sort([(-b - math.sqrt(b * b - 4 * a * c)) / (2 * a), (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)])
+    f = fe.lead_nut_frequencies(nut.axial, lead, 0.017, mass, inertia, kc)
+    assert f == pytest.approx(np.sqrt(omega2) / (2 * math.pi), rel=TIE)  # measured 8e-7, 2e-7
+    # the low one is nearly the table on the thread in series with the coupling (the J -> 0
+    # limit), a little below it: measured -1.6 %
+    series = nut.axial * kc / (kc + nut.axial * lead**2)
+    assert -0.03 < f[0] / (math.sqrt(series / mass) / (2 * math.pi)) - 1.0 < 0.0
 
 
 def test_eigen_is_consistent_and_solvers_agree(diagonal: Machine) -> None:
@@ -216,3 +266,38 @@ def test_feed_modes_pair_by_mac(diagonal: Machine) -> None:
     mac = validation.mac_matrix(result.shapes, at_points)
     assert int(np.argmax(mac[result.feed_mode])) == lumped.feed_mode
     assert mac[result.feed_mode, lumped.feed_mode] > 0.9  # measured 0.946; the next best 0.21
+
+
+# ------------------------------------------------------------------ the lead nut on the feed axis
+LEAD_RIGID_NUT = 0.015  # lead FE (screw rigid over the nut) vs lumped lead: measured 0.93 % worst
+
+
+@pytest.mark.parametrize("support", SUPPORTS)
+def test_lead_nut_fe_matches_the_lumped_lead_model(machine: Machine, support: str) -> None:
+    """The studies' nut (nut.model = "lead"): the FE with thread springs and the screw rigid
+    over the nut block, as the lumped model has it, agrees on the feed mode within
+    LEAD_RIGID_NUT over the stroke (measured -0.93 % to +0.05 %), its eigen solution is
+    consistent, and the FE feed mode is the lumped feed mode's shape (MAC > 0.9)."""
+    assert machine.nut.model == "lead"
+    errors = []
+    for s in STROKES[::2]:
+        layout = build_layout(machine, float(s), support)
+        result = fe.fe_modes(layout, machine.screw, n_modes=12, rigid_nut=True)
+        lumped = analyse(layout, "lumped")
+        assert result.nut_model == "lead" and result.eigen_residual < 5e-6  # measured <= 1.1e-6
+        errors.append(result.feed_frequency_hz / lumped.feed_frequency_hz - 1.0)
+        at_points = validation.shapes_at_points(layout, lumped.modes.shapes, lumped.system.labels, result.points)
+        assert validation.mac_matrix(result.shapes, at_points)[result.feed_mode, lumped.feed_mode] > 0.9
+    assert np.max(np.abs(errors)) < LEAD_RIGID_NUT
+
+
+def test_lead_and_diagonal_fe_differ_as_the_lumped_models_do(machine: Machine, diagonal: Machine) -> None:
+    """The lead nut is not the diagonal one: the FE sees the difference the lumped path sees
+    (the lead nut 7.4 % and 2.8 % lower here; FE and lumped ratios within 0.51 % of each other, measured),
+    so the FE thread is not a diagonal spring in disguise."""
+    for support in SUPPORTS:
+        lead, diag = build_layout(machine, 1.2, support), build_layout(diagonal, 1.2, support)
+        fe_ratio = (fe.fe_modes(lead, machine.screw, rigid_nut=True).feed_frequency_hz
+                    / fe.fe_modes(diag, diagonal.screw, rigid_nut=True).feed_frequency_hz)
+        lumped_ratio = analyse(lead, "lumped").feed_frequency_hz / analyse(diag, "lumped").feed_frequency_hz
+        assert fe_ratio == pytest.approx(lumped_ratio, rel=1.5e-2) and fe_ratio < 0.985

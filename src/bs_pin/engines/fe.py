@@ -12,11 +12,13 @@ and everything else is taken from the same :class:`~bs_pin.layout.Layout`:
   the beam itself is the screw, which is the point of the comparison.
 - bearings, coupling, guides: ``zeroLength`` springs from fixed ground nodes, world axes,
   with the layout's stiffness vectors (zero entries omitted).
-- nut: a ``zeroLength`` spring between the screw node at x = s and a table node at (s, 0, 0)
-  with the diagonal k = (kx, ky, kz, krx, kry, krz). A zeroLength element has a diagonal
-  stiffness, so it cannot express the lead coupling (axial row + p/2pi x rotation row):
-  only ``nut.model = "diagonal"`` layouts are accepted, and comparisons with the lumped
-  model must use the diagonal nut on both sides.
+- nut, diagonal (``nut.model = "diagonal"``): a ``zeroLength`` spring between the screw node at
+  the nut point and a table node there, with the diagonal k = (kx, ky, kz, krx, kry, krz).
+- nut, lead-coupled (``nut.model = "lead"``): a zeroLength element has a diagonal stiffness, so
+  the thread is built from its geometry instead (:func:`lead_nut_springs`): ``LEAD_SPRINGS``
+  springs at the ball-circle radius r, equally spaced around the screw, each along the normal
+  of the thread in the axial-tangential plane, on rigid arms; the radial and tilt stiffness is a
+  separate zeroLength spring. No row operation of the lumped derivation is used.
 - table (+ workpiece): one rigid body. A massless master node at the moving centre of
   gravity, rigidly linked (``rigidLink beam``, Transformation handler) to a slave node at the
   nut point and at every guide point. Its mass and full 3x3 inertia about that centre
@@ -135,7 +137,8 @@ class FeResult:
         n_elements: screw beam elements.
         eigen_residual: max over modes of |K phi - omega^2 M phi| / |K phi| with OpenSees' own
             M and K: a check that the eigen solution and the read-back matrices agree.
-        nut_model: always ``"diagonal"``: zeroLength cannot express the lead coupling.
+        nut_model: ``"lead"`` (the nut built of thread springs, :func:`lead_nut_springs`) or
+            ``"diagonal"`` (a plain zeroLength nut).
     """
 
     frequencies_hz: np.ndarray
@@ -147,7 +150,7 @@ class FeResult:
     n_dofs: int
     n_elements: int
     eigen_residual: float
-    nut_model: str = "diagonal"
+    nut_model: str
 
     @property
     def feed_frequency_hz(self) -> float:
@@ -196,10 +199,11 @@ def screw_sections(layout: Layout, screw: Screw) -> list[ScrewSection]:
 
 
 def screw_stations(sections: list[ScrewSection], stroke: float,
-                   elements_per_metre: float) -> np.ndarray:
-    """Node x positions [m]: every section end and centre and the nut centre, each interval
-    split into ceil(length x elements_per_metre) equal elements (at least one)."""
-    keys = sorted({sections[0].x0, stroke, *(s.x1 for s in sections),
+                   elements_per_metre: float, points: tuple[float, ...] = ()) -> np.ndarray:
+    """Node x positions [m]: every section end and centre, the nut centre and the other
+    ``points`` (the nut's contact points), each interval split into
+    ceil(length x elements_per_metre) equal elements (at least one)."""
+    keys = sorted({sections[0].x0, stroke, *points, *(s.x1 for s in sections),
                    *((s.x0 + s.x1) / 2.0 for s in sections)})
     xs = [keys[0]]
     for a, b in zip(keys[:-1], keys[1:]):
@@ -238,8 +242,9 @@ def shared_points(layout: Layout, sections: list[ScrewSection]) -> tuple[SharedP
     nut barely move in them).
     """
     first, last = sections[0], sections[-1]
+    nut = next(sec.body for sec in sections if sec.x0 - POINT_TOL <= layout.stroke <= sec.x1 + POINT_TOL)
     axis = [SharedPoint("bearing_1", first.body, (first.x0, 0.0, 0.0)),
-            SharedPoint("nut_screw", NUT_BODY, (layout.stroke, 0.0, 0.0)),
+            SharedPoint("nut_screw", nut, (layout.stroke, 0.0, 0.0)),
             SharedPoint("bearing_2", last.body, (last.x1, 0.0, 0.0))]
     axis += [SharedPoint(f"{sec.body}_centre", sec.body, ((sec.x0 + sec.x1) / 2.0, 0.0, 0.0))
              for sec in sections if sec.body != NUT_BODY]
@@ -249,18 +254,86 @@ def shared_points(layout: Layout, sections: list[ScrewSection]) -> tuple[SharedP
 
 
 def check_fe_layout(layout: Layout) -> None:
-    """The FE model knows screw bodies (one named screw_nut), one table, a motor rotor, no lead
-    coupling."""
+    """The FE model knows screw bodies, one table and a motor rotor; the nut springs join a
+    screw body to the table (lead-coupled or not)."""
     names = {b.name for b in layout.bodies}
     others = [b.name for b in layout.bodies if b.kind not in ("screw", "rotor") and b.name != TABLE_BODY]
-    if NUT_BODY not in names or TABLE_BODY not in names or others:
-        raise ModelError(f"the FE model expects screw bodies including {NUT_BODY!r} and one "
-                         f"{TABLE_BODY!r} body, got {sorted(names)}")
+    if not any(b.kind == "screw" for b in layout.bodies) or TABLE_BODY not in names or others:
+        raise ModelError(f"the FE model expects screw bodies and one {TABLE_BODY!r} body, got {sorted(names)}")
     for b in layout.bushings:
-        if b.lead:
-            raise ModelError(f"bushing {b.name!r} is lead-coupled (nut.model = 'lead'): an OpenSees "
-                             "zeroLength spring is diagonal and cannot express it; use "
-                             "nut.model = 'diagonal' (with nut.torsion > 0) on both sides")
+        if b.lead and (b.kind != "nut" or b.body_b != TABLE_BODY or b.body_a == GROUND):
+            raise ModelError(f"bushing {b.name!r} is lead-coupled but is no nut from a screw body to the "
+                             f"{TABLE_BODY!r}: the FE model builds the thread only there")
+
+
+# ----------------------------------------------------------------- the lead-coupled nut
+LEAD_SPRINGS = 3  # thread springs around the ball circle (>= 3: their lateral parts are isotropic)
+TIE = 1e6  # stiffness of the ties of the nut's intermediate node, over the stiffness they carry
+TIE_MASS = 1e-9  # [kg], and [kg*m^2] about each axis: the intermediate node's mass (M stays regular)
+
+
+@dataclass(frozen=True)
+class ThreadSpring:
+    """One spring of the lead-coupled nut: at ``offset`` [m] from the nut point (on the ball
+    circle), along the unit ``direction``, of ``stiffness`` [N/m]; ``radial`` is the unit vector
+    from the axis to it (the second orientation vector of its zeroLength element)."""
+
+    offset: tuple[float, float, float]
+    direction: tuple[float, float, float]
+    radial: tuple[float, float, float]
+    stiffness: float
+
+
+def lead_nut_springs(axial: float, lead: float, radius: float, count: int = LEAD_SPRINGS) -> list[ThreadSpring]:
+    r"""The thread of a lead-coupled nut as ``count`` line springs on the ball circle.
+
+    Derivation. Let the screw side (body a) and the nut side (body b) move by small rigid motions
+    about the nut point C; their relative motion there is (du, dtheta). Spring i sits at
+    rho_i = r e_r(phi_i), phi_i = 2 pi i / count, e_r = (0, cos phi, sin phi), and points along
+    the unit n_i = (r e_x + L e_phi) / sqrt(r^2 + L^2), e_phi = (0, -sin phi, cos phi),
+    L = p / 2 pi: the normal of the thread flank in the axial-tangential plane, i.e. the
+    direction perpendicular to the helix tangent (-L e_x + r e_phi) of a thread whose turn
+    moves the nut by +L per radian in the layout's sign (e = dx + L d(theta_x)). Its stretch
+    is n_i . (du + dtheta x rho_i), and dtheta_x e_x x rho_i = r dtheta_x e_phi, so
+
+    .. math::
+
+        s_i = a (du_x + L\,d	heta_x) + a r (\sin\phi_i\,d	heta_y - \cos\phi_i\,d	heta_z)
+              + b (\cos\phi_i\,du_z - \sin\phi_i\,du_y),
+        \quad a = r / \sqrt{r^2 + L^2},\ b = L / \sqrt{r^2 + L^2}.
+
+    With count >= 3 equally spaced springs (sum sin = sum cos = sum sin cos = 0,
+    sum sin^2 = sum cos^2 = count/2) and stiffness k_h each, the energy is
+
+    .. math::
+
+        V = 	frac12 k_h\,\mathrm{count}\,a^2 (du_x + L\,d	heta_x)^2
+          + 	frac12 k_h 	frac{\mathrm{count}}{2} a^2 [(r\,d	heta_y - 	frac{L}{r} du_y)^2
+          + (	frac{L}{r} du_z - r\,d	heta_z)^2],
+
+    so k_h = k_ax / (count a^2) = k_ax (r^2 + L^2) / (count r^2) gives exactly the lumped nut's
+    axial term 1/2 k_ax (du_x + L dtheta_x)^2, and no coupling between the y and z planes. The
+    second term, a lateral-tilt coupling of a helix (a line force has no pitch, so no set of
+    positive line springs has the axial term alone), must not act: the springs therefore join
+    the screw's ring to an intermediate node that follows the screw in du_y, du_z, dtheta_y,
+    dtheta_z and the nut side in du_x, dtheta_x (ties of ``TIE`` times the stiffness they
+    carry), so they see (du_x, dtheta_x) only. The radial and tilt stiffness of the nut is a
+    separate zeroLength spring. The result does not depend on r (checked in tests/test_fe.py).
+    """
+    if count < 3:
+        raise ValueError(f"a lead nut needs at least 3 thread springs, not {count}")
+    if not (axial > 0 and radius > 0):
+        raise ValueError("the thread springs need an axial stiffness > 0 and a radius > 0")
+    norm = math.hypot(radius, lead)
+    a = radius / norm
+    springs = []
+    for i in range(count):
+        phi = 2.0 * math.pi * i / count
+        c, s = math.cos(phi), math.sin(phi)
+        springs.append(ThreadSpring((0.0, radius * c, radius * s),
+                                    (radius / norm, -lead * s / norm, lead * c / norm),
+                                    (0.0, c, s), axial / (count * a * a)))
+    return springs
 
 
 # ----------------------------------------------------------------- OpenSees construction
@@ -284,6 +357,7 @@ class _Model:
     masters: dict[str, int] = field(default_factory=dict)  # rigid body (table, rotor) -> its master node
     slaves: set[int] = field(default_factory=set)  # nodes whose equations are a master's
     table_points: dict[tuple[object, ...], int] = field(default_factory=dict)
+    free_nodes: list[int] = field(default_factory=list)  # other nodes that own equations (the nut's)
     n_elements: int = 0
     nodes: _Tags = field(default_factory=_Tags)
     elements: _Tags = field(default_factory=_Tags)
@@ -370,18 +444,58 @@ def _end_node(ops, m: _Model, body: str, point) -> int:
     return _screw_node(m, point)
 
 
-def _add_spring(ops, m: _Model, bushing: Bushing) -> None:
-    """A zeroLength element (world axes) with the bushing's non-zero stiffnesses."""
-    dirs = [i + 1 for i, k in enumerate(bushing.stiffness) if k != 0.0]
+def _add_spring(ops, m: _Model, bushing: Bushing, radius: float) -> None:
+    """A zeroLength element (world axes) with the bushing's non-zero stiffnesses; a lead-coupled
+    bushing (the nut) as thread springs (:func:`_add_lead_nut`, ``radius`` [m] the ball circle)."""
+    a = _end_node(ops, m, bushing.body_a, bushing.point_world)
+    b = _end_node(ops, m, bushing.body_b, bushing.point_world)
+    if bushing.lead:
+        _add_lead_nut(ops, m, a, b, bushing.point_world, bushing.stiffness, bushing.lead, radius)
+    else:
+        _zero_length(ops, m, a, b, {i + 1: k for i, k in enumerate(bushing.stiffness)})
+
+
+def _zero_length(ops, m: _Model, a: int, b: int, stiffness: dict[int, float]) -> None:
+    """A zeroLength element from node a to node b, world axes, with the non-zero stiffnesses of
+    ``stiffness`` (direction 1..6 -> [N/m] or [N*m/rad])."""
+    dirs = [d for d, k in stiffness.items() if k != 0.0]
     if not dirs:
         return
     mats = []
     for d in dirs:
         mats.append(m.materials.next())
-        ops.uniaxialMaterial("Elastic", mats[-1], float(bushing.stiffness[d - 1]))
-    a = _end_node(ops, m, bushing.body_a, bushing.point_world)
-    b = _end_node(ops, m, bushing.body_b, bushing.point_world)
+        ops.uniaxialMaterial("Elastic", mats[-1], float(stiffness[d]))
     ops.element("zeroLength", m.elements.next(), a, b, "-mat", *mats, "-dir", *dirs)
+
+
+def _add_lead_nut(ops, m: _Model, screw: int, nut: int, point, stiffness, lead: float,
+                  radius: float) -> None:
+    """The lead-coupled nut between the screw node and the nut-side node at ``point``
+    (:func:`lead_nut_springs`): thread springs from a ring rigidly linked to the screw node to a
+    ring on an intermediate node, which is tied to the screw in y, z, ry, rz and to the nut side
+    in x, rx; the radial and tilt (and any other) stiffness as a zeroLength spring beside."""
+    if screw in m.slaves:
+        raise ModelError("the lead nut's screw node is itself constrained (a rigid nut block): "
+                         "its thread ring cannot hang from it")
+    axial = float(stiffness[0])
+    middle = _node(ops, m, point)
+    ops.mass(middle, *(TIE_MASS,) * 6)
+    m.free_nodes.append(middle)
+    centre = np.asarray(point, dtype=float)
+    for spring in lead_nut_springs(axial, lead, radius):
+        ends = []
+        for retained in (screw, middle):
+            ends.append(_node(ops, m, centre + spring.offset))
+            ops.rigidLink("beam", retained, ends[-1])
+            m.slaves.add(ends[-1])
+        material = m.materials.next()
+        ops.uniaxialMaterial("Elastic", material, spring.stiffness)
+        ops.element("zeroLength", m.elements.next(), *ends, "-mat", material, "-dir", 1,
+                    "-orient", *spring.direction, *spring.radial)
+    tilt = axial * radius**2
+    _zero_length(ops, m, screw, middle, {2: TIE * axial, 3: TIE * axial, 5: TIE * tilt, 6: TIE * tilt})
+    _zero_length(ops, m, middle, nut, {1: TIE * axial, 4: TIE * axial * lead**2})
+    _zero_length(ops, m, screw, nut, {i + 1: k for i, k in enumerate(stiffness) if i > 0})
 
 
 def _stiffen_nut(ops, m: _Model, nut: ScrewSection, stroke: float) -> None:
@@ -401,15 +515,17 @@ def _build(ops, layout: Layout, sections: list[ScrewSection], screw: Screw,
            elements_per_metre: float, rigid_nut: bool) -> _Model:
     m = _Model()
     ops.model("basic", "-ndm", 3, "-ndf", 6)
-    _add_screw(ops, m, sections, screw_stations(sections, layout.stroke, elements_per_metre), screw)
+    on_axis = tuple(float(b.point_world[0]) for b in layout.bushings if b.kind == "nut")
+    _add_screw(ops, m, sections, screw_stations(sections, layout.stroke, elements_per_metre, on_axis), screw)
     if rigid_nut:
         _stiffen_nut(ops, m, next(sec for sec in sections if sec.body == NUT_BODY), layout.stroke)
     _add_table(ops, m, layout.body(TABLE_BODY))
     for rotor in (b for b in layout.bodies if b.kind == "rotor"):
         _add_rotor(ops, m, rotor)
+    radius = screw.mass_d / 2.0  # the ball circle (the result does not depend on it)
     for bushing in layout.bushings:
         if bushing.kind != "segment":  # the beam replaces the lumped cantilever springs
-            _add_spring(ops, m, bushing)
+            _add_spring(ops, m, bushing, radius)
     return m
 
 
@@ -518,7 +634,7 @@ def fe_modes(layout: Layout, screw: Screw,
         n_dofs = mass.shape[0]
         omega2, numbers = run_eigen(ops, n_modes, n_dofs, solver)
         owners = ([t for t in model.screw_nodes.values() if t not in model.slaves] + [model.master]
-                  + [t for body, t in model.masters.items() if body != TABLE_BODY])
+                  + [t for body, t in model.masters.items() if body != TABLE_BODY] + model.free_nodes)
         point_nodes = [model.master if p.body == TABLE_BODY else _screw_node(model, p.point_world)
                        for p in points]
         shapes, residual = [], 0.0
@@ -533,8 +649,9 @@ def fe_modes(layout: Layout, screw: Screw,
     labels = [(p.name, c) for p in points for c in COMPONENTS]
     load_response = _load_response(layout, points, shapes_arr)
     frequencies = np.sqrt(np.clip(omega2, 0.0, None)) / (2.0 * math.pi)
+    nut_model = "lead" if any(b.lead for b in layout.bushings if b.kind == "nut") else "diagonal"
     return FeResult(frequencies, shapes_arr, labels, points, load_response,
-                    int(np.argmax(np.abs(load_response))), n_dofs, model.n_elements, residual)
+                    int(np.argmax(np.abs(load_response))), n_dofs, model.n_elements, residual, nut_model)
 
 
 def _load_response(layout: Layout, points: tuple[SharedPoint, ...], shapes: np.ndarray) -> np.ndarray:
@@ -580,6 +697,63 @@ def beam_frequencies(screw: Screw, length: float, n_elements: int,
             ops.fix(tag, *(int(e or not a) for e, a in zip(end, active)))
         n_dofs = system_matrices(ops)[0].shape[0]
         omega2, _ = run_eigen(ops, min(n_modes, n_dofs - 1), n_dofs, "genBandArpack")
+    finally:
+        ops.wipe()
+    return np.sqrt(omega2) / (2.0 * math.pi)
+
+
+def lead_nut_stiffness(axial: float, lead: float, radius: float, radial: float = 0.0, tilt: float = 0.0,
+                       count: int = LEAD_SPRINGS) -> np.ndarray:
+    """6 x 6 stiffness [N/m, N, N*m/rad] of one rigid body on the lead-coupled nut of
+    :func:`fe_modes`, the screw side held fixed, for textbook checks: OpenSees' K read back and
+    the nut's intermediate node condensed out (K_bb - K_bi K_ii^-1 K_ib). The lumped nut is
+    k_ax [[1, L], [L, L^2]] on (x, rx), L = ``lead`` [m/rad], and (radial, radial, tilt, tilt)
+    on (y, z, ry, rz)."""
+    ops = opensees()
+    ops.wipe()
+    try:
+        m = _Model()
+        ops.model("basic", "-ndm", 3, "-ndf", 6)
+        screw, body = _node(ops, m, (0.0, 0.0, 0.0)), _node(ops, m, (0.0, 0.0, 0.0))
+        ops.fix(screw, 1, 1, 1, 1, 1, 1)
+        ops.mass(body, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+        _add_lead_nut(ops, m, screw, body, (0.0, 0.0, 0.0), (axial, radial, radial, 0.0, tilt, tilt),
+                      lead, radius)
+        ops.logFile(os.devnull, "-noEcho")  # K has a null direction without a torsion spring
+        try:
+            _, stiffness = system_matrices(ops)
+        finally:
+            ops.logFile(os.devnull)
+        own = list(ops.nodeDOFs(body))
+        inner = [eq for tag in m.free_nodes for eq in ops.nodeDOFs(tag)]
+    finally:
+        ops.wipe()
+    k_bb, k_bi, k_ii = stiffness[np.ix_(own, own)], stiffness[np.ix_(own, inner)], stiffness[np.ix_(inner, inner)]
+    return k_bb - k_bi @ np.linalg.solve(k_ii, k_bi.T)
+
+
+def lead_nut_frequencies(axial: float, lead: float, radius: float, table_mass: float,
+                         screw_inertia: float, coupling: float) -> np.ndarray:
+    """[Hz] the two modes of the textbook feed drive on the lead-coupled nut of :func:`fe_modes`:
+    a table of ``table_mass`` [kg] free along x only, driven through the nut by a screw that only
+    turns (polar inertia ``screw_inertia`` [kg*m^2], held to the ground by a torsion spring
+    ``coupling`` [N*m/rad]). By hand: e = u - L theta, so
+    K = [[k_c + k_ax L^2, -k_ax L], [-k_ax L, k_ax]] on (theta, u), M = diag(J, m)."""
+    ops = opensees()
+    ops.wipe()
+    try:
+        m = _Model()
+        ops.model("basic", "-ndm", 3, "-ndf", 6)
+        ground, screw, table = (_node(ops, m, (0.0, 0.0, 0.0)) for _ in range(3))
+        ops.fix(ground, 1, 1, 1, 1, 1, 1)
+        ops.fix(screw, 1, 1, 1, 0, 1, 1)
+        ops.fix(table, 0, 1, 1, 1, 1, 1)
+        ops.mass(screw, 0.0, 0.0, 0.0, screw_inertia, 0.0, 0.0)
+        ops.mass(table, table_mass, 0.0, 0.0, 0.0, 0.0, 0.0)
+        _zero_length(ops, m, ground, screw, {4: coupling})
+        _add_lead_nut(ops, m, screw, table, (0.0, 0.0, 0.0), (axial, 0.0, 0.0, 0.0, 0.0, 0.0), lead, radius)
+        n_dofs = system_matrices(ops)[0].shape[0]
+        omega2, _ = run_eigen(ops, 2, n_dofs, "genBandArpack")
     finally:
         ops.wipe()
     return np.sqrt(omega2) / (2.0 * math.pi)
