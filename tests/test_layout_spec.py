@@ -12,13 +12,16 @@ machine's raw fields. It calls nothing of ``bs_pin.layout`` but the two function
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
 from hypothesis import given
+from hypothesis import strategies as st
 
+from bs_pin.errors import ConfigError
 from bs_pin.layout import Layout, Workpiece, build_layout, build_layout_batch
 from bs_pin.machine import Machine
 
@@ -111,6 +114,33 @@ def spec_layout(m: Machine, s: float, support: str, wp: Workpiece | None, segmen
                              big_g * j_ / length, big_e * i_ / length, big_e * i_ / length])
 
         segment_springs = [("segment_1", 0, x_l, cantilever(l1)), ("segment_2", 1, x_r, cantilever(l2))]
+    elif m.nut.screw_contact != "rigid":  # docs/model.md, "The nut contact": flexible through the nut
+        nu = big_e / (2 * big_g) - 1
+        cowper = 6 * (1 + nu) / (7 + 6 * nu)
+
+        def timoshenko(step: float) -> np.ndarray:
+            return np.array([big_e * area / step, cowper * big_g * area / step, cowper * big_g * area / step,
+                             big_g * j_ / step, big_e * i_ / step, big_e * i_ / step])
+
+        # contact points: the nut centre, or the midpoints of 5 equal parts of the nut length
+        xs = [s] if m.nut.screw_contact == "centre" else [x_l + (j - 0.5) * ln / 5 for j in range(1, 6)]
+        count = len(xs)
+        n_left = math.ceil((segments - count) / 2)
+        n_right = segments - count - n_left
+        step_l, step_r = xs[0] / n_left, (span - xs[-1]) / n_right
+        nut_names = ["screw_nut"] if count == 1 else [f"screw_nut_{j}" for j in range(1, count + 1)]
+        names = ([f"screw_left_{k}" for k in range(1, n_left + 1)] + nut_names
+                 + [f"screw_right_{k}" for k in range(1, n_right + 1)])
+        left_points = [(k - 0.5) * step_l for k in range(1, n_left + 1)]
+        inner_points = [(a + b) / 2 for a, b in zip(xs[:-1], xs[1:])]  # one step between contacts
+        right_points = [xs[-1] + (k - 0.5) * step_r for k in range(1, n_right + 1)]
+        edges = [0.0, *left_points, *inner_points, *right_points, span]
+        segment_springs = ([(f"segment_left_{k}", k - 1, x, timoshenko(step_l))
+                            for k, x in enumerate(left_points, start=1)]
+                           + [(f"segment_nut_{j}", n_left + j - 1, x, timoshenko(xs[j] - xs[j - 1]))
+                              for j, x in enumerate(inner_points, start=1)]
+                           + [(f"segment_right_{k}", n_left + count + k - 2, x, timoshenko(step_r))
+                              for k, x in enumerate(right_points, start=1)])
     else:  # docs/model.md: rigid finite elements, a Timoshenko step spring mid-step
         n_left = math.ceil((segments - 1) / 2)
         n_right = segments - 1 - n_left
@@ -167,8 +197,13 @@ def spec_layout(m: Machine, s: float, support: str, wp: Workpiece | None, segmen
         "coupling": SpecSpring("coupling", "world", names[0], origin,
                                np.array([0, 0, 0, m.coupling.torsion, 0, 0], dtype=float), 0.0),
         "bearing_2": SpecSpring("bearing", "world", names[-1], np.array([span, 0.0, 0.0]), bearing_2, 0.0),
-        "nut": SpecSpring("nut", "screw_nut", "table", np.array([s, 0.0, 0.0]), nut_k, lead),
     }
+    if m.nut.screw_contact == "distributed":  # MODEL.md: axial and radial split equally, no tilt
+        share = np.array([nut_k[0], nut_k[1], nut_k[2], nut_k[3], 0.0, 0.0]) / 5
+        for j, x in enumerate(xs, start=1):
+            springs[f"nut_{j}"] = SpecSpring("nut", f"screw_nut_{j}", "table", np.array([x, 0.0, 0.0]), share, lead)
+    else:
+        springs["nut"] = SpecSpring("nut", "screw_nut", "table", np.array([s, 0.0, 0.0]), nut_k, lead)
     for name, left, x, k in segment_springs:
         springs[name] = SpecSpring("segment", names[left], names[left + 1], np.array([x, 0.0, 0.0]), k, 0.0)
     g = m.guides
@@ -232,6 +267,58 @@ def test_reference_machine_layout_is_the_spec(machine: Machine, stroke: float, s
     assert (layout.machine_name, layout.stroke, layout.support, layout.workpiece, layout.segments) == \
         (machine.name, stroke, support, workpiece, segments)
     assert_layout_is_the_spec(layout, spec_layout(machine, stroke, support, workpiece, segments), machine)
+
+
+CONTACT_CASES = [("centre", 0.9, "fixed-fixed", None, 4), ("centre", 0.2, "fixed-floating", None, 33),
+                 ("distributed", 0.75, "fixed-fixed", Workpiece(15.6, (0.2, 0.1), 0.15), 7),
+                 ("distributed", 1.3, "fixed-floating", None, 33), ("rigid", 0.6, "fixed-fixed", None, 3)]
+
+
+@pytest.mark.parametrize("contact, stroke, support, workpiece, segments", CONTACT_CASES)
+def test_nut_contact_layout_is_the_spec(machine: Machine, contact: str, stroke: float, support: str,
+                                        workpiece: Workpiece | None, segments: int) -> None:
+    m = dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, screw_contact=contact))
+    assert_layout_is_the_spec(build_layout(m, stroke, support, workpiece, segments),
+                              spec_layout(m, stroke, support, workpiece, segments), m)
+
+
+def test_nut_contact_values_read_off_the_docs(machine: Machine) -> None:
+    """Numbers typed from docs/model.md with no formula: the centre contact puts the nut spring
+    at s inside screw_nut, the two half steps next to it; the distributed one puts 5 springs of
+    1/5 of the nut's axial and radial stiffness, no tilt, at s - 0.04, ..., s + 0.04 (l_n = 0.1 m),
+    and their tilt stiffness from the spread is k_r/5 x sum of squares = 6e7 x 0.004 = 2.4e5 N*m/rad
+    (24 times the catalogue tilt of 1e4: why the first lateral mode moves with the contact)."""
+    centre = dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, screw_contact="centre"))
+    layout = build_layout(centre, 0.75, "fixed-fixed", None, 5)  # 2 steps of 0.375 m each side
+    nut = layout.body("screw_nut").parts[0]
+    assert nut.centre_world[0] == pytest.approx(0.75, abs=1e-15) and nut.dims[1] == pytest.approx(0.375)
+    assert [b.point_world for b in layout.bushings if b.kind == "nut"] == [(0.75, 0.0, 0.0)]
+    spread = dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, screw_contact="distributed"))
+    springs = [b for b in build_layout(spread, 0.75, "fixed-fixed", None, 33).bushings if b.kind == "nut"]
+    assert [b.point_world[0] for b in springs] == pytest.approx([0.71, 0.73, 0.75, 0.77, 0.79], abs=1e-15)
+    assert all(b.stiffness == pytest.approx((1.6e8, 6e7, 6e7, 0.0, 0.0, 0.0)) for b in springs)
+    assert sum(b.stiffness[1] * (b.point_world[0] - 0.75) ** 2 for b in springs) == pytest.approx(2.4e5)
+
+
+@pytest.mark.parametrize("contact, low", [("centre", 4), ("distributed", 7)])
+def test_nut_contact_needs_a_refined_screw(machine: Machine, contact: str, low: int) -> None:
+    m = dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, screw_contact=contact))
+    with pytest.raises(ConfigError, match=f"nut.screw_contact = '{contact}' needs a refined screw of at least {low}"):
+        build_layout(m, 0.9, "fixed-fixed", None, low - 1)
+    build_layout(m, 0.9, "fixed-fixed", None, low)
+
+
+@fuzz(60)
+@given(any_configuration(analysable=False, max_segments=30), st.sampled_from(["centre", "distributed"]))
+def test_random_machine_contact_layout_is_the_spec(config, contact: str) -> None:
+    m, stroke, support, workpiece, segments = config
+    m = dataclasses.replace(m, nut=dataclasses.replace(m.nut, screw_contact=contact))
+    segments = max(segments, 4 if contact == "centre" else 7)
+    assert_layout_is_the_spec(build_layout(m, stroke, support, workpiece, segments),
+                              spec_layout(m, stroke, support, workpiece, segments), m)
+    batch = build_layout_batch(m, [m.stroke.min, stroke, m.stroke.max], support, None, segments)
+    for i, s in enumerate(batch.strokes):
+        assert_layout_is_the_spec(batch.at(i), spec_layout(m, float(s), support, None, segments), m)
 
 
 def test_reference_machine_values_read_off_the_machine_file(machine: Machine) -> None:

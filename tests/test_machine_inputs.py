@@ -353,3 +353,28 @@ def test_the_report_carries_the_catalogue_checks(tmp_path, capsys) -> None:
     rows = screw_checks(reference_machine())
     assert "## Catalogue checks of the screw" in text
     assert f"| fixed-fixed | {rows[0]['critical_speed_rpm']:.0f} | {rows[0]['permissible_speed_rpm']:.0f} |" in text
+
+
+# ------------------------------------------------------------------------ the nut contact
+def test_the_schema_table_of_the_docs_is_the_codes() -> None:
+    """docs/machine.md's schema table lists exactly the keys the machine file takes."""
+    from bs_pin.machine import MOTOR, OPTIONAL, SCHEMA, STUDIES
+
+    doc = (ROOT / "docs" / "machine.md").read_text(encoding="utf-8")
+    table = doc[doc.index("## Schema"):doc.index("## Catalogue conventions")]
+    documented = {key for line in table.splitlines() if line.startswith("| `")
+                  for key in re.findall(r"`([a-z_]+(?:\.[a-z_]+)?)`", line.split("|")[1])}
+    code = ({"name"} | {f"{s}.{k}" for s, (_, rules) in SCHEMA.items() for k in rules}
+            | {f"{s}.{k}" for s, rules in OPTIONAL.items() for k in rules}
+            | {f"motor.{k}" for k in MOTOR} | {f"studies.{k}" for k in STUDIES})
+    assert documented == code
+
+
+def test_the_nut_contact_is_optional_rigid_by_default_and_checked() -> None:
+    assert reference_machine().nut.screw_contact == "rigid"
+    m = machine_from_toml(REFERENCE_TOML.replace('model = "lead"', 'model = "lead"\nscrew_contact = "centre"'))
+    assert m.nut.screw_contact == "centre"
+    with pytest.raises(ConfigError) as err:
+        machine_from_toml(REFERENCE_TOML.replace('model = "lead"', 'model = "lead"\nscrew_contact = "middle"'))
+    assert err.value.field == "nut.screw_contact"
+    assert "'rigid', 'centre', 'distributed'" in str(err.value) and "middle" in str(err.value)

@@ -15,7 +15,14 @@ import scipy.linalg
 from . import modal
 from .engines import lumped
 from .errors import ImplausibleValue, ModelError
-from .layout import COMPONENTS, Layout, body_kind, build_layout, dof_labels
+from .layout import (
+    COMPONENTS,
+    Layout,
+    body_kind,
+    build_layout,
+    dof_labels,
+    min_segments,
+)
 from .machine import SUPPORTS, Machine
 from .modal import System
 from .urdf import layout_to_urdf
@@ -233,7 +240,7 @@ def check_machine(machine: Machine, plausibility: str = "error", hint: str = "pl
 
     mid = 0.5 * (machine.stroke.min + machine.stroke.max)
     for support in SUPPORTS:
-        layout = build_layout(machine, mid, support)
+        layout = build_layout(machine, mid, support, segments=min_segments(machine))  # the nut contact's
         system, modes = _lumped_modes(layout)
         _refuse_free_bodies(layout, system, modes)
         if plausibility == "off":

@@ -351,18 +351,54 @@ def _screw_part(machine: Machine, name: str, x0: np.ndarray, x1: np.ndarray, rgb
                      np.stack([np.full_like(length, d), length], axis=1))
 
 
-def _screw_names(segments: int) -> tuple[list[str], int]:
-    """Body names of the screw, left to right, and the number left of the nut."""
-    if segments == PAPER_SEGMENTS:
+NUT_CONTACT_POINTS = 5  # n_c of nut.screw_contact = "distributed"
+
+
+def contact_points(machine: Machine, stroke):
+    """The x [m] of the nut's contact points on the screw, by ``nut.screw_contact``: none for
+    ``"rigid"`` (the nut block is rigid), ``[s]`` for ``"centre"``, and for ``"distributed"``
+    the midpoints of NUT_CONTACT_POINTS equal parts of [s - l_n/2, s + l_n/2]."""
+    contact = machine.nut.screw_contact
+    if contact == "rigid":
+        return []
+    if contact == "centre":
+        return [stroke]
+    ln, n = machine.nut.length, NUT_CONTACT_POINTS
+    return [stroke - ln / 2.0 + (j - 0.5) * ln / n for j in range(1, n + 1)]
+
+
+def min_segments(machine: Machine) -> int:
+    """The fewest screw bodies N the nut contact allows: 3 for ``"rigid"``, 4 for ``"centre"``,
+    NUT_CONTACT_POINTS + 2 for ``"distributed"`` (a body per contact point and at least one
+    rigid-finite-element step on each side)."""
+    return {"rigid": PAPER_SEGMENTS, "centre": 4, "distributed": NUT_CONTACT_POINTS + 2}[machine.nut.screw_contact]
+
+
+def check_contact(machine: Machine, segments: int) -> None:
+    """A refined screw (N >= :func:`min_segments`) for a contact other than ``"rigid"``."""
+    low = min_segments(machine)
+    if segments < low:
+        raise ConfigError("segments", segments, f"nut.screw_contact = {machine.nut.screw_contact!r} needs a "
+                          f"refined screw of at least {low} bodies (3 is the paper's rigid nut block)")
+
+
+def _screw_names(segments: int, contacts: int = 0) -> tuple[list[str], int]:
+    """Body names of the screw, left to right, and the number left of the nut.
+
+    ``contacts``: 0 for the rigid nut block (one ``screw_nut``), 1 for the centre contact (one
+    ``screw_nut``), m > 1 for distributed contacts (``screw_nut_1..m``)."""
+    if segments == PAPER_SEGMENTS and contacts == 0:
         return ["screw_left", "screw_nut", "screw_right"], 1
-    n_left = segments // 2  # ceil((N - 1) / 2)
-    n_right = segments - 1 - n_left
-    return ([f"screw_left_{k}" for k in range(1, n_left + 1)] + ["screw_nut"]
+    nut = ["screw_nut"] if contacts <= 1 else [f"screw_nut_{j}" for j in range(1, contacts + 1)]
+    outer = segments - len(nut)
+    n_left = (outer + 1) // 2  # ceil(outer / 2); rigid and centre: ceil((N - 1) / 2)
+    n_right = outer - n_left
+    return ([f"screw_left_{k}" for k in range(1, n_left + 1)] + nut
             + [f"screw_right_{k}" for k in range(1, n_right + 1)]), n_left
 
 
 def _screw(machine: Machine, x_left: np.ndarray, x_right: np.ndarray,
-           segments: int) -> tuple[list[PartBatch], list[BushingBatch]]:
+           segments: int, contacts: list[np.ndarray] | None = None) -> tuple[list[PartBatch], list[BushingBatch]]:
     """The screw bodies and the springs between them.
 
     N = 3, the paper: left block [0, s - l_n/2], nut block, right block, joined by two cantilever
@@ -370,24 +406,35 @@ def _screw(machine: Machine, x_left: np.ndarray, x_right: np.ndarray,
     length l is cut into n steps D = l/n with a :func:`rfe_stiffness` spring at the middle of each
     step; bodies lie between spring points (half steps at the bearings; the half steps next to
     the nut belong to the nut body); n_left = ceil((N - 1)/2), n_right = N - 1 - n_left.
+
+    With ``contacts`` (the m contact points x_1 < .. < x_m of a screw flexible through the nut),
+    the free lengths are [0, x_1], [x_j, x_j+1] (one step each) and [x_m, L]: each contact point
+    is the junction of two half steps inside its own body ``screw_nut`` (m = 1) or
+    ``screw_nut_j``; n_left = ceil((N - m)/2), n_right = N - m - n_left. ``x_left`` and
+    ``x_right`` are then x_1 and x_m.
     """
     span = machine.screw.span
-    names, n_left = _screw_names(segments)
-    n_right = segments - 1 - n_left
-    if segments == PAPER_SEGMENTS:
+    m = len(contacts or [])
+    names, n_left = _screw_names(segments, m)
+    n_right = len(names) - max(m, 1) - n_left
+    if segments == PAPER_SEGMENTS and m == 0:
         cuts = [x_left, x_right]
         stiffness = [cantilever_stiffness(machine, x_left), cantilever_stiffness(machine, span - x_right)]
         spring_names = ["segment_1", "segment_2"]
     else:
         d_left, d_right = x_left / n_left, (span - x_right) / n_right
-        cuts = ([(k - 0.5) * d_left for k in range(1, n_left + 1)]
+        inner = [(a + b) / 2.0 for a, b in zip((contacts or [])[:-1], (contacts or [])[1:])]
+        cuts = ([(k - 0.5) * d_left for k in range(1, n_left + 1)] + inner
                 + [x_right + (k - 0.5) * d_right for k in range(1, n_right + 1)])
-        stiffness = [rfe_stiffness(machine, d_left)] * n_left + [rfe_stiffness(machine, d_right)] * n_right
+        stiffness = ([rfe_stiffness(machine, d_left)] * n_left
+                     + [rfe_stiffness(machine, b - a) for a, b in zip((contacts or [])[:-1], (contacts or [])[1:])]
+                     + [rfe_stiffness(machine, d_right)] * n_right)
         spring_names = ([f"segment_left_{k}" for k in range(1, n_left + 1)]
+                        + [f"segment_nut_{j}" for j in range(1, len(inner) + 1)]
                         + [f"segment_right_{k}" for k in range(1, n_right + 1)])
     zeros = np.zeros_like(x_left)
     edges = [zeros, *cuts, np.full_like(x_left, span)]
-    parts = [_screw_part(machine, name, x0, x1, NUT_RGBA if name == "screw_nut" else SCREW_RGBA)
+    parts = [_screw_part(machine, name, x0, x1, NUT_RGBA if name.startswith("screw_nut") else SCREW_RGBA)
              for name, x0, x1 in zip(names, edges[:-1], edges[1:])]
     springs = [BushingBatch(spring_name, "segment", names[k], names[k + 1],
                             np.stack([x, zeros, zeros], axis=1), np.stack(k6, axis=1))
@@ -464,7 +511,12 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
     bad = (x_left <= 0.0) | (x_right >= span)
     if bad.any():
         raise StrokeError(float(s[bad][0]), ln / 2.0, span - ln / 2.0, "a screw segment would have no length")
-    parts, screw_springs = _screw(machine, x_left, x_right, segments)
+    check_contact(machine, segments)
+    contacts = contact_points(machine, s)
+    if contacts:  # the screw flexible through the nut: the free lengths end at the contact points
+        parts, screw_springs = _screw(machine, contacts[0], contacts[-1], segments, contacts)
+    else:
+        parts, screw_springs = _screw(machine, x_left, x_right, segments)
     first, last = parts[0].name, parts[-1].name
 
     t = machine.table
@@ -495,15 +547,13 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
     else:
         nut_k, lead = (nut.axial, nut.radial, nut.radial, nut.torsion, nut.tilt, nut.tilt), 0.0
     origin, far_end = _constant(n, (0.0, 0.0, 0.0)), _constant(n, (span, 0.0, 0.0))
-    zeros = np.zeros(n)
     bushings = [
         BushingBatch("bearing_1", "bearing", GROUND, first, origin, _constant(n, bearing_1)),
         BushingBatch("coupling", "coupling", ROTOR if servo else GROUND, first, origin,
                      _constant(n, (0.0, 0.0, 0.0, machine.coupling.torsion, 0.0, 0.0))),
         BushingBatch("bearing_2", "bearing", GROUND, last, far_end, _constant(n, bearing_2)),
         *screw_springs,
-        BushingBatch("nut", "nut", "screw_nut", "table", np.stack([s, zeros, zeros], axis=1),
-                     _constant(n, nut_k), lead),
+        *_nut_springs(machine, s, contacts, nut_k, lead),
     ]
     if servo:
         parts.append(_rotor_part(machine, n))
@@ -524,6 +574,22 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
     kinds = tuple(body_kind(name) for name in names)
     return LayoutBatch(machine.name, support, segments, s, names, kinds, tuple(parts), tuple(bushings),
                        tuple(workpieces))
+
+
+def _nut_springs(machine: Machine, s: np.ndarray, contacts: list[np.ndarray], nut_k, lead: float) -> list[BushingBatch]:
+    """The nut spring(s) from the screw to the table (MODEL.md, "Nut contact"): one ``nut`` at
+    (s, 0, 0) on ``screw_nut`` for the rigid and the centre contact; for the distributed one
+    ``nut_1..n_c`` at the contact points on ``screw_nut_j``, each with 1/n_c of the axial, radial
+    (and a diagonal nut's torsional) stiffness and no tilt: the tilt follows from the spread."""
+    n = len(s)
+    zeros = np.zeros(n)
+    if machine.nut.screw_contact != "distributed":
+        return [BushingBatch("nut", "nut", "screw_nut", "table", np.stack([s, zeros, zeros], axis=1),
+                             _constant(n, nut_k), lead)]
+    share = len(contacts)
+    k = tuple(v / share for v in nut_k[:4]) + (0.0, 0.0)
+    return [BushingBatch(f"nut_{j}", "nut", f"screw_nut_{j}", "table", np.stack([x, zeros, zeros], axis=1),
+                         _constant(n, k), lead) for j, x in enumerate(contacts, start=1)]
 
 
 def build_layout(machine: Machine, stroke: float, support: str = "fixed-fixed",

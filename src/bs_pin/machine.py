@@ -23,6 +23,7 @@ from .units import UnitError, engineering, parse_quantity
 
 SUPPORTS = ("fixed-fixed", "fixed-floating")
 NUT_MODELS = ("lead", "diagonal")
+NUT_CONTACTS = ("rigid", "centre", "distributed")  # how the screw meets the nut (docs/model.md)
 MOTOR_MODELS = ("locked", "servo")
 
 
@@ -50,6 +51,7 @@ class Nut:
     radial: float  # [N/m]
     tilt: float  # [N*m/rad]
     torsion: float  # [N*m/rad], used by model = "diagonal" only
+    screw_contact: str = "rigid"  # "rigid" (screw rigid over the nut), "centre" or "distributed"
 
 
 @dataclass(frozen=True)
@@ -313,7 +315,8 @@ SCHEMA: dict[str, tuple[type, dict[str, Rule]]] = {
 # (bs_pin.catalogue, docs/machine.md), and SI values with a default.
 OPTIONAL: dict[str, dict[str, Rule]] = {
     "screw": {"nominal_diameter": _positive("m"), "root_diameter": _positive("m"), "mass_diameter": _positive("m")},
-    "nut": {"catalogue_rigidity": _positive("N/m"), "preload": _positive("N"),
+    "nut": {"screw_contact": _choice(NUT_CONTACTS),
+            "catalogue_rigidity": _positive("N/m"), "preload": _positive("N"),
             "dynamic_load_rating": _positive("N"), "catalogue_factor": _fraction},
     "bearing": {"catalogue_axial": _positive("N/m"), "arrangement": _choice(tuple(catalogue.ARRANGEMENT_ROWS)),
                 "contact_angle": _positive("rad"), "spread": _positive("m")},
@@ -791,7 +794,7 @@ def check_support(support: str) -> str:
 
 __all__ = [
     "Machine", "Screw", "Nut", "Bearing", "Coupling", "Motor", "Table", "Guides", "Stroke",
-    "WorkpieceSpec", "SUPPORTS", "NUT_MODELS", "load_machine", "machine_from_toml",
+    "WorkpieceSpec", "SUPPORTS", "NUT_MODELS", "NUT_CONTACTS", "load_machine", "machine_from_toml",
     "machine_from_dict", "machine_to_dict", "reference_machine", "replace", "check_support",
     "is_finite_number",
 ]

@@ -203,8 +203,14 @@ def screw_stations(sections: list[ScrewSection], stroke: float,
     """Node x positions [m]: every section end and centre, the nut centre and the other
     ``points`` (the nut's contact points), each interval split into
     ceil(length x elements_per_metre) equal elements (at least one)."""
-    keys = sorted({sections[0].x0, stroke, *points, *(s.x1 for s in sections),
-                   *((s.x0 + s.x1) / 2.0 for s in sections)})
+    candidates = sorted({sections[0].x0, stroke, *points, *(s.x1 for s in sections),
+                         *((s.x0 + s.x1) / 2.0 for s in sections)})
+    keys = [candidates[0]]  # points closer than POINT_TOL are one node (a contact point is its
+    for x in candidates[1:]:  # body's centre up to round-off): no element of length ~1e-17
+        if x - keys[-1] > POINT_TOL:
+            keys.append(x)
+        elif x in (stroke, *points):
+            keys[-1] = x  # the spring's own x wins
     xs = [keys[0]]
     for a, b in zip(keys[:-1], keys[1:]):
         n = max(1, math.ceil((b - a) * elements_per_metre - 1e-9))
