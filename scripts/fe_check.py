@@ -1,8 +1,8 @@
 """FE (OpenSeesPy beam screw) vs lumped feed-mode frequency over the stroke, and the FE modes.
 
-Both sides use nut.model = "diagonal" (an OpenSees zeroLength spring cannot express the
-lead coupling) with nut.torsion = k_ax (p/2 pi)^2, the torsional restraint the lead-coupled
-nut gives. "FE rigid nut" makes the screw rigid over the nut length, as the lumped model
+Both sides use nut.model = "diagonal" (the paper's literal nut) with nut.torsion =
+k_ax (p/2 pi)^2; the lead-coupled nut's FE (thread springs, engines.fe.lead_nut_springs) is the
+primary validation of `bs-pin validate`. "FE rigid nut" makes the screw rigid over the nut length, as the lumped model
 does, to separate that assumption from the cantilever idealisation.
 
 Usage: python scripts/fe_check.py [--machine FILE] [--stroke 0.9]

@@ -18,7 +18,7 @@ from bs_pin.studies.validation import (
     REFINED_CRITERION,
     diagonal_nut_machine,
     pair_modes,
-    validate,
+    validate_all,
     validation_json,
 )
 
@@ -27,18 +27,68 @@ pytestmark = pytest.mark.usefixtures("opensees")
 
 
 @pytest.fixture(scope="module")
-def result(machine: Machine, opensees):
-    return validate(machine, np.array([0.3, 0.75, 1.2]))
+def everything(machine: Machine, opensees):
+    return validate_all(machine, np.array([0.3, 0.75, 1.2]))
+
+
+@pytest.fixture(scope="module")
+def result(everything):
+    """The diagonal nut's validation (the secondary one), as it was before the lead nut's FE."""
+    return everything.diagonal
 
 
 def test_feed_mode_meets_the_paper_criterion_and_refined_modes_meet_two_percent(result) -> None:
     """The paper's criteria (FEED_CRITERION 10 %, REFINED_CRITERION 2 %) are the findings; the
     regression bounds sit a few times above the measured errors: feed mode 0.37 %, refined
     model's first ten modes 0.97 %."""
+    assert result.nut_model == "diagonal"
     assert result.max_feed_error_lumped_vs_fe < FEED_CRITERION
     assert result.max_feed_error_lumped_vs_fe < 0.015
     assert result.max_error_refined_vs_fe_first10 < REFINED_CRITERION
     assert len(result.rows) == 3 * 2 * 2
+
+
+def test_the_lead_nut_is_the_primary_validation(machine: Machine, everything) -> None:
+    """The studies' nut (lead) against the lead FE: feed mode within 1.5 % (measured 0.73 % at
+    these strokes, 0.93 % at s = 1.3 m), the refined screw's first ten modes within 2 % (measured
+    0.97 %); finding 7 is decided by it, and the JSON's top level is it."""
+    lead = everything.lead
+    assert lead.nut_model == "lead" == machine.nut.model and everything.primary is lead
+    assert lead.max_feed_error_lumped_vs_fe < 0.015
+    assert lead.max_error_refined_vs_fe_first10 < REFINED_CRITERION
+    assert everything.max_feed_error_lumped_vs_fe == lead.max_feed_error_lumped_vs_fe
+    assert lead.rows[0].fe_feed_hz != everything.diagonal.rows[0].fe_feed_hz  # another model
+    data = validation_json(everything)
+    assert data["nut_model"].startswith("lead") and data["diagonal"]["nut_model"].startswith("diagonal")
+    assert data["max_feed_error_lumped_vs_fe"] == lead.max_feed_error_lumped_vs_fe
+    assert [r["feed_hz"]["fe"] for r in data["rows"]] == [r.fe_feed_hz for r in lead.rows]
+
+
+def test_the_convergence_plot_uses_the_tables_fe_numbers(everything) -> None:
+    """The convergence plot's FE reference is the FE of its table's row at the middle stroke
+    (fixed-fixed, no workpiece), for each nut model."""
+    for v in (everything.lead, everything.diagonal):
+        row = next(r for r in v.rows if r.stroke_m == 0.75 and r.support == "fixed-fixed" and r.workpiece_kg == 0)
+        np.testing.assert_array_equal(v.fe_reference_hz, row.fe_hz)
+    assert validation_json(everything)["convergence_fe_hz"] == everything.lead.fe_reference_hz.tolist()
+
+
+def test_the_nut_contact_spread_is_reported(everything) -> None:
+    """The three contacts on the refined screw and in the FE: the feed mode moves by a few per
+    cent (measured up to 3.7 %), the first lateral mode by more (measured up to 25.6 %: the
+    distributed contact's tilt from the spread); centre and distributed agree with their FE
+    within 0.1 % on the feed mode (the same idealisation, measured < 0.01 %)."""
+    c = everything.contacts
+    assert c.segments == everything.lead.segments and len(c.rows) == 3 * 2
+    assert 0.005 < c.max_feed_spread < 0.08
+    assert 0.05 < c.max_lateral_spread < 0.5
+    for r in c.rows:
+        assert r.feed_hz["centre"] < r.feed_hz["rigid"]
+        for contact in ("centre", "distributed"):
+            assert r.fe_feed_hz[contact] == pytest.approx(r.feed_hz[contact], rel=1e-3)
+    data = validation_json(everything)["screw_contact"]
+    assert data["choices"] == ["rigid", "centre", "distributed"]
+    assert data["max_feed_spread"] == c.max_feed_spread and len(data["rows"]) == 6
 
 
 def test_three_block_lateral_modes_are_reported_as_far_off(result) -> None:
@@ -76,7 +126,7 @@ def test_mac_pairing_is_one_to_one_and_finds_a_permutation() -> None:
     np.testing.assert_allclose(mac, 1.0)
 
 
-def test_validation_uses_the_diagonal_nut_and_says_so(machine: Machine, result) -> None:
+def test_the_secondary_validation_uses_the_diagonal_nut_and_says_so(machine: Machine, result) -> None:
     assert diagonal_nut_machine(machine).nut.model == "diagonal"
     data = validation_json(result)
     assert "diagonal" in data["nut_model"] and data["feed_holds"] and data["refined_holds"]
@@ -87,4 +137,5 @@ def test_validate_command_json_is_alone_on_stdout(capsys, tmp_path) -> None:
     png = tmp_path / "conv.png"
     assert main(["validate", "--points", "3", "--json", "--png", str(png)]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["max_feed_error_lumped_vs_fe"] < 0.015 and png.stat().st_size > 1000  # measured 0.37 %
+    assert data["max_feed_error_lumped_vs_fe"] < 0.015 and png.stat().st_size > 1000  # lead: measured 0.93 %
+    assert data["nut_model"].startswith("lead") and "diagonal" in data and "screw_contact" in data

@@ -14,7 +14,7 @@ from ..machine import Machine
 from ..studies import paper
 from ..studies.checks import screw_checks
 from ..studies.crosscheck import crosscheck, crosscheck_configurations
-from ..studies.validation import Validation, validate
+from ..studies.validation import ValidationSet, validate_all, validation_steps
 from . import options
 
 VERDICTS = {True: "holds", False: "DOES NOT HOLD", None: "not evaluated"}
@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _validation(machine: Machine, out: Path) -> Validation | None:
+def _validation(machine: Machine, out: Path) -> ValidationSet | None:
     """The FE validation for the report, or None (with a note) when OpenSeesPy is missing."""
     try:
         fe.opensees()
@@ -80,9 +80,9 @@ def _validation(machine: Machine, out: Path) -> Validation | None:
               "finding 7 stays not evaluated", file=sys.stderr)
         return None
     strokes = paper.even_points(machine.stroke.min, machine.stroke.max, 5)
-    bar, tick = options.progress_bar(4 * len(strokes), "report: FE validation")
+    bar, tick = options.progress_bar(validation_steps(len(strokes)), "report: FE validation")
     with bar:
-        result = validate(machine, strokes, progress=tick)
+        result = validate_all(machine, strokes, progress=tick)
     from ..report import build
 
     build.write_convergence_png(result, out / CONVERGENCE_PNG)

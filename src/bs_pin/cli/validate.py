@@ -6,14 +6,14 @@ import argparse
 import json
 from typing import Any
 
-from ..report.text import validation_table
+from ..report.text import validation_report
 from ..studies.paper import even_points
-from ..studies.validation import validate, validation_json
+from ..studies.validation import validate_all, validation_json, validation_steps
 from . import options
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
-    p = subparsers.add_parser("validate", help="3-block lumped vs refined multibody vs OpenSees FE")
+    p = subparsers.add_parser("validate", help="3-block lumped vs refined multibody vs OpenSees FE (lead and diagonal nut, nut contact)")
     options.add_machine(p)
     p.add_argument("--points", type=int, default=5, metavar="N", help="stroke positions (default 5)")
     p.add_argument("--png", metavar="FILE",
@@ -28,17 +28,18 @@ def run(args: argparse.Namespace) -> int:
     options.output_file(args.png, "--png")
     machine = options.machine_from_args(args)
     strokes = even_points(machine.stroke.min, machine.stroke.max, args.points)
-    bar, tick = options.progress_bar(4 * args.points, "validate")
+    bar, tick = options.progress_bar(validation_steps(args.points), "validate")
     with bar:
-        result = validate(machine, strokes, progress=tick)
+        result = validate_all(machine, strokes, progress=tick)
     if args.png:
         from ..report import build  # matplotlib: only when a figure is drawn
 
         build.write_convergence_png(result, args.png)
     if args.json:
-        print(json.dumps({**validation_json(result), "provenance": options.provenance(args, result.segments)}, indent=2))
+        print(json.dumps({**validation_json(result), "provenance": options.provenance(args, result.lead.segments)},
+                         indent=2))
     else:
-        print(validation_table(result))
+        print(validation_report(result))
         if args.png:
             print(f"convergence plot: {args.png}")
     return 0

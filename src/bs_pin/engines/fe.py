@@ -41,12 +41,17 @@ default lumped mass (no -cMass) has no rotational mass at all: a torsion-only mo
 singular mass matrix. -cMass omits the bending rotary inertia rho I (Euler-Bernoulli): a
 relative error of order (pi r / l)^2 / 2, about 0.05 % for the first lateral screw mode.
 
-What the comparison shows on the reference machine (scripts/fe_check.py): the feed mode is
-1.8-3.7 % below the lumped one over the stroke, both supports, almost all of it because the
-screw is flexible up to the nut centre here and rigid over the nut block there (``rigid_nut``
-brings it to 0.0-0.4 %). The lateral screw modes are another matter: the three-block model's
-lowest (rigid block rocking on the bearing tilt spring, ~44 Hz at s = 0.9 m) has no FE
+What the comparison shows on the reference machine (scripts/fe_check.py, docs/validation.md):
+with the diagonal nut the feed mode is 1.8-3.7 % below the lumped one over the stroke, both
+supports, almost all of it because the screw is flexible up to the nut centre here and rigid
+over the nut block there (``rigid_nut`` brings it to 0.0-0.4 %); with the lead nut and
+``rigid_nut`` it is within 0.93 %. The lateral screw modes are another matter: the three-block
+model's lowest (rigid block rocking on the bearing tilt spring, ~44 Hz at s = 0.9 m) has no FE
 counterpart; the FE's lowest lateral mode is ~124 Hz.
+
+The nut contact (``nut.screw_contact``): ``rigid_nut=True`` is the rigid contact; a layout with
+the centre or distributed contact is built with the beam through the nut and its nut springs
+at beam nodes placed at their points (``rigid_nut=False``).
 
 OpenSees keeps one global domain: every call wipes it before and after, so this module is not
 thread-safe.

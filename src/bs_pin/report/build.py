@@ -31,7 +31,13 @@ from ..studies.paper import (
     StudyPlan,
     SurfaceMap,
 )
-from ..studies.validation import FEED_CRITERION, REFINED_CRITERION, Validation
+from ..studies.validation import (
+    FEED_CRITERION,
+    REFINED_CRITERION,
+    ContactSpread,
+    Validation,
+    ValidationSet,
+)
 from ..units import engineering
 from . import plots
 
@@ -348,39 +354,78 @@ def write_report(out: Path, machine: Machine, studies: PaperStudies, crosscheck_
     return files
 
 
-def write_convergence_png(v: Validation, path: str | Path) -> Path:
-    """The convergence plot of a validation (error vs N, the paper's N = 3 marked), as PNG."""
+def write_convergence_png(v: Validation | ValidationSet, path: str | Path) -> Path:
+    """The convergence plot of a validation (error vs N, the paper's N = 3 marked), as PNG: of
+    the primary (lead-nut) validation for a set, against the FE frequencies of its table's row at
+    the middle stroke (fixed-fixed, no workpiece)."""
+    if isinstance(v, ValidationSet):
+        v = v.primary
     return save_figure(plots.convergence_figure(v.convergence, v.fe_reference_hz, v.lumped_reference_hz,
                                                 REFINED_CRITERION), path)
 
 
-def validation_section(v: Validation, png: str | None) -> tuple[str, str]:
-    """The report's validation section (Markdown) from a :class:`bs_pin.validation.Validation`."""
+NUT_TITLES = {"lead": "lead-coupled nut (the studies' nut)", "diagonal": "diagonal nut (the paper's literal K_n)"}
+
+
+def _validation_table(v: Validation) -> str:
     rows = [[r.support, f"{r.stroke_m:.2f}", f"{r.workpiece_kg:g}", f"{r.fe_feed_hz:.2f}", f"{r.lumped_feed_hz:.2f}",
              f"{100 * r.feed_error_lumped:.2f} %", f"{r.refined_feed_hz:.2f}", f"{r.fe_flexible_nut_feed_hz:.2f}",
              f"{100 * r.refined_errors.max():.2f} %", f"{100 * r.lumped_errors.max():.0f} %"] for r in v.rows]
-    table = _markdown_table(["support", "s [m]", "workpiece [kg]", "feed FE [Hz]", "feed lumped [Hz]", "error",
-                             f"feed refined N={v.segments} [Hz]", "feed FE, flexible nut [Hz]",
-                             "10 modes: refined vs FE", "10 modes: 3-block vs FE"], rows)
-    feed, refined = v.max_feed_error_lumped_vs_fe, v.max_error_refined_vs_fe_first10
-    text = (f"The paper's three-block lumped model, the refined multibody screw (N = {v.segments} rigid "
+    return _markdown_table(["support", "s [m]", "workpiece [kg]", "feed FE [Hz]", "feed lumped [Hz]", "error",
+                            f"feed refined N={v.segments} [Hz]", "feed FE, flexible nut [Hz]",
+                            "10 modes: refined vs FE", "10 modes: 3-block vs FE"], rows)
+
+
+def _contact_table(c: ContactSpread) -> str:
+    rows = [[r.support, f"{r.stroke_m:.2f}", *(f"{r.feed_hz[k]:.2f}" for k in ("rigid", "centre", "distributed")),
+             f"{100 * r.feed_spread:.2f} %", *(f"{r.fe_feed_hz[k]:.2f}" for k in ("rigid", "centre", "distributed")),
+             *(f"{r.lateral_hz[k]:.1f}" for k in ("rigid", "centre", "distributed")), f"{100 * r.lateral_spread:.1f} %"]
+            for r in c.rows]
+    return _markdown_table(["support", "s [m]", "feed rigid [Hz]", "feed centre", "feed distributed", "spread",
+                            "FE feed rigid", "FE centre", "FE distributed", "1st lateral rigid [Hz]",
+                            "1st lateral centre", "1st lateral distributed", "spread"], rows)
+
+
+def validation_section(v: Validation | ValidationSet, png: str | None) -> tuple[str, str]:
+    """The report's validation section (Markdown): the lead nut's table first (the primary
+    validation, which decides finding 7), then the diagonal nut's and the nut-contact spread."""
+    primary = v.primary if isinstance(v, ValidationSet) else v
+    feed, refined = primary.max_feed_error_lumped_vs_fe, primary.max_error_refined_vs_fe_first10
+    text = (f"The paper's three-block lumped model, the refined multibody screw (N = {primary.segments} rigid "
             "bodies, chosen by convergence) and an independent OpenSees finite-element model (beam "
-            "screw, zeroLength springs, rigid table) of the same axis. All three use the diagonal nut "
-            "with k_rx = k_ax (p/2π)², because a zeroLength spring cannot express the lead coupling; "
-            "the FE reference keeps the screw rigid over the nut like the lumped models (the "
-            "flexible-nut FE column is the sensitivity to that choice). Modes are paired by MAC at the "
-            "bearings, screw block centres, nut point and table.\n\n"
+            "screw, zeroLength springs, rigid table) of the same axis, with the "
+            f"{NUT_TITLES[primary.nut_model]} on all three. In the FE the lead coupling is built from the "
+            "thread's geometry: springs on the ball circle along the thread normal, which turn the screw's "
+            "rotation into the nut's axial stretch δx + (p/2π) δθ. The FE reference keeps the screw rigid "
+            "over the nut like the lumped models (the flexible-nut FE column is the sensitivity to that "
+            "choice). Modes are paired by MAC at the bearings, screw block centres, nut point and table.\n\n"
             f"Feed mode, lumped vs FE: worst {100 * feed:.2f} % "
             f"({'within' if feed < FEED_CRITERION else 'outside'} the paper's {100 * FEED_CRITERION:g} %). "
             f"First ten paired modes, refined vs FE: worst {100 * refined:.2f} % "
             f"({'within' if refined < REFINED_CRITERION else 'outside'} {100 * REFINED_CRITERION:g} %). "
-            f"First ten modes, three-block vs FE: worst {100 * v.max_error_lumped_vs_fe_first10:.0f} % — "
+            f"First ten modes, three-block vs FE: worst {100 * primary.max_error_lumped_vs_fe_first10:.0f} % — "
             "**the three-block model does not describe the screw's lateral modes** (rigid blocks rocking on "
             "cantilever springs, low MAC); use it for the feed mode, and `--segments N` for the rest.\n\n"
-            + table)
+            + _validation_table(primary))
     if png:
-        text += f"\n\n![convergence]({png})\n\n*Refined multibody vs FE: error of the first ten frequencies " \
-                "against the number of screw bodies N.*"
+        text += f"\n\n![convergence]({png})\n\n*Refined multibody vs FE ({NUT_TITLES[primary.nut_model]}): " \
+                "error of the first ten frequencies against the number of screw bodies N, at the table's middle " \
+                "stroke (fixed-fixed, no workpiece).*"
+    if isinstance(v, ValidationSet):
+        d = v.diagonal
+        text += (f"\n\n**Secondary: the {NUT_TITLES['diagonal']}**, k_rx = k_ax (p/2π)² and no coupling, on all "
+                 f"three models. Feed mode, lumped vs FE: worst {100 * d.max_feed_error_lumped_vs_fe:.2f} %; first "
+                 f"ten paired modes, refined (N = {d.segments}) vs FE: worst "
+                 f"{100 * d.max_error_refined_vs_fe_first10:.2f} %.\n\n" + _validation_table(d))
+        c = v.contacts
+        text += ("\n\n**Modelling uncertainty: the nut contact** (`nut.screw_contact`), refined screw "
+                 f"N = {c.segments}, lead nut, no workpiece: rigid (the screw rigid over the nut), centre (the "
+                 "screw flexible through the nut, contact at its centre) and distributed (the nut's axial and "
+                 "radial stiffness shared by contact points over its length, tilt from their spread). Which "
+                 "one the real nut is, the model cannot tell: the spread is an uncertainty of the model, up to "
+                 f"{100 * c.max_feed_spread:.2f} % on the feed mode and {100 * c.max_lateral_spread:.1f} % on the "
+                 "first lateral mode. The FE columns are the same idealisations in the FE.\n\n"
+                 + _contact_table(c))
     return "Validation against finite elements (finding 7)", text
 
 

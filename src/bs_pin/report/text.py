@@ -7,11 +7,17 @@ from typing import Any
 
 from .. import frf
 from ..analysis import Analysis
-from ..layout import Layout
+from ..layout import NUT_CONTACT_POINTS, Layout
 from ..studies import placement
 from ..studies.crosscheck import Comparison
 from ..studies.findings import significance_text
-from ..studies.validation import FEED_CRITERION, REFINED_CRITERION, Validation
+from ..studies.validation import (
+    FEED_CRITERION,
+    REFINED_CRITERION,
+    ContactSpread,
+    Validation,
+    ValidationSet,
+)
 
 MICRO = 1e6  # [N/m] per [N/um]: stiffnesses are printed in N/um, the catalogue unit
 
@@ -98,12 +104,19 @@ def crosscheck_table(rows: list[Comparison], tolerance: float) -> str:
     return "\n".join(lines)
 
 
+NUT_LINES = {
+    "lead": "Nut: nut.model = lead on all three models (the studies' nut): the axial spring sees dx + p/2pi "
+            "dtheta_x; in the FE the thread is springs on the ball circle, normal to the thread.",
+    "diagonal": "Nut: nut.model = diagonal on all three models, with nut.torsion = k_ax (p/2pi)^2 (the "
+                "paper's literal K_n).",
+}
+
+
 def validation_table(v: Validation) -> str:
     """`bs-pin validate`: each configuration's feed mode, and the first ten paired modes."""
     lines = ["Validation: paper's 3-block lumped model and the refined multibody screw vs the OpenSees "
              "FE beam model.",
-             "All three use nut.model = diagonal with nut.torsion = k_ax (p/2pi)^2 (an FE zeroLength "
-             "spring cannot express the lead coupling).",
+             NUT_LINES[v.nut_model],
              f"Refined screw: N = {v.segments} bodies (first ten frequencies within 1 % of the previous N). "
              "Modes paired by MAC at bearings, screw block centres, nut point and table.", "",
              f"{'support':<15}{'s[m]':>5}{'wp[kg]':>7} | {'feed: FE':>8}{'lumped':>8}{'err':>7}{'refined':>9}"
@@ -125,6 +138,30 @@ def validation_table(v: Validation) -> str:
               "springs, far from the beam's bending modes (low MAC). Use it for the feed mode only; use "
               "--segments N for the lateral modes."]
     return "\n".join(lines)
+
+
+def contact_table(c: ContactSpread) -> str:
+    """The nut-contact choices side by side: the modelling uncertainty of the nut."""
+    lines = [f"Nut contact (nut.screw_contact), refined screw N = {c.segments}, nut.model = {c.nut_model}, no "
+             "workpiece: rigid = screw rigid over the nut, centre = flexible screw, contact at the nut "
+             f"centre, distributed = {NUT_CONTACT_POINTS} contact points over the nut length.", "",
+             f"{'support':<15}{'s[m]':>5} | {'feed rigid':>10}{'centre':>8}{'distr.':>8}{'spread':>8} | "
+             f"{'FE rigid':>8}{'centre':>8}{'distr.':>8} | {'1st lateral rigid':>17}{'centre':>8}{'distr.':>8}{'spread':>8}"]
+    for r in c.rows:
+        f, fe_, lat = r.feed_hz, r.fe_feed_hz, r.lateral_hz
+        lines.append(f"{r.support:<15}{r.stroke_m:>5.2f} | {f['rigid']:>10.2f}{f['centre']:>8.2f}{f['distributed']:>8.2f}"
+                     f"{100 * r.feed_spread:>7.2f}% | {fe_['rigid']:>8.2f}{fe_['centre']:>8.2f}{fe_['distributed']:>8.2f} | "
+                     f"{lat['rigid']:>17.2f}{lat['centre']:>8.2f}{lat['distributed']:>8.2f}{100 * r.lateral_spread:>7.1f}%")
+    lines += ["", f"modelling uncertainty of the nut contact: feed mode up to {100 * c.max_feed_spread:.2f} %, "
+              f"first lateral mode up to {100 * c.max_lateral_spread:.1f} % (max - min over the three, / min)"]
+    return "\n".join(lines)
+
+
+def validation_report(v: ValidationSet) -> str:
+    """`bs-pin validate`: the lead nut (primary), the diagonal nut (secondary), the nut contact."""
+    return "\n".join(["PRIMARY - the lead-coupled nut", validation_table(v.lead), "",
+                      "SECONDARY - the diagonal nut", validation_table(v.diagonal), "",
+                      "NUT CONTACT", contact_table(v.contacts)])
 
 
 # ------------------------------------------------------------------------------ frf

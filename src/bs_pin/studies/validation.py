@@ -1,9 +1,13 @@
 """Three-way validation of the lumped idealisation: the paper's three-block model, the refined
 rigid-finite-element multibody model and the OpenSees FE model (MODEL.md finding 7).
 
-- All three use ``nut.model = "diagonal"`` with ``nut.torsion = k_ax (p/2 pi)^2``: an OpenSees
-  zeroLength spring cannot express the lead coupling, and this torsion is the restraint the
-  lead-coupled nut gives the screw (:func:`diagonal_nut_machine`).
+- The primary validation uses the studies' nut, ``nut.model = "lead"``, on all three models
+  (in the FE the thread is built of springs on the ball circle, :func:`bs_pin.engines.fe.lead_nut_springs`);
+  the secondary one the paper's literal diagonal nut with ``nut.torsion = k_ax (p/2 pi)^2``
+  (:func:`diagonal_nut_machine`) on all three.
+- The nut contact (``nut.screw_contact``: rigid, centre, distributed) is a modelling choice the
+  data does not decide: its spread on the feed mode and the first lateral mode is reported as a
+  modelling uncertainty (:func:`contact_spread`).
 - The FE reference keeps the screw rigid over the nut block (``rigid_nut``), the nut
   idealisation all the lumped models share; the FE with a flexible screw under the nut is
   reported beside it as a sensitivity (it is 2-4 % lower on the feed mode).
@@ -38,10 +42,28 @@ FEED_CRITERION = 0.10  # the paper's: lumped feed mode within 10 % of FE
 REFINED_CRITERION = 0.02  # refined multibody vs FE, first ten paired modes
 
 
+NUT_MODELS_VALIDATED = ("lead", "diagonal")  # the primary validation first
+CONTACTS = ("rigid", "centre", "distributed")
+
+
 def diagonal_nut_machine(machine: Machine) -> Machine:
     """The machine with the paper's diagonal nut and k_rx = k_ax (p / 2 pi)^2 [N*m/rad]."""
     torsion = machine.nut.axial * (machine.screw.lead / (2.0 * math.pi)) ** 2
     return dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, model="diagonal", torsion=torsion))
+
+
+def nut_model_machine(machine: Machine, nut_model: str) -> Machine:
+    """The machine with the lead-coupled nut (as the studies use it) or the diagonal one."""
+    if nut_model not in NUT_MODELS_VALIDATED:
+        raise ValueError(f"nut_model must be one of {NUT_MODELS_VALIDATED}, not {nut_model!r}")
+    if nut_model == "diagonal":
+        return diagonal_nut_machine(machine)
+    return dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, model="lead"))
+
+
+def contact_machine(machine: Machine, contact: str) -> Machine:
+    """The machine with ``nut.screw_contact = contact``."""
+    return dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, screw_contact=contact))
 
 
 def shapes_at_points(layout: Layout, shapes: np.ndarray, labels: Sequence[tuple[str, str]],
@@ -176,11 +198,16 @@ def validate_configuration(machine: Machine, stroke: float, support: str, workpi
 
 @dataclass(frozen=True)
 class Validation:
+    """The validation of one nut model: a row per configuration, the refined screw's N and its
+    convergence history at the middle stroke (fixed-fixed, no workpiece), where the FE
+    frequencies of the convergence plot are that row's FE frequencies."""
+
     rows: list[ValidationRow]
     segments: int
     convergence: list[tuple[int, np.ndarray]]
-    fe_reference_hz: np.ndarray  # FE frequencies at the convergence configuration
+    fe_reference_hz: np.ndarray  # FE frequencies at the convergence configuration (= its row's fe_hz)
     lumped_reference_hz: np.ndarray  # the paper's 3-block model there (the convergence plot's N = 3)
+    nut_model: str = "lead"
 
     @property
     def max_feed_error_lumped_vs_fe(self) -> float:
@@ -195,9 +222,12 @@ class Validation:
         return float(max(r.lumped_errors.max() for r in self.rows))
 
 
-def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None) -> Validation:
-    """The whole validation over the stroke, both supports, without and with the workpiece."""
-    m = diagonal_nut_machine(machine)
+def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None,
+             nut_model: str = "lead") -> Validation:
+    """The whole validation of one nut model (``"lead"``, the studies' nut, or ``"diagonal"``)
+    over the stroke, both supports, without and with the workpiece; the screw rigid over the
+    nut (``nut.screw_contact = "rigid"``) on every model."""
+    m = contact_machine(nut_model_machine(machine, nut_model), "rigid")
     if strokes is None:
         strokes = even_points(m.stroke.min, m.stroke.max, 5)
     mid = float(strokes[len(strokes) // 2])
@@ -211,14 +241,130 @@ def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None)
                 rows.append(validate_configuration(m, float(s), support, workpiece, one))
                 if progress is not None:
                     progress()
-    reference = fe.fe_modes(build_layout(m, mid, "fixed-fixed"), m.screw, n_modes=COMPARED_MODES + 10,
-                            rigid_nut=True).frequencies_hz[:COMPARED_MODES]
+    middle = next(r for r in rows if r.stroke_m == mid and r.support == "fixed-fixed" and r.workpiece_kg == 0.0)
     lumped = analyse(build_layout(m, mid, "fixed-fixed"), "lumped").modes.frequencies_hz
-    return Validation(rows, segments, history, reference, lumped)
+    return Validation(rows, segments, history, middle.fe_hz, lumped, nut_model)
 
 
-def validation_json(v: Validation) -> dict:
-    """The JSON of ``bs-pin validate --json``."""
+@dataclass(frozen=True)
+class ContactRow:
+    """Feed mode and first lateral mode [Hz] of each nut contact at one stroke and support
+    (refined multibody screw, N bodies), and of the FE with each contact it can build."""
+
+    stroke_m: float
+    support: str
+    feed_hz: dict[str, float]
+    lateral_hz: dict[str, float]
+    fe_feed_hz: dict[str, float]
+
+    @property
+    def feed_spread(self) -> float:
+        """(max - min) / min of the feed-mode frequency over the contacts."""
+        return _spread(self.feed_hz)
+
+    @property
+    def lateral_spread(self) -> float:
+        return _spread(self.lateral_hz)
+
+
+def _spread(values: dict[str, float]) -> float:
+    v = np.array(list(values.values()))
+    return float((v.max() - v.min()) / v.min())
+
+
+@dataclass(frozen=True)
+class ContactSpread:
+    """The modelling uncertainty of the nut contact: rows over the stroke, both supports."""
+
+    rows: list[ContactRow]
+    segments: int
+    nut_model: str
+
+    @property
+    def max_feed_spread(self) -> float:
+        return max(r.feed_spread for r in self.rows)
+
+    @property
+    def max_lateral_spread(self) -> float:
+        return max(r.lateral_spread for r in self.rows)
+
+
+def first_lateral_hz(result: Analysis) -> float:
+    """[Hz] the lowest elastic mode classified as lateral (y or z)."""
+    return next(float(result.modes.frequencies_hz[j]) for j in range(len(result.modes.frequencies_hz))
+                if not result.modes.rigid[j] and result.mode_info(j).kind.startswith("lateral"))
+
+
+def contact_spread(machine: Machine, strokes, segments: int, progress=None) -> ContactSpread:
+    """Feed mode and first lateral mode with each nut contact (rigid, centre, distributed) on
+    the refined screw of N = ``segments`` bodies, the machine's nut model, no workpiece; and the
+    FE feed mode of the rigid and the centre contact (the FE screw is rigid over the nut, or a
+    beam through it with the nut spring at its centre) and of the distributed one."""
+    rows = []
+    for support in SUPPORTS:
+        per_contact = {c: refined_analyses(contact_machine(machine, c), strokes, support, None, segments)
+                       for c in CONTACTS}
+        for i, s in enumerate(strokes):
+            fe_feed = {}
+            for c in CONTACTS:
+                layout = per_contact[c][i][0]
+                fe_feed[c] = fe.fe_modes(layout, machine.screw, n_modes=12,
+                                         rigid_nut=(c == "rigid")).feed_frequency_hz
+            rows.append(ContactRow(float(s), support,
+                                   {c: per_contact[c][i][1].feed_frequency_hz for c in CONTACTS},
+                                   {c: first_lateral_hz(per_contact[c][i][1]) for c in CONTACTS}, fe_feed))
+            if progress is not None:
+                progress()
+    return ContactSpread(rows, segments, machine.nut.model)
+
+
+@dataclass(frozen=True)
+class ValidationSet:
+    """What ``bs-pin validate`` and the report show: the lead nut (primary), the diagonal nut
+    (secondary) and the spread over the nut contacts."""
+
+    lead: Validation
+    diagonal: Validation
+    contacts: ContactSpread
+
+    @property
+    def primary(self) -> Validation:
+        return self.lead
+
+    @property
+    def max_feed_error_lumped_vs_fe(self) -> float:
+        """The primary (lead-nut) validation's worst feed-mode error: finding 7."""
+        return self.lead.max_feed_error_lumped_vs_fe
+
+
+def validation_steps(points: int) -> int:
+    """Progress steps of :func:`validate_all` over ``points`` strokes."""
+    return 2 * 4 * points + 2 * points
+
+
+def validate_all(machine: Machine, strokes: np.ndarray | None = None, progress=None) -> ValidationSet:
+    """The lead-nut validation, the diagonal-nut one and the nut-contact spread."""
+    if strokes is None:
+        strokes = even_points(machine.stroke.min, machine.stroke.max, 5)
+    lead = validate(machine, strokes, progress, "lead")
+    diagonal = validate(machine, strokes, progress, "diagonal")
+    contacts = contact_spread(nut_model_machine(machine, "lead"), strokes, lead.segments, progress)
+    return ValidationSet(lead, diagonal, contacts)
+
+
+NUT_TEXT = {
+    "lead": "lead (the studies' nut): the axial spring sees dx + p/2pi dtheta_x; in the FE thread springs "
+            "on the ball circle (engines.fe.lead_nut_springs)",
+    "diagonal": "diagonal (nut.torsion = k_ax (p/2pi)^2) on all three models: the paper's literal K_n",
+}
+
+
+def validation_json(v: Validation | ValidationSet) -> dict:
+    """The JSON of ``bs-pin validate --json``: the primary (lead-nut) validation at the top level,
+    the diagonal one under ``"diagonal"`` and the nut-contact spread under ``"screw_contact"``."""
+    if isinstance(v, ValidationSet):
+        return {**validation_json(v.lead), "diagonal": validation_json(v.diagonal),
+                "screw_contact": contact_json(v.contacts)}
     rows = []
     for r in v.rows:
         rows.append({
@@ -232,11 +378,11 @@ def validation_json(v: Validation) -> dict:
             "max_error_lumped_vs_fe_first10": float(r.lumped_errors.max()),
         })
     return {
-        "nut_model": "diagonal (nut.torsion = k_ax (p/2pi)^2) on all three models: OpenSees zeroLength "
-                     "cannot express the lead coupling",
+        "nut_model": NUT_TEXT[v.nut_model],
         "fe_reference": "OpenSees elasticBeamColumn screw, rigid over the nut block like the lumped models",
         "segments": v.segments,
         "convergence": [{"segments": n, "frequencies_hz": f.tolist()} for n, f in v.convergence],
+        "convergence_fe_hz": v.fe_reference_hz.tolist(),
         "rows": rows,
         "max_feed_error_lumped_vs_fe": v.max_feed_error_lumped_vs_fe,
         "max_error_refined_vs_fe_first10": v.max_error_refined_vs_fe_first10,
@@ -244,4 +390,14 @@ def validation_json(v: Validation) -> dict:
         "criteria": {"feed_lumped_vs_fe": FEED_CRITERION, "refined_vs_fe_first10": REFINED_CRITERION},
         "feed_holds": v.max_feed_error_lumped_vs_fe < FEED_CRITERION,
         "refined_holds": v.max_error_refined_vs_fe_first10 < REFINED_CRITERION,
+    }
+
+
+def contact_json(c: ContactSpread) -> dict:
+    return {
+        "choices": list(CONTACTS), "segments": c.segments, "nut_model": c.nut_model,
+        "rows": [{"stroke_m": r.stroke_m, "support": r.support, "feed_hz": r.feed_hz, "first_lateral_hz": r.lateral_hz,
+                  "fe_feed_hz": r.fe_feed_hz, "feed_spread": r.feed_spread, "lateral_spread": r.lateral_spread}
+                 for r in c.rows],
+        "max_feed_spread": c.max_feed_spread, "max_lateral_spread": c.max_lateral_spread,
     }
