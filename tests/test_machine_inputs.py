@@ -378,3 +378,14 @@ def test_the_nut_contact_is_optional_rigid_by_default_and_checked() -> None:
         machine_from_toml(REFERENCE_TOML.replace('model = "lead"', 'model = "lead"\nscrew_contact = "middle"'))
     assert err.value.field == "nut.screw_contact"
     assert "'rigid', 'centre', 'distributed'" in str(err.value) and "middle" in str(err.value)
+
+
+def test_the_nut_contact_round_trips_and_the_default_stays_out_of_the_dict() -> None:
+    from bs_pin.machine import machine_from_dict, machine_to_dict
+
+    assert "screw_contact" not in machine_to_dict(reference_machine())["nut"]
+    centre = dataclasses.replace(reference_machine(), nut=dataclasses.replace(reference_machine().nut,
+                                                                              screw_contact="centre"))
+    raw = machine_to_dict(centre)
+    assert raw["nut"]["screw_contact"] == "centre"
+    assert machine_from_dict(raw).nut == centre.nut

@@ -12,7 +12,7 @@ import difflib
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import MISSING, dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
@@ -635,12 +635,14 @@ def reference_machine() -> Machine:
 
 def machine_to_dict(m: Machine) -> dict[str, Any]:
     """The TOML-shaped dict of a machine in SI (inverse of :func:`machine_from_dict`): the
-    resolved values, optional ones only where set."""
+    resolved values, optional ones only where set (an optional choice at its default, as
+    ``nut.screw_contact = "rigid"``, is left out)."""
     out: dict[str, Any] = {"name": m.name}
     for section in SCHEMA:
         part = getattr(m, section)
         out[section] = {f.name: _plain(getattr(part, f.name)) for f in fields(part)
-                        if getattr(part, f.name) is not None}
+                        if getattr(part, f.name) is not None
+                        and not (f.default is not MISSING and getattr(part, f.name) == f.default)}
     studies = {f.name: _plain(getattr(m.studies, f.name)) for f in fields(m.studies)
                if getattr(m.studies, f.name) is not None}
     motor = {f.name: getattr(m.motor, f.name) for f in fields(m.motor) if getattr(m.motor, f.name) is not None}
