@@ -12,7 +12,7 @@ import difflib
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import MISSING, dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
@@ -23,6 +23,7 @@ from .units import UnitError, engineering, parse_quantity
 
 SUPPORTS = ("fixed-fixed", "fixed-floating")
 NUT_MODELS = ("lead", "diagonal")
+NUT_CONTACTS = ("rigid", "centre", "distributed")  # how the screw meets the nut (docs/model.md)
 MOTOR_MODELS = ("locked", "servo")
 
 
@@ -50,6 +51,7 @@ class Nut:
     radial: float  # [N/m]
     tilt: float  # [N*m/rad]
     torsion: float  # [N*m/rad], used by model = "diagonal" only
+    screw_contact: str = "rigid"  # "rigid" (screw rigid over the nut), "centre" or "distributed"
 
 
 @dataclass(frozen=True)
@@ -313,7 +315,8 @@ SCHEMA: dict[str, tuple[type, dict[str, Rule]]] = {
 # (bs_pin.catalogue, docs/machine.md), and SI values with a default.
 OPTIONAL: dict[str, dict[str, Rule]] = {
     "screw": {"nominal_diameter": _positive("m"), "root_diameter": _positive("m"), "mass_diameter": _positive("m")},
-    "nut": {"catalogue_rigidity": _positive("N/m"), "preload": _positive("N"),
+    "nut": {"screw_contact": _choice(NUT_CONTACTS),
+            "catalogue_rigidity": _positive("N/m"), "preload": _positive("N"),
             "dynamic_load_rating": _positive("N"), "catalogue_factor": _fraction},
     "bearing": {"catalogue_axial": _positive("N/m"), "arrangement": _choice(tuple(catalogue.ARRANGEMENT_ROWS)),
                 "contact_angle": _positive("rad"), "spread": _positive("m")},
@@ -632,12 +635,14 @@ def reference_machine() -> Machine:
 
 def machine_to_dict(m: Machine) -> dict[str, Any]:
     """The TOML-shaped dict of a machine in SI (inverse of :func:`machine_from_dict`): the
-    resolved values, optional ones only where set."""
+    resolved values, optional ones only where set (an optional choice at its default, as
+    ``nut.screw_contact = "rigid"``, is left out)."""
     out: dict[str, Any] = {"name": m.name}
     for section in SCHEMA:
         part = getattr(m, section)
         out[section] = {f.name: _plain(getattr(part, f.name)) for f in fields(part)
-                        if getattr(part, f.name) is not None}
+                        if getattr(part, f.name) is not None
+                        and not (f.default is not MISSING and getattr(part, f.name) == f.default)}
     studies = {f.name: _plain(getattr(m.studies, f.name)) for f in fields(m.studies)
                if getattr(m.studies, f.name) is not None}
     motor = {f.name: getattr(m.motor, f.name) for f in fields(m.motor) if getattr(m.motor, f.name) is not None}
@@ -791,7 +796,7 @@ def check_support(support: str) -> str:
 
 __all__ = [
     "Machine", "Screw", "Nut", "Bearing", "Coupling", "Motor", "Table", "Guides", "Stroke",
-    "WorkpieceSpec", "SUPPORTS", "NUT_MODELS", "load_machine", "machine_from_toml",
+    "WorkpieceSpec", "SUPPORTS", "NUT_MODELS", "NUT_CONTACTS", "load_machine", "machine_from_toml",
     "machine_from_dict", "machine_to_dict", "reference_machine", "replace", "check_support",
     "is_finite_number",
 ]
