@@ -82,6 +82,13 @@ def test_banded_with_the_servo_rotor_equals_the_dense_path() -> None:
     _check_against_dense(build_layout(servo, 0.8, "fixed-fixed", None, 20))
 
 
+@pytest.mark.parametrize("contact, segments", [("centre", 21), ("distributed", 30)])
+def test_banded_equals_the_dense_path_for_every_nut_contact(contact: str, segments: int) -> None:
+    m = reference_machine()
+    m = dataclasses.replace(m, nut=dataclasses.replace(m.nut, screw_contact=contact))
+    _check_against_dense(build_layout(m, 0.61, "fixed-floating", Workpiece(25.0, (-0.1, 0.05), 0.15), segments))
+
+
 def test_a_refined_sweep_takes_the_banded_path_and_equals_the_plain_one() -> None:
     m = reference_machine()
     strokes = np.linspace(m.stroke.min, m.stroke.max, 7)

@@ -64,8 +64,8 @@ def test_the_contacts_differ_where_they_should(machine: Machine) -> None:
 @pytest.mark.parametrize("support, strokes", [("fixed-fixed", (0.2, 0.55, 0.9, 1.3)), ("fixed-floating", (0.2, 1.0))])
 def test_done_when_centre_contact_modes_agree_with_fe(machine: Machine, tmp_path, capsys, support: str,
                                                        strokes) -> None:
-    """The issue's criterion: ``bs-pin modes`` (the multibody path, URDF through Pinocchio) with
-    ``screw_contact = "centre"`` and N = 33 against the FE with the screw a beam through the nut
+    """The issue's criterion: the default ``bs-pin modes`` (``--segments auto``: N by convergence,
+    on the banded path) with ``screw_contact = "centre"`` against the FE with the screw a beam through the nut
     and the lead nut at its centre node: the first eight frequencies within 2 % at each stroke
     (measured 0.59 % worst over these strokes)."""
     path = tmp_path / "centre.toml"
@@ -74,9 +74,11 @@ def test_done_when_centre_contact_modes_agree_with_fe(machine: Machine, tmp_path
     worst = 0.0
     for s in strokes:
         assert main(["modes", "--machine", str(path), "--stroke", str(s), "--support", support,
-                     "--segments", str(SEGMENTS), "--count", "8", "--json"]) == 0
-        cli = np.array(json.loads(capsys.readouterr().out)["frequencies_hz"][:8])
-        result = fe.fe_modes(build_layout(m, s, support, None, SEGMENTS), m.screw, n_modes=12)
+                     "--count", "8", "--json"]) == 0
+        data = json.loads(capsys.readouterr().out)
+        assert data["refinement"]["converged"] and data["path"] == "banded"
+        cli = np.array(data["frequencies_hz"][:8])
+        result = fe.fe_modes(build_layout(m, s, support, None, data["segments"]), m.screw, n_modes=12)
         assert result.nut_model == "lead"
         error = np.abs(cli / result.frequencies_hz[:8] - 1.0)
         worst = max(worst, float(error.max()))
