@@ -37,7 +37,11 @@ def table_turned(text: str, angle: float) -> str:
     return text.replace(TABLE_INERTIAL, TABLE_INERTIAL.replace('rpy="0 0 0"', f'rpy="0 0 {-angle!r}"'))
 
 
-def test_each_bushing_end_is_a_frame_on_its_link_at_the_spring_point(urdf_text: str) -> None:
+@pytest.mark.parametrize("joints_named_as_links", [False, True])
+def test_each_bushing_end_is_a_frame_on_its_link_at_the_spring_point(urdf_text: str, joints_named_as_links) -> None:
+    """Also when a joint has its child link's name (URDF allows it): the frame hangs on the link."""
+    if joints_named_as_links:
+        urdf_text = urdf_text.replace('_float" type="floating"', '" type="floating"')
     mb = load_multibody(urdf_text)
     data = mb.model.createData()
     pin.framesForwardKinematics(mb.model, data, mb.q0)
