@@ -1,0 +1,135 @@
+"""The fast path at its edges (mutation run of batch.py): batches longer than one chunk, the
+refusals word for word, and the pool's start (one BLAS thread per spawned worker).
+
+Each batched answer is held to the plain lumped path (its own derivation) at the configurations
+on both sides of a chunk boundary; the pool is watched through the standard library's own
+entry point, not through the module's private names.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+
+import numpy as np
+import pytest
+
+from bs_pin import batch as fast
+from bs_pin.analysis import analyse
+from bs_pin.batch import CHUNK, WORKER_ENV, SweepResult, layout_batch, mode_kinds, plan_for, solve, sweep
+from bs_pin.layout import Workpiece, build_layout
+from bs_pin.machine import Machine
+
+
+def test_a_batch_longer_than_a_chunk_keeps_every_configuration_in_order(machine: Machine) -> None:
+    n = 2 * CHUNK + 3
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, n)
+    masses = np.linspace(1.0, 150.0, n)
+    workpieces = [Workpiece(float(m), (0.1, -0.05), 0.15) for m in masses]
+    plan = plan_for(machine, "fixed-fixed", 3, 0.15)
+    result = solve(plan, layout_batch(plan, strokes, workpieces), shapes=True)
+    assert result.frequencies_hz.shape == (n, plan.nv) and result.shapes.shape == (n, plan.nv, plan.nv)
+    assert result.mass.shape == (n, plan.nv, plan.nv)
+    for i in (0, CHUNK - 1, CHUNK, 2 * CHUNK - 1, 2 * CHUNK, n - 1):
+        plain = analyse(build_layout(machine, float(strokes[i]), "fixed-fixed", workpieces[i]), "lumped")
+        assert result.feed_frequency_hz[i] == pytest.approx(plain.feed_frequency_hz, rel=1e-9), i
+        assert result.static_stiffness_n_per_m[i] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9), i
+        np.testing.assert_allclose(result.frequencies_hz[i, 6:], plain.modes.frequencies_hz[6:], rtol=1e-8)
+        # the shapes are mass-normalised against their own configuration's M
+        phi, m = result.shapes[i], result.mass[i]
+        np.testing.assert_allclose(phi.T @ m @ phi, np.eye(plan.nv), rtol=0, atol=1e-9)
+
+
+def test_mode_kinds_need_the_shapes_and_the_masses(machine: Machine) -> None:
+    plan = plan_for(machine, "fixed-fixed", 3, None)
+    with_shapes = solve(plan, layout_batch(plan, [0.9]), shapes=True)
+    plain = analyse(build_layout(machine, 0.9, "fixed-fixed"), "lumped")
+    assert mode_kinds(plan, with_shapes, 4) == [[plain.mode_info(j).kind for j in range(4)]]
+    for result in (solve(plan, layout_batch(plan, [0.9])),
+                   SweepResult(*(getattr(with_shapes, f) for f in
+                                 ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m")),
+                               shapes=with_shapes.shapes, mass=None),
+                   SweepResult(*(getattr(with_shapes, f) for f in
+                                 ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m")),
+                               shapes=None, mass=with_shapes.mass)):
+        with pytest.raises(ValueError) as info:
+            mode_kinds(plan, result, 4)
+        assert str(info.value) == "mode kinds need the shapes: solve with shapes=True first"
+
+
+def test_one_sweep_takes_one_workpiece_side(machine: Machine) -> None:
+    with pytest.raises(ValueError) as info:
+        sweep(machine, "fixed-fixed", [0.5, 0.9], [Workpiece(10.0, (0, 0), 0.15), Workpiece(10.0, (0, 0), 0.1)])
+    assert str(info.value) == "one sweep takes one workpiece side"
+    with pytest.raises(ValueError, match="^one sweep takes one workpiece side$"):
+        sweep(machine, "fixed-fixed", [0.5, 0.7, 0.9], [Workpiece(10.0, (0, 0), s) for s in (0.15, 0.1, 0.12)])
+    same = sweep(machine, "fixed-fixed", [0.5, 0.9], [None, Workpiece(10.0, (0, 0), 0.1)])
+    assert same.feed_frequency_hz.shape == (2,)
+
+
+class _RecordingContext:
+    """multiprocessing's context, recording how the pool is asked for and the environment its
+    workers would inherit; the pool runs the tasks in this process."""
+
+    def __init__(self, log: list) -> None:
+        self.log = log
+
+    def Pool(self, processes):  # noqa: N802 (the standard library's name)
+        self.log.append((processes, {k: os.environ.get(k) for k in WORKER_ENV}))
+        return _InlinePool()
+
+
+class _InlinePool:
+    def imap(self, func, tasks):
+        return map(func, tasks)
+
+    def close(self) -> None: ...
+
+    def join(self) -> None: ...
+
+    def terminate(self) -> None: ...
+
+
+@pytest.mark.parametrize("preset", [False, True])
+def test_the_pool_is_spawned_with_one_blas_thread_per_worker(machine: Machine, monkeypatch, preset: bool) -> None:
+    """Workers are fresh interpreters ("spawn") started with one BLAS thread each, unless the
+    caller set the variable (then the caller's value); the caller's environment is left as it
+    was."""
+    monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 0.0)
+    for k in WORKER_ENV:
+        monkeypatch.delenv(k, raising=False)
+    if preset:
+        monkeypatch.setenv("OPENBLAS_NUM_THREADS", "3")
+    before = dict(os.environ)
+    methods, log = [], []
+
+    def get_context(method=None):
+        methods.append(method)
+        return _RecordingContext(log)
+
+    monkeypatch.setattr(multiprocessing, "get_context", get_context)
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, 40)
+    two = sweep(machine, "fixed-floating", strokes, jobs=2)
+    assert methods == ["spawn"]
+    assert len(log) == 1
+    processes, env = log[0]
+    assert processes == 2
+    expected = dict(WORKER_ENV, **({"OPENBLAS_NUM_THREADS": "3"} if preset else {}))
+    assert env == expected
+    assert dict(os.environ) == before
+    np.testing.assert_array_equal(two.feed_frequency_hz, sweep(machine, "fixed-floating", strokes).feed_frequency_hz)
+
+
+def test_a_pool_starts_from_exactly_pool_min_seconds(monkeypatch) -> None:
+    """Solved in this process only when the estimate n c(nv) is below POOL_MIN_SECONDS."""
+    c24 = fast.SECONDS_PER_CONFIG[0] + fast.SECONDS_PER_CONFIG[1] * 24**3
+    monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 1000 * c24)
+    assert fast.task_size(1000, 24, 2) is not None
+    assert fast.task_size(999, 24, 2) is None
+
+
+def test_a_configuration_longer_than_a_task_goes_alone() -> None:
+    """nv = 552 (91 screw bodies): c = 0.101 s a configuration, above TASK_SECONDS = 0.1 s."""
+    assert fast.TASK_SECONDS == 0.1 and fast.TASKS_PER_JOB == 8
+    assert fast.task_size(20, 552, 2) == 1
+    assert fast.task_size(200, 552, 2) == 1
