@@ -59,6 +59,8 @@ def test_even_points_take_a_decimal_only_within_a_few_ulps() -> None:
     far = x + 6 * np.spacing(x)
     assert even_points(0.0, 2 * near, 3)[1] == 0.3
     assert even_points(0.0, 2 * far, 3)[1] == far
+    five = x + 5 * np.spacing(x)
+    assert even_points(0.0, 2 * five, 3)[1] == five
 
 
 # ------------------------------------------------------------------------ the plan
@@ -140,6 +142,8 @@ def test_a_placement_must_keep_the_cube_on_the_table(machine: Machine) -> None:
     u_max, v_max = workpiece_bounds(machine, 0.15)
     assert study_plan(machine, placements_m=[(u_max + 5e-13, -v_max - 5e-13)]).placements_m == (
         (u_max + 5e-13, -v_max - 5e-13),)
+    at = study_plan(machine, placements_m=[(u_max + 1e-12, 0.0), (0.0, -(v_max + 1e-12))]).placements_m
+    assert at == ((u_max + 1e-12, 0.0), (0.0, -(v_max + 1e-12)))  # exactly at the tolerance: kept
     for i, bad in ((1, (u_max + 2e-12, 0.0)), (2, (0.0, -v_max - 2e-12)), (1, (-0.4, 0.0))):
         places = [(0.0, 0.0)] * i + [bad]
         with pytest.raises(ConfigError) as info:
