@@ -133,3 +133,14 @@ def test_a_configuration_longer_than_a_task_goes_alone() -> None:
     assert fast.TASK_SECONDS == 0.1 and fast.TASKS_PER_JOB == 8
     assert fast.task_size(20, 552, 2) == 1
     assert fast.task_size(200, 552, 2) == 1
+
+
+def test_a_sweep_by_default_is_the_papers_model_without_shapes_on_one_process(machine: Machine,
+                                                                               monkeypatch) -> None:
+    monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 0.0)  # any pool would start: none must
+    asked: list = []
+    monkeypatch.setattr(multiprocessing, "get_context", lambda method=None: asked.append(method))
+    result = sweep(machine, "fixed-fixed", np.linspace(0.3, 1.2, 40))
+    assert asked == []
+    assert result.frequencies_hz.shape == (40, 24)  # 3 screw bodies and the table, 6 coordinates each
+    assert result.shapes is None and result.mass is None
