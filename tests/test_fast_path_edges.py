@@ -16,6 +16,7 @@ import pytest
 
 from bs_pin import batch as fast
 from bs_pin.analysis import analyse
+from bs_pin.errors import BsPinError
 from bs_pin.batch import CHUNK, WORKER_ENV, SweepResult, layout_batch, mode_kinds, plan_for, solve, sweep
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import Machine
@@ -144,3 +145,104 @@ def test_a_sweep_by_default_is_the_papers_model_without_shapes_on_one_process(ma
     assert asked == []
     assert result.frequencies_hz.shape == (40, 24)  # 3 screw bodies and the table, 6 coordinates each
     assert result.shapes is None and result.mass is None
+
+
+class _CallLog(_InlinePool):
+    """The inline pool, recording what the sweep asks of it."""
+
+    def __init__(self, calls: list) -> None:
+        self.calls = calls
+
+    def close(self) -> None:
+        self.calls.append("close")
+
+    def join(self) -> None:
+        self.calls.append("join")
+
+    def terminate(self) -> None:
+        self.calls.append("terminate")
+
+
+def _watch_pools(monkeypatch, calls: list) -> None:
+    class Context:
+        def Pool(self, processes):  # noqa: N802
+            calls.append(("pool", processes))
+            return _CallLog(calls)
+
+    monkeypatch.setattr(multiprocessing, "get_context", lambda method=None: Context())
+
+
+def test_a_pool_starts_when_the_estimate_of_the_papers_model_reaches_the_threshold(machine: Machine,
+                                                                                   monkeypatch) -> None:
+    """The estimate is of the sweep's own model: nv = 6 (N + 1) = 24 coordinates for N = 3."""
+    c24 = fast.SECONDS_PER_CONFIG[0] + fast.SECONDS_PER_CONFIG[1] * 24**3
+    monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 1000 * c24)
+    calls: list = []
+    _watch_pools(monkeypatch, calls)
+    sweep(machine, "fixed-fixed", np.linspace(0.3, 1.2, 999), jobs=2)
+    assert calls == []
+    sweep(machine, "fixed-fixed", np.linspace(0.3, 1.2, 1000), jobs=2)
+    assert calls[0] == ("pool", 2) and calls[-2:] == ["close", "join"]
+
+
+def test_one_task_is_solved_here_and_two_on_the_pool(machine: Machine, monkeypatch) -> None:
+    monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 0.0)
+    calls: list = []
+    _watch_pools(monkeypatch, calls)
+    sweep(machine, "fixed-fixed", [0.9], jobs=2)
+    assert calls == []
+    sweep(machine, "fixed-fixed", [0.5, 0.9], jobs=2)
+    assert calls == [("pool", 2), "close", "join"]
+
+
+def test_a_progress_bar_on_one_process_starts_no_pool(machine: Machine, monkeypatch) -> None:
+    monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 0.0)
+    calls: list = []
+    _watch_pools(monkeypatch, calls)
+    ticks: list = []
+    sweep(machine, "fixed-fixed", np.linspace(0.3, 1.2, 100), progress=lambda: ticks.append(1))
+    assert calls == [] and len(ticks) == 100
+
+
+def test_an_error_in_the_progress_ends_the_pool_at_once(machine: Machine, monkeypatch) -> None:
+    monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 0.0)
+    calls: list = []
+    _watch_pools(monkeypatch, calls)
+
+    def progress() -> None:
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sweep(machine, "fixed-fixed", np.linspace(0.3, 1.2, 40), jobs=2, progress=progress)
+    assert calls == [("pool", 2), "terminate", "join"]
+
+
+@pytest.mark.parametrize("n, pieces", [(100, [8] * 12 + [4]), (400, [20] * 20), (10_260, [512] * 20 + [20])])
+def test_a_progress_bar_sees_the_sweep_in_about_twenty_pieces(machine: Machine, monkeypatch, n, pieces) -> None:
+    """With a progress bar one process works in pieces of n / 20 configurations, at least 8 and
+    at most CHUNK; without one, in pieces of CHUNK."""
+    sizes: list = []
+    real = fast.solve
+
+    def solve_and_count(plan, batch, shapes=False):
+        sizes.append(len(batch.strokes))
+        return real(plan, batch, shapes)
+
+    monkeypatch.setattr(fast, "solve", solve_and_count)
+    strokes = np.linspace(0.3, 1.2, n)
+    ticks: list = []
+    sweep(machine, "fixed-fixed", strokes, progress=lambda: ticks.append(1))
+    assert sizes == pieces and len(ticks) == n
+    sizes.clear()
+    sweep(machine, "fixed-fixed", strokes)
+    assert sizes == [CHUNK] * (n // CHUNK) + ([n % CHUNK] if n % CHUNK else [])
+
+
+def test_a_sweep_refuses_unequal_lists_and_jobs_that_are_no_count(machine: Machine) -> None:
+    with pytest.raises(ValueError) as info:
+        sweep(machine, "fixed-fixed", [0.5, 0.9], [None])
+    assert str(info.value) == "1 workpieces for 2 strokes"
+    for jobs in (True, 2.0, 0, -1):
+        with pytest.raises(BsPinError) as err:
+            sweep(machine, "fixed-fixed", [0.9], jobs=jobs)
+        assert str(err.value) == f"jobs = {jobs!r}: must be a positive integer"
