@@ -129,11 +129,13 @@ def test_a_pool_starts_from_exactly_pool_min_seconds(monkeypatch) -> None:
     assert fast.task_size(999, 24, 2) is None
 
 
-def test_a_configuration_longer_than_a_task_goes_alone() -> None:
-    """nv = 552 (91 screw bodies): c = 0.101 s a configuration, above TASK_SECONDS = 0.1 s."""
+def test_a_long_configuration_makes_short_tasks() -> None:
+    """nv = 6006 (1000 screw bodies, the banded path): c = 0.5 ms + 8 us x 6006 = 48.5 ms a
+    configuration, so a task of TASK_SECONDS = 0.1 s holds 3; nv = 552 (91 bodies, banded):
+    4.9 ms, so 20 of them (0.1 s) stay on one process."""
     assert fast.TASK_SECONDS == 0.1 and fast.TASKS_PER_JOB == 8
-    assert fast.task_size(20, 552, 2) == 1
-    assert fast.task_size(200, 552, 2) == 1
+    assert fast.task_size(1000, 6006, 2) == 3
+    assert fast.task_size(20, 552, 2) is None
 
 
 def test_a_sweep_by_default_is_the_papers_model_without_shapes_on_one_process(machine: Machine,

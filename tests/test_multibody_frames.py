@@ -59,15 +59,19 @@ def test_each_bushing_end_is_a_frame_on_its_link_at_the_spring_point(urdf_text: 
             np.testing.assert_allclose(data.oMf[frame_id].rotation, np.eye(3), rtol=0, atol=1e-15)
 
 
-def test_a_turned_free_flyer_is_labelled_in_its_joint_axes(urdf_text: str) -> None:
+def test_a_turned_free_flyer_is_labelled_by_its_motion_in_world_axes(urdf_text: str) -> None:
+    """Each coordinate is named by what it moves in world axes: a table frame turned 0.5 rad
+    about z moves along and about (cos 0.5, sin 0.5, 0) and its normal; z and rz stay; a turn
+    of a nanoradian moves along the world axes to round-off and keeps their names."""
     plain = load_multibody(urdf_text).dof_labels
     turned = load_multibody(table_turned(urdf_text, 0.5)).dof_labels
     assert [label for label in plain if label[0] == "table"] == [("table", c) for c in COMPONENTS]
-    assert [label for label in turned if label[0] == "table"] == [("table", f"{c} (joint axes)") for c in COMPONENTS]
+    assert [label for label in turned if label[0] == "table"] == [
+        ("table", "along (0.8776 0.4794 0)"), ("table", "along (-0.4794 0.8776 0)"), ("table", "z"),
+        ("table", "about (0.8776 0.4794 0)"), ("table", "about (-0.4794 0.8776 0)"), ("table", "rz")]
     assert [lb for lb in turned if lb[0] != "table"] == [lb for lb in plain if lb[0] != "table"]
-    # world-aligned means aligned to round-off, not to 1e-8: a nanoradian is a turn
     nano = load_multibody(table_turned(urdf_text, 1e-9)).dof_labels
-    assert ("table", "x (joint axes)") in nano and ("table", "x") not in nano
+    assert [label for label in nano if label[0] == "table"] == [("table", c) for c in COMPONENTS]
 
 
 def test_the_physics_does_not_depend_on_the_coordinates(urdf_text: str) -> None:
@@ -108,7 +112,8 @@ def test_a_urdf_without_a_load_has_no_load_vector(urdf_text: str) -> None:
     assert stiffness_matrix(mb).shape == (24, 24)  # the rest of the model is there
     with pytest.raises(UrdfError) as info:
         load_vector(mb)
-    assert str(info.value) == "URDF has no <bs_pin:load> element: no point for the static stiffness"
+    assert str(info.value) == ("URDF has no <bs_pin:load> element: the static stiffness and the frequency response "
+                               "need one (the body, point and direction of a unit force)")
 
 
 def test_a_link_named_like_the_load_frame_is_refused_by_name(urdf_text: str) -> None:
