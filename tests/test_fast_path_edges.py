@@ -16,8 +16,17 @@ import pytest
 
 from bs_pin import batch as fast
 from bs_pin.analysis import analyse
+from bs_pin.batch import (
+    CHUNK,
+    WORKER_ENV,
+    SweepResult,
+    layout_batch,
+    mode_kinds,
+    plan_for,
+    solve,
+    sweep,
+)
 from bs_pin.errors import BsPinError
-from bs_pin.batch import CHUNK, WORKER_ENV, SweepResult, layout_batch, mode_kinds, plan_for, solve, sweep
 from bs_pin.layout import Workpiece, build_layout
 from bs_pin.machine import Machine
 

@@ -13,7 +13,12 @@ import pytest
 
 from bs_pin import modal
 from bs_pin.analysis import multibody_system
-from bs_pin.engines.multibody import FRAME_PREFIX, load_multibody, load_vector, stiffness_matrix
+from bs_pin.engines.multibody import (
+    FRAME_PREFIX,
+    load_multibody,
+    load_vector,
+    stiffness_matrix,
+)
 from bs_pin.errors import UrdfError
 from bs_pin.layout import COMPONENTS, GROUND, build_layout
 from bs_pin.machine import Machine
