@@ -120,3 +120,13 @@ def test_modes_exports_the_shapes_it_lists(tmp_path, capsys) -> None:
     phi = np.array([[float(v) for v in r[3:]] for r in rows[1:]])
     np.testing.assert_allclose(phi.T @ result.system.mass @ phi, np.eye(6), atol=1e-10)  # mass-normalised
     assert {r[2] for r in rows[1:]} == {"m/sqrt(kg)", "rad/sqrt(kg)"}
+
+
+@pytest.mark.parametrize("v", ["-1e-05", "-2.5E-3", "-.1", "-0"])
+def test_a_negative_number_in_any_notation_is_a_value_not_an_option(capsys, v: str) -> None:
+    """argparse's own pattern took -1e-05 for an option: ``--workpiece-at 0 -1e-05`` was refused."""
+    assert main(["modes", "--stroke", "0.5", "--workpiece-mass", "10", "--workpiece-at", "0", v,
+                 "--segments", "3", "--json", "--count", "1"]) == 0
+    assert json.loads(capsys.readouterr().out)["workpiece"]["at_m"] == [0.0, float(v)]
+    assert main(["modes", "--stroke", "0.5", "--workpiece-at", "0", "-1e-05x", "--segments", "3"]) == 2
+    assert "expected 2 arguments" in capsys.readouterr().err

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import signal
 import sys
 import threading
@@ -59,8 +60,18 @@ class UsageError(BsPinError):
     """A command line argparse could not parse (bad flag, bad number, bad choice)."""
 
 
+# a negative number as argparse should see it: with an exponent too (-1e-05), which argparse's
+# own pattern (-1, -.5, -0.5) takes for an option (`--workpiece-at 0 -1e-05` was refused)
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse, but its errors go through the one error path of :func:`main`."""
+    """argparse, but its errors go through the one error path of :func:`main`, and a negative
+    number in exponent notation is a value, not an option."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER  # argparse's own attribute, set per parser
 
     def error(self, message: str):  # type: ignore[override]
         raise UsageError(f"{message} (see '{self.prog} --help')")
