@@ -25,10 +25,6 @@ from .conftest import fuzz, machines, workpieces
 TOL = 1e-9
 
 
-def _dense_kept(analysis_result, count: int) -> np.ndarray:
-    return analysis_result.frequencies_hz[:count]
-
-
 def _check_against_dense(layout) -> None:
     dense = analysis.analyse(layout, "multibody")
     fast = analysis.analyse(layout, "banded")

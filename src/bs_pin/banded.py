@@ -225,21 +225,13 @@ def plan_of(reference: LayoutBatch, machine: Machine | None = None, workpiece_si
 def mass_factors(plan: BandPlan, batch: LayoutBatch) -> tuple[np.ndarray, np.ndarray]:
     """Centres of gravity (n, nb, 3) [m] and the 6 x 6 blocks (n, nb, 6, 6) of L^-1, M = L L^T:
     E3 / sqrt(m) and the inverse Cholesky factor of the inertia about the centre of gravity
-    (parallel-axis theorem over the body's parts)."""
+    (:meth:`LayoutBatch.mass_properties`)."""
     n, eye3 = len(batch.strokes), np.eye(3)
-    refs = batch.reference_points()
-    centres = np.stack([refs[b] for b in plan.body_order], axis=1)
+    props = batch.mass_properties()
+    centres = np.stack([props[b][1] for b in plan.body_order], axis=1)
     l_inv = np.zeros((n, len(plan.body_order), 6, 6))
-    by_body: dict[str, list] = {b: [] for b in plan.body_order}
-    for p in batch.parts:
-        by_body[p.body].append(p)
     for i, b in enumerate(plan.body_order):
-        inertia = np.zeros((n, 3, 3))
-        for p in by_body[b]:
-            d = p.centre - refs[b]
-            inertia += (p.inertia[:, :, None] * eye3 + p.mass[:, None, None]
-                        * ((d * d).sum(axis=1)[:, None, None] * eye3 - d[:, :, None] * d[:, None, :]))
-        mass = sum(p.mass for p in by_body[b])
+        mass, _, inertia = props[b]
         if np.any(mass <= 0):
             raise ModelError(f"body {b!r} has no mass: its mass matrix is not positive definite")
         try:
@@ -455,7 +447,7 @@ def lowest_modes(plan: BandPlan, batch: LayoutBatch, count: int = DEFAULT_COUNT,
     for every configuration of the batch; and the static stiffness along the load."""
     n = len(batch.strokes)
     chunk = max(1, min(n, int(WORK_BYTES // (8 * plan.padded * (4 * count + 24 * BLOCK)))))
-    pieces = [_slice(batch, i, min(i + chunk, n)) for i in range(0, n, chunk)]
+    pieces = [batch.configurations(i, min(i + chunk, n)) for i in range(0, n, chunk)]
     parts = [_lowest(plan, piece, count, below_hz, shapes) for piece in pieces]
     k = max(p.needed for p in parts)
     # one k for the whole batch; a chunk that found fewer (rare: a mode crossing below_hz
@@ -597,18 +589,6 @@ def _start(h_unit: np.ndarray, plan: BandPlan, block: int) -> np.ndarray:
     start[:, :, 0] = h_unit
     start[:, :plan.nv, 1:] = rng.standard_normal((plan.nv, block - 1))[None]
     return start
-
-
-def _slice(batch: LayoutBatch, i: int, j: int) -> LayoutBatch:
-    from dataclasses import replace
-
-    if i == 0 and j == len(batch.strokes):
-        return batch
-    parts = tuple(replace(p, mass=p.mass[i:j], centre=p.centre[i:j], inertia=p.inertia[i:j], dims=p.dims[i:j])
-                  for p in batch.parts)
-    springs = tuple(replace(b, point=b.point[i:j], stiffness=b.stiffness[i:j]) for b in batch.bushings)
-    return replace(batch, strokes=batch.strokes[i:j], parts=parts, bushings=springs,
-                   workpieces=batch.workpieces[i:j])
 
 
 def _join(parts: list[BandResult]) -> BandResult:

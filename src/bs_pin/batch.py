@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
@@ -305,9 +305,10 @@ def assemble(plan: SweepPlan, batch: LayoutBatch,
     if set(batch.body_names) != set(plan.body_order) or len(batch.bushings) != plan.n_springs:
         raise ValueError("the batch is not a layout of this sweep plan (other bodies or springs)")
     n, nv = len(batch.strokes), plan.nv
-    refs_by_body = batch.reference_points()
+    props = batch.mass_properties()
+    refs_by_body = {b: centre for b, (_, centre, _) in props.items()}
     refs = np.stack([refs_by_body[b] for b in plan.body_order], axis=1)  # (n, nb, 3)
-    m = _mass(plan, batch, refs_by_body)
+    m = _mass(plan, props, len(batch.strokes))
     # K: move each Pinocchio piece to its new lever arm, then sum J^T diag(k) J.
     points = np.stack([b.point for b in batch.bushings], axis=1)  # (n, S, 3)
     stiffness = np.stack([b.stiffness for b in batch.bushings], axis=1)  # (n, S, 6)
@@ -339,24 +340,13 @@ def assemble(plan: SweepPlan, batch: LayoutBatch,
     return m, 0.5 * (k + np.swapaxes(k, 1, 2)), g
 
 
-def _mass(plan: SweepPlan, batch: LayoutBatch, refs_by_body: dict[str, np.ndarray]) -> np.ndarray:
-    """M (n, nv, nv): m E3 and the inertia about the moving centre of gravity (parallel-axis
-    theorem, I_c = sum I_p + m_p (|d|^2 E - d d^T), d = c_p - c) of every body."""
-    n, nv = len(batch.strokes), plan.nv
+def _mass(plan: SweepPlan, props: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]], n: int) -> np.ndarray:
+    """M (n, nv, nv): m E3 and the inertia about the moving centre of gravity of every body,
+    from :meth:`LayoutBatch.mass_properties`."""
+    nv = plan.nv
     m = np.zeros((n, nv * nv))
-    eye3 = np.eye(3)
-    trans, rot = [], []
-    for body in plan.body_order:
-        parts = [p for p in batch.parts if p.body == body]
-        inertia = np.zeros((n, 3, 3))
-        for p in parts:
-            d = p.centre - refs_by_body[body]
-            inertia += (p.inertia[:, :, None] * eye3
-                        + p.mass[:, None, None] * ((d * d).sum(axis=1)[:, None, None] * eye3
-                                                   - d[:, :, None] * d[:, None, :]))
-        total = sum(p.mass for p in parts)
-        trans.append(np.repeat(total[:, None], 3, axis=1))
-        rot.append(inertia.reshape(n, 9))
+    trans = [np.repeat(props[body][0][:, None], 3, axis=1) for body in plan.body_order]
+    rot = [props[body][2].reshape(n, 9) for body in plan.body_order]
     m[:, plan.m_trans_index] = np.concatenate(trans, axis=1)
     m[:, plan.m_rot_index] = np.concatenate(rot, axis=1)
     return m.reshape(n, nv, nv)
@@ -458,7 +448,7 @@ def solve(plan: SweepPlan, batch: LayoutBatch, shapes: bool = False) -> SweepRes
     """:func:`assemble` then :func:`solve_batch` over the batch, CHUNK configurations at a time
     (bounds the memory of the stacked arrays)."""
     n = len(batch.strokes)
-    chunks = [batch] if n <= CHUNK else [_slice(batch, i, min(i + CHUNK, n)) for i in range(0, n, CHUNK)]
+    chunks = [batch] if n <= CHUNK else [batch.configurations(i, min(i + CHUNK, n)) for i in range(0, n, CHUNK)]
     return _join([solve_batch(plan, *assemble(plan, chunk), shapes=shapes) for chunk in chunks])
 
 
@@ -473,15 +463,6 @@ def mode_kinds(plan: SweepPlan | None, result: SweepResult, count: int) -> list[
     phi = result.shapes[:, :, :count]
     energy = phi * np.einsum("nij,njm->nim", result.mass, phi)  # (n, nv, count)
     return classify_modes(energy, plan.coordinate_kinds).tolist()
-
-
-def _slice(batch: LayoutBatch, i: int, j: int) -> LayoutBatch:
-    """Configurations i..j-1 of a batch."""
-    parts = tuple(replace(p, mass=p.mass[i:j], centre=p.centre[i:j], inertia=p.inertia[i:j], dims=p.dims[i:j])
-                  for p in batch.parts)
-    springs = tuple(replace(b, point=b.point[i:j], stiffness=b.stiffness[i:j]) for b in batch.bushings)
-    return replace(batch, strokes=batch.strokes[i:j], parts=parts, bushings=springs,
-                   workpieces=batch.workpieces[i:j])
 
 
 def _join(results: list[SweepResult]) -> SweepResult:

@@ -13,7 +13,7 @@ Stiffness vectors are (k_x, k_y, k_z, k_rx, k_ry, k_rz) in [N/m] and [N*m/rad].
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -320,6 +320,33 @@ class LayoutBatch:
             mass = sum(p.mass for p in parts)
             out[body] = sum(p.mass[:, None] * p.centre for p in parts) / mass[:, None]
         return out
+
+    def mass_properties(self) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """(m (n,) [kg], c (n, 3) [m], I_c (n, 3, 3) [kg*m^2]) of each body's parts together
+        (eq. 11 and 12): I_c = sum I_p + m_p (|d|^2 E - d d^T), d = c_p - c."""
+        refs, eye3 = self.reference_points(), np.eye(3)
+        by_body: dict[str, list[PartBatch]] = {body: [] for body in self.body_names}
+        for p in self.parts:
+            by_body[p.body].append(p)
+        out = {}
+        for body, parts in by_body.items():
+            inertia = np.zeros((len(self.strokes), 3, 3))
+            for p in parts:
+                d = p.centre - refs[body]
+                inertia += (p.inertia[:, :, None] * eye3 + p.mass[:, None, None]
+                            * ((d * d).sum(axis=1)[:, None, None] * eye3 - d[:, :, None] * d[:, None, :]))
+            out[body] = (sum(p.mass for p in parts), refs[body], inertia)
+        return out
+
+    def configurations(self, i: int, j: int) -> LayoutBatch:
+        """Configurations i..j-1 of the batch."""
+        if i == 0 and j == len(self.strokes):
+            return self
+        parts = tuple(replace(p, mass=p.mass[i:j], centre=p.centre[i:j], inertia=p.inertia[i:j], dims=p.dims[i:j])
+                      for p in self.parts)
+        springs = tuple(replace(b, point=b.point[i:j], stiffness=b.stiffness[i:j]) for b in self.bushings)
+        return replace(self, strokes=self.strokes[i:j], parts=parts, bushings=springs,
+                       workpieces=self.workpieces[i:j])
 
     def at(self, i: int) -> Layout:
         """Configuration i as a plain :class:`Layout`."""
