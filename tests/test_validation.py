@@ -7,13 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from bs_pin.analysis import analyse
+from bs_pin.analysis import AUTO_TOL, analyse
 from bs_pin.cli.main import main
 from bs_pin.layout import build_layout
 from bs_pin.machine import Machine
 from bs_pin.studies.validation import (
     COMPARED_MODES,
-    CONVERGENCE_TOL,
     FEED_CRITERION,
     REFINED_CRITERION,
     diagonal_nut_machine,
@@ -99,9 +98,9 @@ def test_three_block_lateral_modes_are_reported_as_far_off(result) -> None:
 
 def test_refinement_was_chosen_by_convergence(machine: Machine, result) -> None:
     """The history is what the refined screw gives at each N (recomputed here on the lumped path,
-    not the fast one that made it), the chosen N is the first whose step falls below the
-    tolerance, and the chosen model is converged: within 1 % of a model four times finer
-    (N = 129; measured 0.30 % for N = 33)."""
+    not the banded one that made it), the chosen N is the first whose step to 2N falls below the
+    tolerance (the rule of ``--segments auto``: one rule in the package), and the chosen model is
+    converged: within 0.5 % of a model four times finer (N = 128; measured 0.32 % for N = 32)."""
     m = diagonal_nut_machine(machine)
     mid = 0.75  # the middle of the fixture's strokes, where validate() runs the convergence
 
@@ -109,12 +108,13 @@ def test_refinement_was_chosen_by_convergence(machine: Machine, result) -> None:
         return analyse(build_layout(m, mid, "fixed-fixed", segments=n), "lumped").modes.frequencies_hz[:COMPARED_MODES]
 
     ns = [n for n, _ in result.convergence]
-    assert ns[-1] == result.segments and ns == sorted(ns) and len(ns) >= 2
+    assert ns[-2] == result.segments and ns[-1] == 2 * result.segments and ns == sorted(ns) and ns[0] == 8
     for n, f in result.convergence:
         np.testing.assert_allclose(f, first_ten(n), rtol=1e-9)
     steps = [np.max(np.abs(b / a - 1)) for (_, a), (_, b) in zip(result.convergence, result.convergence[1:])]
-    assert steps[-1] < CONVERGENCE_TOL and all(step >= CONVERGENCE_TOL for step in steps[:-1])
-    assert np.max(np.abs(result.convergence[-1][1] / first_ten(4 * result.segments - 3) - 1)) < CONVERGENCE_TOL
+    assert steps[-1] < AUTO_TOL and all(step >= AUTO_TOL for step in steps[:-1])
+    assert np.max(np.abs(result.convergence[-2][1] / first_ten(4 * result.segments) - 1)) < AUTO_TOL
+    assert result.segments_rule.startswith(f"auto: N = {result.segments}, ")
 
 
 def test_mac_pairing_is_one_to_one_and_finds_a_permutation() -> None:
@@ -123,6 +123,26 @@ def test_mac_pairing_is_one_to_one_and_finds_a_permutation() -> None:
     order = rng.permutation(12)
     index, mac = pair_modes(shapes, shapes[:, order], 6)
     np.testing.assert_array_equal(order[index], np.arange(6))
+    np.testing.assert_allclose(mac, 1.0)
+
+
+def test_nearly_repeated_modes_are_paired_as_a_subspace() -> None:
+    """Three reference modes within 0.02 % of each other, their shapes mixed by a rotation (as the
+    FE mixes the lateral pair with the axial mode at s = 0.75 m, diagonal nut, N = 32), and a far
+    mode that resembles one of the mixtures (MAC 0.81): one-to-one MAC pairs that mixture with
+    the far mode; the cluster is paired with the three modes in its span, in frequency order."""
+    rng = np.random.default_rng(5)
+    q = np.linalg.qr(rng.normal(size=(12, 12)))[0]
+    rotation = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    reference = np.column_stack([q[:, :3] @ rotation, q[:, 3:6]])
+    reference_hz = np.array([100.0, 100.01, 100.02, 200.0, 300.0, 400.0])
+    decoy = 0.9 * reference[:, 2] + np.sqrt(1 - 0.81) * q[:, 8]
+    other = np.column_stack([q[:, [1, 0, 2]], q[:, 3:6], decoy])
+    other_hz = np.array([100.2, 100.1, 100.3, 201.0, 302.0, 404.0, 2858.0])
+    plain, plain_mac = pair_modes(reference, other, 6)
+    assert plain[2] == 6 and plain_mac[2] > 0.8  # the failure the clusters prevent
+    index, mac = pair_modes(reference, other, 6, reference_hz, other_hz)
+    np.testing.assert_array_equal(index, [1, 0, 2, 3, 4, 5])
     np.testing.assert_allclose(mac, 1.0)
 
 

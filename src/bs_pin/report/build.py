@@ -396,7 +396,7 @@ def validation_section(v: Validation | ValidationSet, png: str | None) -> tuple[
     primary = v.primary if isinstance(v, ValidationSet) else v
     feed, refined = primary.max_feed_error_lumped_vs_fe, primary.max_error_refined_vs_fe_first10
     text = (f"The paper's three-block lumped model, the refined multibody screw (N = {primary.segments} rigid "
-            "bodies, chosen by convergence) and an independent OpenSees finite-element model (beam "
+            f"bodies, chosen by convergence as `--segments auto` chooses it: {primary.segments_rule}) and an independent OpenSees finite-element model (beam "
             "screw, zeroLength springs, rigid table) of the same axis, with the "
             f"{NUT_TITLES[primary.nut_model]} on all three. In the FE the lead coupling is built from the "
             "thread's geometry: springs on the ball circle along the thread normal, which turn the screw's "

@@ -133,7 +133,7 @@ def validation_table(v: Validation) -> str:
     lines = ["Validation: paper's 3-block lumped model and the refined multibody screw vs the OpenSees "
              "FE beam model.",
              NUT_LINES[v.nut_model],
-             f"Refined screw: N = {v.segments} bodies (first ten frequencies within 1 % of the previous N). "
+             f"Refined screw: N = {v.segments} bodies ({v.segments_rule}). "
              "Modes paired by MAC at bearings, screw block centres, nut point and table.", "",
              f"{'support':<15}{'s[m]':>5}{'wp[kg]':>7} | {'feed: FE':>8}{'lumped':>8}{'err':>7}{'refined':>9}"
              f"{'FE flex':>9} | {'10 modes: refined err':>21}{'minMAC':>7}{'lumped err':>11}{'minMAC':>7}"]

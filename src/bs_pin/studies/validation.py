@@ -13,9 +13,11 @@ rigid-finite-element multibody model and the OpenSees FE model (MODEL.md finding
   reported beside it as a sensitivity (it is 2-4 % lower on the feed mode).
 - Modes are paired by the modal assurance criterion on the shared points (bearings, screw
   block centres, the nut point on the screw, the table's centre of gravity), one-to-one by
-  :func:`scipy.optimize.linear_sum_assignment`, not by rank.
-- The refined model's N is chosen by convergence: the smallest N of the sequence whose first
-  ten frequencies move less than ``CONVERGENCE_TOL`` from the previous N.
+  :func:`scipy.optimize.linear_sum_assignment`, not by rank; FE modes within CLUSTER_TOL (0.5 %)
+  of each other as one subspace (:func:`pair_modes`): either model may mix nearly repeated modes.
+- The refined model's N is chosen by the one refinement rule of the package,
+  :func:`bs_pin.analysis.auto_segments` (``--segments auto``): the smallest N of 8, 16, 32, ...
+  whose first ten frequencies move less than 0.5 % from N to 2N.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..analysis import Analysis, analyse
+from ..analysis import Analysis, analyse, auto_segments
 from ..engines import fe
 from ..engines.lumped import merged_mass_properties
 from ..layout import COMPONENTS, Layout, Workpiece, build_layout
@@ -35,8 +37,6 @@ from ..machine import SUPPORTS, Machine
 from ..rigid import point_transfer
 from .paper import even_points
 
-CONVERGENCE_TOL = 1e-2  # relative change of the first ten frequencies between refinements
-SEGMENT_SEQUENCE = (5, 9, 17, 33, 65)
 COMPARED_MODES = 10
 FEED_CRITERION = 0.10  # the paper's: lumped feed mode within 10 % of FE
 REFINED_CRITERION = 0.02  # refined multibody vs FE, first ten paired modes
@@ -103,14 +103,58 @@ def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.divide(num, denominator, out=np.zeros_like(num), where=denominator > 0.0)
 
 
-def pair_modes(reference: np.ndarray, other: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """For the first ``count`` reference modes: the index of the paired other mode and the MAC."""
+CLUSTER_TOL = 5e-3  # reference modes closer than this (relative) are paired as one subspace
+
+
+def clusters(frequencies_hz: np.ndarray, tol: float = CLUSTER_TOL) -> list[list[int]]:
+    """Runs of consecutive modes (ascending frequencies) each within ``tol`` (relative) of the
+    one before: nearly repeated frequencies, whose shapes either model may mix at will."""
+    out: list[list[int]] = []
+    for j, f in enumerate(frequencies_hz):
+        if out and abs(f - frequencies_hz[out[-1][-1]]) <= tol * abs(frequencies_hz[out[-1][-1]]):
+            out[-1].append(j)
+        else:
+            out.append([j])
+    return out
+
+
+def subspace_mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Per column of ``b``: |P b_j|^2 / |b_j|^2, P the orthogonal projector on the span of the
+    columns of ``a`` (the MAC of b_j with a subspace; with one column, the MAC)."""
+    q, r = np.linalg.qr(a)
+    q = q[:, np.abs(np.diag(r)) > 1e-12 * max(float(np.abs(r).max(initial=0.0)), 1e-300)]
+    num = np.sum((q.T @ b) ** 2, axis=0)
+    den = np.sum(b * b, axis=0)
+    return np.divide(num, den, out=np.zeros_like(num), where=den > 0.0)
+
+
+def pair_modes(reference: np.ndarray, other: np.ndarray, count: int, reference_hz: np.ndarray | None = None,
+               other_hz: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """For the first ``count`` reference modes: the index of the paired other mode and the MAC,
+    one-to-one (Hungarian assignment on the MAC).
+
+    Given both frequency lists, reference modes within CLUSTER_TOL of each other are paired as a
+    cluster: its partners are the other modes that lie best in the span of its shapes (a
+    subspace MAC, the number returned for them), assigned to its modes in frequency order. Two
+    models may mix nearly repeated modes differently (a lateral pair at the axial mode's
+    frequency), and one-to-one MAC on such mixtures can pair a mode with a far one."""
     from scipy.optimize import linear_sum_assignment
 
-    mac = mac_matrix(reference[:, :count], other)
-    rows, cols = linear_sum_assignment(-mac)
-    order = np.argsort(rows)
-    return cols[order], mac[rows[order], cols[order]]
+    if reference_hz is None or other_hz is None:
+        groups = [[j] for j in range(count)]
+    else:
+        groups = clusters(np.asarray(reference_hz[:count], dtype=float))
+    rows = [g for g in range(len(groups)) for _ in groups[g]]
+    score = np.array([subspace_mac(reference[:, groups[g]], other) for g in range(len(groups))])
+    r, c = linear_sum_assignment(-score[rows])
+    index, mac = np.empty(count, dtype=int), np.empty(count)
+    for g, members in enumerate(groups):
+        partners = c[[k for k in range(len(r)) if rows[r[k]] == g]]
+        if other_hz is not None and reference_hz is not None:
+            partners = partners[np.argsort(np.asarray(other_hz)[partners], kind="stable")]
+        index[members] = partners
+        mac[members] = score[g, partners]
+    return index, mac
 
 
 @dataclass(frozen=True)
@@ -143,21 +187,6 @@ class ValidationRow:
         return np.abs(self.lumped_hz / self.fe_hz - 1.0)
 
 
-def converged_segments(machine: Machine, stroke: float, support: str,
-                       sequence: tuple[int, ...] = SEGMENT_SEQUENCE) -> tuple[int, list[tuple[int, np.ndarray]]]:
-    """The smallest N whose first ten frequencies moved < CONVERGENCE_TOL from the previous N,
-    and the frequencies of every N tried (for the convergence plot)."""
-    from ..batch import sweep
-
-    history: list[tuple[int, np.ndarray]] = []
-    for n in sequence:
-        f = sweep(machine, support, [stroke], None, n).frequencies_hz[0]
-        history.append((n, f[:COMPARED_MODES]))
-        if len(history) > 1 and np.max(np.abs(history[-1][1] / history[-2][1] - 1.0)) < CONVERGENCE_TOL:
-            return n, history
-    return sequence[-1], history
-
-
 def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpiece | None,
                      segments: int) -> list[tuple[Layout, Analysis]]:
     """The refined multibody model at every stroke: one Pinocchio model, batched (fast path)."""
@@ -185,10 +214,13 @@ def validate_configuration(machine: Machine, stroke: float, support: str, workpi
     flexible = fe.fe_modes(paper, machine.screw, fe_elements_per_metre, n_modes=COMPARED_MODES + 2)
     lumped = analyse(paper, "lumped")
     refined_layout, refined_analysis = refined
-    li, lm = pair_modes(reference.shapes, shapes_at_points(paper, lumped.modes.shapes, lumped.system.labels, reference.points), COMPARED_MODES)
+    fe_hz = reference.frequencies_hz
+    li, lm = pair_modes(reference.shapes, shapes_at_points(paper, lumped.modes.shapes, lumped.system.labels,
+                                                           reference.points), COMPARED_MODES,
+                        fe_hz, lumped.modes.frequencies_hz)
     ri, rm = pair_modes(reference.shapes, shapes_at_points(refined_layout, refined_analysis.modes.shapes,
                                                            refined_analysis.system.labels, reference.points),
-                        COMPARED_MODES)
+                        COMPARED_MODES, fe_hz, refined_analysis.modes.frequencies_hz)
     return ValidationRow(stroke, support, workpiece.mass if workpiece else 0.0,
                          reference.frequencies_hz[:COMPARED_MODES],
                          lumped.modes.frequencies_hz[li], lm, refined_analysis.modes.frequencies_hz[ri], rm,
@@ -199,15 +231,17 @@ def validate_configuration(machine: Machine, stroke: float, support: str, workpi
 @dataclass(frozen=True)
 class Validation:
     """The validation of one nut model: a row per configuration, the refined screw's N and its
-    convergence history at the middle stroke (fixed-fixed, no workpiece), where the FE
-    frequencies of the convergence plot are that row's FE frequencies."""
+    convergence history at the middle stroke (fixed-fixed, no workpiece: every N tried by
+    :func:`~bs_pin.analysis.auto_segments`, the last one 2N), where the FE frequencies of the
+    convergence plot are that row's FE frequencies."""
 
     rows: list[ValidationRow]
     segments: int
     convergence: list[tuple[int, np.ndarray]]
     fe_reference_hz: np.ndarray  # FE frequencies at the convergence configuration (= its row's fe_hz)
     lumped_reference_hz: np.ndarray  # the paper's 3-block model there (the convergence plot's N = 3)
-    nut_model: str = "lead"
+    nut_model: str
+    segments_rule: str  # how N was chosen (Refinement.rule), as printed
 
     @property
     def max_feed_error_lumped_vs_fe(self) -> float:
@@ -231,7 +265,9 @@ def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None,
     if strokes is None:
         strokes = even_points(m.stroke.min, m.stroke.max, 5)
     mid = float(strokes[len(strokes) // 2])
-    segments, history = converged_segments(m, mid, "fixed-fixed")
+    refinement = auto_segments(m, mid, "fixed-fixed")
+    segments = refinement.segments
+    history = [(n, np.array(f)) for n, f in refinement.history]
     wp = Workpiece(m.workpiece.mass, (0.0, 0.0), m.workpiece.side)
     rows = []
     for support in SUPPORTS:
@@ -243,7 +279,7 @@ def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None,
                     progress()
     middle = next(r for r in rows if r.stroke_m == mid and r.support == "fixed-fixed" and r.workpiece_kg == 0.0)
     lumped = analyse(build_layout(m, mid, "fixed-fixed"), "lumped").modes.frequencies_hz
-    return Validation(rows, segments, history, middle.fe_hz, lumped, nut_model)
+    return Validation(rows, segments, history, middle.fe_hz, lumped, nut_model, refinement.rule)
 
 
 @dataclass(frozen=True)
@@ -381,6 +417,7 @@ def validation_json(v: Validation | ValidationSet) -> dict:
         "nut_model": NUT_TEXT[v.nut_model],
         "fe_reference": "OpenSees elasticBeamColumn screw, rigid over the nut block like the lumped models",
         "segments": v.segments,
+        "segments_rule": v.segments_rule,
         "convergence": [{"segments": n, "frequencies_hz": f.tolist()} for n, f in v.convergence],
         "convergence_fe_hz": v.fe_reference_hz.tolist(),
         "rows": rows,
