@@ -226,19 +226,25 @@ def mass_factors(plan: BandPlan, batch: LayoutBatch) -> tuple[np.ndarray, np.nda
     """Centres of gravity (n, nb, 3) [m] and the 6 x 6 blocks (n, nb, 6, 6) of L^-1, M = L L^T:
     E3 / sqrt(m) and the inverse Cholesky factor of the inertia about the centre of gravity
     (:meth:`LayoutBatch.mass_properties`)."""
-    n, eye3 = len(batch.strokes), np.eye(3)
+    n = len(batch.strokes)
     props = batch.mass_properties()
     centres = np.stack([props[b][1] for b in plan.body_order], axis=1)
+    mass = np.stack([props[b][0] for b in plan.body_order], axis=1)  # (n, nb)
+    inertia = np.stack([props[b][2] for b in plan.body_order], axis=1)  # (n, nb, 3, 3)
+    massless = np.flatnonzero(np.any(~(mass > 0), axis=0))
+    if len(massless):
+        raise ModelError(f"body {plan.body_order[massless[0]]!r} has no mass: its mass matrix is not positive definite")
     l_inv = np.zeros((n, len(plan.body_order), 6, 6))
-    for i, b in enumerate(plan.body_order):
-        mass, _, inertia = props[b]
-        if np.any(mass <= 0):
-            raise ModelError(f"body {b!r} has no mass: its mass matrix is not positive definite")
-        try:
-            l_inv[:, i, 3:, 3:] = np.linalg.inv(np.linalg.cholesky(inertia))
-        except np.linalg.LinAlgError:
-            raise ModelError(f"body {b!r}: its rotary inertia is not positive definite") from None
-        l_inv[:, i, :3, :3] = eye3 / np.sqrt(mass)[:, None, None]
+    l_inv[:, :, [0, 1, 2], [0, 1, 2]] = 1.0 / np.sqrt(mass)[:, :, None]
+    try:  # every body at once: one LAPACK call, not one per body (N = 1000: 8 ms a configuration)
+        l_inv[:, :, 3:, 3:] = np.linalg.inv(np.linalg.cholesky(inertia))
+    except np.linalg.LinAlgError:
+        for i, b in enumerate(plan.body_order):  # which one: Cholesky body by body, as above
+            try:
+                np.linalg.cholesky(inertia[:, i])
+            except np.linalg.LinAlgError:
+                raise ModelError(f"body {b!r}: its rotary inertia is not positive definite") from None
+        raise
     return centres, l_inv
 
 
@@ -350,14 +356,13 @@ def negative_count(d: np.ndarray, b: np.ndarray, sigma: np.ndarray) -> np.ndarra
     S_(i+1) = D_(i+1) - sigma E - B_i S_i^-1 B_i^T of the block LDL^T factorisation."""
     n, blocks, s, _ = d.shape
     eye = np.eye(s) * sigma[:, None, None]
-    count = np.zeros(n, dtype=int)
-    schur = d[:, 0] - eye
-    for i in range(blocks):
-        count += np.sum(np.linalg.eigvalsh(schur) < 0.0, axis=1)
-        if i + 1 < blocks:
-            schur = (d[:, i + 1] - eye - b[:, i] @ np.linalg.solve(schur, np.swapaxes(b[:, i], 1, 2)))
-            schur = 0.5 * (schur + np.swapaxes(schur, 1, 2))
-    return count
+    schur = np.empty((blocks, n, s, s))
+    schur[0] = d[:, 0] - eye
+    for i in range(blocks - 1):
+        nxt = d[:, i + 1] - eye - b[:, i] @ np.linalg.solve(schur[i], np.swapaxes(b[:, i], 1, 2))
+        schur[i + 1] = 0.5 * (nxt + np.swapaxes(nxt, 1, 2))
+    # the inertia of every Schur complement in one call (the recurrence itself is sequential)
+    return np.sum(np.linalg.eigvalsh(schur) < 0.0, axis=(0, 2))
 
 
 def dense(d: np.ndarray, b: np.ndarray) -> np.ndarray:
