@@ -72,6 +72,20 @@ def test_the_convergence_plot_uses_the_tables_fe_numbers(everything) -> None:
     assert validation_json(everything)["convergence_fe_hz"] == everything.lead.fe_reference_hz.tolist()
 
 
+def test_the_convergence_plot_marks_the_chosen_n(everything) -> None:
+    """The plot's points are the N tried (8 ... 2N) and a line at the N chosen, named with its rule."""
+    from bs_pin.report.plots import convergence_figure
+
+    v = everything.lead
+    ax = convergence_figure(v.convergence, v.fe_reference_hz, v.lumped_reference_hz, REFINED_CRITERION,
+                            v.segments).axes[0]
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    worst = lines["refined multibody: worst of the first ten"]
+    assert list(worst.get_xdata()) == [n for n, _ in v.convergence]
+    chosen = lines[f"chosen N = {v.segments} (--segments auto: < 0.5 % from N to 2N)"]
+    assert list(chosen.get_xdata()) == [v.segments, v.segments]
+
+
 def test_the_nut_contact_spread_is_reported(everything) -> None:
     """The three contacts on the refined screw and in the FE: the feed mode moves by a few per
     cent (measured up to 3.7 %), the first lateral mode by more (measured up to 25.6 %: the

@@ -365,7 +365,7 @@ def write_convergence_png(v: Validation | ValidationSet, path: str | Path) -> Pa
     if isinstance(v, ValidationSet):
         v = v.primary
     return save_figure(plots.convergence_figure(v.convergence, v.fe_reference_hz, v.lumped_reference_hz,
-                                                REFINED_CRITERION), path)
+                                                REFINED_CRITERION, v.segments), path)
 
 
 NUT_TITLES = {"lead": "lead-coupled nut (the studies' nut)", "diagonal": "diagonal nut (the paper's literal K_n)"}

@@ -16,7 +16,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 from matplotlib.ticker import ScalarFormatter
 
-from ..analysis import Analysis
+from ..analysis import AUTO_TOL, Analysis
 from ..frf import FrequencyResponse
 from ..layout import Layout
 from ..machine import Machine
@@ -152,8 +152,9 @@ def map_figure(maps: list[SurfaceMap], machine: Machine) -> Figure:
 
 
 def convergence_figure(convergence: list[tuple[int, np.ndarray]], fe_hz: np.ndarray,
-                       lumped_hz: np.ndarray, criterion: float) -> Figure:
-    """Refined multibody vs FE: relative error of the first frequencies against N (log-log)."""
+                       lumped_hz: np.ndarray, criterion: float, chosen: int | None = None) -> Figure:
+    """Refined multibody vs FE: relative error of the first frequencies against N (log-log),
+    the N chosen by convergence (``chosen``) marked."""
     fig, ax = subplots(figsize=(7, 4.4))
     n = np.array([c[0] for c in convergence])
     count = len(fe_hz)
@@ -161,6 +162,9 @@ def convergence_figure(convergence: list[tuple[int, np.ndarray]], fe_hz: np.ndar
     ax.loglog(n, errors.max(axis=1), "o-", color="tab:blue", label="refined multibody: worst of the first ten")
     ax.loglog(n, np.median(errors, axis=1), "s--", color="tab:green", label="refined multibody: median of the first ten")
     ax.axhline(criterion, color="tab:red", ls=":", label=f"criterion {100 * criterion:g} %")
+    if chosen is not None:
+        ax.axvline(chosen, color="0.4", ls="-.", lw=1.0,
+                   label=f"chosen N = {chosen} (--segments auto: < {100 * AUTO_TOL:g} % from N to 2N)")
     paper = float(np.abs(lumped_hz[:count] / fe_hz - 1.0).max())
     ax.plot([3], [paper], "X", color="tab:orange", ms=10, label=f"paper's 3 blocks: {100 * paper:.0f} %")
     ax.set(xlabel="screw bodies N", ylabel="relative frequency error vs FE [-]",
