@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from bs_pin.cli.main import main
 from bs_pin.errors import BsPinError, WorkpieceError
 from bs_pin.machine import SUPPORTS, Machine
 from bs_pin.studies import placement
@@ -127,3 +128,30 @@ def test_place_cli_bad_flag_exits_2(capsys, argv: list[str], needle: str) -> Non
     assert run_cli(["place", "--mass", "15.6", "--grid", "3", *argv]) == 2
     err = capsys.readouterr().err
     assert err.startswith("bs-pin: error: ") and needle in err and err.count("\n") == 1
+
+
+def test_auto_refinement_over_the_whole_stroke_takes_the_finest_n(machine: Machine, monkeypatch, capsys) -> None:
+    """``place --segments auto`` over several strokes: N by convergence at both ends and the middle,
+    the finest of the three (a converged N at mid-span need not be converged with the nut at an
+    end); the output names the rule and the strokes."""
+    import argparse
+
+    from bs_pin.analysis import Refinement
+    from bs_pin.cli import options
+
+    asked = []
+
+    def fake(m, stroke, support, workpiece):  # N by stroke: 16 at the ends but one, 64 at s = 1.3
+        asked.append(stroke)
+        return Refinement(64 if stroke == 1.3 else 16, ((8, (1.0,)),), True)
+
+    monkeypatch.setattr(options, "auto_segments", fake)
+    args = argparse.Namespace(segments=options.AUTO)
+    assert options.resolve_segments(args, machine, [0.2, 0.75, 1.3], "fixed-fixed", None) == 64
+    assert asked == [0.2, 0.75, 1.3] and args.refinement.segments == 64
+    assert options.resolve_segments(args, machine, 0.75, "fixed-fixed", None) == 16
+    monkeypatch.undo()
+    assert main(["place", "--workpiece-mass", "20", "--stroke-points", "3", "--grid", "3"]) == 0
+    assert capsys.readouterr().out.rstrip().endswith(
+        "screw: 32 bodies (auto: N = 32, the first 10 frequencies move less than 0.5 % from N to 2N; "
+        "the finest of s = 0.2, 0.75, 1.3 m)")

@@ -207,12 +207,15 @@ def layout_from_args(args: argparse.Namespace) -> Layout:
 SCREEN_MAX_SEGMENTS = 64
 
 
-def resolve_segments(args: argparse.Namespace, machine: Machine, stroke: float, support: str,
+def resolve_segments(args: argparse.Namespace, machine: Machine, stroke: float | Sequence[float], support: str,
                      workpiece: Workpiece | None) -> int:
-    """``--segments`` as a number: ``auto`` is chosen by convergence at this configuration
-    (kept in ``args.refinement`` for the outputs)."""
+    """``--segments`` as a number: ``auto`` is chosen by convergence at this configuration, or
+    at each of several strokes, the finest N of them (kept in ``args.refinement`` for the
+    outputs)."""
     if args.segments == AUTO:
-        args.refinement = auto_segments(machine, check_stroke(machine, stroke), support, workpiece)
+        strokes = [stroke] if isinstance(stroke, (int, float)) else list(stroke)
+        tries = [auto_segments(machine, check_stroke(machine, s), support, workpiece) for s in strokes]
+        args.refinement = max(tries, key=lambda r: r.segments)  # the first of the finest
         return args.refinement.segments
     args.refinement = None
     return check_segments(args.segments)

@@ -68,8 +68,9 @@ def run(args: argparse.Namespace) -> int:
     else:
         strokes = placement.whole_stroke(machine, args.stroke_points, "--stroke-points")
     side = args.workpiece_side if args.workpiece_side is not None else machine.workpiece.side
-    mid = 0.5 * (min(strokes) + max(strokes))  # auto: N converged at the middle of the strokes, cube centred
-    segments = options.resolve_segments(args, machine, mid, args.support,
+    # auto: N converged at both ends and the middle of the strokes (the finest), cube centred
+    ends = sorted({min(strokes), 0.5 * (min(strokes) + max(strokes)), max(strokes)})
+    segments = options.resolve_segments(args, machine, ends, args.support,
                                         options.Workpiece(args.workpiece_mass, (0.0, 0.0), side))
     result = placement.best_placement(machine, args.workpiece_mass, strokes, support=args.support,
                                       objective=args.objective, side_m=args.workpiece_side, grid=grid,
@@ -79,5 +80,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(place_summary(result))
         if args.refinement is not None:
-            print(f"screw: {segments} bodies ({args.refinement.rule})")
+            at = ", ".join(f"{s:g}" for s in ends)
+            print(f"screw: {segments} bodies ({args.refinement.rule}; the finest of s = {at} m)")
     return 0
