@@ -247,3 +247,23 @@ def test_a_headline_without_such_a_mode_says_infinity(machine: Machine) -> None:
             assert got[0] == math.inf and math.isnan(got[1])
         else:
             assert got[0] > 0 and got[1] == 0.9
+
+
+def test_the_summarys_refined_screw_is_the_finest_n_over_the_stroke_and_supports(machine: Machine,
+                                                                                 monkeypatch) -> None:
+    """The summary's N: by convergence at both ends and the middle of the stroke on both supports,
+    the finest; on the reference machine 32 everywhere."""
+    import bs_pin.analysis
+
+    assert paper.refined_segments(machine) == 32
+    asked = []
+
+    def fake(m, stroke, support):
+        asked.append((support, stroke))
+        return bs_pin.analysis.Refinement(64 if (support, stroke) == ("fixed-floating", m.stroke.min) else 16,
+                                          ((8, (1.0,)),), True)
+
+    monkeypatch.setattr(bs_pin.analysis, "auto_segments", fake)
+    lo, hi = machine.stroke.min, machine.stroke.max
+    assert paper.refined_segments(machine) == 64
+    assert sorted(asked) == sorted((sup, s) for sup in ("fixed-fixed", "fixed-floating") for s in (lo, 0.5 * (lo + hi), hi))

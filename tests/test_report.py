@@ -213,14 +213,35 @@ def test_the_report_opens_with_the_answers_and_says_what_made_it(tmp_path) -> No
     assert "## Where to clamp the workpiece" in text and "negligible: below the 1 % threshold" in text
 
 
-def test_compare_puts_two_machines_side_by_side(tmp_path) -> None:
+def test_compare_puts_two_machines_side_by_side(tmp_path, monkeypatch) -> None:
+    """... and its progress bar counts each configuration solved once, as it is solved: its
+    total, the paper's and the refined sweeps' configurations, is reached and never passed."""
+    import contextlib
     import csv
 
+    from bs_pin.cli import options
     from bs_pin.cli.main import main
 
+    bars = []
+
+    def counting_bar(total: int, label: str):
+        bars.append([total, 0])
+        return contextlib.nullcontext(), lambda: bars[-1].__setitem__(1, bars[-1][1] + 1)
+
+    monkeypatch.setattr(options, "progress_bar", counting_bar)
+    from bs_pin.studies import paper
+
+    at_headline, headline = [], paper.headline
+
+    def counted_headline(*args, **kwargs):  # every sweep of the machine solved and counted by now
+        at_headline.append(bars[-1][1])
+        return headline(*args, **kwargs)
+
+    monkeypatch.setattr(paper, "headline", counted_headline)
     small = Path(__file__).resolve().parent.parent / "examples" / "machines" / "small-25x5.toml"
     out = tmp_path / "cmp"
     assert main(["compare", "reference", str(small), "--out", str(out), "--points", "5"]) == 0
+    assert bars == [[2 * 2 * 5 * 2, 2 * 2 * 5 * 2]] and at_headline == [20, 40]
     rows = list(csv.DictReader((out / "compare.csv").open()))
     assert [(r["machine"], r["support"]) for r in rows] == [
         ("reference", "fixed-fixed"), ("reference", "fixed-floating"),

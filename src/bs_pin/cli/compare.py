@@ -49,9 +49,8 @@ def run(args: argparse.Namespace) -> int:
             strokes = paper.even_points(machine.stroke.min, machine.stroke.max, args.points)
             sweeps = {s: paper.stroke_sweep(machine, s, strokes, progress=tick) for s in SUPPORTS}
             curves[name] = sweeps
-            heads[name] = paper.headline(machine, sweeps)
-            for _ in range(len(SUPPORTS) * args.points):
-                tick()
+            refined = paper.refined_sweeps(machine, sweeps, progress=tick)  # ticks as it goes
+            heads[name] = paper.headline(machine, sweeps, refined=refined)
     first = machines[0][0]
     header = ["machine", "support"] + [f"{key}_{'n_per_m' if unit == 'N/um' else 'hz'}" for key, _, _, unit in QUANTITIES] \
         + [f"{key}_at_m" for key, _, _, _ in QUANTITIES] + [f"{key}_change_from_first" for key, _, _, _ in QUANTITIES]

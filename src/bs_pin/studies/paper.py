@@ -406,11 +406,12 @@ class Headline:
 
 def refined_segments(machine: Machine) -> int:
     """The refined screw of the summary: N chosen by convergence (:func:`bs_pin.analysis.auto_segments`)
-    at mid-stroke, the larger of the two supports'."""
+    at both ends and the middle of the stroke, the finest of the two supports' (an N converged
+    with the nut at mid-span need not be with the nut at an end)."""
     from ..analysis import auto_segments
 
-    mid = 0.5 * (machine.stroke.min + machine.stroke.max)
-    return max(auto_segments(machine, mid, support).segments for support in SUPPORTS)
+    lo, hi = machine.stroke.min, machine.stroke.max
+    return max(auto_segments(machine, s, support).segments for support in SUPPORTS for s in (lo, 0.5 * (lo + hi), hi))
 
 
 def refined_sweeps(machine: Machine, sweeps: dict[str, StrokeSweep], how: Sweep = DEFAULT,
