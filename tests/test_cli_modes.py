@@ -130,3 +130,43 @@ def test_a_negative_number_in_any_notation_is_a_value_not_an_option(capsys, v: s
     assert json.loads(capsys.readouterr().out)["workpiece"]["at_m"] == [0.0, float(v)]
     assert main(["modes", "--stroke", "0.5", "--workpiece-at", "0", "-1e-05x", "--segments", "3"]) == 2
     assert "expected 2 arguments" in capsys.readouterr().err
+
+
+def _modes_json(capsys, argv: list[str]) -> dict:
+    assert main(["modes", "--json", "--segments", "3", *argv]) == 0
+    data = json.loads(capsys.readouterr().out)
+    data.pop("provenance")  # the command line and the date differ
+    return data
+
+
+@pytest.mark.parametrize("si, with_units", [
+    (["--stroke", "0.4"], ["--stroke", "400mm"]),
+    (["--stroke", "0.4"], ["--stroke", "40 cm"]),
+    (["--stroke", "0.75", "--workpiece-mass", "20", "--workpiece-at", "0", "-0.05"],
+     ["--stroke", "750 mm", "--workpiece-mass", "20kg", "--workpiece-at", "0", "-50mm"]),
+    (["--stroke", "0.75", "--workpiece-mass", "2", "--workpiece-side", "0.1"],
+     ["--stroke", "0.75", "--workpiece-mass", "2000 g", "--workpiece-side", "100 mm"]),
+])
+def test_command_line_values_with_units_are_the_si_values(capsys, si: list[str], with_units: list[str]) -> None:
+    """A length, mass or frequency with its unit gives the very same result as the SI number."""
+    assert _modes_json(capsys, with_units) == _modes_json(capsys, si)
+
+
+def test_a_frequency_with_a_unit(capsys) -> None:
+    assert main(["frf", "--stroke", "0.75", "--segments", "3", "--f-max", "1.2kHz", "--points", "20", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["f_max_hz"] == 1200.0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--stroke", "400"], "stroke = 400.0 m: must lie in [0.2, 1.3] m (in mm? lengths are in metres: 0.4 m, "
+                          "or say '400 mm')"),
+    (["--stroke", "0.4kg"], "argument --stroke: '0.4kg' is a mass, not a length [m]"),
+    (["--stroke", "0.4", "--workpiece-mass", "20 mm"], "argument --workpiece-mass: '20 mm' is a length, not a mass [kg]"),
+    (["--stroke", "0.4 parsecs x"], "argument --stroke: '0.4 parsecs x' is not a length: give a number in m, or one "
+                                    "with a unit, e.g. '400 mm'"),
+    (["--stroke", "2 m"], "stroke = 2.0 m: must lie in [0.2, 1.3] m"),
+])
+def test_a_value_in_the_wrong_unit_is_one_line_naming_it(capsys, argv: list[str], message: str) -> None:
+    assert main(["modes", "--segments", "3", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"bs-pin: error: {message}") and err.count("\n") == 1, err

@@ -439,7 +439,7 @@ def test_cli_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str], argv:
 
 
 @pytest.mark.parametrize("argv, fragment", [
-    (["modes", "--stroke", "abc"], "invalid float value: 'abc'"),
+    (["modes", "--stroke", "abc"], "argument --stroke: 'abc' is not a length"),
     (["modes", "--stroke", "0.5", "--support", "fixed"], "invalid choice: 'fixed'"),
     (["modes"], "--stroke"),
     (["nosuchcommand"], "invalid choice"),

@@ -183,7 +183,10 @@ def check_stroke(machine: Machine, stroke: float) -> float:
     if not is_finite_number(stroke):
         raise StrokeError(stroke, machine.stroke.min, machine.stroke.max, "must be a finite number")
     if not machine.stroke.min <= stroke <= machine.stroke.max:
-        raise StrokeError(float(stroke), machine.stroke.min, machine.stroke.max)
+        slip = ""
+        if machine.stroke.min <= stroke / 1000.0 <= machine.stroke.max:  # the likely slip: millimetres
+            slip = f"in mm? lengths are in metres: {stroke / 1000.0:g} m, or say '{stroke:g} mm'"
+        raise StrokeError(float(stroke), machine.stroke.min, machine.stroke.max, slip)
     return float(stroke)
 
 

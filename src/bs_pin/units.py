@@ -17,14 +17,14 @@ from typing import Any
 KINDS: dict[str, str] = {
     "m": "a length", "kg": "a mass", "N/m": "a stiffness", "N*m/rad": "a rotational stiffness",
     "Pa": "a modulus (a pressure)", "kg/m^3": "a density", "kg*m^2": "an inertia", "N": "a force",
-    "rad": "an angle", "-": "a pure number",
+    "rad": "an angle", "-": "a pure number", "Hz": "a frequency",
 }
 
 # how people read each kind (catalogue units): (unit text, SI per unit)
 ENGINEERING: dict[str, tuple[str, float]] = {
     "m": ("mm", 1e-3), "kg": ("kg", 1.0), "N/m": ("N/um", 1e6), "N*m/rad": ("kN*m/rad", 1e3),
     "Pa": ("GPa", 1e9), "kg/m^3": ("kg/m^3", 1.0), "kg*m^2": ("kg*cm^2", 1e-4), "N": ("kN", 1e3),
-    "rad": ("deg", math.pi / 180.0), "-": ("", 1.0),
+    "rad": ("deg", math.pi / 180.0), "-": ("", 1.0), "Hz": ("Hz", 1.0),
 }
 
 

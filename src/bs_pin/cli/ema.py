@@ -36,19 +36,19 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                     "'bs-pin calibrate', and two PNGs: the stability diagram and the reconstructed "
                     "FRFs over the measured ones.")
     p.add_argument("frf", metavar="FRF.uff", help="UFF file with the measured FRFs (data sets 58), one reference")
-    p.add_argument("--stroke", type=float, required=True, metavar="S",
+    p.add_argument("--stroke", type=options.LENGTH, required=True, metavar="S",
                    help="nut-centre position x [m] of the measured configuration")
     p.add_argument("--support", choices=SUPPORTS, required=True, help="bearing arrangement when measured")
-    p.add_argument("--workpiece-mass", type=float, default=0.0, metavar="KG",
+    p.add_argument("--workpiece-mass", type=options.MASS, default=0.0, metavar="KG",
                    help="workpiece mass [kg] when measured (default 0: none)")
-    p.add_argument("--workpiece-at", type=float, nargs=2, metavar=("U", "V"),
+    p.add_argument("--workpiece-at", type=options.LENGTH, nargs=2, metavar=("U", "V"),
                    help="workpiece centre from the table centre [m] (default 0 0)")
     p.add_argument("--sensors", metavar="FILE",
                    help="sensors TOML: names the responses (a table sensor along x labels the feed "
                         "mode) and writes the mode shapes at them")
     p.add_argument("--out", required=True, metavar="FILE", help="modal-table CSV to write")
     p.add_argument("--append", action="store_true", help="add the rows to --out (and its shapes file)")
-    p.add_argument("--band", type=float, nargs=2, default=[5.0, 600.0], metavar=("LO", "HI"),
+    p.add_argument("--band", type=options.FREQUENCY, nargs=2, default=[5.0, 600.0], metavar=("LO", "HI"),
                    help="frequency band [Hz] of the analysis (default 5 600)")
     p.add_argument("--max-order", type=int, default=ema.DEFAULT_ORDER, metavar="N",
                    help=f"highest LSCF polynomial order (default {ema.DEFAULT_ORDER}; model orders up to 2N)")

@@ -25,7 +25,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help=f"modal damping ratio of every mode, 0 < zeta < 1 (default {frf.DEFAULT_ZETA})")
     p.add_argument("--direction", nargs="+", choices=frf.DIRECTIONS, default=["x"],
                    help="force and response direction(s) at the table (default: x, the feed axis)")
-    p.add_argument("--f-max", type=float, metavar="HZ",
+    p.add_argument("--f-max", type=options.FREQUENCY, metavar="HZ",
                    help=f"highest frequency [Hz] (default {frf.F_MAX_OVER_HIGHEST_MODE:g} x the "
                         "highest natural frequency)")
     p.add_argument("--points", type=int, default=frf.DEFAULT_POINTS, metavar="N",

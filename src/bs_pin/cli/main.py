@@ -62,7 +62,8 @@ class UsageError(BsPinError):
 
 # a negative number as argparse should see it: with an exponent too (-1e-05), which argparse's
 # own pattern (-1, -.5, -0.5) takes for an option (`--workpiece-at 0 -1e-05` was refused)
-NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+# and with a unit (-50mm, "-50 mm": --workpiece-at takes lengths with units)
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(\s*[A-Za-zµμ][\w/*^.µμ]*)?$")
 
 
 class Parser(argparse.ArgumentParser):

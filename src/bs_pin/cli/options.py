@@ -19,6 +19,7 @@ from ..io_files import check_file_output, check_folder_output
 from ..layout import Layout, Workpiece, build_layout, check_segments, check_stroke
 from ..machine import SUPPORTS, Machine, load_machine, reference_machine
 from ..studies.paper import StudyPlan, Sweep, study_plan
+from ..units import KINDS, UnitError, parse_quantity
 
 SWEEP_PATHS = ("fast", "multibody", "lumped")
 
@@ -31,6 +32,34 @@ def add_machine(p: argparse.ArgumentParser) -> None:
     p.add_argument("--allow-implausible", action="store_true",
                    help="let values (and results) far outside what feed axes have through, with a warning "
                         "(research cases)")
+
+
+EXAMPLES = {"m": "400 mm", "kg": "20 kg", "Hz": "1.2 kHz"}  # what a value with a unit looks like
+
+
+def quantity(unit: str) -> Callable[[str], float]:
+    """An argparse type: a plain number in the SI unit ``unit`` (``m``, ``kg``, ``Hz``), or a
+    number with a unit (``"400 mm"``, ``"400mm"``, ``"20 kg"``) converted to it by pint."""
+
+    def parse(text: str) -> float:
+        try:
+            return float(text)
+        except ValueError:
+            pass
+        try:
+            value = parse_quantity(text, unit)
+        except UnitError as err:
+            raise argparse.ArgumentTypeError(f"{text!r} {err}") from None
+        if value is None:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {KINDS[unit]}: give a number in {unit}, or one "
+                                             f"with a unit, e.g. '{EXAMPLES[unit]}'")
+        return value
+
+    parse.__name__ = unit  # argparse names the type in its own messages
+    return parse
+
+
+LENGTH, MASS, FREQUENCY = quantity("m"), quantity("kg"), quantity("Hz")
 
 
 AUTO = "auto"
@@ -66,14 +95,14 @@ def add_configuration(p: argparse.ArgumentParser, stroke_required: bool = True,
                       segments: int | str = 3) -> None:
     """--machine, --stroke, --support, --workpiece-mass/-at/-side and --segments."""
     add_machine(p)
-    p.add_argument("--stroke", type=float, required=stroke_required, metavar="S",
-                   help="nut-centre position x [m], within [stroke.min, stroke.max]")
+    p.add_argument("--stroke", type=LENGTH, required=stroke_required, metavar="S",
+                   help="nut-centre position x [m] (or with a unit: 400mm), within [stroke.min, stroke.max]")
     add_support(p)
-    p.add_argument("--workpiece-mass", type=float, metavar="KG",
+    p.add_argument("--workpiece-mass", type=MASS, metavar="KG",
                    help="workpiece cube mass [kg] (0 or absent: no workpiece)")
-    p.add_argument("--workpiece-at", type=float, nargs=2, metavar=("U", "V"),
+    p.add_argument("--workpiece-at", type=LENGTH, nargs=2, metavar=("U", "V"),
                    help="workpiece centre from the table centre in the table plane [m] (default 0 0)")
-    p.add_argument("--workpiece-side", type=float, metavar="M",
+    p.add_argument("--workpiece-side", type=LENGTH, metavar="M",
                    help="workpiece cube side [m] (default: workpiece.side of the machine)")
     add_segments(p, segments)
 
@@ -91,13 +120,13 @@ def add_sweep_options(p: argparse.ArgumentParser) -> None:
 def add_study_plan(p: argparse.ArgumentParser, grid: bool = True) -> None:
     """What the paper's studies use (default: the machine's [studies] table, else the paper's
     proportions)."""
-    p.add_argument("--study-stroke", type=float, metavar="S",
+    p.add_argument("--study-stroke", type=LENGTH, metavar="S",
                    help="nut position of the mass, position and map studies [m] (default: [studies] "
                         "stroke, else 0.6 of the span)")
-    p.add_argument("--placements", type=float, nargs="+", metavar="U V",
+    p.add_argument("--placements", type=LENGTH, nargs="+", metavar="U V",
                    help="workpiece centres of the position study, pairs U V [m] (default: the centre and "
                         "(+-0.3125 a, +-0.25 b) of the table)")
-    p.add_argument("--masses", type=float, nargs="+", metavar="KG",
+    p.add_argument("--masses", type=MASS, nargs="+", metavar="KG",
                    help="sensitivity masses [kg]; the mass sweep goes up to the largest (default: "
                         "0.1-0.5 x the table mass)")
     if grid:

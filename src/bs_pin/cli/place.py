@@ -21,14 +21,14 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                     "workpiece centre that maximises the objective (worst case over the stroke "
                     "with --whole-stroke).")
     options.add_machine(p)
-    p.add_argument("--workpiece-mass", type=float, metavar="KG", help="workpiece cube mass [kg] (required)")
-    p.add_argument("--workpiece-side", type=float, metavar="M",
+    p.add_argument("--workpiece-mass", type=options.MASS, metavar="KG", help="workpiece cube mass [kg] (required)")
+    p.add_argument("--workpiece-side", type=options.LENGTH, metavar="M",
                    help="workpiece cube side [m] (default: workpiece.side of the machine)")
     # the spellings of release 0.1, kept for one release: the same options as everywhere else
-    p.add_argument("--mass", type=float, dest="workpiece_mass", help=argparse.SUPPRESS)
-    p.add_argument("--side", type=float, dest="workpiece_side", help=argparse.SUPPRESS)
+    p.add_argument("--mass", type=options.MASS, dest="workpiece_mass", help=argparse.SUPPRESS)
+    p.add_argument("--side", type=options.LENGTH, dest="workpiece_side", help=argparse.SUPPRESS)
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--stroke", type=float, metavar="S",
+    where.add_argument("--stroke", type=options.LENGTH, metavar="S",
                        help="one nut-centre position x [m]")
     where.add_argument("--whole-stroke", action="store_true",
                        help="worst case over the travel (the default when --stroke is not given)")

@@ -25,7 +25,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help="points of the stroke or mass sweep (default 23)")
     options.add_study_plan(p)
     # the spelling of release 0.1 for --study-stroke, kept for one release
-    p.add_argument("--stroke", type=float, dest="study_stroke", help=argparse.SUPPRESS)
+    p.add_argument("--stroke", type=options.LENGTH, dest="study_stroke", help=argparse.SUPPRESS)
     options.add_sweep_options(p)
     p.set_defaults(func=run)
     return p
