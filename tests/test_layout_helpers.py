@@ -181,3 +181,40 @@ def test_a_mass_that_is_no_plain_number_is_refused_in_a_batch_too(machine: Machi
 
     with pytest.raises(WorkpieceError, match=r"^workpiece mass = .*: must be a positive finite number \[kg\]$"):
         build_layout_batch(machine, [0.9], workpieces=[Workpiece(mass, (0.0, 0.0), 0.1)])
+
+
+@pytest.mark.parametrize("stroke, hint", [
+    (400.0, " (in mm? lengths are in metres: 0.4 m, or say '400 mm')"),
+    (1300.0, " (in mm? lengths are in metres: 1.3 m, or say '1300 mm')"),  # the upper end, read in mm
+    (1300.5, ""), (1.4, ""), (5.0, ""), (-400.0, ""), (0.1, ""),
+])
+def test_a_stroke_in_millimetres_is_named_as_the_likely_slip(machine: Machine, stroke: float, hint: str) -> None:
+    from bs_pin.errors import StrokeError
+    from bs_pin.layout import check_stroke
+
+    with pytest.raises(StrokeError) as err:
+        check_stroke(machine, stroke)
+    assert str(err.value) == f"stroke = {stroke!r} m: must lie in [0.2, 1.3] m{hint}"
+
+
+@pytest.mark.parametrize("side, at, message", [
+    (150.0, (0.0, 0.0), "workpiece side = 150.0: the cube must fit on the table top: side <= 0.6 m "
+                        "(in mm? lengths are in metres: 0.15 m, or say '150 mm')"),
+    (0.7, (0.0, 0.0), "workpiece side = 0.7: the cube must fit on the table top: side <= 0.6 m"),
+    (601.0, (0.0, 0.0), "workpiece side = 601.0: the cube must fit on the table top: side <= 0.6 m"),
+    (0.15, (100.0, 0.0), "workpiece at[0] (u) = 100.0: the cube (side 0.15 m) must stay on the table: "
+                         "|u| <= 0.325 m (in mm? lengths are in metres: 0.1 m, or say '100 mm')"),
+    (0.15, (0.35, 0.0), "workpiece at[0] (u) = 0.35: the cube (side 0.15 m) must stay on the table: |u| <= 0.325 m"),
+    (0.15, (326.0, 0.0), "workpiece at[0] (u) = 326.0: the cube (side 0.15 m) must stay on the table: |u| <= 0.325 m"),
+    (0.15, (0.0, -1.0), "workpiece at[1] (v) = -1.0: the cube (side 0.15 m) must stay on the table: |v| <= 0.225 m "
+                        "(in mm? lengths are in metres: -0.001 m, or say '-1 mm')"),
+    (0.15, (0.0, 0.9), "workpiece at[1] (v) = 0.9: the cube (side 0.15 m) must stay on the table: |v| <= 0.225 m"),
+])
+def test_a_workpiece_length_in_millimetres_is_named_as_the_likely_slip(machine: Machine, side: float, at,
+                                                                        message: str) -> None:
+    from bs_pin.errors import WorkpieceError
+    from bs_pin.layout import Workpiece, check_workpiece
+
+    with pytest.raises(WorkpieceError) as err:
+        check_workpiece(machine, Workpiece(10.0, at, side))
+    assert str(err.value) == message
