@@ -122,6 +122,47 @@ def refined_rows(machine, strokes: int, repeats: int, n1000_strokes: int = 8) ->
             "n1000_s_per_config": time_it(lambda: banded_run(1000, n1000_strokes), repeats) / (2 * n1000_strokes)}
 
 
+def floor_rows(machine, strokes: int, repeats: int, wanted: int = 16, basis: int = 54) -> dict:
+    """What the refined target cannot go below with LAPACK, on the very matrices the banded path
+    solves at N = 33 (the mass-reduced A, stroke sweeps of both supports): the lowest ``wanted``
+    eigenpairs (the modes below 1 kHz and the first above) by scipy's banded eigensolver
+    (``eig_banded``, LAPACK dsbevx) and by the dense subset one (``eigh(subset_by_index)``,
+    dsyevr), and the Rayleigh-Ritz step alone of a Krylov method (stacked eigh of ``basis`` x
+    ``basis`` projected matrices): each per configuration."""
+    from bs_pin import banded
+
+    pairs = []
+    for support in SUPPORTS:
+        plan = banded.band_plan_for(machine, support, REFINED_N, None)
+        batch = build_layout_batch(machine, np.linspace(machine.stroke.min, machine.stroke.max, strokes),
+                                   support, None, REFINED_N)
+        d, b, _, _ = banded.assemble(plan, batch)
+        a = banded.dense(d, b)[:, :plan.nv, :plan.nv]
+        width = 2 * plan.size - 1
+        for m in a:
+            lower = np.zeros((width + 1, plan.nv))  # LAPACK's lower band storage
+            for k in range(width + 1):
+                lower[k, :plan.nv - k] = np.diagonal(m, -k)
+            pairs.append((m, lower))
+    rng = np.random.default_rng(0)
+    ritz = rng.standard_normal((len(pairs), basis, basis))
+    ritz = ritz + np.swapaxes(ritz, 1, 2)
+
+    def banded_run() -> None:
+        for _, lower in pairs:
+            scipy.linalg.eig_banded(lower, lower=True, select="i", select_range=(0, wanted - 1))
+
+    def dense_run() -> None:
+        for m, _ in pairs:
+            scipy.linalg.eigh(m, subset_by_index=(0, wanted - 1), driver="evr")
+
+    banded_run(), dense_run()  # warm-up
+    return {"floor_banded_lapack_s_per_config": time_it(banded_run, repeats) / len(pairs),
+            "floor_dense_subset_s_per_config": time_it(dense_run, repeats) / len(pairs),
+            "floor_ritz_s_per_config": time_it(lambda: np.linalg.eigh(ritz), repeats) / len(pairs),
+            "floor_wanted_modes": wanted, "floor_basis": basis}
+
+
 def refined_scan(machine, ns: list[int], repeats: int, dense_max: int = 64) -> list[dict]:
     """Cost per configuration against N on the banded path and (N <= dense_max) the dense fast
     path, side by side: stroke sweeps of both supports, fewer strokes for larger N."""
@@ -252,6 +293,7 @@ def main() -> int:
         return 0
     result = measure(machine, configurations(machine, args.strokes, args.grid), args.repeats)
     result.update(refined_rows(machine, max(8, args.strokes // 4), args.repeats))
+    result.update(floor_rows(machine, max(8, args.strokes // 4), args.repeats))
     fast = result["fast_s_per_config"]
     result.update(refined_over_fast=result["refined_s_per_config"] / fast,
                   n100_over_fast=result["n100_s_per_config"] / fast,
@@ -275,6 +317,12 @@ def main() -> int:
     print(f"  N = 100   {1e6 * result['n100_s_per_config']:10.1f} us (n100/fast = {result['n100_over_fast']:.1f}; "
           "target <= 10)")
     print(f"  N = 1000  {1e3 * result['n1000_s_per_config']:10.1f} ms per configuration (target < 50 ms)")
+    print(f"floors at N = 33 (the lowest {result['floor_wanted_modes']} eigenpairs of the same matrices), / fast:")
+    for key, what in (("floor_banded_lapack", "LAPACK banded (eig_banded)"),
+                      ("floor_dense_subset", "LAPACK dense subset (dsyevr)"),
+                      ("floor_ritz", f"Rayleigh-Ritz alone ({result['floor_basis']}-vector basis)")):
+        value = result[key + "_s_per_config"]
+        print(f"  {what:<40} {1e6 * value:10.1f} us  ({value / fast:.1f}x fast)")
     return 0
 
 
