@@ -128,7 +128,10 @@ def test_a_negative_number_in_any_notation_is_a_value_not_an_option(capsys, v: s
     assert main(["modes", "--stroke", "0.5", "--workpiece-mass", "10", "--workpiece-at", "0", v,
                  "--segments", "3", "--json", "--count", "1"]) == 0
     assert json.loads(capsys.readouterr().out)["workpiece"]["at_m"] == [0.0, float(v)]
+    # a number with something after it is a value with a (here unknown) unit, named as such
     assert main(["modes", "--stroke", "0.5", "--workpiece-at", "0", "-1e-05x", "--segments", "3"]) == 2
+    assert "argument --workpiece-at: '-1e-05x' is not a length" in capsys.readouterr().err
+    assert main(["modes", "--stroke", "0.5", "--workpiece-at", "0", "-x", "--segments", "3"]) == 2
     assert "expected 2 arguments" in capsys.readouterr().err
 
 
