@@ -8,6 +8,9 @@
           M, K, eigh, static solve (the plain path of the core: analysis.analyse);
 - fast:   the fast path end to end (bs_pin.batch: batch layout, assembly, stacked LAPACK);
 - lapack: scipy.linalg.eigh(K, M) alone on the very same (M, K) pairs, precomputed: the floor.
+- refined: the refined screw on the banded path (N = 33, 100, 1000) and the dense fast path (N = 33);
+- floor_*: what LAPACK takes for the refined target's 16 lowest modes on the banded path's own
+          matrices at N = 33 (floor_n100_*: N = 100), and a Krylov method's Rayleigh-Ritz alone.
 
 Configurations: a stroke sweep of ``--strokes`` points and a ``--grid`` x ``--grid`` placement
 map of the machine's workpiece at s = 0.9 m, both supports. naive is timed on a subsample (it
@@ -122,9 +125,10 @@ def refined_rows(machine, strokes: int, repeats: int, n1000_strokes: int = 8) ->
             "n1000_s_per_config": time_it(lambda: banded_run(1000, n1000_strokes), repeats) / (2 * n1000_strokes)}
 
 
-def floor_rows(machine, strokes: int, repeats: int, wanted: int = 16, basis: int = 54) -> dict:
+def floor_rows(machine, strokes: int, repeats: int, wanted: int = 16, basis: int = 54,
+               n: int = REFINED_N, prefix: str = "floor") -> dict:
     """What the refined target cannot go below with LAPACK, on the very matrices the banded path
-    solves at N = 33 (the mass-reduced A, stroke sweeps of both supports): the lowest ``wanted``
+    solves at N = ``n`` (the mass-reduced A, stroke sweeps of both supports): the lowest ``wanted``
     eigenpairs (the modes below 1 kHz and the first above) by scipy's banded eigensolver
     (``eig_banded``, LAPACK dsbevx) and by the dense subset one (``eigh(subset_by_index)``,
     dsyevr), and the Rayleigh-Ritz step alone of a Krylov method (stacked eigh of ``basis`` x
@@ -133,9 +137,9 @@ def floor_rows(machine, strokes: int, repeats: int, wanted: int = 16, basis: int
 
     pairs = []
     for support in SUPPORTS:
-        plan = banded.band_plan_for(machine, support, REFINED_N, None)
+        plan = banded.band_plan_for(machine, support, n, None)
         batch = build_layout_batch(machine, np.linspace(machine.stroke.min, machine.stroke.max, strokes),
-                                   support, None, REFINED_N)
+                                   support, None, n)
         d, b, _, _ = banded.assemble(plan, batch)
         a = banded.dense(d, b)[:, :plan.nv, :plan.nv]
         width = 2 * plan.size - 1
@@ -157,10 +161,10 @@ def floor_rows(machine, strokes: int, repeats: int, wanted: int = 16, basis: int
             scipy.linalg.eigh(m, subset_by_index=(0, wanted - 1), driver="evr")
 
     banded_run(), dense_run()  # warm-up
-    return {"floor_banded_lapack_s_per_config": time_it(banded_run, repeats) / len(pairs),
-            "floor_dense_subset_s_per_config": time_it(dense_run, repeats) / len(pairs),
-            "floor_ritz_s_per_config": time_it(lambda: np.linalg.eigh(ritz), repeats) / len(pairs),
-            "floor_wanted_modes": wanted, "floor_basis": basis}
+    return {f"{prefix}_banded_lapack_s_per_config": time_it(banded_run, repeats) / len(pairs),
+            f"{prefix}_dense_subset_s_per_config": time_it(dense_run, repeats) / len(pairs),
+            f"{prefix}_ritz_s_per_config": time_it(lambda: np.linalg.eigh(ritz), repeats) / len(pairs),
+            f"{prefix}_wanted_modes": wanted, f"{prefix}_basis": basis}
 
 
 def refined_scan(machine, ns: list[int], repeats: int, dense_max: int = 64) -> list[dict]:
@@ -294,6 +298,7 @@ def main() -> int:
     result = measure(machine, configurations(machine, args.strokes, args.grid), args.repeats)
     result.update(refined_rows(machine, max(8, args.strokes // 4), args.repeats))
     result.update(floor_rows(machine, max(8, args.strokes // 4), args.repeats))
+    result.update(floor_rows(machine, 8, args.repeats, n=100, prefix="floor_n100"))
     fast = result["fast_s_per_config"]
     result.update(refined_over_fast=result["refined_s_per_config"] / fast,
                   n100_over_fast=result["n100_s_per_config"] / fast,
@@ -323,6 +328,11 @@ def main() -> int:
                       ("floor_ritz", f"Rayleigh-Ritz alone ({result['floor_basis']}-vector basis)")):
         value = result[key + "_s_per_config"]
         print(f"  {what:<40} {1e6 * value:10.1f} us  ({value / fast:.1f}x fast)")
+    print("  at N = 100: LAPACK banded "
+          f"{1e3 * result['floor_n100_banded_lapack_s_per_config']:.2f} ms "
+          f"({result['floor_n100_banded_lapack_s_per_config'] / fast:.0f}x fast), dense subset "
+          f"{1e3 * result['floor_n100_dense_subset_s_per_config']:.2f} ms "
+          f"({result['floor_n100_dense_subset_s_per_config'] / fast:.0f}x fast)")
     return 0
 
 

@@ -26,6 +26,8 @@ def test_bench_json_has_the_contract_keys_and_sane_ratios() -> None:
     refined = {"refined_n", "refined_s_per_config", "dense_refined_s_per_config", "n1000_s_per_config"}
     assert set(data) >= refined and data["refined_n"] == 33
     assert all(data[key] > 0 for key in refined)
+    floors = {f"{p}_{k}_s_per_config" for p in ("floor", "floor_n100") for k in ("banded_lapack", "dense_subset", "ritz")}
+    assert set(data) >= floors and all(data[key] > 0 for key in floors)
 
 
 def test_committed_urdf_models_are_current() -> None:
