@@ -200,3 +200,43 @@ def test_validate_writes_no_file_it_was_not_asked_for(tmp_path: Path, monkeypatc
     monkeypatch.chdir(tmp_path)
     assert main(["validate", "--points", "2", "--json"]) == 0
     assert list(tmp_path.iterdir()) == []
+
+
+# A signal to the process itself the moment numpy starts to load: the command's heavy imports
+# (numpy, scipy, Pinocchio: about a second) run inside main's guard, so even then the end is one line.
+INTERRUPT_WHILE_LOADING = """
+import os, signal, sys
+
+class SignalOnImport:
+    def find_spec(self, name, path=None, target=None):
+        if name == "numpy":
+            sys.meta_path.remove(self)
+            os.kill(os.getpid(), getattr(signal, sys.argv[1]))
+        return None
+
+sys.meta_path.insert(0, SignalOnImport())
+from bs_pin.cli.main import main
+sys.exit(main(["modes", "--stroke", "0.5", "--segments", "3"]))
+"""
+
+
+@pytest.mark.parametrize("sig, code, line", [("SIGINT", 130, "bs-pin: interrupted"),
+                                             ("SIGTERM", 143, "bs-pin: terminated")])
+def test_a_signal_while_the_command_loads_is_one_line_too(sig: str, code: int, line: str) -> None:
+    run = subprocess.run([sys.executable, "-c", INTERRUPT_WHILE_LOADING, sig], capture_output=True, text=True,
+                         timeout=120, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert (run.returncode, run.stderr.strip(), run.stdout) == (code, line, "")
+
+
+def test_the_package_root_loads_its_modules_on_first_use() -> None:
+    """``import bs_pin`` (and the command's entry module) load none of the physics; a public name
+    loads its module when first used, and every name of ``__all__`` resolves."""
+    code = ("import sys, bs_pin, bs_pin.cli.main; loaded = 'numpy' in sys.modules or 'bs_pin.analysis' in sys.modules;"
+            "names = [getattr(bs_pin, n) for n in bs_pin.__all__]; print(loaded, 'bs_pin.analysis' in sys.modules, "
+            "bs_pin.analyse.__module__, sorted(set(bs_pin.__all__) - set(dir(bs_pin))))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.stdout.split(maxsplit=3) == ["False", "True", "bs_pin.analysis", "[]\n"], run.stderr
+    with pytest.raises(AttributeError, match="has no attribute 'analyze'"):
+        import bs_pin
+
+        bs_pin.analyze  # noqa: B018 - the typo a user makes

@@ -22,26 +22,45 @@ and what is allowed.
 
 from __future__ import annotations
 
-from .analysis import Analysis, ModeInfo, analyse, analyse_urdf
-from .api import SweepResult, sweep
-from .errors import (
-    BsPinError,
-    ConfigError,
-    ModelError,
-    StrokeError,
-    UrdfError,
-    WorkpieceError,
-)
-from .layout import Layout, Workpiece, build_layout, dof_labels
-from .machine import (
-    SUPPORTS,
-    Machine,
-    load_machine,
-    machine_from_toml,
-    reference_machine,
-)
-from .studies.crosscheck import Comparison, crosscheck
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from .version import VERSION as __version__
+
+# The public names and the module each comes from. They are imported on first use (PEP 562),
+# not with the package: `import bs_pin.cli.main` (the `bs-pin` command) then costs nothing
+# before its Ctrl-C guard is in place, and a script that needs one module does not pay for all.
+_EXPORTS: dict[str, str] = {
+    "Analysis": "analysis", "ModeInfo": "analysis", "analyse": "analysis", "analyse_urdf": "analysis",
+    "SweepResult": "api", "sweep": "api",
+    "BsPinError": "errors", "ConfigError": "errors", "ModelError": "errors", "StrokeError": "errors",
+    "UrdfError": "errors", "WorkpieceError": "errors",
+    "Layout": "layout", "Workpiece": "layout", "build_layout": "layout", "dof_labels": "layout",
+    "SUPPORTS": "machine", "Machine": "machine", "load_machine": "machine", "machine_from_toml": "machine",
+    "reference_machine": "machine",
+    "Comparison": "studies.crosscheck", "crosscheck": "studies.crosscheck",
+}
+
+if TYPE_CHECKING:  # what type checkers and editors see: the same names, imported as usual
+    from .analysis import Analysis, ModeInfo, analyse, analyse_urdf
+    from .api import SweepResult, sweep
+    from .errors import (
+        BsPinError,
+        ConfigError,
+        ModelError,
+        StrokeError,
+        UrdfError,
+        WorkpieceError,
+    )
+    from .layout import Layout, Workpiece, build_layout, dof_labels
+    from .machine import (
+        SUPPORTS,
+        Machine,
+        load_machine,
+        machine_from_toml,
+        reference_machine,
+    )
+    from .studies.crosscheck import Comparison, crosscheck
 
 __all__ = [
     "__version__",
@@ -54,3 +73,15 @@ __all__ = [
     # errors
     "BsPinError", "ConfigError", "StrokeError", "WorkpieceError", "UrdfError", "ModelError",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value  # once: later lookups are plain attribute reads
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -12,39 +12,33 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import os
 import re
 import signal
 import sys
 import threading
 import warnings
+from types import ModuleType
 from typing import Callable, Sequence
 
 from ..errors import BsPinError
-from . import (
-    calibrate,
-    compare,
-    crosscheck,
-    ema,
-    frf,
-    machine,
-    modes,
-    place,
-    report,
-    study,
-    urdf,
-    validate,
-    view,
-)
 
 EXIT_OK = 0
-EXIT_CHECK_FAILED = crosscheck.EXIT_CHECK_FAILED  # a check that ran and failed (crosscheck)
+EXIT_CHECK_FAILED = 1  # a check that ran and failed (crosscheck.EXIT_CHECK_FAILED)
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, as a shell reports a process ended by Ctrl-C
 EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
 
-COMMANDS = (urdf, modes, crosscheck, study, report, validate, frf, place, view, machine, compare, ema,
-            calibrate)  # --help order
+COMMANDS = ("urdf", "modes", "crosscheck", "study", "report", "validate", "frf", "place", "view", "machine",
+            "compare", "ema", "calibrate")  # --help order
+
+
+def command_modules() -> list[ModuleType]:
+    """The command modules, imported when the parser is built: inside :func:`main`'s guard, so
+    that Ctrl-C or SIGTERM while numpy, Pinocchio and the rest load (about a second) ends as it
+    does later, with one line and 130 (143), not with a traceback."""
+    return [importlib.import_module(f"{__package__}.{name}") for name in COMMANDS]
 
 
 class Terminated(BaseException):
@@ -84,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Ball-screw feed axis: parametric URDF, Pinocchio modes and static "
                     "stiffness, cross-checked by a hand-derived lumped model.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for command in COMMANDS:
+    for command in command_modules():
         command.register(sub)
     return parser
 
@@ -108,12 +102,12 @@ def given_options(parser: argparse.ArgumentParser, command: str, argv: Sequence[
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; returns its exit code: 0, 1 (a check failed), 2 (bad input, one line on
     stderr), 130 (interrupted by Ctrl-C) or 143 (SIGTERM)."""
-    parser = build_parser()
     previous = signal.getsignal(signal.SIGTERM)
     in_main_thread = threading.current_thread() is threading.main_thread()
     if in_main_thread:
         signal.signal(signal.SIGTERM, _raise_terminated)
     try:
+        parser = build_parser()
         argv = list(sys.argv[1:] if argv is None else argv)
         args = parser.parse_args(argv)
         args.given = given_options(parser, args.command, argv)
