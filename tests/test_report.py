@@ -252,3 +252,23 @@ def test_compare_puts_two_machines_side_by_side(tmp_path, monkeypatch) -> None:
     assert float(ref["feed_min_change_from_first"]) == 0.0
     text = (out / "index.md").read_text()
     assert f"{100 * change:+.1f} %" in text and (out / "compare.png").stat().st_size > 10_000
+
+
+def test_the_stroke_figure_draws_the_sweeps_it_is_given(machine: Machine) -> None:
+    """Panels 1 and 2 are the sweeps' static stiffness [N/um] and feed mode; panel 3 every one of
+    the lowest four modes of each support at its stroke, the two supports 1.2 % of the stroke
+    apart so that coinciding lateral modes of both stay visible."""
+    from bs_pin.report.plots import stroke_figure
+    from bs_pin.studies.paper import stroke_sweep
+
+    strokes = np.array([0.2, 0.75, 1.3])
+    sweeps = [stroke_sweep(machine, s, strokes, n_lowest=4) for s in ("fixed-fixed", "fixed-floating")]
+    axes = stroke_figure(sweeps).axes
+    for sw, stiffness, feed in zip(sweeps, axes[0].get_lines(), axes[1].get_lines()):
+        np.testing.assert_allclose(stiffness.get_ydata(), sw.static_stiffness_n_per_m / 1e6)
+        np.testing.assert_allclose(feed.get_ydata(), sw.feed_frequency_hz)
+    markers = [(float(line.get_xdata()[0]), float(line.get_ydata()[0])) for line in axes[2].get_lines()]
+    dodge = 0.006 * (1.3 - 0.2)
+    expected = [(s + side * dodge, float(f)) for sw, side in zip(sweeps, (-1, 1))
+                for s, freqs in zip(strokes, sw.lowest_frequencies_hz) for f in freqs[:4]]
+    np.testing.assert_allclose(markers, expected, rtol=1e-12)

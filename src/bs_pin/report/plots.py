@@ -56,11 +56,15 @@ def stroke_figure(sweeps: list[StrokeSweep], modes_of: list[StrokeSweep] | None 
                 title="Feed-mode frequency (paper Figs 6, 9)")
     kinds_seen: set[str] = set()
     n_low = 4
-    for sw in kinds_from:
+    # the supports' markers set a little apart along s: their lateral modes often coincide (the
+    # bearing arrangement is an axial choice), and one colour would hide the other
+    span = max(float(np.ptp(sw.strokes_m)) for sw in kinds_from)
+    for k, sw in enumerate(kinds_from):
         color = SUPPORT_STYLE.get(sw.support, {}).get("color")
+        dodge = (k - (len(kinds_from) - 1) / 2.0) * 0.012 * span
         for i, s in enumerate(sw.strokes_m):
             for f, kind in zip(sw.lowest_frequencies_hz[i][:n_low], sw.lowest_kinds[i][:n_low]):
-                axes[2].plot(s, f, KIND_MARKERS.get(kind, "x"), color=color, ms=5, mfc="none")
+                axes[2].plot(s + dodge, f, KIND_MARKERS.get(kind, "x"), color=color, ms=5, mfc="none")
                 kinds_seen.add(kind)
     n_shown = min(n_low, kinds_from[0].lowest_frequencies_hz.shape[1])
     screw = (f"refined screw, N = {kinds_from[0].segments}" if kinds_from[0].segments != 3 else
