@@ -180,3 +180,25 @@ def test_frf_cli_bad_direction_exits_2(capsys) -> None:
     except SystemExit as stop:
         code = stop.code
     assert code == 2 and "--direction" in capsys.readouterr().err
+
+
+def test_frf_takes_the_dense_paths_only_and_says_what_to_do_when_one_does_not_fit(capsys, monkeypatch,
+                                                                                 tmp_path) -> None:
+    """The modal sum needs every mode: ``--path banded`` (the lowest modes only) is not offered,
+    and a screw too fine for the memory is refused naming the need and the way out (the viewer
+    likewise); the memory is checked before any model is built."""
+    assert run_cli(["frf", "--stroke", "0.5", "--path", "banded"]) == 2
+    assert "argument --path: invalid choice: 'banded' (choose from 'multibody', 'lumped')" in capsys.readouterr().err
+    monkeypatch.setenv("BS_PIN_MEMORY_LIMIT", "500 MB")
+    assert run_cli(["frf", "--stroke", "0.5", "--segments", "100"]) == 2
+    assert capsys.readouterr().err == (
+        "bs-pin: error: frf on the multibody path at 606 coordinates needs about 14.7 GB, more than the 500 MB "
+        "allowed (BS_PIN_MEMORY_LIMIT): the modal sum needs every mode (a dense model): use fewer screw segments, "
+        "e.g. --segments auto\n")
+    page = tmp_path / "view.html"
+    assert run_cli(["view", "--stroke", "0.5", "--segments", "100", "--no-browser", "--html", str(page)]) == 2
+    assert capsys.readouterr().err == (
+        "bs-pin: error: the viewer (one Pinocchio model, every mode) at 606 coordinates needs about 14.7 GB, more "
+        "than the 500 MB allowed (BS_PIN_MEMORY_LIMIT): use fewer screw segments (the viewer needs every mode of "
+        "one Pinocchio model)\n")
+    assert not page.exists()

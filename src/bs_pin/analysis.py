@@ -282,15 +282,17 @@ def analyse_banded(layout: Layout, count: int = 10, below_hz: float = 1000.0) ->
                     r.static_stiffness_n_per_m, r.body_kinds, layout.segments, complete=False)
 
 
-def check_memory(needed: float, what: str, nv: int) -> None:
+BANDED_HINT = "use the banded path (O(N) memory) or fewer screw segments"
+
+
+def check_memory(needed: float, what: str, nv: int, hint: str = BANDED_HINT) -> None:
     """Refuse (ModelError) a computation estimated to need more memory than is available
-    (:func:`bs_pin.memory.available_memory_bytes`)."""
+    (:func:`bs_pin.memory.available_memory_bytes`); ``hint`` says what to do instead."""
     available, source = available_memory_bytes()
     if available is not None and needed > available:
         have = "available" if source == "MemAvailable" else f"allowed ({source})"
         raise ModelError(f"{what} at {nv} coordinates needs about {memory_text(needed)}, more than the "
-                         f"{memory_text(available)} {have}: use the banded path (O(N) memory) or fewer "
-                         "screw segments")
+                         f"{memory_text(available)} {have}: {hint}")
 
 
 def analyse_urdf(urdf_text: str, memory_limit_bytes: int | None = None) -> Analysis:

@@ -9,10 +9,14 @@ from pathlib import Path
 from typing import Any
 
 from .. import frf
-from ..analysis import PATHS, analyse
+from ..analysis import analyse, check_memory
 from ..io_files import save_figure
+from ..memory import dense_memory_bytes
 from ..report.text import frf_json, frf_summary
 from . import options
+
+# the dense paths: the modal sum takes every mode (the banded path finds the lowest ones only)
+FRF_PATHS = ("multibody", "lumped")
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -31,7 +35,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--points", type=int, default=frf.DEFAULT_POINTS, metavar="N",
                    help=f"log-spaced frequencies, >= 10 (default {frf.DEFAULT_POINTS}); the "
                         "resonance frequencies are always added")
-    p.add_argument("--path", choices=PATHS, default="multibody",
+    p.add_argument("--path", choices=FRF_PATHS, default="multibody",
                    help="which model computes (default: multibody, through the URDF)")
     p.add_argument("--csv", metavar="FILE", help="write the curves as CSV (units in the header)")
     p.add_argument("--png", metavar="FILE", help="write a plot of |X/F| and |F/X|")
@@ -49,6 +53,9 @@ def run(args: argparse.Namespace) -> int:
     options.output_file(args.csv, "--csv")
     options.output_file(args.png, "--png")
     layout = options.layout_from_args(args)
+    nv = 6 * len(layout.bodies)
+    check_memory(dense_memory_bytes(nv, args.path), f"frf on the {args.path} path", nv,
+                 "the modal sum needs every mode (a dense model): use fewer screw segments, e.g. --segments auto")
     result = analyse(layout, args.path)
     grid = frf.frequency_grid(result.modes, zeta, f_max, points)
     responses = [frf.frequency_response(result, layout, d, zeta, frequencies_hz=grid)

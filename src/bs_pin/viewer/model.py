@@ -87,7 +87,8 @@ def _solid_visuals(mb: MultibodyModel, urdf_text: str, kinds: dict[str, str]) ->
 def build_view_model(layout: Layout) -> ViewModel:
     """Everything drawn about one configuration, from its URDF text through one Pinocchio model."""
     nv = 6 * len(layout.bodies)
-    check_memory(dense_memory_bytes(nv), "the viewer (one Pinocchio model, every mode)", nv)
+    check_memory(dense_memory_bytes(nv), "the viewer (one Pinocchio model, every mode)", nv,
+                 "use fewer screw segments (the viewer needs every mode of one Pinocchio model)")
     text = layout_to_urdf(layout)
     mb = load_multibody(text)
     # the modes come from this very model (not a second one built from the same text), so the
