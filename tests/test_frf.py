@@ -182,19 +182,14 @@ def test_frf_cli_bad_direction_exits_2(capsys) -> None:
     assert code == 2 and "--direction" in capsys.readouterr().err
 
 
-def test_frf_takes_the_dense_paths_only_and_says_what_to_do_when_one_does_not_fit(capsys, monkeypatch,
-                                                                                 tmp_path) -> None:
-    """The modal sum needs every mode: ``--path banded`` (the lowest modes only) is not offered,
-    and a screw too fine for the memory is refused naming the need and the way out (the viewer
-    likewise); the memory is checked before any model is built."""
-    assert run_cli(["frf", "--stroke", "0.5", "--path", "banded"]) == 2
-    assert "argument --path: invalid choice: 'banded' (choose from 'multibody', 'lumped')" in capsys.readouterr().err
+def test_a_dense_frf_or_view_that_would_not_fit_says_what_to_do(capsys, monkeypatch, tmp_path) -> None:
+    """A screw too fine for the memory on a dense path is refused naming the need and the way out
+    (frf: its banded path; the viewer: fewer bodies), before any model is built."""
     monkeypatch.setenv("BS_PIN_MEMORY_LIMIT", "500 MB")
-    assert run_cli(["frf", "--stroke", "0.5", "--segments", "100"]) == 2
+    assert run_cli(["frf", "--stroke", "0.5", "--segments", "100", "--path", "multibody"]) == 2
     assert capsys.readouterr().err == (
         "bs-pin: error: frf on the multibody path at 606 coordinates needs about 14.7 GB, more than the 500 MB "
-        "allowed (BS_PIN_MEMORY_LIMIT): the modal sum needs every mode (a dense model): use fewer screw segments, "
-        "e.g. --segments auto\n")
+        "allowed (BS_PIN_MEMORY_LIMIT): use --path banded (O(N) memory) or fewer screw segments\n")
     page = tmp_path / "view.html"
     assert run_cli(["view", "--stroke", "0.5", "--segments", "100", "--no-browser", "--html", str(page)]) == 2
     assert capsys.readouterr().err == (
@@ -202,3 +197,69 @@ def test_frf_takes_the_dense_paths_only_and_says_what_to_do_when_one_does_not_fi
         "than the 500 MB allowed (BS_PIN_MEMORY_LIMIT): use fewer screw segments (the viewer needs every mode of "
         "one Pinocchio model)\n")
     assert not page.exists()
+
+
+# ------------------------------------------------------------- the lowest modes only (banded)
+@pytest.fixture(scope="module")
+def refined_pair(machine: Machine):
+    layout = build_layout(machine, 0.5, "fixed-fixed", None, 32)
+    return layout, analyse(layout, "multibody"), analyse(layout, "banded")
+
+
+@pytest.mark.parametrize("direction", ["x", "y", "z"])
+def test_the_lowest_modes_and_the_static_residual_give_the_full_response(refined_pair, direction: str) -> None:
+    """The banded path's modes (up to 1.36 kHz here) and the static part of the rest against the
+    modal sum over all 210 modes, up to 1 kHz: |H| within 2e-3 (measured 7.3e-4 at 1 kHz, 3.2e-5
+    below 500 Hz: the quasi-static error grows as (f / f_missing)^2), the static stiffness to
+    round-off, the minimum of |F/X| within 1e-5 (measured 3.3e-7)."""
+    layout, dense, band = refined_pair
+    assert dense.complete and not band.complete and len(band.modes.frequencies_hz) < 30
+    grid = np.geomspace(5.0, 1000.0, 600)
+    a = frf.frequency_response(dense, layout, direction, 0.03, frequencies_hz=grid)
+    b = frf.frequency_response(band, layout, direction, 0.03, frequencies_hz=grid)
+    error = np.abs(b.receptance_m_per_n / a.receptance_m_per_n - 1.0)
+    assert error.max() < 2e-3 and error[grid < 500.0].max() < 1e-4
+    assert b.static_stiffness_n_per_m == pytest.approx(a.static_stiffness_n_per_m, rel=1e-12)
+    assert b.min_dynamic_stiffness_n_per_m == pytest.approx(a.min_dynamic_stiffness_n_per_m, rel=1e-5)
+    assert b.min_frequency_hz == pytest.approx(a.min_frequency_hz, rel=1e-4)
+    # the residual is what the found modes miss of the static compliance; H(0) with it is exact
+    assert a.residual_m_per_n == 0.0 and a.modes_in_sum == len(dense.modes.frequencies_hz)
+    assert 0.0 < b.residual_m_per_n < 1e-3 / b.static_stiffness_n_per_m
+    assert b.static_check_relative_difference == pytest.approx(b.residual_m_per_n * b.static_stiffness_n_per_m,
+                                                               rel=1e-9)
+    h0 = frf.modal_receptance(band.modes, frf.table_load_vector(band.system, layout, direction), np.array([0.0]),
+                              0.03, b.residual_m_per_n)[0]
+    assert h0.real * b.static_stiffness_n_per_m == pytest.approx(1.0, rel=1e-12) and h0.imag == 0.0
+
+
+def test_frf_of_a_fine_screw_takes_the_banded_path(capsys) -> None:
+    """Above 64 screw bodies the default path is the banded one (O(N)); it says so, sums the
+    modes below 1.5 f_max and agrees with a coarser refinement; up to 64 it is the dense sum."""
+    out = {}
+    for n in (48, 200):
+        assert run_cli(["frf", "--stroke", "0.5", "--segments", str(n), "--points", "40", "--json"]) == 0
+        out[n] = json.loads(capsys.readouterr().out)
+    assert out[48]["all_modes"] and not out[200]["all_modes"]
+    assert out[200]["f_max_hz"] == 1000.0 and max(out[200]["natural_frequencies_hz"]) > 1500.0
+    assert out[200]["modes_in_sum"] == len(out[200]["natural_frequencies_hz"]) < 40
+    a, b = out[48]["directions"]["x"], out[200]["directions"]["x"]
+    assert b["min_dynamic_stiffness_n_per_m"] == pytest.approx(a["min_dynamic_stiffness_n_per_m"], rel=5e-3)
+    assert run_cli(["frf", "--stroke", "0.5", "--segments", "200", "--points", "40"]) == 0
+    assert "modal sum of the " in capsys.readouterr().out
+
+
+def test_the_static_compliance_of_a_sparse_stiffness_is_the_dense_one() -> None:
+    """The banded path's K is sparse: solved sparse, the same number; a free direction: inf."""
+    import scipy.sparse
+
+    from bs_pin import modal
+
+    rng = np.random.default_rng(2)
+    a = rng.normal(size=(30, 30))
+    k = a @ a.T + 30 * np.eye(30)
+    g = rng.normal(size=30)
+    sparse = scipy.sparse.csr_matrix(k)
+    assert modal.static_compliance(sparse, g) == pytest.approx(modal.static_compliance(k, g), rel=1e-12)
+    free = scipy.sparse.csr_matrix(np.diag([1.0, 2.0, 0.0]))
+    assert modal.static_compliance(free, np.array([1.0, 0.0, 1.0])) == math.inf
+    assert modal.static_stiffness(free, np.array([1.0, 0.0, 1.0])) == 0.0

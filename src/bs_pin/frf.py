@@ -17,6 +17,12 @@ The same response without modes, used as an independent check:
 (C is the damping matrix whose modal projection Phi^T C Phi is diag(2 zeta w_j): the two
 forms are the same function of w to rounding).
 
+With the lowest modes only (the banded path, :func:`bs_pin.analysis.analyse_banded`, for a
+finely refined screw) the modes not found are added as their static part, the residual
+compliance r = g^T K^-1 g - sum_found (g . phi_j)^2 / w_j^2 >= 0 (the mode-acceleration
+method): H(w) = sum_found ... + r, exact at w = 0 and, for the modes missing from the sum all
+above w_max, within about (w_max / w_next)^2 r of the full sum below w_max.
+
 A rigid-body (free) mode has w_j = 0: its term -(g.phi_j)^2 / w^2 is unbounded at w -> 0 and
 the axis has no static stiffness along it, so a model with one is refused (ModelError).
 
@@ -115,14 +121,23 @@ def table_load_vector(system: System, layout: Layout, direction: str) -> np.ndar
 
 # ----------------------------------------------------------------------------- responses
 def modal_receptance(modes: modal.Modes, load: np.ndarray, frequencies_hz: np.ndarray,
-                     zeta: float) -> np.ndarray:
-    """H(f) = sum_j (g . phi_j)^2 / (w_j^2 - w^2 + 2 i zeta w_j w) [m/N], complex, one per f."""
+                     zeta: float, residual: float = 0.0) -> np.ndarray:
+    """H(f) = sum_j (g . phi_j)^2 / (w_j^2 - w^2 + 2 i zeta w_j w) + ``residual`` [m/N],
+    complex, one per f (``residual``: the static compliance of the modes not in ``modes``)."""
     check_elastic(modes)
     check_damping_ratio(zeta)
     participation_squared = (np.asarray(load) @ modes.shapes) ** 2  # (g . phi_j)^2 [1/kg]
     w_j = _omega(modes.frequencies_hz)[None, :]
     w = _omega(frequencies_hz)[:, None]
-    return (participation_squared / (w_j**2 - w**2 + 2j * zeta * w_j * w)).sum(axis=1)
+    return (participation_squared / (w_j**2 - w**2 + 2j * zeta * w_j * w)).sum(axis=1) + residual
+
+
+def residual_compliance(modes: modal.Modes, load: np.ndarray, compliance: float) -> float:
+    """[m/N] r = g^T K^-1 g - sum_j (g . phi_j)^2 / w_j^2: the static compliance along g of the
+    modes not in ``modes`` (0 for a complete set, to rounding; never below 0)."""
+    check_elastic(modes)
+    found = float(np.sum((np.asarray(load) @ modes.shapes) ** 2 / _omega(modes.frequencies_hz) ** 2))
+    return max(compliance - found, 0.0)
 
 
 def modal_damping_matrix(mass: np.ndarray, modes: modal.Modes, zeta: float) -> np.ndarray:
@@ -192,17 +207,17 @@ def frequency_grid(modes: modal.Modes, zeta: float, f_max_hz: float | None = Non
 
 
 def minimum_dynamic_stiffness(modes: modal.Modes, load: np.ndarray, zeta: float,
-                              frequencies_hz: np.ndarray) -> tuple[float, float]:
+                              frequencies_hz: np.ndarray, residual: float = 0.0) -> tuple[float, float]:
     """(min over f of |F/X| [N/m], the f where it is [Hz]) over the grid's range.
 
     The grid's best few local peaks of |H| are refined by a bounded scalar search between
     their neighbours, so the minimum does not depend on the grid spacing.
     """
     f = np.asarray(frequencies_hz, dtype=float)
-    magnitude = np.abs(modal_receptance(modes, load, f, zeta))
+    magnitude = np.abs(modal_receptance(modes, load, f, zeta, residual))
 
     def negative_magnitude(fi: float) -> float:
-        return -float(np.abs(modal_receptance(modes, load, np.array([fi]), zeta))[0])
+        return -float(np.abs(modal_receptance(modes, load, np.array([fi]), zeta, residual))[0])
 
     interior = np.r_[False, (magnitude[1:-1] >= magnitude[:-2]) & (magnitude[1:-1] >= magnitude[2:]), False]
     candidates = np.flatnonzero(interior)
@@ -227,7 +242,12 @@ class FrequencyResponse:
         frequencies_hz: [Hz] the grid.
         receptance_m_per_n: [m/N] complex H at each grid frequency.
         static_stiffness_n_per_m: [N/m] 1 / (g^T K^-1 g) by a static solve.
-        receptance_at_zero_m_per_n: [m/N] the modal sum at w = 0 (equals 1 / static stiffness).
+        receptance_at_zero_m_per_n: [m/N] the modal sum at w = 0 (equals 1 / static stiffness
+            for a complete set of modes; without the residual for the lowest modes only, so
+            that the check shows the share of the compliance the modes found miss).
+        residual_m_per_n: [m/N] the static compliance of the modes not computed, added to H
+            (0 for a complete set).
+        modes_in_sum: the number of modes in the modal sum.
         min_dynamic_stiffness_n_per_m: [N/m] min over the grid's range of 1 / |H|.
         min_frequency_hz: [Hz] where that minimum is.
     """
@@ -240,6 +260,8 @@ class FrequencyResponse:
     receptance_at_zero_m_per_n: float
     min_dynamic_stiffness_n_per_m: float
     min_frequency_hz: float
+    residual_m_per_n: float = 0.0
+    modes_in_sum: int = 0
 
     @property
     def dynamic_stiffness_n_per_m(self) -> np.ndarray:
@@ -248,7 +270,8 @@ class FrequencyResponse:
 
     @property
     def static_check_relative_difference(self) -> float:
-        """|H(0)| * static stiffness - 1: zero to rounding when the modal sum is complete."""
+        """|H(0)| * static stiffness - 1 of the modal sum: zero to rounding when it is complete,
+        the share of the static compliance in the modes not computed otherwise."""
         return abs(self.receptance_at_zero_m_per_n * self.static_stiffness_n_per_m - 1.0)
 
 
@@ -264,8 +287,10 @@ def frequency_response(analysis: Analysis, layout: Layout, direction: str = "x",
     modes, system = analysis.modes, analysis.system
     load = table_load_vector(system, layout, direction)
     f = frequency_grid(modes, zeta, f_max_hz, points) if frequencies_hz is None else frequencies_hz
-    h = modal_receptance(modes, load, f, zeta)
+    stiffness = modal.static_stiffness(system.stiffness, load)  # sparse K on the banded path: O(N)
+    residual = 0.0 if analysis.complete else residual_compliance(modes, load, 1.0 / stiffness)
+    h = modal_receptance(modes, load, f, zeta, residual)
     h_zero = float(modal_receptance(modes, load, np.array([0.0]), zeta)[0].real)
-    k_min, f_min = minimum_dynamic_stiffness(modes, load, zeta, f)
-    return FrequencyResponse(direction, zeta, np.asarray(f, dtype=float), h,
-                             modal.static_stiffness(system.stiffness, load), h_zero, k_min, f_min)
+    k_min, f_min = minimum_dynamic_stiffness(modes, load, zeta, f, residual)
+    return FrequencyResponse(direction, zeta, np.asarray(f, dtype=float), h, stiffness, h_zero, k_min, f_min,
+                             residual, len(modes.frequencies_hz))

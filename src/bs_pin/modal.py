@@ -9,11 +9,14 @@ never as NaN or as a tiny imaginary frequency.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
 
 from .errors import ModelError
 
@@ -110,8 +113,14 @@ def static_compliance(k: np.ndarray, load: np.ndarray) -> float:
     """Displacement along the load per unit load [m/N]: g^T u with K u = g.
 
     K positive definite: a Cholesky solve. K singular (a free direction): the load is split on
-    K's eigenvectors; a load with a share along a free direction has infinite compliance.
+    K's eigenvectors; a load with a share along a free direction has infinite compliance. A
+    sparse K (the banded path's) is solved sparse, O(N) for a chain.
     """
+    if scipy.sparse.issparse(k):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", scipy.sparse.linalg.MatrixRankWarning)
+            u = scipy.sparse.linalg.spsolve(scipy.sparse.csc_matrix(k), np.asarray(load, dtype=float))
+        return float(load @ u) if np.all(np.isfinite(u)) else math.inf
     try:
         return float(load @ scipy.linalg.cho_solve(scipy.linalg.cho_factor(k), load))
     except np.linalg.LinAlgError:

@@ -9,14 +9,16 @@ from pathlib import Path
 from typing import Any
 
 from .. import frf
-from ..analysis import analyse, check_memory
+from ..analysis import analyse, analyse_banded, check_memory
 from ..io_files import save_figure
 from ..memory import dense_memory_bytes
 from ..report.text import frf_json, frf_summary
 from . import options
 
-# the dense paths: the modal sum takes every mode (the banded path finds the lowest ones only)
-FRF_PATHS = ("multibody", "lumped")
+FRF_PATHS = ("multibody", "lumped", "banded")
+DENSE_MAX_SEGMENTS = 64  # the default path: multibody up to here (~4 GB), banded above (O(N))
+BANDED_F_MAX_HZ = 1000.0  # the banded path's default top of the grid [Hz]
+BANDED_MODES_ABOVE = 1.5  # it sums every mode below this x f_max, the rest as their static part
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -35,8 +37,10 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--points", type=int, default=frf.DEFAULT_POINTS, metavar="N",
                    help=f"log-spaced frequencies, >= 10 (default {frf.DEFAULT_POINTS}); the "
                         "resonance frequencies are always added")
-    p.add_argument("--path", choices=FRF_PATHS, default="multibody",
-                   help="which model computes (default: multibody, through the URDF)")
+    p.add_argument("--path", choices=FRF_PATHS, default=None,
+                   help=f"which model computes (default: multibody, through the URDF, up to "
+                        f"{DENSE_MAX_SEGMENTS} screw bodies; banded above: the modes below "
+                        f"{BANDED_MODES_ABOVE:g} x f_max and the static part of the rest, O(N))")
     p.add_argument("--csv", metavar="FILE", help="write the curves as CSV (units in the header)")
     p.add_argument("--png", metavar="FILE", help="write a plot of |X/F| and |F/X|")
     p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
@@ -53,10 +57,15 @@ def run(args: argparse.Namespace) -> int:
     options.output_file(args.csv, "--csv")
     options.output_file(args.png, "--png")
     layout = options.layout_from_args(args)
-    nv = 6 * len(layout.bodies)
-    check_memory(dense_memory_bytes(nv, args.path), f"frf on the {args.path} path", nv,
-                 "the modal sum needs every mode (a dense model): use fewer screw segments, e.g. --segments auto")
-    result = analyse(layout, args.path)
+    path = args.path or ("banded" if layout.segments > DENSE_MAX_SEGMENTS else "multibody")
+    if path == "banded":
+        f_max = BANDED_F_MAX_HZ if f_max is None else f_max
+        result = analyse_banded(layout, below_hz=BANDED_MODES_ABOVE * f_max)
+    else:
+        nv = 6 * len(layout.bodies)
+        check_memory(dense_memory_bytes(nv, path), f"frf on the {path} path", nv,
+                     "use --path banded (O(N) memory) or fewer screw segments")
+        result = analyse(layout, path)
     grid = frf.frequency_grid(result.modes, zeta, f_max, points)
     responses = [frf.frequency_response(result, layout, d, zeta, frequencies_hz=grid)
                  for d in directions]

@@ -196,6 +196,10 @@ def frf_summary(layout: Layout, result: Analysis, responses: list[frf.FrequencyR
     lines = [describe(layout),
              f"modal damping zeta = {responses[0].zeta:g}, {len(f)} frequencies "
              f"{f[0]:.3g}-{f[-1]:.4g} Hz, feed mode {_mode_text(result, result.feed_mode)}",
+             *([] if result.complete else [
+                 f"modal sum of the {responses[0].modes_in_sum} lowest modes (up to "
+                 f"{result.modes.frequencies_hz.max():.0f} Hz, banded path) and the static part of the rest; "
+                 "|H(0)|k-1 is the share of the static compliance in the modes not computed"]),
              "",
              f"{'dir':<4}{'static [N/um]':>14}{'|H(0)|k-1':>11}{'min |F/X| [N/um]':>18}"
              f"{'at [Hz]':>10}{'min/static':>11}  dominant mode there"]
@@ -221,8 +225,11 @@ def frf_json(layout: Layout, result: Analysis, responses: list[frf.FrequencyResp
         "feed_mode_index": result.feed_mode + 1,
         "feed_mode_number": result.feed_mode_number,
         "feed_mode_hz": result.feed_frequency_hz,
+        "modes_in_sum": responses[0].modes_in_sum,
+        "all_modes": result.complete,  # False: the lowest modes and the static residual of the rest
         "directions": {r.direction: {
             "static_stiffness_n_per_m": r.static_stiffness_n_per_m,
+            "residual_m_per_n": r.residual_m_per_n,
             "receptance_at_zero_m_per_n": r.receptance_at_zero_m_per_n,
             "static_check_relative_difference": r.static_check_relative_difference,
             "min_dynamic_stiffness_n_per_m": r.min_dynamic_stiffness_n_per_m,
