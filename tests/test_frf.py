@@ -263,3 +263,20 @@ def test_the_static_compliance_of_a_sparse_stiffness_is_the_dense_one() -> None:
     free = scipy.sparse.csr_matrix(np.diag([1.0, 2.0, 0.0]))
     assert modal.static_compliance(free, np.array([1.0, 0.0, 1.0])) == math.inf
     assert modal.static_stiffness(free, np.array([1.0, 0.0, 1.0])) == 0.0
+
+
+def test_the_default_top_frequency_is_the_axis_range_for_a_refined_screw(capsys) -> None:
+    """A refined screw's highest modes are its discretisation's (tens of kHz at N = 32): the grid
+    stops at 1 kHz (1.2 x the 10th mode if that is higher); the three-block screw's at 1.2 x its
+    highest mode, as always. Given --f-max wins on both."""
+    tops = {}
+    for argv in (["--segments", "32"], ["--segments", "3"], ["--segments", "32", "--f-max", "3 kHz"],
+                 ["--segments", "200"]):
+        assert run_cli(["frf", "--stroke", "0.5", "--points", "20", "--json", *argv]) == 0
+        data = json.loads(capsys.readouterr().out)
+        tops[" ".join(argv)] = (data["f_max_hz"], data["natural_frequencies_hz"])
+    assert tops["--segments 32"][0] == 1000.0 and tops["--segments 200"][0] == 1000.0
+    assert 1.2 * sorted(tops["--segments 32"][1])[9] < 1000.0 < max(tops["--segments 32"][1])
+    f3 = tops["--segments 3"]
+    assert f3[0] == pytest.approx(frf.F_MAX_OVER_HIGHEST_MODE * max(f3[1]), rel=1e-12)
+    assert tops["--segments 32 --f-max 3 kHz"][0] == 3000.0

@@ -17,7 +17,7 @@ from . import options
 
 FRF_PATHS = ("multibody", "lumped", "banded")
 DENSE_MAX_SEGMENTS = 64  # the default path: multibody up to here (~4 GB), banded above (O(N))
-BANDED_F_MAX_HZ = 1000.0  # the banded path's default top of the grid [Hz]
+REFINED_F_MAX_HZ = 1000.0  # a refined screw's default top of the grid [Hz] (at least 1.2 x its 10th mode)
 BANDED_MODES_ABOVE = 1.5  # it sums every mode below this x f_max, the rest as their static part
 
 
@@ -32,8 +32,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--direction", nargs="+", choices=frf.DIRECTIONS, default=["x"],
                    help="force and response direction(s) at the table (default: x, the feed axis)")
     p.add_argument("--f-max", type=options.FREQUENCY, metavar="HZ",
-                   help=f"highest frequency [Hz] (default {frf.F_MAX_OVER_HIGHEST_MODE:g} x the "
-                        "highest natural frequency)")
+                   help=f"highest frequency [Hz] (default: the three-block screw {frf.F_MAX_OVER_HIGHEST_MODE:g} x "
+                        f"its highest natural frequency; a refined one {REFINED_F_MAX_HZ:g} Hz, or 1.2 x its "
+                        "10th mode if higher: its highest modes are the discretisation's, not the axis')")
     p.add_argument("--points", type=int, default=frf.DEFAULT_POINTS, metavar="N",
                    help=f"log-spaced frequencies, >= 10 (default {frf.DEFAULT_POINTS}); the "
                         "resonance frequencies are always added")
@@ -59,13 +60,16 @@ def run(args: argparse.Namespace) -> int:
     layout = options.layout_from_args(args)
     path = args.path or ("banded" if layout.segments > DENSE_MAX_SEGMENTS else "multibody")
     if path == "banded":
-        f_max = BANDED_F_MAX_HZ if f_max is None else f_max
-        result = analyse_banded(layout, below_hz=BANDED_MODES_ABOVE * f_max)
+        result = analyse_banded(layout, below_hz=BANDED_MODES_ABOVE * (f_max or REFINED_F_MAX_HZ))
     else:
         nv = 6 * len(layout.bodies)
         check_memory(dense_memory_bytes(nv, path), f"frf on the {path} path", nv,
                      "use --path banded (O(N) memory) or fewer screw segments")
         result = analyse(layout, path)
+    if f_max is None and layout.segments > 3:
+        f_max = max(REFINED_F_MAX_HZ, 1.2 * float(result.modes.frequencies_hz[min(9, len(result.modes.frequencies_hz) - 1)]))
+        if path == "banded" and f_max > REFINED_F_MAX_HZ:  # the modes up to 1.5 x that top too
+            result = analyse_banded(layout, below_hz=BANDED_MODES_ABOVE * f_max)
     grid = frf.frequency_grid(result.modes, zeta, f_max, points)
     responses = [frf.frequency_response(result, layout, d, zeta, frequencies_hz=grid)
                  for d in directions]

@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
-from matplotlib.ticker import ScalarFormatter
+from matplotlib.ticker import FuncFormatter, ScalarFormatter
 
 from ..analysis import AUTO_TOL, Analysis
 from ..frf import FrequencyResponse
@@ -210,6 +210,10 @@ def frf_figure(responses: list[FrequencyResponse], result: Analysis, layout: Lay
     bottom.set_ylabel("dynamic stiffness |F/X| [N/um]")
     bottom.set_xlabel("frequency f [Hz]")
     bottom.set_xlim(f[0], f[-1])
+    # plain hertz on the frequency axis, the minor ticks named at 2 and 5 only: matplotlib's own
+    # "2x10^1 3x10^1 4x10^1" labels run into each other
+    bottom.xaxis.set_major_formatter(FuncFormatter(_hertz_label))
+    bottom.xaxis.set_minor_formatter(FuncFormatter(lambda x, _: _hertz_label(x) if _leading_digit(x) in (2, 5) else ""))
     # the corners left empty by the curves: below the receptance plateau, above the static stiffness
     for ax, corner in ((top, "lower left"), (bottom, "upper left")):
         ax.grid(True, which="major", lw=0.4, alpha=0.6)
@@ -218,6 +222,15 @@ def frf_figure(responses: list[FrequencyResponse], result: Analysis, layout: Lay
     top.set_title(f"{describe(layout)}\nat the table's centre of gravity, modal damping "
                   f"zeta = {responses[0].zeta:g}", fontsize=10)
     return fig
+
+
+def _leading_digit(x: float) -> int:
+    return int(round(x / 10.0 ** np.floor(np.log10(x)))) if x > 0 else 0
+
+
+def _hertz_label(x: float, _: object = None) -> str:
+    """A frequency tick [Hz] as a plain number: 20, 500, 1000, 2e+04 (from 10 kHz, short)."""
+    return f"{x:g}" if x > 0 else ""
 
 
 def compare_figure(curves: dict[str, dict[str, StrokeSweep]]) -> Figure:
