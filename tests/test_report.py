@@ -210,6 +210,19 @@ def test_the_report_opens_with_the_answers_and_says_what_made_it(tmp_path) -> No
     assert "## Provenance" in text and prov["sha256"] in text
     # the FRF and the clamping position, with their plots and their practical significance
     assert "## Dynamic stiffness at the table" in text and (out / "frf-fixed-fixed.png").stat().st_size > 10_000
+    # on the summary's refined screw (y and z are lateral): the table's row is bs-pin frf's
+    assert "with the refined screw of 32 bodies" in text
+    from bs_pin import frf as frf_module
+    from bs_pin.layout import build_layout
+    from bs_pin.machine import reference_machine
+
+    stroke = head["supports"]["fixed-floating"]["feed_min"][1]
+    layout = build_layout(reference_machine(), stroke, "fixed-floating", None, 32)
+    result, f_max = frf_module.response_analysis(layout, "lumped")
+    y = frf_module.frequency_response(result, layout, "y", 0.03, frequencies_hz=frf_module.frequency_grid(
+        result.modes, 0.03, f_max))
+    assert (f"| fixed-floating | {stroke:.3g} | y | {y.static_stiffness_n_per_m / 1e6:.1f} | "
+            f"{y.min_dynamic_stiffness_n_per_m / 1e6:.2f} | {y.min_frequency_hz:.1f} |") in text
     assert "## Where to clamp the workpiece" in text and "negligible: below the 1 % threshold" in text
 
 

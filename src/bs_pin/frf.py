@@ -50,6 +50,9 @@ DEFAULT_POINTS = 400
 F_MAX_OVER_HIGHEST_MODE = 1.2  # default grid reaches past the last resonance, so none is cut
 F_MIN_BELOW_LOWEST_MODE = 10.0  # default grid starts a decade below the first resonance
 PEAKS_REFINED = 3  # grid peaks refined to their true maximum (close peaks may swap order)
+DENSE_MAX_SEGMENTS = 64  # the default path: a dense one up to here (~4 GB multibody), banded above (O(N))
+REFINED_F_MAX_HZ = 1000.0  # a refined screw's default top of the grid [Hz] (at least 1.2 x its 10th mode)
+BANDED_MODES_ABOVE = 1.5  # the banded path sums every mode below this x f_max, the rest as their static part
 
 
 # ------------------------------------------------------------------------------ checks
@@ -229,6 +232,34 @@ def minimum_dynamic_stiffness(modes: modal.Modes, load: np.ndarray, zeta: float,
         if -found.fun > best_h:
             best_f, best_h = float(found.x), -float(found.fun)
     return 1.0 / best_h, best_f
+
+
+# ------------------------------------------------------------------- the model to respond
+def default_path(segments: int, dense: str = "multibody") -> str:
+    """The path of a response: ``dense`` (every mode) up to DENSE_MAX_SEGMENTS screw bodies,
+    ``"banded"`` (the lowest modes and the static residual, O(N)) above."""
+    return "banded" if segments > DENSE_MAX_SEGMENTS else dense
+
+
+def response_analysis(layout: Layout, path: str, f_max_hz: float | None = None) -> tuple[Analysis, float | None]:
+    """The analysis a frequency response of ``layout`` needs on ``path`` and the top of its grid
+    [Hz] (None: :func:`default_f_max_hz`, the three-block screw's default).
+
+    A refined screw's highest modes are its discretisation's (tens of kHz at N = 32), not the
+    axis': its grid stops at REFINED_F_MAX_HZ, or 1.2 x its 10th mode if that is higher. On the
+    banded path every mode below BANDED_MODES_ABOVE x the top is computed."""
+    from .analysis import analyse, analyse_banded
+
+    if path == "banded":
+        result = analyse_banded(layout, below_hz=BANDED_MODES_ABOVE * (f_max_hz or REFINED_F_MAX_HZ))
+    else:
+        result = analyse(layout, path)
+    if f_max_hz is None and layout.segments > 3:
+        tenth = float(result.modes.frequencies_hz[min(9, len(result.modes.frequencies_hz) - 1)])
+        f_max_hz = max(REFINED_F_MAX_HZ, 1.2 * tenth)
+        if path == "banded" and f_max_hz > REFINED_F_MAX_HZ:  # every mode up to 1.5 x that top too
+            result = analyse_banded(layout, below_hz=BANDED_MODES_ABOVE * f_max_hz)
+    return result, f_max_hz
 
 
 # ------------------------------------------------------------------------ one direction

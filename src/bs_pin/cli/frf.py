@@ -9,16 +9,13 @@ from pathlib import Path
 from typing import Any
 
 from .. import frf
-from ..analysis import analyse, analyse_banded, check_memory
+from ..analysis import check_memory
 from ..io_files import save_figure
 from ..memory import dense_memory_bytes
 from ..report.text import frf_json, frf_summary
 from . import options
 
 FRF_PATHS = ("multibody", "lumped", "banded")
-DENSE_MAX_SEGMENTS = 64  # the default path: multibody up to here (~4 GB), banded above (O(N))
-REFINED_F_MAX_HZ = 1000.0  # a refined screw's default top of the grid [Hz] (at least 1.2 x its 10th mode)
-BANDED_MODES_ABOVE = 1.5  # it sums every mode below this x f_max, the rest as their static part
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -33,15 +30,15 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help="force and response direction(s) at the table (default: x, the feed axis)")
     p.add_argument("--f-max", type=options.FREQUENCY, metavar="HZ",
                    help=f"highest frequency [Hz] (default: the three-block screw {frf.F_MAX_OVER_HIGHEST_MODE:g} x "
-                        f"its highest natural frequency; a refined one {REFINED_F_MAX_HZ:g} Hz, or 1.2 x its "
+                        f"its highest natural frequency; a refined one {frf.REFINED_F_MAX_HZ:g} Hz, or 1.2 x its "
                         "10th mode if higher: its highest modes are the discretisation's, not the axis')")
     p.add_argument("--points", type=int, default=frf.DEFAULT_POINTS, metavar="N",
                    help=f"log-spaced frequencies, >= 10 (default {frf.DEFAULT_POINTS}); the "
                         "resonance frequencies are always added")
     p.add_argument("--path", choices=FRF_PATHS, default=None,
                    help=f"which model computes (default: multibody, through the URDF, up to "
-                        f"{DENSE_MAX_SEGMENTS} screw bodies; banded above: the modes below "
-                        f"{BANDED_MODES_ABOVE:g} x f_max and the static part of the rest, O(N))")
+                        f"{frf.DENSE_MAX_SEGMENTS} screw bodies; banded above: the modes below "
+                        f"{frf.BANDED_MODES_ABOVE:g} x f_max and the static part of the rest, O(N))")
     p.add_argument("--csv", metavar="FILE", help="write the curves as CSV (units in the header)")
     p.add_argument("--png", metavar="FILE", help="write a plot of |X/F| and |F/X|")
     p.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
@@ -58,18 +55,12 @@ def run(args: argparse.Namespace) -> int:
     options.output_file(args.csv, "--csv")
     options.output_file(args.png, "--png")
     layout = options.layout_from_args(args)
-    path = args.path or ("banded" if layout.segments > DENSE_MAX_SEGMENTS else "multibody")
-    if path == "banded":
-        result = analyse_banded(layout, below_hz=BANDED_MODES_ABOVE * (f_max or REFINED_F_MAX_HZ))
-    else:
+    path = args.path or frf.default_path(layout.segments)
+    if path != "banded":
         nv = 6 * len(layout.bodies)
         check_memory(dense_memory_bytes(nv, path), f"frf on the {path} path", nv,
                      "use --path banded (O(N) memory) or fewer screw segments")
-        result = analyse(layout, path)
-    if f_max is None and layout.segments > 3:
-        f_max = max(REFINED_F_MAX_HZ, 1.2 * float(result.modes.frequencies_hz[min(9, len(result.modes.frequencies_hz) - 1)]))
-        if path == "banded" and f_max > REFINED_F_MAX_HZ:  # the modes up to 1.5 x that top too
-            result = analyse_banded(layout, below_hz=BANDED_MODES_ABOVE * f_max)
+    result, f_max = frf.response_analysis(layout, path, f_max)
     grid = frf.frequency_grid(result.modes, zeta, f_max, points)
     responses = [frf.frequency_response(result, layout, d, zeta, frequencies_hz=grid)
                  for d in directions]

@@ -483,15 +483,15 @@ def frf_section(out: Path, machine: Machine, heads: dict[str, Headline], zeta: f
     """The dynamic stiffness at the table at each support's weakest stroke (x, y, z), its minimum
     and frequency, and the plot (axis and legend in N/um)."""
     from .. import frf
-    from ..analysis import analyse
     from ..layout import build_layout
 
     rows, names = [], []
     for support, h in heads.items():
         stroke = h.feed_min[1]
-        layout = build_layout(machine, stroke, support)
-        result = analyse(layout, "lumped")
-        grid = frf.frequency_grid(result.modes, zeta)
+        # the refined screw of the summary: y and z are lateral, where three blocks are wrong
+        layout = build_layout(machine, stroke, support, None, h.segments)
+        result, f_max = frf.response_analysis(layout, frf.default_path(h.segments, dense="lumped"))
+        grid = frf.frequency_grid(result.modes, zeta, f_max)
         responses = [frf.frequency_response(result, layout, d, zeta, frequencies_hz=grid) for d in frf.DIRECTIONS]
         name = f"frf-{support}.png"
         save_figure(plots.frf_figure(responses, result, layout), out / name)
@@ -500,9 +500,11 @@ def frf_section(out: Path, machine: Machine, heads: dict[str, Headline], zeta: f
             rows.append([support, f"{stroke:.3g}", r.direction, f"{r.static_stiffness_n_per_m / 1e6:.1f}",
                          f"{r.min_dynamic_stiffness_n_per_m / 1e6:.2f}", f"{r.min_frequency_hz:.1f}",
                          f"{r.min_dynamic_stiffness_n_per_m / r.static_stiffness_n_per_m:.3f}"])
+    segments = next(iter(heads.values())).segments
     text = (f"Receptance and dynamic stiffness |F/X| at the table's centre of gravity, modal damping ζ = {zeta:g} "
-            "for every mode, at each support's weakest stroke (its lowest feed mode). `bs-pin frf` for any other "
-            "configuration.\n\n"
+            f"for every mode, at each support's weakest stroke (its lowest feed mode), with the refined screw of "
+            f"{segments} bodies (its lateral modes are the beam's; the three-block screw's are not). `bs-pin frf` "
+            "for any other configuration.\n\n"
             + _markdown_table(["support", "s [m]", "direction", "static [N/µm]", "min dynamic [N/µm]", "at [Hz]",
                                "min / static"], rows)
             + "\n\n" + "\n\n".join(f"![{n}]({n})" for n in names))
