@@ -494,7 +494,7 @@ def _lowest_assembled(plan: BandPlan, d: np.ndarray, b: np.ndarray, h: np.ndarra
     count = min(count, plan.nv)
     h_unit = h / np.linalg.norm(h, axis=1, keepdims=True)
     if plan.nv <= DENSE_DIRECT_MAX:  # a small model: LAPACK on the dense A costs less than Lanczos
-        lam, vec, k = _dense_modes(d, b, plan.nv, count, below)
+        lam, vec, k = _dense_modes(d, b, plan.nv, count, below, h_unit)
         leading = need = np.full(n, k)
         fallback = np.zeros(n, dtype=bool)
     else:
@@ -509,13 +509,18 @@ def _lowest_assembled(plan: BandPlan, d: np.ndarray, b: np.ndarray, h: np.ndarra
         if plan.nv > DENSE_FALLBACK_MAX:
             raise ModelError(f"the banded eigensolver could not certify the lowest modes of {int(still.sum())} "
                              f"configuration(s) of {plan.nv} coordinates, too many for the dense solver")
-        dl, dv, k = _dense_modes(d[still], b[still], plan.nv, count, below)
+        dl, dv, k = _dense_modes(d[still], b[still], plan.nv, count, below, h_unit[still])
         lam, vec, leading, need = _merge((lam, vec, leading, need),
                                          (dl, dv, np.full(int(still.sum()), k), np.full(int(still.sum()), k)), still)
+    # each configuration's feed mode among its own certified modes (proven there by Lanczos;
+    # the dense solves keep it); one beyond the modes every configuration has: ask for it
+    share = np.abs(np.einsum("np,npk->nk", h_unit, vec))
+    feed = np.argmax(np.where(np.arange(vec.shape[2])[None, :] < leading[:, None], share, -1.0), axis=1)
     k = int(leading.min())
+    if feed.max() >= k:
+        return _lowest_assembled(plan, d, b, h, l_inv, int(feed.max()) + 1, below_hz, shapes)
     lam, vec = lam[:, :k], vec[:, :, :k]
     frequencies, _ = frequencies_from_eigenvalues(lam)
-    feed = np.argmax(np.abs(np.einsum("np,npk->nk", h_unit, vec)), axis=1)
     phi = energy = None
     if shapes:
         nb = len(plan.body_order)
@@ -523,7 +528,7 @@ def _lowest_assembled(plan: BandPlan, d: np.ndarray, b: np.ndarray, h: np.ndarra
         phi = (np.swapaxes(l_inv, 2, 3) @ y).reshape(n, plan.nv, k)  # L^-T y, body by body
         energy = phi * (np.linalg.inv(l_inv) @ y).reshape(n, plan.nv, k)  # M phi = L L^T L^-T y = L y
     result = BandResult(frequencies, feed, frequencies[np.arange(n), feed], static, phi, ~still, fallback, energy)
-    return _Chunk(result, int(need.max()))
+    return _Chunk(result, max(int(need.max()), int(feed.max()) + 1))
 
 
 def _certified(plan: BandPlan, f: Factor, d: np.ndarray, b: np.ndarray, h_unit: np.ndarray, count: int,
@@ -571,12 +576,14 @@ def _merge(first, second, where: np.ndarray):
     return lam, vec, leading, need
 
 
-def _dense_modes(d: np.ndarray, b: np.ndarray, nv: int, count: int,
-                 below: float) -> tuple[np.ndarray, np.ndarray, int]:
+def _dense_modes(d: np.ndarray, b: np.ndarray, nv: int, count: int, below: float,
+                 h_unit: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     """The lowest k eigenpairs by LAPACK on the dense A, O(nv^3): k = count, or every one below
-    ``below`` and the first above it (the most any configuration needs), at most nv."""
+    ``below`` and the first above it, or up to the feed mode (the one of largest share of the
+    load ``h_unit``), whichever is most in any configuration, at most nv."""
     lam, vec = np.linalg.eigh(dense(d, b))
-    k = min(nv, max(count, int(np.max(np.sum(lam[:, :nv] < below, axis=1))) + 1))
+    feed = np.argmax(np.abs(np.einsum("np,npk->nk", h_unit, vec[:, :, :nv])), axis=1)
+    k = min(nv, max(count, int(np.max(np.sum(lam[:, :nv] < below, axis=1))) + 1, int(feed.max()) + 1))
     return lam[:, :k], vec[:, :, :k], k
 
 

@@ -1,0 +1,277 @@
+"""The banded solver's parts checked one by one on cases with known answers (written for the
+mutation run of banded.py, docs/testing.md).
+
+The analytic case: ``A = E_blocks (x) diag(c) + a T (x) E_s`` with T = tridiag(-1, 2, -1), i.e.
+diagonal blocks ``diag(c) + 2 a E`` and sub-diagonal blocks ``-a E``; its eigenvalues are
+``c_j + 2 a (1 - cos(k pi / (blocks + 1)))``, k = 1..blocks, j = 1..s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from bs_pin import analysis, banded
+from bs_pin.errors import ModelError, StrokeError
+from bs_pin.layout import COMPONENTS, LayoutBatch, build_layout, build_layout_batch
+from bs_pin.machine import reference_machine
+
+
+def chain(c, a: float, blocks: int, n: int = 1):
+    """(D, B, eigenvalues ascending) of the analytic block-tridiagonal chain, n copies."""
+    c = np.asarray(c, dtype=float)
+    s = len(c)
+    d = np.broadcast_to(np.diag(c) + 2 * a * np.eye(s), (n, blocks, s, s)).copy()
+    b = np.broadcast_to(-a * np.eye(s), (n, blocks - 1, s, s)).copy()
+    k = np.arange(1, blocks + 1)
+    lam = np.sort((c[None, :] + 2 * a * (1 - np.cos(k * np.pi / (blocks + 1)))[:, None]).ravel())
+    return d, b, lam
+
+
+def random_band(n: int, blocks: int, s: int, seed: int, shift: float = 0.0):
+    """(D, B) of random symmetric block-tridiagonal matrices with non-symmetric B blocks."""
+    rng = np.random.default_rng(seed)
+    d = rng.standard_normal((n, blocks, s, s))
+    d = d + np.swapaxes(d, 2, 3) + shift * np.eye(s)
+    b = rng.standard_normal((n, blocks - 1, s, s))
+    return d, b
+
+
+# ------------------------------------------------------------------ dense and sparse
+def test_dense_places_every_block_and_its_transpose() -> None:
+    d, b = random_band(2, 4, 3, seed=1)
+    a = banded.dense(d, b)
+    assert a.shape == (2, 12, 12)
+    for i in range(4):
+        np.testing.assert_array_equal(a[:, 3 * i:3 * i + 3, 3 * i:3 * i + 3], d[:, i])
+        for j in range(4):
+            if j == i + 1:
+                np.testing.assert_array_equal(a[:, 3 * j:3 * j + 3, 3 * i:3 * i + 3], b[:, i])
+                np.testing.assert_array_equal(a[:, 3 * i:3 * i + 3, 3 * j:3 * j + 3], np.swapaxes(b[:, i], 1, 2))
+            elif abs(i - j) > 1:
+                assert not a[:, 3 * i:3 * i + 3, 3 * j:3 * j + 3].any()
+    for k in range(2):
+        np.testing.assert_array_equal(banded.dense_sparse_blocks(d[k], b[k]).toarray(), a[k])
+
+
+def test_the_analytic_chain_has_its_known_eigenvalues() -> None:
+    d, b, lam = chain([1.0, 3.5, 7.25], 2.0, 5)
+    np.testing.assert_allclose(np.linalg.eigvalsh(banded.dense(d, b))[0], lam, rtol=1e-13)
+
+
+# ------------------------------------------------------------------ factor and solve
+@pytest.mark.parametrize("blocks", [1, 2, 5])
+def test_factor_and_solve_equal_a_dense_solve(blocks: int) -> None:
+    d, b = random_band(3, blocks, 4, seed=blocks, shift=40.0)  # diagonally dominant: positive definite
+    a = banded.dense(d, b)
+    assert np.all(np.linalg.eigvalsh(a) > 0)
+    rhs = np.random.default_rng(7).standard_normal((3, 4 * blocks, 2))
+    f = banded.factor(d, b)
+    np.testing.assert_allclose(banded.solve(f, rhs), np.linalg.solve(a, rhs), rtol=1e-12, atol=1e-14)
+    # the kept arrays are what their names say
+    assert f.l_inv.shape == (blocks, 3, 4, 4) and f.g.shape == (blocks - 1, 3, 4, 4)
+    np.testing.assert_array_equal(f.l_inv_t, np.swapaxes(f.l_inv, 2, 3))
+    np.testing.assert_array_equal(f.g_t, np.swapaxes(f.g, 2, 3))
+    lower = np.linalg.inv(f.l_inv[0, 0])
+    np.testing.assert_allclose(lower @ lower.T, d[0, 0], rtol=1e-13)
+    assert np.allclose(np.triu(lower, 1), 0.0)
+
+
+def test_factor_with_a_shift_per_configuration() -> None:
+    d, b, lam = chain([1.0, 2.0, 4.0], 1.0, 6, n=3)
+    sigma = np.array([0.0, 0.5, -3.0])
+    f = banded.factor(d, b, sigma)
+    rhs = np.random.default_rng(3).standard_normal((3, 18, 1))
+    a = banded.dense(d, b)
+    for i in range(3):
+        expected = np.linalg.solve(a[i] - sigma[i] * np.eye(18), rhs[i])
+        np.testing.assert_allclose(banded.solve(f, rhs)[i], expected, rtol=1e-12)
+    # a scalar shift is every configuration's
+    np.testing.assert_allclose(banded.solve(banded.factor(d, b, 0.5), rhs)[2],
+                               np.linalg.solve(a[2] - 0.5 * np.eye(18), rhs[2]), rtol=1e-12)
+
+
+def test_factor_rows_keeps_the_configurations_asked_for() -> None:
+    d, b = random_band(4, 3, 2, seed=5, shift=30.0)
+    f = banded.factor(d, b)
+    rhs = np.random.default_rng(4).standard_normal((4, 6, 1))
+    which = np.array([False, True, False, True])
+    np.testing.assert_allclose(banded.solve(f.rows(which), rhs[which]), banded.solve(f, rhs)[which], rtol=1e-14)
+    np.testing.assert_allclose(banded.solve(f.rows(np.array([2])), rhs[[2]]), banded.solve(f, rhs)[[2]], rtol=1e-14)
+
+
+@pytest.mark.parametrize("at", [0, 3])
+def test_a_matrix_that_is_not_positive_definite_is_refused(at: int) -> None:
+    d, b, lam = chain([1.0, 2.0], 1.0, 4)
+    # a shift above the lowest eigenvalue: the factor fails in some block
+    with pytest.raises(ModelError, match=r"^a stiffness matrix of the sweep is singular \(a free direction\)$"):
+        banded.factor(d, b, lam[0] + 1e-3)
+    d2 = d.copy()
+    d2[0, at] = -np.eye(2)  # one block negative definite on its own
+    with pytest.raises(ModelError, match=r"^a stiffness matrix of the sweep is singular \(a free direction\)$"):
+        banded.factor(d2, b)
+
+
+# ------------------------------------------------------------------ the Sturm count
+def test_the_sturm_count_at_shifts_between_known_eigenvalues() -> None:
+    d, b, lam = chain([1.0, 3.5, 7.25], 2.0, 5, n=1)
+    mids = np.concatenate([[lam[0] - 1.0], 0.5 * (lam[1:] + lam[:-1]), [lam[-1] + 1.0]])
+    for expected, sigma in enumerate(mids):
+        if expected < len(lam) and sigma == lam[expected]:
+            continue
+        assert banded.negative_count(d, b, np.array([sigma]))[0] == np.sum(lam < sigma) == expected
+
+
+def test_the_sturm_count_per_configuration_on_random_matrices() -> None:
+    d, b = random_band(3, 6, 4, seed=11)  # indefinite
+    lam = np.linalg.eigvalsh(banded.dense(d, b))
+    # a different shift in every configuration, each halfway between two of its eigenvalues
+    picks = np.array([3, 11, 20])
+    sigma = 0.5 * (lam[np.arange(3), picks] + lam[np.arange(3), picks + 1])
+    assert list(banded.negative_count(d, b, sigma)) == list(picks + 1)
+    for i in range(3):  # and each shift in turn for all
+        counts = banded.negative_count(d, b, np.full(3, sigma[i]))
+        assert list(counts) == list(np.sum(lam < sigma[i], axis=1))
+
+
+def test_the_sturm_count_of_one_block() -> None:
+    d, b = random_band(1, 1, 5, seed=2)
+    lam = np.linalg.eigvalsh(d[0, 0])
+    for j in range(4):
+        assert banded.negative_count(d, b, np.array([0.5 * (lam[j] + lam[j + 1])]))[0] == j + 1
+
+
+# ------------------------------------------------------------------ the plan
+def test_a_plan_keeps_what_it_was_built_for() -> None:
+    m = reference_machine()
+    plan = banded.plan_band(m, "fixed-floating", 12, 0.15)
+    assert plan.machine is m and plan.support == "fixed-floating" and plan.segments == 12
+    assert plan.workpiece_side == 0.15
+    assert plan.width == 2 and plan.size == 12 and plan.blocks == 7 and plan.padded == 84
+    assert plan.nv == 6 * len(plan.body_order) == len(plan.labels) == len(plan.coordinate_kinds)
+    assert plan.labels[:6] == tuple((plan.body_order[0], c) for c in COMPONENTS)
+    assert plan.body_order[plan.load_body] == "table"
+    # a workpiece is a part of the table: the plan is the one without it
+    bare = banded.plan_band(m, "fixed-floating", 12)
+    assert bare.workpiece_side is None and bare.body_order == plan.body_order
+    # the same plan, cached
+    assert banded.band_plan_for(m, "fixed-floating", 12, 0.15) is banded.band_plan_for(m, "fixed-floating", 12, 0.15)
+    assert banded.band_plan_for(m, "fixed-floating", 12, 0.15).workpiece_side == 0.15
+
+
+def test_the_plan_of_a_machine_with_a_short_stroke_range() -> None:
+    m = reference_machine()
+    short = dataclasses.replace(m, stroke=dataclasses.replace(m.stroke, min=0.5, max=0.6))
+    # built at the middle of the range (any stroke outside it is refused)
+    plan = banded.plan_band(short, "fixed-fixed", 8, 0.15)
+    assert plan.body_order == banded.plan_band(m, "fixed-fixed", 8).body_order
+    with pytest.raises(StrokeError):
+        build_layout_batch(short, [0.7], "fixed-fixed", None, 8)
+
+
+# ------------------------------------------------------------------ chunks
+def reference_batch(n: int = 4, segments: int = 20, support: str = "fixed-fixed"):
+    m = reference_machine()
+    strokes = np.linspace(m.stroke.min, m.stroke.max, n)
+    return m, banded.plan_band(m, support, segments), build_layout_batch(m, strokes, support, None, segments)
+
+
+def same_result(a, b, rtol: float = 1e-9) -> None:
+    np.testing.assert_allclose(a.frequencies_hz, b.frequencies_hz, rtol=rtol)
+    np.testing.assert_array_equal(a.feed_mode, b.feed_mode)
+    np.testing.assert_allclose(a.feed_frequency_hz, b.feed_frequency_hz, rtol=rtol)
+    np.testing.assert_allclose(a.static_stiffness_n_per_m, b.static_stiffness_n_per_m, rtol=rtol)
+    np.testing.assert_array_equal(a.sturm_checked, b.sturm_checked)
+    np.testing.assert_array_equal(a.fallback, b.fallback)
+    for x, y in ((a.shapes, b.shapes), (a.energy, b.energy)):
+        assert (x is None) == (y is None)
+        if x is not None:  # up to sign; the energies are sign-free
+            assert x.shape == y.shape
+    if a.energy is not None:
+        np.testing.assert_allclose(a.energy, b.energy, atol=1e-6)
+
+
+def test_lowest_modes_gives_no_shapes_unless_asked() -> None:
+    _, plan, lb = reference_batch(2)
+    r = banded.lowest_modes(plan, lb)
+    assert r.shapes is None and r.energy is None
+    assert r.frequencies_hz.shape[1] >= 10
+
+
+class Spy:
+    """Records the (i, j) of every LayoutBatch.configurations call, and banded.assemble calls."""
+
+    def __init__(self, monkeypatch) -> None:
+        self.chunks: list[tuple[int, int]] = []
+        self.assembled: list[int] = []
+        configurations, assemble = LayoutBatch.configurations, banded.assemble
+
+        def spy_configurations(batch, i, j):
+            self.chunks.append((i, j))
+            return configurations(batch, i, j)
+
+        def spy_assemble(plan, batch, load=None):
+            self.assembled.append(len(batch.strokes))
+            return assemble(plan, batch, load)
+
+        monkeypatch.setattr(LayoutBatch, "configurations", spy_configurations)
+        monkeypatch.setattr(banded, "assemble", spy_assemble)
+
+
+@pytest.mark.parametrize("fit", [0, 1, 2, 3, 5])
+def test_a_chunk_is_as_many_configurations_as_fit_the_work_bound(monkeypatch, fit: int) -> None:
+    _, plan, lb = reference_batch(5)
+    whole = banded.lowest_modes(plan, lb, count=6, shapes=True)
+    per_config = 8 * plan.padded * (4 * 6 + 24 * banded.BLOCK)  # bytes of one configuration's arrays
+    monkeypatch.setattr(banded, "WORK_BYTES", fit * per_config + per_config // 2)
+    spy = Spy(monkeypatch)
+    r = banded.lowest_modes(plan, lb, count=6, shapes=True)
+    size = max(fit, 1)
+    assert spy.chunks == [(i, min(i + size, 5)) for i in range(0, 5, size)]
+    same_result(r, whole)
+
+
+def test_a_chunk_that_found_fewer_modes_is_solved_again_for_the_batch_k(monkeypatch) -> None:
+    _, plan, lb = reference_batch(4)
+    # count 1 below 150 Hz: strokes 0 and 3 need three modes (77, 77 Hz lateral, 152-160 Hz feed),
+    # 1 and 2 four (123, 123 Hz lateral, the feed at 140-142 Hz, and the first above 150 Hz)
+    each = [banded.lowest_modes(plan, lb.configurations(i, i + 1), count=1, below_hz=150.0, shapes=True)
+            for i in range(4)]
+    assert [e.frequencies_hz.shape[1] for e in each] == [3, 4, 4, 3]
+    monkeypatch.setattr(banded, "WORK_BYTES", 1)  # one configuration a chunk
+    spy = Spy(monkeypatch)
+    r = banded.lowest_modes(plan, lb, count=1, below_hz=150.0, shapes=True)
+    assert r.frequencies_hz.shape == (4, 4) and r.shapes.shape == (4, plan.nv, 4) and r.energy.shape == r.shapes.shape
+    # once per chunk, and again for a chunk with fewer than four certified (stroke 0.2 has
+    # three); not for a chunk that has four already (strokes 0.57, 0.93: Lanczos certifies more)
+    assert set(spy.assembled) == {1} and 4 < len(spy.assembled) < 8
+    monkeypatch.undo()
+    full = banded.lowest_modes(plan, lb, count=4, below_hz=150.0, shapes=True)
+    same_result(r, full)
+    np.testing.assert_array_equal(r.feed_mode, [2, 2, 2, 2])
+    np.testing.assert_allclose(r.feed_frequency_hz, [e.feed_frequency_hz[0] for e in each], rtol=1e-9)
+
+
+# ------------------------------------------------------------------ the feed mode beyond count
+@pytest.mark.parametrize("segments", [8, 20])  # the dense direct solve (nv <= 90), and Lanczos
+def test_the_feed_mode_is_found_when_it_lies_above_count_and_below_hz(segments: int) -> None:
+    """A bug this mutation run found: asked for fewer modes than the feed mode's index and a
+    ``below_hz`` under it, the dense direct solve named the first mode the feed mode (118.6 Hz
+    instead of 143.8 Hz) and a batch refused ("internal: a feed mode beyond the modes kept")."""
+    m = reference_machine()
+    layout = build_layout(m, 0.5, "fixed-fixed", None, segments)
+    dense = analysis.analyse(layout, "multibody")
+    assert dense.feed_mode == 2 and dense.frequencies_hz[2] > 140.0
+    for count in (1, 2, 3):
+        r = banded.layout_modes(layout, count, 10.0)
+        assert r.feed_mode == 2 and len(r.frequencies_hz) == 3
+        np.testing.assert_allclose(r.frequencies_hz, dense.frequencies_hz[:3], rtol=1e-9)
+    strokes = np.linspace(m.stroke.min, m.stroke.max, 4)
+    lb = build_layout_batch(m, strokes, "fixed-fixed", None, segments)
+    r = banded.lowest_modes(banded.plan_of(lb), lb, count=2, below_hz=100.0)
+    for i, s in enumerate(strokes):
+        one = analysis.analyse(build_layout(m, float(s), "fixed-fixed", None, segments), "multibody")
+        assert r.feed_mode[i] == one.feed_mode
+        assert r.feed_frequency_hz[i] == pytest.approx(one.feed_mode_hz, rel=1e-9)
