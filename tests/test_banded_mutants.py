@@ -275,3 +275,83 @@ def test_the_feed_mode_is_found_when_it_lies_above_count_and_below_hz(segments: 
         one = analysis.analyse(build_layout(m, float(s), "fixed-fixed", None, segments), "multibody")
         assert r.feed_mode[i] == one.feed_mode
         assert r.feed_frequency_hz[i] == pytest.approx(one.feed_mode_hz, rel=1e-9)
+
+
+# ------------------------------------------------------------------ certification and fallbacks
+def decoupled_nut():
+    """The reference machine with a nut of no radial and no tilt stiffness: the screw's bending
+    is decoupled from the table, and its y and z bending modes are exact pairs (a round screw
+    on isotropic bearings); the load excites only the table and the screw's axial/torsion
+    subspace, an invariant subspace of A."""
+    m = reference_machine()
+    return dataclasses.replace(m, nut=dataclasses.replace(m.nut, radial=0.0, tilt=0.0))
+
+
+def check_batch_against_dense(m, r, strokes, segments: int) -> None:
+    k = r.frequencies_hz.shape[1]
+    for i, s in enumerate(strokes):
+        one = analysis.analyse(build_layout(m, float(s), "fixed-fixed", None, segments), "multibody")
+        assert np.sum(one.frequencies_hz < 1000.0) < k
+        np.testing.assert_allclose(r.frequencies_hz[i], one.frequencies_hz[:k], rtol=1e-9)
+        assert r.feed_mode[i] == one.feed_mode
+        assert r.feed_frequency_hz[i] == pytest.approx(one.feed_mode_hz, rel=1e-9)
+        assert r.static_stiffness_n_per_m[i] == pytest.approx(one.static_stiffness_n_per_m, rel=1e-9)
+        if r.energy is not None:  # each mode's kinetic energy terms sum to 1 (mass-normalised)
+            np.testing.assert_allclose(r.energy[i].sum(axis=0), 1.0, rtol=1e-9)
+
+
+def test_exact_pairs_missed_by_a_single_vector_lanczos_are_caught_by_the_sturm_count(monkeypatch) -> None:
+    """One start vector finds one vector of each exact pair: the Sturm count sees the partner
+    missing, and the second try (a block of two) certifies every configuration."""
+    m = decoupled_nut()
+    strokes = np.linspace(m.stroke.min, m.stroke.max, 6)
+    lb = build_layout_batch(m, strokes, "fixed-fixed", None, 20)
+    plan = banded.plan_of(lb)
+    assert plan.nv > banded.DENSE_DIRECT_MAX
+    monkeypatch.setattr(banded, "BLOCK", 1)
+    r = banded.lowest_modes(plan, lb, shapes=True)
+    assert r.fallback.all() and r.sturm_checked.all()
+    f = r.frequencies_hz
+    assert np.any(np.abs(f[:, 1:] / f[:, :-1] - 1) < 1e-12)  # the exact pairs are there
+    check_batch_against_dense(m, r, strokes, 20)
+
+
+def test_a_breakdown_and_a_configuration_only_the_dense_solver_certifies(monkeypatch) -> None:
+    """25 modes with one start vector: the load's Krylov space exhausts its invariant subspace
+    (breakdown: Lanczos goes on from fresh directions), five configurations are certified so,
+    the last one neither so nor with a block of two: the dense solver gives its modes."""
+    m = decoupled_nut()
+    strokes = np.linspace(m.stroke.min, m.stroke.max, 6)
+    lb = build_layout_batch(m, strokes, "fixed-fixed", None, 16)
+    monkeypatch.setattr(banded, "BLOCK", 1)
+    seeds = []
+    rng = np.random.default_rng
+
+    def spy(seed=None):
+        seeds.append(seed)
+        return rng(seed)
+
+    monkeypatch.setattr(np.random, "default_rng", spy)
+    r = banded.lowest_modes(banded.plan_of(lb), lb, count=25, shapes=True)
+    monkeypatch.undo()
+    assert banded.SEED + 38 in seeds  # fresh directions at dim 38: the breakdown
+    assert r.frequencies_hz.shape == (6, 25)
+    np.testing.assert_array_equal(r.fallback, [False] * 5 + [True])
+    np.testing.assert_array_equal(r.sturm_checked, [True] * 5 + [False])
+    check_batch_against_dense(m, r, strokes, 16)
+
+
+def test_every_mode_below_hz_is_more_than_lanczos_holds_so_the_dense_solver_gives_them(monkeypatch) -> None:
+    m = reference_machine()
+    layout = build_layout(m, 0.5, "fixed-fixed", None, 16)
+    dense = analysis.analyse(layout, "multibody")
+    r = banded.layout_modes(layout, 10, 1e6)  # every one of the 102 modes is below 1 MHz
+    assert len(r.frequencies_hz) == 102 and r.fallback and not r.sturm_checked
+    np.testing.assert_allclose(r.frequencies_hz, dense.frequencies_hz, rtol=1e-9)
+    assert r.feed_mode == dense.feed_mode
+    monkeypatch.setattr(banded, "DENSE_FALLBACK_MAX", 101)
+    with pytest.raises(ModelError, match=r"^the banded eigensolver could not certify the lowest modes of 1 "
+                                         r"configuration\(s\) of 102 coordinates, too many for the dense solver$"):
+        banded.layout_modes(layout, 10, 1e6)
+    monkeypatch.setattr(banded, "DENSE_FALLBACK_MAX", 102)
+    assert len(banded.layout_modes(layout, 10, 1e6).frequencies_hz) == 102
