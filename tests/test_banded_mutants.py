@@ -9,13 +9,20 @@ diagonal blocks ``diag(c) + 2 a E`` and sub-diagonal blocks ``-a E``; its eigenv
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
 
 from bs_pin import analysis, banded
 from bs_pin.errors import ModelError, StrokeError
-from bs_pin.layout import COMPONENTS, LayoutBatch, build_layout, build_layout_batch
+from bs_pin.layout import (
+    COMPONENTS,
+    LayoutBatch,
+    LoadPoint,
+    build_layout,
+    build_layout_batch,
+)
 from bs_pin.machine import reference_machine
 
 
@@ -355,3 +362,53 @@ def test_every_mode_below_hz_is_more_than_lanczos_holds_so_the_dense_solver_give
         banded.layout_modes(layout, 10, 1e6)
     monkeypatch.setattr(banded, "DENSE_FALLBACK_MAX", 102)
     assert len(banded.layout_modes(layout, 10, 1e6).frequencies_hz) == 102
+
+
+# ------------------------------------------------------------------ how many modes
+def test_the_dense_direct_solve_keeps_what_the_neediest_configuration_needs() -> None:
+    m = reference_machine()
+    strokes = np.linspace(m.stroke.min, m.stroke.max, 4)
+    lb = build_layout_batch(m, strokes, "fixed-fixed", None, 8)
+    plan = banded.plan_of(lb)
+    assert plan.nv <= banded.DENSE_DIRECT_MAX
+    below = [np.sum(analysis.analyse(build_layout(m, float(s), "fixed-fixed", None, 8), "multibody")
+                    .frequencies_hz < 150.0) for s in strokes]
+    r = banded.lowest_modes(plan, lb, count=1, below_hz=150.0)
+    assert r.frequencies_hz.shape == (4, max(below) + 1) and max(below) > min(below)
+    assert banded.lowest_modes(plan, lb, count=9, below_hz=150.0).frequencies_hz.shape == (4, 9)
+    assert banded.lowest_modes(plan, lb, count=plan.nv + 5).frequencies_hz.shape == (4, plan.nv)  # at most nv
+
+
+def test_a_mode_exactly_at_below_hz_is_the_first_above_not_below() -> None:
+    m = reference_machine()
+    lb = build_layout_batch(m, [0.5], "fixed-fixed", None, 8)
+    plan = banded.plan_of(lb)
+    d, b, _, _ = banded.assemble(plan, lb)
+    lam = np.linalg.eigh(banded.dense(d, b))[0][0]  # the dense direct solve's own eigenvalues
+    # a frequency f whose (2 pi f)^2 is eigenvalue 6 to the bit (found among its neighbours)
+    f = math.sqrt(lam[6]) / (2 * math.pi)
+    while (2.0 * math.pi * f) ** 2 != lam[6]:
+        f = float(np.nextafter(f, np.inf if (2.0 * math.pi * f) ** 2 < lam[6] else -np.inf))
+    assert banded.lowest_modes(plan, lb, count=1, below_hz=f).frequencies_hz.shape == (1, 7)
+    assert banded.lowest_modes(plan, lb, count=1, below_hz=float(np.nextafter(f, np.inf))).frequencies_hz.shape == (1, 8)
+
+
+# ------------------------------------------------------------------ a load elsewhere
+def test_a_load_elsewhere_is_the_layouts_own() -> None:
+    m = reference_machine()
+    layout = build_layout(m, 0.5, "fixed-fixed", None, 20)
+    x, _, z = layout.load.point_world
+    layout = dataclasses.replace(layout, load=LoadPoint("table", (x + 0.05, 0.03, z + 0.02), (0.6, 0.8, 0.0)))
+    lumped = analysis.analyse(layout, "lumped")
+    r = banded.layout_modes(layout)
+    assert r.static_stiffness_n_per_m == pytest.approx(lumped.static_stiffness_n_per_m, rel=1e-9)
+    assert r.static_stiffness_n_per_m > 2 * banded.layout_modes(build_layout(m, 0.5, "fixed-fixed", None, 20)) \
+        .static_stiffness_n_per_m  # not the default load's (x at the table's centre of gravity)
+    index = [lumped.labels.index(label) for label in r.labels]
+    np.testing.assert_allclose(r.load, lumped.system.load[index], rtol=1e-12, atol=1e-15)
+    assert r.feed_mode == analysis.analyse(layout, "multibody").feed_mode
+    assert r.sturm_checked and not r.fallback
+    # the sparse M and K, and their static stiffness 1 / (g^T K^-1 g)
+    k = r.stiffness.toarray()
+    assert 1.0 / (r.load @ np.linalg.solve(k, r.load)) == pytest.approx(r.static_stiffness_n_per_m, rel=1e-9)
+    np.testing.assert_allclose(r.mass.toarray(), lumped.system.mass[np.ix_(index, index)], atol=1e-12)
