@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from bs_pin import analysis, banded
-from bs_pin.errors import ModelError, StrokeError
+from bs_pin.errors import ModelError, StrokeError, WorkpieceError
 from bs_pin.layout import (
     COMPONENTS,
     LayoutBatch,
@@ -163,6 +163,13 @@ def test_a_plan_keeps_what_it_was_built_for() -> None:
     # a workpiece is a part of the table: the plan is the one without it
     bare = banded.plan_band(m, "fixed-floating", 12)
     assert bare.workpiece_side is None and bare.body_order == plan.body_order
+    # a side that cannot fit on the table is refused as a batch with that cube refuses it
+    with pytest.raises(WorkpieceError, match=r"^workpiece side = 5\.0: the cube must fit on the table top"):
+        banded.plan_band(m, "fixed-floating", 12, 5.0)
+    # the defaults: fixed-fixed, 33 segments, no workpiece
+    for default in (banded.plan_band(m), banded.band_plan_for(m)):
+        assert (default.support, default.segments, default.workpiece_side) == ("fixed-fixed", 33, None)
+        assert default.nv == 204  # 33 segments, the nut block, the table
     # the same plan, cached
     assert banded.band_plan_for(m, "fixed-floating", 12, 0.15) is banded.band_plan_for(m, "fixed-floating", 12, 0.15)
     assert banded.band_plan_for(m, "fixed-floating", 12, 0.15).workpiece_side == 0.15
@@ -232,7 +239,7 @@ def test_a_chunk_is_as_many_configurations_as_fit_the_work_bound(monkeypatch, fi
     _, plan, lb = reference_batch(5)
     whole = banded.lowest_modes(plan, lb, count=6, shapes=True)
     per_config = 8 * plan.padded * (4 * 6 + 24 * banded.BLOCK)  # bytes of one configuration's arrays
-    monkeypatch.setattr(banded, "WORK_BYTES", fit * per_config + per_config // 2)
+    monkeypatch.setattr(banded, "WORK_BYTES", fit * per_config if fit else per_config // 2)  # exactly fit
     spy = Spy(monkeypatch)
     r = banded.lowest_modes(plan, lb, count=6, shapes=True)
     size = max(fit, 1)
