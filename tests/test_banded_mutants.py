@@ -245,6 +245,9 @@ def test_a_chunk_is_as_many_configurations_as_fit_the_work_bound(monkeypatch, fi
     size = max(fit, 1)
     assert spy.chunks == [(i, min(i + size, 5)) for i in range(0, 5, size)]
     same_result(r, whole)
+    bare = banded.lowest_modes(plan, lb, count=6)  # no shapes: none joined
+    assert bare.shapes is None and bare.energy is None
+    np.testing.assert_allclose(bare.frequencies_hz, whole.frequencies_hz, rtol=1e-9)
 
 
 def test_a_chunk_that_found_fewer_modes_is_solved_again_for_the_batch_k(monkeypatch) -> None:
@@ -419,3 +422,21 @@ def test_a_load_elsewhere_is_the_layouts_own() -> None:
     k = r.stiffness.toarray()
     assert 1.0 / (r.load @ np.linalg.solve(k, r.load)) == pytest.approx(r.static_stiffness_n_per_m, rel=1e-9)
     np.testing.assert_allclose(r.mass.toarray(), lumped.system.mass[np.ix_(index, index)], atol=1e-12)
+
+
+def test_on_the_dense_direct_path_only_the_chunks_with_fewer_modes_are_solved_again(monkeypatch) -> None:
+    """The dense direct solve keeps exactly what its configuration needs, so each chunk's width
+    is known: those with k already are kept as they are."""
+    m = reference_machine()
+    strokes = np.linspace(m.stroke.min, m.stroke.max, 4)
+    lb = build_layout_batch(m, strokes, "fixed-fixed", None, 8)
+    plan = banded.plan_of(lb)
+    widths = [banded.lowest_modes(plan, lb.configurations(i, i + 1), count=1, below_hz=150.0).frequencies_hz.shape[1]
+              for i in range(4)]
+    k = max(widths)
+    assert 0 < widths.count(k) < 4
+    monkeypatch.setattr(banded, "WORK_BYTES", 1)
+    spy = Spy(monkeypatch)
+    r = banded.lowest_modes(plan, lb, count=1, below_hz=150.0)
+    assert r.frequencies_hz.shape == (4, k)
+    assert len(spy.assembled) == 4 + sum(w < k for w in widths)
