@@ -440,3 +440,50 @@ def test_on_the_dense_direct_path_only_the_chunks_with_fewer_modes_are_solved_ag
     r = banded.lowest_modes(plan, lb, count=1, below_hz=150.0)
     assert r.frequencies_hz.shape == (4, k)
     assert len(spy.assembled) == 4 + sum(w < k for w in widths)
+
+
+@pytest.mark.parametrize("mass_diameter", [0.06, 0.08, 0.1])
+@pytest.mark.parametrize("nut_coupled", [True, False])
+def test_a_feed_mode_high_among_the_modes_is_proven_not_guessed(mass_diameter: float, nut_coupled: bool) -> None:
+    """A heavy screw (its mass diameter 2 to 3 times its stiffness diameter) puts three to eight
+    lateral and torsional modes below the feed mode: asked for one mode below 1 Hz, Lanczos must
+    go on until the feed mode is proven (its share of the load more than every mode not found
+    could carry), and name it as the dense path does."""
+    m = reference_machine()
+    nut = m.nut if nut_coupled else decoupled_nut().nut
+    m = dataclasses.replace(m, screw=dataclasses.replace(m.screw, mass_diameter=mass_diameter), nut=nut)
+    layout = build_layout(m, 0.5, "fixed-fixed", None, 20)
+    dense = analysis.analyse(layout, "multibody")
+    assert dense.feed_mode >= 3
+    r = banded.layout_modes(layout, 1, 1.0)
+    assert r.feed_mode == dense.feed_mode and r.sturm_checked
+    k = len(r.frequencies_hz)
+    assert k > dense.feed_mode
+    np.testing.assert_allclose(r.frequencies_hz, dense.frequencies_hz[:k], rtol=1e-9)
+
+
+def test_a_batch_proves_each_configurations_feed_mode_on_its_own() -> None:
+    """The proof is per configuration: one configuration's well-converged feed mode proves
+    nothing about another's."""
+    m = reference_machine()
+    m = dataclasses.replace(m, screw=dataclasses.replace(m.screw, mass_diameter=0.1), nut=decoupled_nut().nut)
+    strokes = np.linspace(m.stroke.min, m.stroke.max, 5)
+    lb = build_layout_batch(m, strokes, "fixed-fixed", None, 20)
+    r = banded.lowest_modes(banded.plan_of(lb), lb, count=1, below_hz=1.0)
+    k = r.frequencies_hz.shape[1]
+    for i, s in enumerate(strokes):
+        one = analysis.analyse(build_layout(m, float(s), "fixed-fixed", None, 20), "multibody")
+        assert r.feed_mode[i] == one.feed_mode >= 3
+        np.testing.assert_allclose(r.frequencies_hz[i], one.frequencies_hz[:k], rtol=1e-9)
+
+
+def test_sixty_modes_fit_the_first_lanczos_run() -> None:
+    """The basis may grow to 4 count + 6 blocks (here 258 vectors): the 60 lowest modes of a
+    60-segment screw (126 vectors) need no second try."""
+    m = reference_machine()
+    layout = build_layout(m, 0.5, "fixed-fixed", None, 60)
+    r = banded.layout_modes(layout, 60, 1.0)
+    k = len(r.frequencies_hz)
+    assert k >= 60 and r.sturm_checked and not r.fallback
+    dense = analysis.analyse(layout, "multibody")
+    np.testing.assert_allclose(r.frequencies_hz, dense.frequencies_hz[:k], rtol=1e-9)
