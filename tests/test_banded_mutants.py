@@ -487,3 +487,47 @@ def test_sixty_modes_fit_the_first_lanczos_run() -> None:
     assert k >= 60 and r.sturm_checked and not r.fallback
     dense = analysis.analyse(layout, "multibody")
     np.testing.assert_allclose(r.frequencies_hz, dense.frequencies_hz[:k], rtol=1e-9)
+
+
+def test_a_single_start_vector_in_the_loads_invariant_subspace_is_refused_by_the_sturm_count(monkeypatch) -> None:
+    """With one start vector (the load) and the screw's bending decoupled from the table, Lanczos
+    sees only the load's invariant subspace: asked for one mode, it finds the feed mode
+    (143.8 Hz) and proves it, but the Sturm count finds the bending pair below it (49.1 Hz)
+    missing. Accepting that one mode would be wrong; the fallbacks give the pair too."""
+    m = decoupled_nut()
+    layout = build_layout(m, 0.5, "fixed-fixed", None, 20)
+    dense = analysis.analyse(layout, "multibody")
+    monkeypatch.setattr(banded, "BLOCK", 1)
+    r = banded.layout_modes(layout, 1, 1.0)
+    assert r.fallback and r.feed_mode == dense.feed_mode == 2
+    k = len(r.frequencies_hz)
+    np.testing.assert_allclose(r.frequencies_hz, dense.frequencies_hz[:k], rtol=1e-9)
+    assert r.frequencies_hz[0] == pytest.approx(49.07, abs=0.01)
+
+
+def test_a_load_that_does_no_work_is_refused() -> None:
+    layout = build_layout(reference_machine(), 0.5, "fixed-fixed", None, 20)
+    layout = dataclasses.replace(layout, load=LoadPoint("table", layout.load.point_world, (0.0, 0.0, 0.0)))
+    with pytest.raises(ModelError, match=r"^the static load does no work on any coordinate \(zero load vector\)$"):
+        banded.layout_modes(layout)
+
+
+def test_the_same_modes_on_every_run() -> None:
+    """Fixed start vectors: two runs agree to the bit (not only to round-off)."""
+    _, plan, lb = reference_batch(3)
+    a, b = (banded.lowest_modes(plan, lb, shapes=True) for _ in range(2))
+    np.testing.assert_array_equal(a.frequencies_hz, b.frequencies_hz)
+    np.testing.assert_array_equal(a.shapes, b.shapes)
+
+
+def test_ninety_coordinates_are_solved_dense_and_say_so() -> None:
+    m = reference_machine()
+    lb = build_layout_batch(m, [0.3, 0.9], "fixed-fixed", None, 14)
+    plan = banded.plan_of(lb)
+    assert plan.nv == banded.DENSE_DIRECT_MAX == 90
+    r = banded.lowest_modes(plan, lb, count=1, below_hz=150.0)
+    assert r.fallback.dtype == bool and not r.fallback.any() and r.sturm_checked.all()
+    # the dense solve keeps exactly what is needed: every mode below 150 Hz, the next and the feed mode
+    below = [np.sum(analysis.analyse(build_layout(m, s, "fixed-fixed", None, 14), "multibody").frequencies_hz < 150.0)
+             for s in (0.3, 0.9)]
+    assert r.frequencies_hz.shape == (2, max(max(below) + 1, int(r.feed_mode.max()) + 1))
