@@ -531,3 +531,38 @@ def test_ninety_coordinates_are_solved_dense_and_say_so() -> None:
     below = [np.sum(analysis.analyse(build_layout(m, s, "fixed-fixed", None, 14), "multibody").frequencies_hz < 150.0)
              for s in (0.3, 0.9)]
     assert r.frequencies_hz.shape == (2, max(max(below) + 1, int(r.feed_mode.max()) + 1))
+
+
+# ------------------------------------------------------------------ refusals
+def test_a_batch_of_another_plan_is_refused() -> None:
+    _, plan, lb = reference_batch(2, segments=20)
+    other = build_layout_batch(reference_machine(), [0.5], "fixed-fixed", None, 8)
+    with pytest.raises(ValueError, match=r"^the batch is not a layout of this band plan \(other bodies or springs\)$"):
+        banded.assemble(plan, other)
+    # the same bodies, one spring fewer
+    with pytest.raises(ValueError, match=r"^the batch is not a layout of this band plan"):
+        banded.assemble(plan, dataclasses.replace(lb, bushings=lb.bushings[:-1]))
+
+
+def test_a_body_without_mass_or_with_a_rotary_inertia_not_positive_is_refused() -> None:
+    _, plan, lb = reference_batch(2, segments=20)
+    body = plan.body_order[3]
+
+    def with_parts(**change):
+        return dataclasses.replace(lb, parts=tuple(dataclasses.replace(p, **{k: f(p) for k, f in change.items()})
+                                                   if p.body == body else p for p in lb.parts))
+
+    with np.errstate(invalid="ignore", divide="ignore"):  # its centre of gravity is 0/0
+        massless = with_parts(mass=lambda p: np.where(np.arange(2) == 1, 0.0, p.mass))
+        with pytest.raises(ModelError, match=rf"^body '{body}' has no mass: its mass matrix is not positive definite$"):
+            banded.mass_factors(plan, massless)
+    flat = with_parts(inertia=lambda p: p.inertia * np.array([1.0, -1.0, 1.0]))
+    with pytest.raises(ModelError, match=rf"^body '{body}': its rotary inertia is not positive definite$"):
+        banded.mass_factors(plan, flat)
+    centres, l_inv = banded.mass_factors(plan, lb)  # and what it gives: M = L L^T body by body
+    props = lb.mass_properties()
+    m, _, inertia = props[body]
+    block = np.linalg.inv(l_inv[:, 3])
+    np.testing.assert_allclose(block[:, :3, :3] @ np.swapaxes(block[:, :3, :3], 1, 2), m[:, None, None] * np.eye(3))
+    np.testing.assert_allclose(block[:, 3:, 3:] @ np.swapaxes(block[:, 3:, 3:], 1, 2), inertia, rtol=1e-12)
+    np.testing.assert_array_equal(centres[:, 3], props[body][1])
