@@ -160,6 +160,8 @@ def test_a_plan_keeps_what_it_was_built_for() -> None:
     assert plan.nv == 6 * len(plan.body_order) == len(plan.labels) == len(plan.coordinate_kinds)
     assert plan.labels[:6] == tuple((plan.body_order[0], c) for c in COMPONENTS)
     assert plan.body_order[plan.load_body] == "table"
+    for a in (plan.end_spring, plan.end_body, plan.end_sign, plan.end_lead, plan.pair_first, plan.pair_second):
+        assert not a.flags.writeable  # a cached plan is shared by every sweep: read-only
     # a workpiece is a part of the table: the plan is the one without it
     bare = banded.plan_band(m, "fixed-floating", 12)
     assert bare.workpiece_side is None and bare.body_order == plan.body_order
