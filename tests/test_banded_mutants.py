@@ -137,7 +137,8 @@ def test_the_sturm_count_per_configuration_on_random_matrices() -> None:
     # a different shift in every configuration, each halfway between two of its eigenvalues
     picks = np.array([3, 11, 20])
     sigma = 0.5 * (lam[np.arange(3), picks] + lam[np.arange(3), picks + 1])
-    assert list(banded.negative_count(d, b, sigma)) == list(picks + 1)
+    counts = banded.negative_count(d, b, sigma)
+    assert counts.dtype.kind == "i" and list(counts) == list(picks + 1)  # counts, not floats
     for i in range(3):  # and each shift in turn for all
         counts = banded.negative_count(d, b, np.full(3, sigma[i]))
         assert list(counts) == list(np.sum(lam < sigma[i], axis=1))
