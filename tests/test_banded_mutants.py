@@ -307,11 +307,11 @@ def decoupled_nut():
     return dataclasses.replace(m, nut=dataclasses.replace(m.nut, radial=0.0, tilt=0.0))
 
 
-def check_batch_against_dense(m, r, strokes, segments: int) -> None:
+def check_batch_against_dense(m, r, strokes, segments: int, below_hz: float = 1000.0) -> None:
     k = r.frequencies_hz.shape[1]
     for i, s in enumerate(strokes):
         one = analysis.analyse(build_layout(m, float(s), "fixed-fixed", None, segments), "multibody")
-        assert np.sum(one.frequencies_hz < 1000.0) < k
+        assert np.sum(one.frequencies_hz < below_hz) < k
         np.testing.assert_allclose(r.frequencies_hz[i], one.frequencies_hz[:k], rtol=1e-9)
         assert r.feed_mode[i] == one.feed_mode
         assert r.feed_frequency_hz[i] == pytest.approx(one.feed_mode_hz, rel=1e-9)
@@ -569,3 +569,18 @@ def test_a_body_without_mass_or_with_a_rotary_inertia_not_positive_is_refused() 
     np.testing.assert_allclose(block[:, :3, :3] @ np.swapaxes(block[:, :3, :3], 1, 2), m[:, None, None] * np.eye(3))
     np.testing.assert_allclose(block[:, 3:, 3:] @ np.swapaxes(block[:, 3:, 3:], 1, 2), inertia, rtol=1e-12)
     np.testing.assert_array_equal(centres[:, 3], props[body][1])
+
+
+def test_a_feed_mode_beyond_the_modes_every_configuration_certified_is_asked_for() -> None:
+    """A heavy screw on the reference nut: across the stroke the feed mode is the 6th to the 9th
+    mode. Some configurations certify fewer modes than another's feed mode index; the batch is
+    solved again asking for that many, and every configuration's feed mode is the dense path's."""
+    m = reference_machine()
+    m = dataclasses.replace(m, screw=dataclasses.replace(m.screw, mass_diameter=0.1))
+    strokes = np.linspace(m.stroke.min, m.stroke.max, 6)
+    lb = build_layout_batch(m, strokes, "fixed-fixed", None, 20)
+    r = banded.lowest_modes(banded.plan_of(lb), lb, count=1, below_hz=1.0, shapes=True)
+    np.testing.assert_array_equal(r.feed_mode, [8, 6, 5, 5, 6, 8])
+    assert r.frequencies_hz.shape == (6, 9) and r.shapes.shape[2] == 9
+    assert r.sturm_checked.all() and not r.fallback.any()
+    check_batch_against_dense(m, r, strokes, 20, below_hz=1.0)
