@@ -418,10 +418,15 @@ def _feed_mode_targeted(a: np.ndarray, eigenvalues: np.ndarray, x: np.ndarray,
     r"""Index of the feed mode (largest |h . y_j|, y the unit eigenvectors of A) without all of them.
 
     The static shape x = A^-1 h is close to the feed mode; its Rayleigh quotient picks a
-    candidate eigenvalue, one shifted inverse iteration (shift 1e-9 relative below it) gives
-    that eigenvector y_c, and if (h^ . y_c)^2 > 1/2, h^ = h / |h|, no other mode can have a
-    larger share (the (h^ . y_j)^2 sum to |h^|^2 = 1): the candidate is proven. Configurations
-    where it is not (or the candidate is nearly degenerate) take the full eigendecomposition.
+    candidate eigenvalue lam, one shifted inverse iteration (shift 1e-9 relative below it)
+    gives z, close to that eigenvector y_c. If |h^ . y_c| > 1/sqrt(2), h^ = h / |h|, no other
+    mode can have a larger share (the (h^ . y_j)^2 sum to |h^|^2 = 1): the candidate is
+    proven. z is only close to y_c when x has a part along y_c, so the proof bounds the
+    distance instead of assuming it: with z^ = z / |z|, every other eigenvalue at least ``gap``
+    from lam and the residual r = A z^ - lam z^, the angle between z^ and y_c has
+    sin <= |r| / gap, so |h^ . y_c| >= |h^ . z^| - |r| / gap. Configurations where the bound
+    does not prove it (a candidate the load does not excite, nearly degenerate modes) take
+    the full eigendecomposition.
     """
     n, nv = x.shape
     rayleigh = np.einsum("ni,nij,nj->n", x, a, x) / np.einsum("ni,ni->n", x, x)
@@ -430,12 +435,15 @@ def _feed_mode_targeted(a: np.ndarray, eigenvalues: np.ndarray, x: np.ndarray,
     scale = np.abs(eigenvalues).max(axis=1)
     gaps = np.abs(eigenvalues - lam[:, None])
     gaps[np.arange(n), candidate] = np.inf
-    separated = gaps.min(axis=1) > 1e-6 * scale
+    gap = gaps.min(axis=1)
+    separated = gap > 1e-6 * scale
     shift = lam - 1e-9 * np.maximum(np.abs(lam), 1e-300)
     z = np.linalg.solve(a - shift[:, None, None] * np.eye(nv), x[:, :, None])[:, :, 0]
+    z /= np.linalg.norm(z, axis=1, keepdims=True)
     unit = h / np.linalg.norm(h, axis=1, keepdims=True)
-    share = np.einsum("ni,ni->n", unit, z) ** 2 / np.einsum("ni,ni->n", z, z)
-    proven = separated & np.isfinite(share) & (share > 0.5)
+    residual = np.linalg.norm(np.einsum("nij,nj->ni", a, z) - lam[:, None] * z, axis=1)
+    bound = np.abs(np.einsum("ni,ni->n", unit, z)) - residual / gap  # <= |h^ . y_c|
+    proven = separated & np.isfinite(bound) & (bound > math.sqrt(0.5))
     if not proven.all():
         rest = ~proven
         _, y = np.linalg.eigh(a[rest])

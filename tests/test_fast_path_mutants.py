@@ -1,0 +1,148 @@
+"""The fast path's feed mode on spectra built to fool its shortcut (mutation run of batch.py).
+
+``solve_batch`` finds the feed mode (the largest |g . phi_j|) without all the eigenvectors:
+a candidate from the static shape, one inverse iteration, and a proof that the candidate
+holds more than half of the load's share. These tests give it (M, K, g) whose answer is
+known from the full eigendecomposition and where a careless proof goes wrong: a mode the
+load does not excite lying where the static shape points, two modes closer than the inverse
+iteration can tell apart with the load shared between them, and random spectra by the batch.
+M is the identity (unit masses and inertias: a valid block-diagonal mass matrix), so the
+eigenvectors of K are the mode shapes and g is h.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bs_pin.batch import plan_for, solve_batch
+from bs_pin.machine import Machine
+
+
+@pytest.fixture(scope="module")
+def plan(machine: Machine):
+    return plan_for(machine, "fixed-fixed", 3, None)  # 24 coordinates
+
+
+def _rotation(nv: int, seed: int) -> np.ndarray:
+    q, _ = np.linalg.qr(np.random.default_rng(seed).standard_normal((nv, nv)))
+    return q
+
+
+def _stiffness(q: np.ndarray, eigenvalues: np.ndarray) -> np.ndarray:
+    k = (q * eigenvalues) @ q.T
+    return 0.5 * (k + k.T)
+
+
+def _feed_by_eigh(k: np.ndarray, g: np.ndarray) -> tuple[int, np.ndarray]:
+    """The feed mode and the load's share of every mode, from all the eigenvectors."""
+    _, y = np.linalg.eigh(k)
+    share = (g @ y) ** 2 / (g @ g)
+    return int(np.argmax(share)), share
+
+
+def _solve(plan, ks: list[np.ndarray], gs: list[np.ndarray], shapes: bool = False):
+    n, nv = len(ks), plan.nv
+    return solve_batch(plan, np.broadcast_to(np.eye(nv), (n, nv, nv)).copy(), np.stack(ks), np.stack(gs),
+                       shapes=shapes)
+
+
+def _spectrum(nv: int, low: list[float], top: float = 2e6) -> np.ndarray:
+    lam = np.geomspace(5e5, top, nv)
+    lam[:len(low)] = low
+    return np.sort(lam)
+
+
+def test_a_mode_the_load_does_not_excite_is_never_the_feed_mode(plan) -> None:
+    """The load excites modes 0 and 2 only (shares 1/101 and 100/101); mode 1, between them,
+    lies nearest the static shape's Rayleigh quotient. Its inverse iteration cannot reach it
+    (the static shape has no part along it) and lands near mode 2: a proof that trusts the
+    iterate would name mode 1, which does no work under the load."""
+    nv = plan.nv
+    ks, gs = [], []
+    for seed, middle in enumerate((3.5e4, 3.3e4, 3.7e4)):
+        q = _rotation(nv, seed)
+        ks.append(_stiffness(q, _spectrum(nv, [1e4, middle, 4e4])))
+        gs.append(q[:, 0] + 10.0 * q[:, 2])
+    for shapes in (False, True):
+        result = _solve(plan, ks, gs, shapes)
+        np.testing.assert_array_equal(result.feed_mode, [2, 2, 2])
+        np.testing.assert_allclose(result.feed_frequency_hz, np.sqrt(4e4) / (2 * np.pi), rtol=1e-12)
+    for k, g in zip(ks, gs):
+        feed, share = _feed_by_eigh(k, g)
+        assert feed == 2 and share[1] < 1e-20
+
+
+def test_the_lowest_mode_unexcited_and_the_feed_mode_above_it(plan) -> None:
+    """The load does no work on the lowest mode (a lateral mode under an axial load): the
+    feed mode is the next one up, whatever Rayleigh quotient the static shape has."""
+    nv = plan.nv
+    ks, gs, feeds = [], [], []
+    for seed in range(6):
+        q = _rotation(nv, 10 + seed)
+        k = _stiffness(q, _spectrum(nv, [1e3 * (1 + seed), 2e4, 6e4, 9e4]))
+        g = 3.0 * q[:, 1] + q[:, 2] + 0.5 * q[:, 3] + 0.2 * q[:, nv - 1]
+        ks.append(k), gs.append(g)
+        feed, share = _feed_by_eigh(k, g)
+        assert share[0] < 1e-20
+        feeds.append(feed)
+    result = _solve(plan, ks, gs)
+    assert feeds == [1] * 6
+    np.testing.assert_array_equal(result.feed_mode, feeds)
+
+
+@pytest.mark.parametrize("top", [2e6, 2e9, 2e12])
+@pytest.mark.parametrize("lower_share", [0.55, 0.40])
+def test_two_modes_closer_than_the_inverse_iteration_can_part(plan, top: float, lower_share: float) -> None:
+    """Two modes 1e-12 x the largest eigenvalue apart (far below the iteration's shift, 1e-9
+    of the eigenvalue): an iterate is then any mix of the two and holds their joint share of
+    the load, 0.95, so it proves nothing about either. The answer is the mode of the larger
+    share (0.55 against 0.40; the other 0.05 on the highest mode pulls the Rayleigh quotient
+    above both), on any scale of stiffness."""
+    nv = plan.nv
+    pair = 3e-3 * top
+    ks, gs = [], []
+    for seed in range(3):
+        q = _rotation(nv, 20 + seed)
+        lam = _spectrum(nv, [1e-4 * top, pair, pair + 1e-12 * top], top=top)
+        lam[3:] = np.geomspace(2e-2 * top, top, nv - 3)
+        ks.append(_stiffness(q, lam))
+        gs.append(np.sqrt(lower_share) * q[:, 1] + np.sqrt(0.95 - lower_share) * q[:, 2]
+                  + np.sqrt(0.05) * q[:, nv - 1])
+    expected = 1 if lower_share > 0.5 else 2
+    for k, g in zip(ks, gs):
+        feed, share = _feed_by_eigh(k, g)
+        assert feed == expected and abs(share[1] - lower_share) < 1e-2
+    np.testing.assert_array_equal(_solve(plan, ks, gs).feed_mode, [expected] * 3)
+
+
+def test_random_spectra_by_the_batch_equal_the_full_eigendecomposition(plan) -> None:
+    """Random stiffness spectra and loads, some with close pairs or unexcited modes, solved
+    as one batch: the feed mode and its frequency are the full eigendecomposition's, and the
+    static stiffness is 1 / (g^T K^-1 g)."""
+    nv, rng = plan.nv, np.random.default_rng(7)
+    ks, gs = [], []
+    for i in range(60):
+        q = _rotation(nv, 100 + i)
+        lam = np.sort(10.0 ** rng.uniform(3, 8, nv))
+        if i % 3 == 1:  # a close pair somewhere
+            j = int(rng.integers(0, nv - 1))
+            lam[j + 1] = lam[j] * (1 + 10.0 ** rng.uniform(-13, -5))
+            lam = np.sort(lam)
+        c = rng.standard_normal(nv) * 10.0 ** rng.uniform(-3, 0, nv)
+        if i % 4 == 2:  # modes the load does not excite
+            c[rng.choice(nv, 6, replace=False)] = 0.0
+        ks.append(_stiffness(q, lam)), gs.append(q @ c)
+    result = _solve(plan, ks, gs)
+    checked = 0
+    for i, (k, g) in enumerate(zip(ks, gs)):
+        feed, share = _feed_by_eigh(k, g)
+        top2 = np.sort(share)[-2:]
+        if top2[1] - top2[0] < 1e-3:  # no clear winner: any of the two is right
+            continue
+        checked += 1
+        assert result.feed_mode[i] == feed, i
+        w = np.linalg.eigvalsh(k)
+        assert result.feed_frequency_hz[i] == pytest.approx(np.sqrt(w[feed]) / (2 * np.pi), rel=1e-12)
+        assert result.static_stiffness_n_per_m[i] == pytest.approx(1.0 / (g @ np.linalg.solve(k, g)), rel=1e-9)
+    assert checked >= 50
