@@ -12,11 +12,27 @@ eigenvectors of K are the mode shapes and g is h.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from bs_pin.batch import plan_for, solve_batch
-from bs_pin.machine import Machine
+from bs_pin.analysis import analyse
+from bs_pin.batch import (
+    BANDED_MIN_SEGMENTS,
+    banded_sweep_part,
+    layout_batch,
+    mode_kinds,
+    plan_for,
+    plan_sweep,
+    solve,
+    solve_batch,
+    sweep,
+)
+from bs_pin.layout import Workpiece, build_layout
+from bs_pin.machine import Machine, Stroke
+
+from .conftest import scale_stiffnesses
 
 
 @pytest.fixture(scope="module")
@@ -146,3 +162,95 @@ def test_random_spectra_by_the_batch_equal_the_full_eigendecomposition(plan) -> 
         assert result.feed_frequency_hz[i] == pytest.approx(np.sqrt(w[feed]) / (2 * np.pi), rel=1e-12)
         assert result.static_stiffness_n_per_m[i] == pytest.approx(1.0 / (g @ np.linalg.solve(k, g)), rel=1e-9)
     assert checked >= 50
+
+
+# ------------------------------------------------------------------ the plan and the dispatch
+def test_the_plan_defaults_to_three_screw_segments_and_no_workpiece(machine: Machine) -> None:
+    plan = plan_sweep(machine)
+    assert (plan.support, plan.segments, plan.workpiece_side, plan.nv) == ("fixed-fixed", 3, None, 24)
+
+
+def test_a_plan_is_built_inside_a_short_stroke(machine: Machine) -> None:
+    """The plan's reference configuration is the middle of the machine's stroke, so a machine
+    whose stroke is only 0.6-0.9 m has a plan and its sweep is the plain path's."""
+    short = dataclasses.replace(machine, stroke=Stroke(0.6, 0.9))
+    strokes = [0.6, 0.75, 0.9]
+    result = sweep(short, "fixed-fixed", strokes)
+    for i, s in enumerate(strokes):
+        plain = analyse(build_layout(short, s, "fixed-fixed"), "lumped")
+        assert result.feed_frequency_hz[i] == pytest.approx(plain.feed_frequency_hz, rel=1e-9)
+        assert result.static_stiffness_n_per_m[i] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+
+
+def test_more_than_nine_segments_a_side_keep_pinocchios_body_order(machine: Machine) -> None:
+    """With 23 segments the bodies screw_left_10 and screw_left_2 sort one way by name and the
+    other way in Pinocchio's coordinates: the plan takes Pinocchio's, and its answers are the
+    plain path's."""
+    segments = BANDED_MIN_SEGMENTS - 1
+    plan = plan_for(machine, "fixed-floating", segments, None)
+    assert list(plan.body_order) != sorted(plan.body_order)
+    result = sweep(machine, "fixed-floating", [0.45], segments=segments)
+    plain = analyse(build_layout(machine, 0.45, "fixed-floating", None, segments))
+    np.testing.assert_allclose(result.frequencies_hz[0, 6:16], plain.frequencies_hz[6:16], rtol=1e-9)
+    assert result.feed_mode[0] == plain.feed_mode
+    assert result.static_stiffness_n_per_m[0] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+
+
+def test_mode_kinds_of_a_dense_result_that_carries_its_coordinate_kinds(machine: Machine) -> None:
+    """A dense result is classified from its shapes and masses whether or not it also carries
+    the coordinate kinds; a result with energies but no coordinate kinds and no shapes is refused."""
+    plan = plan_for(machine, "fixed-fixed", 3, None)
+    dense = solve(plan, layout_batch(plan, [0.9]), shapes=True)
+    plain = analyse(build_layout(machine, 0.9, "fixed-fixed"), "lumped")
+    tagged = dataclasses.replace(dense, coordinate_kinds=plan.coordinate_kinds)
+    assert mode_kinds(plan, tagged, 4) == [[plain.mode_info(j).kind for j in range(4)]]
+    energy_only = dataclasses.replace(dense, shapes=None, mass=None, energy=np.ones((1, plan.nv, 4)))
+    with pytest.raises(ValueError, match="^mode kinds need the shapes: solve with shapes=True first$"):
+        mode_kinds(plan, energy_only, 4)
+
+
+REFINED = BANDED_MIN_SEGMENTS + 1
+
+
+def test_a_banded_part_is_the_plain_path_with_a_workpiece(machine: Machine) -> None:
+    """The banded part of a sweep with a workpiece: its frequencies, feed mode and frequency and
+    static stiffness are the plain path's; without ``shapes`` it keeps no shapes or kinds."""
+    workpiece = Workpiece(80.0, (0.2, -0.1), 0.15)
+    strokes = [0.3, 1.1]
+    part = banded_sweep_part(machine, "fixed-floating", REFINED, 0.15, strokes, [workpiece, workpiece])
+    assert part.shapes is None and part.energy is None and part.coordinate_kinds is None and part.mass is None
+    k = part.frequencies_hz.shape[1]
+    for i, s in enumerate(strokes):
+        plain = analyse(build_layout(machine, s, "fixed-floating", workpiece, REFINED))
+        np.testing.assert_allclose(part.frequencies_hz[i], plain.frequencies_hz[:k], rtol=1e-9)
+        assert part.feed_mode[i] == plain.feed_mode
+        assert part.feed_frequency_hz[i] == pytest.approx(plain.feed_frequency_hz, rel=1e-9)
+        assert part.static_stiffness_n_per_m[i] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+    with_shapes = banded_sweep_part(machine, "fixed-floating", REFINED, 0.15, strokes, [workpiece, None],
+                                    shapes=True)
+    assert with_shapes.shapes is not None and with_shapes.energy is not None
+    assert with_shapes.coordinate_kinds is not None and len(with_shapes.coordinate_kinds) == 6 * (REFINED + 1)
+
+
+def test_a_banded_part_without_workpieces_and_its_refusal(machine: Machine) -> None:
+    """``workpieces=None`` is a sweep without any; a workpiece for a part planned without one
+    is refused word for word."""
+    part = banded_sweep_part(machine, "fixed-fixed", REFINED, None, [0.7], None)
+    plain = analyse(build_layout(machine, 0.7, "fixed-fixed", None, REFINED))
+    assert part.static_stiffness_n_per_m[0] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+    with pytest.raises(ValueError) as info:
+        banded_sweep_part(machine, "fixed-fixed", REFINED, None, [0.7], [Workpiece(10.0)])
+    assert str(info.value) == "this sweep plan was built without a workpiece"
+
+
+def test_a_banded_part_gives_the_modes_asked_for(machine: Machine) -> None:
+    """At least ``count`` modes (10 by default), and every one below 1 kHz: on a machine ten
+    times stiffer fewer than ten lie below 1 kHz, so the default gives exactly ten."""
+    stiff = scale_stiffnesses(machine, 10.0)
+    default = banded_sweep_part(stiff, "fixed-fixed", REFINED, None, [0.7], None)
+    assert np.sum(default.frequencies_hz[0] < 1000.0) < 9
+    assert default.frequencies_hz.shape == (1, 10)
+    many = banded_sweep_part(machine, "fixed-fixed", REFINED, None, [0.7], None, count=30)
+    assert many.frequencies_hz.shape[1] >= 30
+    plain = analyse(build_layout(machine, 0.7, "fixed-fixed", None, REFINED), count=30)
+    np.testing.assert_allclose(many.frequencies_hz[0, :30], plain.frequencies_hz[:30], rtol=1e-9)
