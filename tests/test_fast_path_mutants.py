@@ -17,9 +17,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from bs_pin.analysis import analyse
+from bs_pin.analysis import analyse, build_system
 from bs_pin.batch import (
     BANDED_MIN_SEGMENTS,
+    assemble,
     banded_sweep_part,
     layout_batch,
     mode_kinds,
@@ -29,8 +30,9 @@ from bs_pin.batch import (
     solve_batch,
     sweep,
 )
-from bs_pin.layout import Workpiece, build_layout
+from bs_pin.layout import Workpiece, body_kind, build_layout, build_layout_batch
 from bs_pin.machine import Machine, Stroke
+from bs_pin.modal import kind_of_coordinate
 
 from .conftest import scale_stiffnesses
 
@@ -254,3 +256,29 @@ def test_a_banded_part_gives_the_modes_asked_for(machine: Machine) -> None:
     assert many.frequencies_hz.shape[1] >= 30
     plain = analyse(build_layout(machine, 0.7, "fixed-fixed", None, REFINED), count=30)
     np.testing.assert_allclose(many.frequencies_hz[0, :30], plain.frequencies_hz[:30], rtol=1e-9)
+
+
+def test_the_plan_knows_the_kind_of_every_body_and_coordinate(machine: Machine) -> None:
+    plan = plan_for(machine, "fixed-floating", 6, 0.15)
+    assert plan.body_kinds == tuple(body_kind(b) for b in plan.body_order)
+    assert plan.coordinate_kinds == tuple(kind_of_coordinate(body_kind(body), axis) for body, axis in plan.labels)
+
+
+def test_a_batch_with_stiffness_where_the_plans_machine_has_none(machine: Machine) -> None:
+    """A plan of a machine whose nut has no tilt stiffness drops those rows from its deflection
+    matrix; a batch of the reference machine (same bodies and springs, a tilt-stiff nut)
+    assembled on that plan still gets every spring: its K is Pinocchio's."""
+    no_tilt = dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, tilt=0.0))
+    plan = plan_sweep(no_tilt, "fixed-fixed", 3)
+    batch = build_layout_batch(machine, [0.4, 1.0], "fixed-fixed", None, 3)
+    _, k, _ = assemble(plan, batch)
+    for i in range(2):
+        system = build_system(batch.at(i), "multibody")
+        assert np.abs(k[i] - system.stiffness).max() <= 1e-9 * np.abs(system.stiffness).max()
+
+
+def test_solve_batch_keeps_no_shapes_unless_asked(plan) -> None:
+    nv = plan.nv
+    q = _rotation(nv, 3)
+    result = solve_batch(plan, np.eye(nv)[None], _stiffness(q, _spectrum(nv, []))[None], q[:, :1].T.copy())
+    assert result.shapes is None and result.mass is None and result.feed_mode.tolist() == [0]
