@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from bs_pin.analysis import analyse, build_system
+from bs_pin.banded import band_plan_for
 from bs_pin.batch import (
     BANDED_MIN_SEGMENTS,
     assemble,
@@ -37,7 +38,15 @@ from bs_pin.modal import kind_of_coordinate
 from .conftest import scale_stiffnesses
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(autouse=True)
+def fresh_plans() -> None:
+    """Every test builds its own plans: one cached by an earlier test would hide the plan
+    builder from it."""
+    plan_for.cache_clear()
+    band_plan_for.cache_clear()
+
+
+@pytest.fixture
 def plan(machine: Machine):
     return plan_for(machine, "fixed-fixed", 3, None)  # 24 coordinates
 
