@@ -13,6 +13,7 @@ eigenvectors of K are the mode shapes and g is h.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -21,6 +22,11 @@ from bs_pin.analysis import analyse, build_system
 from bs_pin.banded import band_plan_for
 from bs_pin.batch import (
     BANDED_MIN_SEGMENTS,
+    BANDED_SECONDS_PER_CONFIG,
+    POOL_MIN_SECONDS,
+    SECONDS_PER_CONFIG,
+    TASK_SECONDS,
+    TASKS_PER_JOB,
     assemble,
     banded_sweep_part,
     layout_batch,
@@ -30,6 +36,7 @@ from bs_pin.batch import (
     solve,
     solve_batch,
     sweep,
+    task_size,
 )
 from bs_pin.layout import Workpiece, body_kind, build_layout, build_layout_batch
 from bs_pin.machine import Machine, Stroke
@@ -291,3 +298,28 @@ def test_solve_batch_keeps_no_shapes_unless_asked(plan) -> None:
     q = _rotation(nv, 3)
     result = solve_batch(plan, np.eye(nv)[None], _stiffness(q, _spectrum(nv, []))[None], q[:, :1].T.copy())
     assert result.shapes is None and result.mass is None and result.feed_mode.tolist() == [0]
+
+
+def test_a_sweep_of_the_banded_segments_takes_the_banded_path_with_its_workpiece(machine: Machine) -> None:
+    """From BANDED_MIN_SEGMENTS segments on (24 included) a sweep gives the banded path's
+    lowest modes, not all 6 (N + 1); with a workpiece they are the plain path's with it."""
+    workpiece = Workpiece(60.0, (-0.15, 0.1), 0.15)
+    for segments in (BANDED_MIN_SEGMENTS, REFINED):
+        result = sweep(machine, "fixed-fixed", [0.8], [workpiece], segments=segments)
+        k = result.frequencies_hz.shape[1]
+        assert 10 <= k < 6 * (segments + 1)
+    plain = analyse(build_layout(machine, 0.8, "fixed-fixed", workpiece, REFINED))
+    np.testing.assert_allclose(result.frequencies_hz[0], plain.frequencies_hz[:k], rtol=1e-9)
+    assert result.static_stiffness_n_per_m[0] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+
+
+@pytest.mark.parametrize("segments", [BANDED_MIN_SEGMENTS, BANDED_MIN_SEGMENTS + 3])
+def test_the_pool_estimate_of_a_banded_sweep_is_the_banded_paths(segments: int) -> None:
+    """A sweep of 24 or more segments is solved on the banded path, and its pool decision uses
+    that path's time a configuration, a + b nv, not the dense path's a + b nv^3."""
+    nv = 6 * (segments + 1)
+    seconds = BANDED_SECONDS_PER_CONFIG[0] + BANDED_SECONDS_PER_CONFIG[1] * nv
+    assert SECONDS_PER_CONFIG[0] + SECONDS_PER_CONFIG[1] * nv**3 > seconds  # the two differ
+    below = math.ceil(POOL_MIN_SECONDS / seconds) - 1
+    assert task_size(below, nv, 2) is None
+    assert task_size(below + 1, nv, 2) == min(-(-(below + 1) // (TASKS_PER_JOB * 2)), math.ceil(TASK_SECONDS / seconds))
