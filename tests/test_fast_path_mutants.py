@@ -323,3 +323,29 @@ def test_the_pool_estimate_of_a_banded_sweep_is_the_banded_paths(segments: int) 
     below = math.ceil(POOL_MIN_SECONDS / seconds) - 1
     assert task_size(below, nv, 2) is None
     assert task_size(below + 1, nv, 2) == min(-(-(below + 1) // (TASKS_PER_JOB * 2)), math.ceil(TASK_SECONDS / seconds))
+
+
+def test_the_pool_estimate_below_the_banded_segments_is_the_dense_paths() -> None:
+    """23 segments (nv = 144) are solved on the dense path, and estimated as such."""
+    nv = 6 * BANDED_MIN_SEGMENTS
+    seconds = SECONDS_PER_CONFIG[0] + SECONDS_PER_CONFIG[1] * nv**3
+    below = math.ceil(POOL_MIN_SECONDS / seconds) - 1
+    assert task_size(below, nv, 2) is None and task_size(below + 1, nv, 2) is not None
+
+
+def test_banded_tasks_that_keep_different_numbers_of_modes_are_joined_on_the_most(machine: Machine) -> None:
+    """On a machine four times stiffer, a 600 kg workpiece brings an eleventh mode below 1 kHz
+    that a 1 kg one does not: the sweep's two tasks (a progress bar makes pieces of 8) keep 10
+    and 11 modes, and the first is solved again for 11, shapes and all."""
+    stiff = scale_stiffnesses(machine, 4.0)
+    workpieces = [Workpiece(1.0, (0.0, 0.0), 0.15)] * 8 + [Workpiece(600.0, (0.0, 0.0), 0.15)] * 8
+    ticks = []
+    result = sweep(stiff, "fixed-fixed", [0.75] * 16, workpieces, segments=REFINED, shapes=True,
+                   progress=lambda: ticks.append(1))
+    assert len(ticks) == 16
+    assert result.frequencies_hz.shape == (16, 11) and result.energy.shape == (16, 6 * (REFINED + 1), 11)
+    assert result.coordinate_kinds is not None
+    for i in (0, 15):
+        plain = analyse(build_layout(stiff, 0.75, "fixed-fixed", workpieces[i], REFINED), count=11)
+        np.testing.assert_allclose(result.frequencies_hz[i], plain.frequencies_hz[:11], rtol=1e-9)
+    assert np.sum(result.frequencies_hz[0] < 1000.0) < np.sum(result.frequencies_hz[15] < 1000.0)
