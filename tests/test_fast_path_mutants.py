@@ -107,6 +107,38 @@ def test_a_mode_the_load_does_not_excite_is_never_the_feed_mode(plan) -> None:
         assert feed == 2 and share[1] < 1e-20
 
 
+@pytest.mark.parametrize("unit", [1e-6, 1e-3, 1e3])
+def test_the_feed_mode_does_not_depend_on_the_unit_of_stiffness(plan, unit: float) -> None:
+    """K in other units (every eigenvalue times the same factor, gaps below 1 included) has the
+    same modes and feed mode: the unexcited mode between the two loaded ones is never named."""
+    nv = plan.nv
+    ks, gs = [], []
+    for seed, middle in enumerate((3.5e4, 3.3e4, 3.7e4)):
+        q = _rotation(nv, seed)
+        ks.append(unit * _stiffness(q, _spectrum(nv, [1e4, middle, 4e4])))
+        gs.append(q[:, 0] + 10.0 * q[:, 2])
+    np.testing.assert_array_equal(_solve(plan, ks, gs).feed_mode, [2, 2, 2])
+
+
+def test_the_static_shape_points_at_a_mode_holding_less_than_half_the_load(plan) -> None:
+    """The lowest mode (every coordinate alike) holds 0.3 of the load, the next 0.6: the static
+    shape is nearly the lowest mode (it divides each share by the eigenvalue), the iterate
+    confirms that mode, and it is not the feed mode: the answer is the one of 0.6."""
+    nv = plan.nv
+    ks, gs = [], []
+    for seed in range(3):
+        start = np.random.default_rng(40 + seed).standard_normal((nv, nv))
+        start[:, 0] = 1.0
+        q, _ = np.linalg.qr(start)
+        lam = np.geomspace(2e6, 1e8, nv)
+        lam[:2] = [1e4 * (1 + seed), 1e6]
+        ks.append(_stiffness(q, lam))
+        gs.append(np.sqrt(0.3) * q[:, 0] + np.sqrt(0.6) * q[:, 1] + np.sqrt(0.1) * q[:, nv - 1])
+    for k, g in zip(ks, gs):
+        assert _feed_by_eigh(k, g)[0] == 1
+    np.testing.assert_array_equal(_solve(plan, ks, gs).feed_mode, [1, 1, 1])
+
+
 def test_the_lowest_mode_unexcited_and_the_feed_mode_above_it(plan) -> None:
     """The load does no work on the lowest mode (a lateral mode under an axial load): the
     feed mode is the next one up, whatever Rayleigh quotient the static shape has."""
