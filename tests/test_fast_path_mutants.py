@@ -381,3 +381,15 @@ def test_banded_tasks_that_keep_different_numbers_of_modes_are_joined_on_the_mos
         plain = analyse(build_layout(stiff, 0.75, "fixed-fixed", workpieces[i], REFINED), count=11)
         np.testing.assert_allclose(result.frequencies_hz[i], plain.frequencies_hz[:11], rtol=1e-9)
     assert np.sum(result.frequencies_hz[0] < 1000.0) < np.sum(result.frequencies_hz[15] < 1000.0)
+
+
+def test_solve_batch_refuses_any_one_array_of_the_wrong_shape(plan) -> None:
+    nv, eye = plan.nv, np.eye(plan.nv)
+    good = (eye[None], 1e6 * eye[None], np.ones((1, nv)))
+    for bad in range(3):
+        arrays = list(good)
+        arrays[bad] = arrays[bad][..., :-1]
+        with pytest.raises(ValueError) as info:
+            solve_batch(plan, *arrays)
+        shapes = ", ".join(str(a.shape) for a in arrays)
+        assert str(info.value) == f"solve_batch needs M, K (n, {nv}, {nv}) and G (n, {nv}), not {shapes}"
