@@ -38,6 +38,7 @@ from bs_pin.batch import (
     sweep,
     task_size,
 )
+from bs_pin.errors import ModelError
 from bs_pin.layout import Workpiece, body_kind, build_layout, build_layout_batch
 from bs_pin.machine import Machine, Stroke
 from bs_pin.modal import kind_of_coordinate
@@ -393,3 +394,27 @@ def test_solve_batch_refuses_any_one_array_of_the_wrong_shape(plan) -> None:
             solve_batch(plan, *arrays)
         shapes = ", ".join(str(a.shape) for a in arrays)
         assert str(info.value) == f"solve_batch needs M, K (n, {nv}, {nv}) and G (n, {nv}), not {shapes}"
+
+
+def test_solve_batch_refuses_what_has_no_modes_word_for_word(plan) -> None:
+    """A body of zero or negative mass, an inertia not positive definite, a free direction of
+    K and a load doing no work are refused, each in its own words, wherever in the batch."""
+    nv, eye = plan.nv, np.eye(plan.nv)
+    m, k, g = np.stack([eye, eye]), 1e6 * np.stack([eye, eye]), np.ones((2, nv))
+    for index, value in ((6, 0.0), (12, -2.0), (21, -1.0)):  # a mass, a mass, an inertia
+        bad = m.copy()
+        bad[1, index, index] = value
+        with pytest.raises(ModelError) as info:
+            solve_batch(plan, bad, k, g)
+        assert str(info.value) == "a mass matrix of the sweep is not positive definite"
+    free = k.copy()
+    free[1, 4, :] = free[1, :, 4] = 0.0
+    with pytest.raises(ModelError) as info:
+        solve_batch(plan, m, free, g)
+    assert str(info.value) == "a stiffness matrix of the sweep is singular (a free direction)"
+    unloaded = g.copy()
+    unloaded[1] = 0.0
+    with pytest.raises(ModelError) as info:
+        solve_batch(plan, m, k, unloaded)
+    assert str(info.value) == ("the static load does no work on any coordinate (zero load vector): "
+                               "there is no stiffness along it")
