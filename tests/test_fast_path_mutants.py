@@ -418,3 +418,15 @@ def test_solve_batch_refuses_what_has_no_modes_word_for_word(plan) -> None:
         solve_batch(plan, m, k, unloaded)
     assert str(info.value) == ("the static load does no work on any coordinate (zero load vector): "
                                "there is no stiffness along it")
+
+
+def test_a_batch_of_other_springs_or_other_bodies_is_refused_word_for_word(machine: Machine) -> None:
+    """Three guide blocks for four: the same bodies, a spring fewer; four segments for three:
+    other bodies. Either is refused."""
+    plan = plan_sweep(machine, "fixed-fixed", 3)
+    three = dataclasses.replace(machine, guides=dataclasses.replace(machine.guides, blocks=machine.guides.blocks[:3]))
+    for batch in (build_layout_batch(three, [0.9], "fixed-fixed", None, 3),
+                  build_layout_batch(machine, [0.9], "fixed-fixed", None, 4)):
+        with pytest.raises(ValueError) as info:
+            assemble(plan, batch)
+        assert str(info.value) == "the batch is not a layout of this sweep plan (other bodies or springs)"
