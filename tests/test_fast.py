@@ -76,7 +76,7 @@ def test_studies_on_the_fast_path_match_the_plain_path(machine: Machine, support
 
 
 def test_a_sweeper_without_workpiece_refuses_one(machine: Machine) -> None:
-    with pytest.raises(ValueError, match="without a workpiece"):
+    with pytest.raises(ValueError, match="^this sweep plan was built without a workpiece$"):
         layout_batch(plan_sweep(machine), [0.5], [Workpiece(10.0, (0.0, 0.0), 0.15)])
 
 

@@ -430,3 +430,25 @@ def test_a_batch_of_other_springs_or_other_bodies_is_refused_word_for_word(machi
         with pytest.raises(ValueError) as info:
             assemble(plan, batch)
         assert str(info.value) == "the batch is not a layout of this sweep plan (other bodies or springs)"
+
+
+def test_a_long_batch_is_solved_chunk_by_chunk(machine: Machine, monkeypatch) -> None:
+    """``solve`` hands LAPACK at most CHUNK configurations at a time (the memory of the stacked
+    arrays), in order, and joins them to the one-call answer."""
+    import bs_pin.batch as batch_module
+
+    plan = plan_sweep(machine)
+    batch = layout_batch(plan, np.linspace(0.2, 1.3, 11))
+    whole = solve(plan, batch)
+    sizes, solve_batch_of = [], batch_module.solve_batch
+
+    def counted(p, m, k, g, shapes=False):
+        sizes.append(len(m))
+        return solve_batch_of(p, m, k, g, shapes=shapes)
+
+    monkeypatch.setattr(batch_module, "CHUNK", 4)
+    monkeypatch.setattr(batch_module, "solve_batch", counted)
+    chunked = solve(plan, batch)
+    assert sizes == [4, 4, 3]
+    np.testing.assert_array_equal(chunked.frequencies_hz, whole.frequencies_hz)
+    np.testing.assert_array_equal(chunked.feed_mode, whole.feed_mode)
