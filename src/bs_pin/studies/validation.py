@@ -106,16 +106,20 @@ def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 CLUSTER_TOL = 5e-3  # reference modes closer than this (relative) are paired as one subspace
 
 
-def clusters(frequencies_hz: np.ndarray, tol: float = CLUSTER_TOL) -> list[list[int]]:
-    """Runs of consecutive modes (ascending frequencies) each within ``tol`` (relative) of the
-    one before: nearly repeated frequencies, whose shapes either model may mix at will."""
-    out: list[list[int]] = []
-    for j, f in enumerate(frequencies_hz):
-        if out and abs(f - frequencies_hz[out[-1][-1]]) <= tol * abs(frequencies_hz[out[-1][-1]]):
-            out[-1].append(j)
+def clusters(values: np.ndarray, rtol: float = CLUSTER_TOL) -> list[list[int]]:
+    """Runs of consecutive (ascending) values each within ``rtol`` (relative) of the next:
+    nearly repeated frequencies or eigenvalues, whose shapes either model may mix at will."""
+    values = np.asarray(values, dtype=float)
+    if not len(values):
+        return []
+    tied = np.diff(values) <= rtol * np.maximum(np.abs(values[1:]), 1e-300)
+    groups = [[0]]
+    for j, together in enumerate(tied, start=1):
+        if together:
+            groups[-1].append(j)
         else:
-            out.append([j])
-    return out
+            groups.append([j])
+    return groups
 
 
 def subspace_mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -140,17 +144,16 @@ def pair_modes(reference: np.ndarray, other: np.ndarray, count: int, reference_h
     frequency), and one-to-one MAC on such mixtures can pair a mode with a far one."""
     from scipy.optimize import linear_sum_assignment
 
-    if reference_hz is None or other_hz is None:
-        groups = [[j] for j in range(count)]
-    else:
-        groups = clusters(np.asarray(reference_hz[:count], dtype=float))
-    rows = [g for g in range(len(groups)) for _ in groups[g]]
-    score = np.array([subspace_mac(reference[:, groups[g]], other) for g in range(len(groups))])
+    by_frequency = reference_hz is not None and other_hz is not None
+    groups = clusters(reference_hz[:count]) if by_frequency else [[j] for j in range(count)]
+    rows = [g for g, members in enumerate(groups) for _ in members]  # a row per member of each group
+    score = np.array([subspace_mac(reference[:, members], other) for members in groups])
     r, c = linear_sum_assignment(-score[rows])
+    group_of = np.array(rows)[r]
     index, mac = np.empty(count, dtype=int), np.empty(count)
     for g, members in enumerate(groups):
-        partners = c[[k for k in range(len(r)) if rows[r[k]] == g]]
-        if other_hz is not None and reference_hz is not None:
+        partners = c[group_of == g]
+        if by_frequency:
             partners = partners[np.argsort(np.asarray(other_hz)[partners], kind="stable")]
         index[members] = partners
         mac[members] = score[g, partners]
