@@ -258,7 +258,7 @@ def test_the_summarys_refined_screw_is_the_finest_n_over_the_stroke_and_supports
     assert paper.refined_segments(machine) == 32
     asked = []
 
-    def fake(m, stroke, support):
+    def fake(m, stroke, support, workpiece=None):
         asked.append((support, stroke))
         return bs_pin.analysis.Refinement(64 if (support, stroke) == ("fixed-floating", m.stroke.min) else 16,
                                           ((8, (1.0,)),), True)

@@ -136,6 +136,7 @@ def test_auto_refinement_over_the_whole_stroke_takes_the_finest_n(machine: Machi
     end); the output names the rule and the strokes."""
     import argparse
 
+    import bs_pin.analysis
     from bs_pin.analysis import Refinement
     from bs_pin.cli import options
 
@@ -145,7 +146,7 @@ def test_auto_refinement_over_the_whole_stroke_takes_the_finest_n(machine: Machi
         asked.append(stroke)
         return Refinement(64 if stroke == 1.3 else 16, ((8, (1.0,)),), True)
 
-    monkeypatch.setattr(options, "auto_segments", fake)
+    monkeypatch.setattr(bs_pin.analysis, "auto_segments", fake)
     args = argparse.Namespace(segments=options.AUTO)
     assert options.resolve_segments(args, machine, [0.2, 0.75, 1.3], "fixed-fixed", None) == 64
     assert asked == [0.2, 0.75, 1.3] and args.refinement.segments == 64

@@ -271,6 +271,18 @@ def auto_segments(machine: Machine, stroke: float, support: str = "fixed-fixed",
     return Refinement(sequence[-1], tuple(history), False)
 
 
+def finest_refinement(machine: Machine, strokes: Sequence[float], support: str = "fixed-fixed",
+                      workpiece=None) -> Refinement:
+    """:func:`auto_segments` at each of ``strokes`` [m]: the finest (the first of them on a tie).
+    An N converged with the nut at mid-span need not be with the nut at an end."""
+    return max((auto_segments(machine, float(s), support, workpiece) for s in strokes), key=lambda r: r.segments)
+
+
+def ends_and_middle(lo: float, hi: float) -> tuple[float, ...]:
+    """[m] the strokes a refinement over [lo, hi] is chosen at: both ends and the middle."""
+    return tuple(sorted({lo, 0.5 * (lo + hi), hi}))
+
+
 def analyse_banded(layout: Layout, count: int = 10, below_hz: float = 1000.0) -> Analysis:
     """The banded path (:mod:`bs_pin.banded`): the lowest modes only, at least ``count``, every
     one below ``below_hz`` [Hz] and the feed mode, in O(N) time and memory; M and K are sparse."""

@@ -13,7 +13,7 @@ import warnings
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from ..analysis import auto_segments, check_layout, check_machine
+from ..analysis import check_layout, check_machine, finest_refinement
 from ..errors import BsPinError, ImplausibleValue
 from ..io_files import check_file_output, check_folder_output
 from ..layout import Layout, Workpiece, build_layout, check_segments, check_stroke
@@ -243,8 +243,7 @@ def resolve_segments(args: argparse.Namespace, machine: Machine, stroke: float |
     outputs)."""
     if args.segments == AUTO:
         strokes = [stroke] if isinstance(stroke, (int, float)) else list(stroke)
-        tries = [auto_segments(machine, check_stroke(machine, s), support, workpiece) for s in strokes]
-        args.refinement = max(tries, key=lambda r: r.segments)  # the first of the finest
+        args.refinement = finest_refinement(machine, [check_stroke(machine, s) for s in strokes], support, workpiece)
         return args.refinement.segments
     args.refinement = None
     return check_segments(args.segments)

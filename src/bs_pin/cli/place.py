@@ -7,6 +7,7 @@ import json
 from typing import Any
 
 from .. import frf
+from ..analysis import ends_and_middle
 from ..errors import BsPinError
 from ..layout import check_stroke
 from ..report.text import place_json, place_summary
@@ -69,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
         strokes = placement.whole_stroke(machine, args.stroke_points, "--stroke-points")
     side = args.workpiece_side if args.workpiece_side is not None else machine.workpiece.side
     # auto: N converged at both ends and the middle of the strokes (the finest), cube centred
-    ends = sorted({min(strokes), 0.5 * (min(strokes) + max(strokes)), max(strokes)})
+    ends = ends_and_middle(min(strokes), max(strokes))
     segments = options.resolve_segments(args, machine, ends, args.support,
                                         options.Workpiece(args.workpiece_mass, (0.0, 0.0), side))
     result = placement.best_placement(machine, args.workpiece_mass, strokes, support=args.support,

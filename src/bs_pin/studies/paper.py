@@ -408,10 +408,10 @@ def refined_segments(machine: Machine) -> int:
     """The refined screw of the summary: N chosen by convergence (:func:`bs_pin.analysis.auto_segments`)
     at both ends and the middle of the stroke, the finest of the two supports' (an N converged
     with the nut at mid-span need not be with the nut at an end)."""
-    from ..analysis import auto_segments
+    from ..analysis import ends_and_middle, finest_refinement
 
-    lo, hi = machine.stroke.min, machine.stroke.max
-    return max(auto_segments(machine, s, support).segments for support in SUPPORTS for s in (lo, 0.5 * (lo + hi), hi))
+    strokes = ends_and_middle(machine.stroke.min, machine.stroke.max)
+    return max(finest_refinement(machine, strokes, support).segments for support in SUPPORTS)
 
 
 def refined_sweeps(machine: Machine, sweeps: dict[str, StrokeSweep], how: Sweep = DEFAULT,
