@@ -183,8 +183,8 @@ def check_stroke(machine: Machine, stroke: float) -> float:
     if not is_finite_number(stroke):
         raise StrokeError(stroke, machine.stroke.min, machine.stroke.max, "must be a finite number")
     if not machine.stroke.min <= stroke <= machine.stroke.max:
-        slip = _mm_slip(stroke, machine.stroke.min <= stroke / 1000.0 <= machine.stroke.max)
-        raise StrokeError(float(stroke), machine.stroke.min, machine.stroke.max, slip[2:-1])  # without " (" ")"
+        raise StrokeError(float(stroke), machine.stroke.min, machine.stroke.max,
+                          _mm_slip(stroke, machine.stroke.min <= stroke / 1000.0 <= machine.stroke.max))
     return float(stroke)
 
 
@@ -203,7 +203,7 @@ def check_workpiece(machine: Machine, workpiece: Workpiece) -> Workpiece:
     if workpiece.side > 2.0 * min(half_l, half_w):
         raise WorkpieceError("side", workpiece.side, "the cube must fit on the table top: "
                              f"side <= {2.0 * min(half_l, half_w)!r} m"
-                             + _mm_slip(workpiece.side, workpiece.side / 1000.0 <= 2.0 * min(half_l, half_w)))
+                             + _bracketed(_mm_slip(workpiece.side, workpiece.side / 1000.0 <= 2.0 * min(half_l, half_w))))
     if not isinstance(workpiece.at, (tuple, list)) or len(workpiece.at) != 2:
         raise WorkpieceError("at", workpiece.at, "must be (u, v), 2 finite numbers [m]")
     u, v = workpiece.at
@@ -214,20 +214,24 @@ def check_workpiece(machine: Machine, workpiece: Workpiece) -> Workpiece:
     if abs(u) + half_a > half_l + 1e-12:
         raise WorkpieceError("at[0] (u)", u, f"the cube (side {workpiece.side!r} m) must stay on "
                              f"the table: |u| <= {_bound(half_l - half_a)!r} m"
-                             + _mm_slip(u, abs(u) / 1000.0 + half_a <= half_l))
+                             + _bracketed(_mm_slip(u, abs(u) / 1000.0 + half_a <= half_l)))
     if abs(v) + half_a > half_w + 1e-12:
         raise WorkpieceError("at[1] (v)", v, f"the cube (side {workpiece.side!r} m) must stay on "
                              f"the table: |v| <= {_bound(half_w - half_a)!r} m"
-                             + _mm_slip(v, abs(v) / 1000.0 + half_a <= half_w))
+                             + _bracketed(_mm_slip(v, abs(v) / 1000.0 + half_a <= half_w)))
     return workpiece
 
 
 def _mm_slip(value: float, fits_in_mm: bool) -> str:
     """The likely slip of a length of a metre or more that would fit read as millimetres, for a
-    message (" (in mm? ...)"; "" for none)."""
+    message ("" for none)."""
     if not (fits_in_mm and abs(value) >= 1.0):
         return ""
-    return f" (in mm? lengths are in metres: {value / 1000.0:g} m, or say '{value:g} mm')"
+    return f"in mm? lengths are in metres: {value / 1000.0:g} m, or say '{value:g} mm'"
+
+
+def _bracketed(note: str) -> str:
+    return f" ({note})" if note else ""
 
 
 # ------------------------------------------------------------------------------ layout
