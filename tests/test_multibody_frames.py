@@ -88,12 +88,13 @@ def test_the_physics_does_not_depend_on_the_coordinates(urdf_text: str) -> None:
         modal.static_stiffness(plain.stiffness, plain.load), rel=1e-9)
 
 
-def test_a_link_named_like_a_bushing_frame_is_refused_by_name(urdf_text: str) -> None:
-    clash = ('<link name="bs_pin_nut_b"/>\n  <joint name="clash" type="fixed">'
-             '<parent link="table"/><child link="bs_pin_nut_b"/></joint>\n</robot>')
+@pytest.mark.parametrize("frame, owner", [("bs_pin_nut_b", "bushing 'nut'"), ("bs_pin_load", "<bs_pin:load>")])
+def test_a_link_named_like_a_frame_bs_pin_adds_is_refused_by_name(urdf_text: str, frame: str, owner: str) -> None:
+    clash = (f'<link name="{frame}"/>\n  <joint name="clash" type="fixed">'
+             f'<parent link="table"/><child link="{frame}"/></joint>\n</robot>')
     with pytest.raises(UrdfError) as info:
         load_multibody(urdf_text.replace("</robot>", clash))
-    assert str(info.value) == "URDF bushing 'nut': frame name 'bs_pin_nut_b' already exists in the model"
+    assert str(info.value) == f"URDF {owner}: frame name '{frame}' already exists in the model"
 
 
 def test_a_urdf_pinocchio_cannot_read_is_refused_with_pinocchio_reason(urdf_text: str) -> None:
@@ -119,14 +120,6 @@ def test_a_urdf_without_a_load_has_no_load_vector(urdf_text: str) -> None:
         load_vector(mb)
     assert str(info.value) == ("URDF has no <bs_pin:load> element: the static stiffness and the frequency response "
                                "need one (the body, point and direction of a unit force)")
-
-
-def test_a_link_named_like_the_load_frame_is_refused_by_name(urdf_text: str) -> None:
-    clash = ('<link name="bs_pin_load"/>\n  <joint name="clash" type="fixed">'
-             '<parent link="table"/><child link="bs_pin_load"/></joint>\n</robot>')
-    with pytest.raises(UrdfError) as info:
-        load_multibody(urdf_text.replace("</robot>", clash))
-    assert str(info.value) == "URDF <bs_pin:load>: frame name 'bs_pin_load' already exists in the model"
 
 
 def test_a_load_on_the_ground_is_refused(urdf_text: str) -> None:
