@@ -336,10 +336,11 @@ def test_exact_pairs_missed_by_a_single_vector_lanczos_are_caught_by_the_sturm_c
     check_batch_against_dense(m, r, strokes, 20)
 
 
-def test_a_breakdown_and_a_configuration_only_the_dense_solver_certifies(monkeypatch) -> None:
+def test_a_breakdown_goes_on_from_fresh_directions(monkeypatch) -> None:
     """25 modes with one start vector: the load's Krylov space exhausts its invariant subspace
-    (breakdown: Lanczos goes on from fresh directions), five configurations are certified so,
-    the last one neither so nor with a block of two: the dense solver gives its modes."""
+    (breakdown: Lanczos goes on from fresh directions at dimension 38, the subspace's size).
+    Whichever configurations Lanczos certifies on this CPU's kernels, every one it does not
+    certify went on to the second try, and every answer is the dense path's."""
     m = decoupled_nut()
     strokes = np.linspace(m.stroke.min, m.stroke.max, 6)
     lb = build_layout_batch(m, strokes, "fixed-fixed", None, 16)
@@ -356,8 +357,36 @@ def test_a_breakdown_and_a_configuration_only_the_dense_solver_certifies(monkeyp
     monkeypatch.undo()
     assert banded.SEED + 38 in seeds  # fresh directions at dim 38: the breakdown
     assert r.frequencies_hz.shape == (6, 25)
-    np.testing.assert_array_equal(r.fallback, [False] * 5 + [True])
-    np.testing.assert_array_equal(r.sturm_checked, [True] * 5 + [False])
+    assert np.all(r.fallback | r.sturm_checked)  # not certified by the first try: tried again
+    check_batch_against_dense(m, r, strokes, 16)
+
+
+def test_a_configuration_no_lanczos_try_certifies_gets_the_dense_solvers_modes(monkeypatch) -> None:
+    """The last configuration's Sturm count is made to disagree with Lanczos (one eigenvalue
+    more below sigma than it found, as when a mode was missed), so neither the first try nor
+    the second (a larger block) certifies it on any CPU: the dense solver gives its modes, and
+    only it is marked not Sturm-checked."""
+    m = decoupled_nut()
+    strokes = np.linspace(m.stroke.min, m.stroke.max, 6)
+    lb = build_layout_batch(m, strokes, "fixed-fixed", None, 16)
+    plan = banded.plan_of(lb)
+    last = banded.assemble(plan, lb)[0][-1]
+    count = banded.negative_count
+    lied = []
+
+    def missed_one(d, b, sigma):
+        c = count(d, b, sigma)
+        target = np.array([np.allclose(di, last, rtol=1e-12, atol=0.0) for di in d])
+        lied.append(int(target.sum()))
+        return c + target
+
+    monkeypatch.setattr(banded, "negative_count", missed_one)
+    r = banded.lowest_modes(plan, lb, count=25, shapes=True)
+    monkeypatch.undo()
+    assert lied.count(1) >= 2  # both tries asked about it
+    assert r.frequencies_hz.shape == (6, 25)
+    assert r.fallback[-1] and not r.sturm_checked[-1]
+    np.testing.assert_array_equal(r.sturm_checked[:-1], [True] * 5)
     check_batch_against_dense(m, r, strokes, 16)
 
 
@@ -393,17 +422,34 @@ def test_the_dense_direct_solve_keeps_what_the_neediest_configuration_needs() ->
 
 
 def test_a_mode_exactly_at_below_hz_is_the_first_above_not_below() -> None:
+    """The rule is lambda < (2 pi below_hz)^2, strictly. Exactly at the boundary it is tested on
+    the eigenvalue itself (_dense_modes takes the bound in rad^2/s^2 and repeats the same eigh
+    on the same matrices in this process: the same bits); through ``below_hz`` on the two
+    neighbouring floats around the eigenvalue's frequency, since (2 pi f)^2 need not hit an
+    eigenvalue exactly for any float f (it depends on the CPU's LAPACK kernels)."""
     m = reference_machine()
     lb = build_layout_batch(m, [0.5], "fixed-fixed", None, 8)
     plan = banded.plan_of(lb)
-    d, b, _, _ = banded.assemble(plan, lb)
+    d, b, h, _ = banded.assemble(plan, lb)
     lam = np.linalg.eigh(banded.dense(d, b))[0][0]  # the dense direct solve's own eigenvalues
-    # a frequency f whose (2 pi f)^2 is eigenvalue 6 to the bit (found among its neighbours)
+    h_unit = h / np.linalg.norm(h, axis=1, keepdims=True)
+    assert banded._dense_modes(d, b, plan.nv, 1, float(lam[6]), h_unit)[2] == 7  # exactly at: not below
+    assert banded._dense_modes(d, b, plan.nv, 1, float(np.nextafter(lam[6], np.inf)), h_unit)[2] == 8
+    # the largest f with (2 pi f)^2 <= lambda_6 and the next float: a bounded search (a few ulps)
     f = math.sqrt(lam[6]) / (2 * math.pi)
-    while (2.0 * math.pi * f) ** 2 != lam[6]:
-        f = float(np.nextafter(f, np.inf if (2.0 * math.pi * f) ** 2 < lam[6] else -np.inf))
+    for _ in range(64):
+        if (2.0 * math.pi * f) ** 2 > lam[6]:
+            f = float(np.nextafter(f, -np.inf))
+        elif (2.0 * math.pi * float(np.nextafter(f, np.inf))) ** 2 <= lam[6]:
+            f = float(np.nextafter(f, np.inf))
+        else:
+            break
+    else:
+        pytest.fail("no float frequency brackets eigenvalue 6 within 64 ulps")
+    above = float(np.nextafter(f, np.inf))
+    assert (2.0 * math.pi * f) ** 2 <= lam[6] < (2.0 * math.pi * above) ** 2
     assert banded.lowest_modes(plan, lb, count=1, below_hz=f).frequencies_hz.shape == (1, 7)
-    assert banded.lowest_modes(plan, lb, count=1, below_hz=float(np.nextafter(f, np.inf))).frequencies_hz.shape == (1, 8)
+    assert banded.lowest_modes(plan, lb, count=1, below_hz=above).frequencies_hz.shape == (1, 8)
 
 
 # ------------------------------------------------------------------ a load elsewhere

@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from bs_pin.cli.main import main
@@ -36,13 +37,33 @@ def test_the_example_recovers_the_offsets_from_emas_and_a_modal_table(tmp_path, 
     assert (tmp_path / "ema-stability.png").stat().st_size > 10_000
 
 
+def table_cells(path: Path) -> list[tuple[str, float]]:
+    """A CSV's cells in order: (the text, or "#" for a number; its value, or 0)."""
+    cells = []
+    for line in path.read_text().splitlines():
+        for cell in line.split(",") if not line.startswith("#") else [line]:
+            try:
+                cells.append(("#", float(cell)))
+            except ValueError:
+                cells.append((cell, 0.0))
+    return cells
+
+
 def test_the_shipped_files_are_what_the_script_writes(tmp_path) -> None:
     out = subprocess.run([sys.executable, str(ROOT / "scripts" / "make_test_data.py"), "--out", str(tmp_path)],
                          capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
     assert out.returncode == 0, out.stderr
     shipped = ROOT / "examples" / "calibrate"
-    for name in ("modes.csv", "sensors.toml", "shapes.csv"):
-        assert (tmp_path / name).read_text() == (shipped / name).read_text(), name
+    assert (tmp_path / "sensors.toml").read_text() == (shipped / "sensors.toml").read_text()
+    # the numbers come from LAPACK, whose last bits depend on the CPU's kernels: compared at the
+    # spread measured over OPENBLAS_CORETYPE Haswell, Sandybridge, Prescott, Zen and the default
+    # (frequencies 4e-12 relative; shapes 2e-7 of the file's largest value, from the nearly
+    # repeated pair at 25.9 Hz, 1e-8 apart), the text beside them exactly
+    for name, rtol, atol in (("modes.csv", 1e-9, 0.0), ("shapes.csv", 1e-9, 5e-6)):
+        fresh, kept = table_cells(tmp_path / name), table_cells(shipped / name)
+        assert [t for t, _ in fresh] == [t for t, _ in kept], name
+        a, b = np.array([v for _, v in fresh]), np.array([v for _, v in kept])
+        np.testing.assert_allclose(a, b, rtol=rtol, atol=atol * np.abs(b).max(), err_msg=name)
     for uff in sorted(shipped.glob("*.uff")):
         assert read_frf_uff(uff).frf.shape == read_frf_uff(tmp_path / uff.name).frf.shape
 

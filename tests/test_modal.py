@@ -183,3 +183,33 @@ def test_each_threshold_belongs_to_the_side_its_rule_says() -> None:
     np.testing.assert_array_equal(modal.rigid_mask(np.array([modal.RIGID_TOL, 1.0])), [True, False])
     assert modal.solve_modes(np.eye(2), np.diag([-1e-8, 1.0])).rigid[0]
     assert np.isfinite(modal.static_compliance(np.diag([0.0, 2.0]), np.array([1e-9, 1.0])))
+
+
+def test_canonical_shapes_depend_on_the_eigenspaces_alone() -> None:
+    """Two bases of the same modes (each shape's sign flipped, a repeated pair turned by any
+    angle) give one canonical basis, still mass-orthonormal eigenvectors of (K, M)."""
+    rng = np.random.default_rng(3)
+    n = 7
+    a = rng.standard_normal((n, n))
+    m = a @ a.T + n * np.eye(n)
+    l = np.linalg.cholesky(m)
+    q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    lam = np.array([1.0, 4.0, 4.0, 9.0, 16.0, 16.0 * (1 + 1e-9), 25.0])  # two (nearly) repeated pairs
+    shapes = np.linalg.solve(l.T, q)  # M-orthonormal: phi^T M phi = I
+    k = m @ shapes @ np.diag(lam) @ shapes.T @ m
+    hz = np.sqrt(lam) / (2 * np.pi)
+    turn = np.eye(n)
+    for i, t in ((1, 0.7), (4, -2.1)):
+        turn[i:i + 2, i:i + 2] = [[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]]
+    other = shapes @ turn @ np.diag([-1, 1, -1, 1, 1, -1, -1])
+    one, two = modal.canonical_shapes(hz, shapes, m), modal.canonical_shapes(hz, other, m)
+    np.testing.assert_allclose(one, two, atol=1e-12)
+    np.testing.assert_allclose(one.T @ m @ one, np.eye(n), atol=1e-12)
+    np.testing.assert_allclose(k @ one, m @ one @ np.diag(lam), atol=1e-9 * lam.max())
+    assert not np.allclose(one, shapes)  # the signs and the pairs' bases were changed
+
+
+def test_clusters_are_runs_of_values_each_close_to_the_next() -> None:
+    assert modal.clusters([1.0, 1.0 + 1e-8, 1.0 + 2e-8, 2.0, 3.0, 3.0 + 1e-9], 1e-7) == [[0, 1, 2], [3], [4, 5]]
+    assert modal.clusters([1.0, 1.0 + 1e-6], 1e-7) == [[0], [1]]
+    assert modal.clusters([], 1e-7) == []

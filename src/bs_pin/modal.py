@@ -104,6 +104,45 @@ def solve_modes(m: np.ndarray, k: np.ndarray) -> Modes:
     return Modes(frequencies, shapes, rigid)
 
 
+def clusters(values: np.ndarray, rtol: float) -> list[list[int]]:
+    """Runs of consecutive (ascending) values each within ``rtol`` (relative) of the next:
+    nearly repeated frequencies or eigenvalues, whose shapes a solver may mix at will."""
+    values = np.asarray(values, dtype=float)
+    if not len(values):
+        return []
+    tied = np.diff(values) <= rtol * np.maximum(np.abs(values[1:]), 1e-300)
+    groups = [[0]]
+    for j, together in enumerate(tied, start=1):
+        if together:
+            groups[-1].append(j)
+        else:
+            groups.append([j])
+    return groups
+
+
+CANONICAL_SEED = 20261219  # the fixed probe vectors of canonical_shapes
+
+
+def canonical_shapes(frequencies_hz: np.ndarray, shapes: np.ndarray, mass: np.ndarray,
+                     rtol: float = 1e-6) -> np.ndarray:
+    """Mass-normalised shapes with a basis that does not depend on the eigensolver's last bits.
+
+    LAPACK returns each shape with an arbitrary sign, and any orthonormal basis of a (nearly)
+    repeated eigenspace: which one depends on the CPU's kernels. Each cluster of frequencies
+    (``clusters`` with ``rtol``) is replaced by the Gram-Schmidt orthonormalisation (in the M
+    inner product) of the projections P R of fixed pseudo-random vectors R on its span,
+    P = V V^T M: P R and so the new basis depend on the subspace alone, and a single shape gets
+    the sign that makes phi^T M r > 0."""
+    out = np.array(shapes, dtype=float, copy=True)
+    probes = np.random.default_rng(CANONICAL_SEED).standard_normal(out.shape)
+    for group in clusters(frequencies_hz, rtol):
+        v = out[:, group]
+        c = v.T @ mass @ probes[:, : len(group)]  # V^T M R: the probes' coordinates in the basis
+        q, r = np.linalg.qr(c)
+        out[:, group] = v @ (q * np.where(np.diag(r) < 0.0, -1.0, 1.0))
+    return out
+
+
 def feed_mode_index(modes: Modes, load: np.ndarray) -> int:
     """The mode with the largest |load . phi| (the table's x motion for the feed axis)."""
     return int(np.argmax(np.abs(load @ modes.shapes)))

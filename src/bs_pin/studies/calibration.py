@@ -50,7 +50,7 @@ from ..layout import (
 )
 from ..machine import Machine, machine_from_dict, machine_to_dict
 from ..measurements import Configuration, MeasuredMode, Sensor, Shapes
-from .validation import clusters, mac_matrix
+from .validation import mac_matrix
 
 PARAMETERS: dict[str, str] = {  # name -> unit; every one a stiffness the springs are proportional to
     "bearing.axial": "N/m", "bearing.radial": "N/m", "bearing.tilt": "N*m/rad",
@@ -222,7 +222,7 @@ def eigenvalue_sensitivities(eigenvalues: np.ndarray, shapes: np.ndarray, dk: Se
     DEGENERATE_RTOL) get the derivative of their cluster's mean."""
     dm = list(dm) if dm is not None else [None] * len(dk)
     out = np.empty((len(eigenvalues), len(dk)))
-    groups = [g for g in clusters(eigenvalues, DEGENERATE_RTOL) if len(g) > 1]
+    groups = [g for g in modal.clusters(eigenvalues, DEGENERATE_RTOL) if len(g) > 1]
     for i, (k_i, m_i) in enumerate(zip(dk, dm)):
         out[:, i] = np.einsum("ji,jk,ki->i", shapes, k_i, shapes, optimize=True)
         if m_i is not None:
@@ -265,7 +265,7 @@ def pair(model_hz: np.ndarray, rigid: np.ndarray, feed_index: int, rows: Sequenc
                                f"the model has {len(free) + (n - len(shaped) - len(plain))} elastic modes")
     if shaped:
         cost = np.empty((len(shaped), len(free)))
-        groups = clusters(model_hz ** 2, DEGENERATE_RTOL)
+        groups = modal.clusters(model_hz ** 2, DEGENERATE_RTOL)
         for a, r in enumerate(shaped):
             mac = subspace_mac(measured_shapes[r], model_shapes, groups)[free]
             # MAC first; the frequency distance breaks near-ties
@@ -279,7 +279,7 @@ def pair(model_hz: np.ndarray, rigid: np.ndarray, feed_index: int, rows: Sequenc
         rr, cc = linear_sum_assignment(cost)
         for a, b in zip(rr, cc):
             index[plain[a]] = free[b]
-    groups = clusters(model_hz ** 2, DEGENERATE_RTOL)
+    groups = modal.clusters(model_hz ** 2, DEGENERATE_RTOL)
     for r in range(n):
         macs[r] = pair_mac(measured_shapes[r], model_shapes, int(index[r]), groups)
     return index, macs
@@ -442,7 +442,7 @@ def evaluate(problem: Problem, theta: np.ndarray, reference: np.ndarray | None =
             idx, mac = pair(hz, rigid_all[c], int(feeds[c]), rows, shapes, at_sensors)
         else:
             idx = track(reference[g], y[c], rows, int(feeds[c]), rigid_all[c])
-            groups = clusters(lam[c], DEGENERATE_RTOL)
+            groups = modal.clusters(lam[c], DEGENERATE_RTOL)
             mac = np.array([pair_mac(sh, at_sensors, j, groups) for sh, j in zip(shapes, idx)])
         index[g] = idx
         macs[g] = mac
@@ -451,7 +451,7 @@ def evaluate(problem: Problem, theta: np.ndarray, reference: np.ndarray | None =
         model_hz[g] = hz[idx]
         residuals[g] = hz[idx] / measured - 1.0
         if dlam_all is not None:
-            dlam = cluster_means(dlam_all[c].copy(), [k for k in clusters(lam[c], DEGENERATE_RTOL) if len(k) > 1])[idx]
+            dlam = cluster_means(dlam_all[c].copy(), [k for k in modal.clusters(lam[c], DEGENERATE_RTOL) if len(k) > 1])[idx]
             # f = sqrt(lambda) / 2 pi: df/dln p = p dlambda/dp / (8 pi^2 f); r = f / f_meas - 1
             dfdtheta = dlam * values[None, :] / (8.0 * math.pi**2 * np.maximum(hz[idx], 1e-300)[:, None])
             jac[g] = dfdtheta / measured[:, None]

@@ -35,12 +35,15 @@ DEFAULT_SENSORS = (  # table corners and centre, and the screw near its middle
 
 def true_modes(machine: Machine, config: Configuration,
                segments: int = 3) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, object]:
-    """(frequencies [Hz], mass-normalised shapes, feed index, load vector, layout) of one
-    configuration (``segments`` > 3: a refined screw, for data with a model-form error)."""
+    """(frequencies [Hz], mass-normalised shapes in the basis of ``modal.canonical_shapes``, feed
+    index, load vector, layout) of one configuration (``segments`` > 3: a refined screw, for data with a model-form error)."""
     layout = layout_of(machine, config, segments)
     system = lumped_system(layout)
     modes = modal.solve_modes(system.mass, system.stiffness)
-    return modes.frequencies_hz, modes.shapes, modal.feed_mode_index(modes, system.load), system.load, layout
+    # a measured shape has no sign and a repeated pair no preferred basis: fix both, so that the
+    # data written are the same on every CPU (LAPACK's choice of either depends on its kernels)
+    shapes = modal.canonical_shapes(modes.frequencies_hz, modes.shapes, system.mass)
+    return modes.frequencies_hz, shapes, modal.feed_mode_index(modes, system.load), system.load, layout
 
 
 def synthetic_modes(machine: Machine, configurations: Sequence[Configuration], count: int = 6,

@@ -29,6 +29,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .. import modal
 from ..analysis import Analysis, analyse, auto_segments
 from ..engines import fe
 from ..engines.lumped import merged_mass_properties
@@ -106,22 +107,6 @@ def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 CLUSTER_TOL = 5e-3  # reference modes closer than this (relative) are paired as one subspace
 
 
-def clusters(values: np.ndarray, rtol: float = CLUSTER_TOL) -> list[list[int]]:
-    """Runs of consecutive (ascending) values each within ``rtol`` (relative) of the next:
-    nearly repeated frequencies or eigenvalues, whose shapes either model may mix at will."""
-    values = np.asarray(values, dtype=float)
-    if not len(values):
-        return []
-    tied = np.diff(values) <= rtol * np.maximum(np.abs(values[1:]), 1e-300)
-    groups = [[0]]
-    for j, together in enumerate(tied, start=1):
-        if together:
-            groups[-1].append(j)
-        else:
-            groups.append([j])
-    return groups
-
-
 def subspace_mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Per column of ``b``: |P b_j|^2 / |b_j|^2, P the orthogonal projector on the span of the
     columns of ``a`` (the MAC of b_j with a subspace; with one column, the MAC)."""
@@ -145,7 +130,7 @@ def pair_modes(reference: np.ndarray, other: np.ndarray, count: int, reference_h
     from scipy.optimize import linear_sum_assignment
 
     by_frequency = reference_hz is not None and other_hz is not None
-    groups = clusters(reference_hz[:count]) if by_frequency else [[j] for j in range(count)]
+    groups = modal.clusters(reference_hz[:count], CLUSTER_TOL) if by_frequency else [[j] for j in range(count)]
     rows = [g for g, members in enumerate(groups) for _ in members]  # a row per member of each group
     score = np.array([subspace_mac(reference[:, members], other) for members in groups])
     r, c = linear_sum_assignment(-score[rows])
