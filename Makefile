@@ -11,7 +11,7 @@ REPORT_DIR ?= report
 # Debian packages: headless Chromium for the viewer tests, BLAS/LAPACK runtime for OpenSeesPy.
 DEBIAN_PACKAGES := chromium chromium-driver libblas3 liblapack3
 
-.PHONY: install install-all system-deps venv run test urdf-models bench mutation
+.PHONY: install install-all system-deps venv run test test-portability urdf-models bench mutation
 
 $(PYTHON):
 	$(SYSTEM_PYTHON) -m venv $(VENV)
@@ -39,8 +39,30 @@ run: system-deps $(PYTHON)
 	$(BS_PIN) report --out $(REPORT_DIR)
 	@echo "the report is $(REPORT_DIR)/index.html"
 
+# The whole suite, in parallel over the machine's cores (pytest-xdist); every test has the
+# time limit of pyproject.toml, so a hang fails naming the test.
 test: install-all
-	$(PYTHON) -m pytest -q
+	$(PYTHON) -m pytest -q -n auto
+
+# The suite under other CPUs' kernels (docs/testing.md): numpy's OpenBLAS picks its kernels by
+# CPU, OPENBLAS_CORETYPE forces another CPU's (SkylakeX only where this CPU has AVX-512), and
+# NPY_DISABLE_CPU_FEATURES lowers numpy's own SIMD dispatch to the X86_V2 baseline. Not in CI:
+# it takes the suite's time once per lane. Ends with one line per lane, and fails if any failed.
+PORTABILITY_CORES ?= Haswell Sandybridge Prescott $(if $(shell grep -qw avx512f /proc/cpuinfo 2>/dev/null && echo y),SkylakeX)
+test-portability: install-all
+	@status=0; summary=""; \
+	for lane in default $(PORTABILITY_CORES) numpy-x86-v2; do \
+	  case $$lane in \
+	    default) set -- env;; \
+	    numpy-x86-v2) set -- env "NPY_DISABLE_CPU_FEATURES=X86_V3 X86_V4";; \
+	    *) set -- env OPENBLAS_CORETYPE=$$lane;; \
+	  esac; \
+	  echo "== $$lane"; \
+	  "$$@" $(PYTHON) -m pytest -q -n auto -p no:cacheprovider > .portability-$$lane.log 2>&1 || status=1; \
+	  summary="$$summary$$lane: $$(tail -n 1 .portability-$$lane.log)\n"; \
+	  tail -n 1 .portability-$$lane.log; \
+	done; \
+	printf "portability (logs in .portability-*.log):\n$$summary"; exit $$status
 
 # Regenerate the committed URDF files of models/urdf/ (a test fails when they drift).
 urdf-models: install

@@ -259,16 +259,22 @@ def test_a_chunk_that_found_fewer_modes_is_solved_again_for_the_batch_k(monkeypa
     # 1 and 2 four (123, 123 Hz lateral, the feed at 140-142 Hz, and the first above 150 Hz)
     each = [banded.lowest_modes(plan, lb.configurations(i, i + 1), count=1, below_hz=150.0, shapes=True)
             for i in range(4)]
-    assert [e.frequencies_hz.shape[1] for e in each] == [3, 4, 4, 3]
+    widths = [e.frequencies_hz.shape[1] for e in each]
+    assert widths == [3, 4, 4, 3]  # what each needs
+    k = max(widths)
+    # what each chunk's Lanczos run certified before the batch's k is known: at least its
+    # need, more where the residuals allowed (near the tolerance: how many depends on the CPU)
+    certified = [banded._lowest(plan, lb.configurations(i, i + 1), 1, 150.0, True).frequencies_hz.shape[1]
+                 for i in range(4)]
+    assert all(c >= w for c, w in zip(certified, widths))
     monkeypatch.setattr(banded, "WORK_BYTES", 1)  # one configuration a chunk
     spy = Spy(monkeypatch)
     r = banded.lowest_modes(plan, lb, count=1, below_hz=150.0, shapes=True)
-    assert r.frequencies_hz.shape == (4, 4) and r.shapes.shape == (4, plan.nv, 4) and r.energy.shape == r.shapes.shape
-    # once per chunk, and again for a chunk with fewer than four certified (stroke 0.2 has
-    # three); not for a chunk that has four already (strokes 0.57, 0.93: Lanczos certifies more)
-    assert set(spy.assembled) == {1} and 4 < len(spy.assembled) < 8
+    assert r.frequencies_hz.shape == (4, k) and r.shapes.shape == (4, plan.nv, k) and r.energy.shape == r.shapes.shape
+    # once per chunk, and again for each chunk with fewer than k certified, not for the others
+    assert set(spy.assembled) == {1} and len(spy.assembled) == 4 + sum(c < k for c in certified)
     monkeypatch.undo()
-    full = banded.lowest_modes(plan, lb, count=4, below_hz=150.0, shapes=True)
+    full = banded.lowest_modes(plan, lb, count=k, below_hz=150.0, shapes=True)
     same_result(r, full)
     np.testing.assert_array_equal(r.feed_mode, [2, 2, 2, 2])
     np.testing.assert_allclose(r.feed_frequency_hz, [e.feed_frequency_hz[0] for e in each], rtol=1e-9)

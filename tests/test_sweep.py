@@ -111,9 +111,17 @@ def test_jobs_2_on_a_pool_equals_jobs_1(machine: Machine, monkeypatch) -> None:
         two = sweep(machine, "fixed-floating", strokes, workpieces, segments, shapes=shapes, jobs=2,
                     progress=lambda: workers.append(len(multiprocessing.active_children())))
         assert len(workers) == len(strokes) and max(workers) == 2
+        # the pool's workers run one BLAS thread, this process the default: at 2+ threads
+        # OpenBLAS may split a product differently (3.7e-14 measured at nv = 144), so floats
+        # within 1e-12 and integers (mode numbers) exactly
         for field in dataclasses.fields(one):
             a, b = getattr(one, field.name), getattr(two, field.name)
-            assert (a is None and b is None) or np.array_equal(a, b), field.name
+            if a is None or b is None:
+                assert a is None and b is None, field.name
+            elif np.asarray(a).dtype.kind == "f":
+                np.testing.assert_allclose(a, b, rtol=1e-12, atol=0.0, err_msg=field.name)
+            else:
+                np.testing.assert_array_equal(a, b, err_msg=field.name)
 
 
 def test_a_pool_only_for_sweeps_it_speeds_up() -> None:

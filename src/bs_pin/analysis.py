@@ -327,16 +327,35 @@ def analyse_urdf(urdf_text: str, memory_limit_bytes: int | None = None) -> Analy
     return dataclasses.replace(result, warnings=(warning,)) if warning else result
 
 
-def free_directions(system: System, modes: modal.Modes) -> list[list[tuple[str, str, float]]]:
-    """The rigid-body modes of (K, M) (``modal.RIGID_TOL``): for each, the coordinates
-    (body, component, kinetic-energy share) carrying at least 10 % of it, largest first."""
-    return [_carriers(system, modes.shapes[:, j]) for j in np.flatnonzero(modes.rigid)]
-
-
 def _carriers(system: System, shape: np.ndarray) -> list[tuple[str, str, float]]:
-    share = modal.energy_fractions(system.mass, shape)
-    order = np.argsort(-share)
-    return [(*system.labels[i], float(share[i])) for i in order if share[i] >= 0.1]
+    """(body, component, share) of the coordinates carrying >= 10 % of a motion: one shape
+    (n,), or a subspace (n, r) given by any basis of it."""
+    basis = shape.reshape(len(shape), -1)
+    # the kinetic-energy share of each coordinate in the subspace, diag(P) / r with the
+    # M-orthogonal projector P = F (F^T M F)^-1 F^T M: the same for every basis F of it, so a
+    # repeated rigid mode (or null space) names the same body whichever basis LAPACK returned
+    mf = system.mass @ basis
+    share = np.einsum("ir,ir->i", basis @ np.linalg.inv(basis.T @ mf), mf) / basis.shape[1]
+    return [(*system.labels[i], float(share[i])) for i in _ranked(share) if share[i] >= 0.1]
+
+
+TIE_RTOL = 1e-6  # values this close (relative) are equal: a basis or kernel choice, not physics
+
+
+def _ranked(values: np.ndarray, rtol: float = TIE_RTOL) -> list[int]:
+    """Indices of ``values`` largest first; values within ``rtol`` of the first of their run
+    count as tied and keep their own order (layout order), whatever their last bits."""
+    order = [int(i) for i in np.argsort(-np.asarray(values), kind="stable")]
+    out: list[int] = []
+    start = 0
+    while start < len(order):  # runs over the sorted indices: at most len(order) steps
+        end = start + 1
+        top = values[order[start]]
+        while end < len(order) and values[order[end]] >= top - rtol * abs(top):
+            end += 1
+        out += sorted(order[start:end])
+        start = end
+    return out
 
 
 FREE_TOL = 1e-9  # singular value / largest below which a spring-deflection direction is free
@@ -428,10 +447,10 @@ def _refuse_free_bodies(layout: Layout, system: System, modes: modal.Modes) -> N
         raise ModelError(_conditioning_text(layout, modes, "is too large to analyse (its lowest modes fall "
                                             f"below {modal.RIGID_TOL:g} of the highest and look rigid)")
                          + "; bring the largest and smallest stiffnesses closer together")
-    if free.shape[1] == n_rigid:
-        carriers = free_directions(system, modes)[0]
-    else:  # some flagged modes are free, others only ill-conditioned: name a free one
-        carriers = _carriers(system, free[:, 0])
+    if free.shape[1] == n_rigid:  # every rigid mode is free: the body carrying most of them
+        carriers = _carriers(system, modes.shapes[:, modes.rigid])
+    else:  # some flagged modes are free, others only ill-conditioned: the free motions
+        carriers = _carriers(system, free)
     body, component, _ = carriers[0]
     others = sorted({b for b, _, _ in carriers[1:]} - {body})
     zero = [b.name for b in layout.bushings if body in (b.body_a, b.body_b)
@@ -495,7 +514,10 @@ def _spread_text(eigenvalues: np.ndarray, modes: modal.Modes, bushings: Sequence
 
     def dominant(j: int) -> str:
         energies = modal.spring_component_energies(deflections, stiffnesses, modes.shapes[:, j])
-        spring, component = np.unravel_index(int(np.argmax(energies)), energies.shape)
+        # springs within 0.1 % of the most are tied (an ill-conditioned mode's shape is not
+        # known better): the first in layout order, so that every CPU names the same one
+        tied = energies >= energies.max() * (1.0 - 1e-3)
+        spring, component = np.unravel_index(int(np.argmax(tied)), energies.shape)
         b = bushings[spring]
         return f"{b.name} k_{COMPONENTS[component]} = {b.stiffness[component]:.3g}"
 
