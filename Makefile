@@ -75,7 +75,7 @@ bench: install
 # Mutation testing of the physics and studies modules (slow, not in CI; docs/testing.md).
 # MUTATION_CHILDREN: parallel mutants (the machine has 2 cores, shared); MUTATION_TIMEOUT [s]
 # bounds the whole run (mutmut resumes where it stopped: run it again to go on); MUTANTS: a
-# pattern of mutant names, e.g. MUTANTS='bs_pin.layout*'. BS_PIN_DERANDOMIZE=1 fixes the
+# pattern of mutant names, e.g. MUTANTS='bs_pin.model.layout*'. BS_PIN_DERANDOMIZE=1 fixes the
 # hypothesis examples; the mutated copy comes first through pytest's pythonpath (pyproject).
 MUTATION_CHILDREN ?= 1
 MUTATION_TIMEOUT ?= 7200

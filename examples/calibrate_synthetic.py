@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from bs_pin.io_files import save_figure
-from bs_pin.machine import reference_machine
-from bs_pin.measurements import Configuration
+from bs_pin.report.files import save_figure
+from bs_pin.model.machine import reference_machine
+from bs_pin.measured.measurements import Configuration
 from bs_pin.report.calibration import stability_figure
-from bs_pin.studies import calibration, ema, synthetic
+from bs_pin.measured import calibration, ema, synthetic
 
 catalogue = reference_machine()
 true = calibration.with_values(catalogue, {"nut.axial": 0.6 * catalogue.nut.axial,

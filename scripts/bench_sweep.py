@@ -6,7 +6,7 @@
 
 - naive:  regenerate the URDF and rebuild the Pinocchio model for every configuration, then
           M, K, eigh, static solve (the plain path of the core: analysis.analyse);
-- fast:   the fast path end to end (bs_pin.batch: batch layout, assembly, stacked LAPACK);
+- fast:   the fast path end to end (bs_pin.solvers.batch: batch layout, assembly, stacked LAPACK);
 - lapack: scipy.linalg.eigh(K, M) alone on the very same (M, K) pairs, precomputed: the floor.
 - refined: the refined screw on the banded path (N = 33, 100, 1000) and the dense fast path (N = 33);
 - floor_*: what LAPACK takes for the refined target's 16 lowest modes on the banded path's own
@@ -29,10 +29,10 @@ import time
 import numpy as np
 import scipy.linalg
 
-from bs_pin.analysis import analyse
-from bs_pin.batch import assemble, layout_batch, plan_for, sweep, task_size
-from bs_pin.layout import Workpiece, build_layout, build_layout_batch, workpiece_bounds
-from bs_pin.machine import SUPPORTS, reference_machine
+from bs_pin.solvers.analysis import analyse
+from bs_pin.solvers.batch import assemble, layout_batch, plan_for, sweep, task_size
+from bs_pin.model.layout import Workpiece, build_layout, build_layout_batch, workpiece_bounds
+from bs_pin.model.machine import SUPPORTS, reference_machine
 
 
 def configurations(machine, strokes: int, grid: int):
@@ -101,8 +101,8 @@ def refined_rows(machine, strokes: int, repeats: int, n1000_strokes: int = 8) ->
     """The refined screw, measured side by side in this run: stroke sweeps of both supports,
     every mode below 1 kHz and the feed mode, on the banded path (N = 33, 100, 1000) and on the
     dense fast path (the path before the banded one: one Pinocchio model, stacked eigh) at N = 33."""
-    from bs_pin import banded
-    from bs_pin.batch import solve
+    from bs_pin.solvers import banded
+    from bs_pin.solvers.batch import solve
 
     def banded_run(n: int, points: int) -> None:
         for support in SUPPORTS:
@@ -133,7 +133,7 @@ def floor_rows(machine, strokes: int, repeats: int, wanted: int = 16, basis: int
     (``eig_banded``, LAPACK dsbevx) and by the dense subset one (``eigh(subset_by_index)``,
     dsyevr), and the Rayleigh-Ritz step alone of a Krylov method (stacked eigh of ``basis`` x
     ``basis`` projected matrices): each per configuration."""
-    from bs_pin import banded
+    from bs_pin.solvers import banded
 
     pairs = []
     for support in SUPPORTS:
@@ -170,8 +170,8 @@ def floor_rows(machine, strokes: int, repeats: int, wanted: int = 16, basis: int
 def refined_scan(machine, ns: list[int], repeats: int, dense_max: int = 64) -> list[dict]:
     """Cost per configuration against N on the banded path and (N <= dense_max) the dense fast
     path, side by side: stroke sweeps of both supports, fewer strokes for larger N."""
-    from bs_pin import banded
-    from bs_pin.batch import solve
+    from bs_pin.solvers import banded
+    from bs_pin.solvers.batch import solve
 
     rows = []
     for n in ns:

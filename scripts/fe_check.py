@@ -14,10 +14,10 @@ import argparse
 
 import numpy as np
 
-from bs_pin import analysis
+from bs_pin.solvers import analysis
 from bs_pin.engines import fe
-from bs_pin.layout import build_layout
-from bs_pin.machine import SUPPORTS, Machine, load_machine, reference_machine
+from bs_pin.model.layout import build_layout
+from bs_pin.model.machine import SUPPORTS, Machine, load_machine, reference_machine
 from bs_pin.studies import validation
 from bs_pin.studies.validation import diagonal_nut_machine
 

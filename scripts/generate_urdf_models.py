@@ -12,9 +12,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from bs_pin.layout import Workpiece, build_layout
-from bs_pin.machine import SUPPORTS, reference_machine
-from bs_pin.urdf import layout_to_urdf
+from bs_pin.model.layout import Workpiece, build_layout
+from bs_pin.model.machine import SUPPORTS, reference_machine
+from bs_pin.model.urdf import layout_to_urdf
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models" / "urdf"
 STROKES_M = (0.2, 0.75, 1.3)

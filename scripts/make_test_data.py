@@ -19,15 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from bs_pin.machine import reference_machine
-from bs_pin.measurements import (
+from bs_pin.model.machine import reference_machine
+from bs_pin.measured.measurements import (
     Configuration,
     sensors_toml,
-    write_frf_uff,
-    write_modal_table,
-    write_shapes_csv,
 )
-from bs_pin.studies import calibration, synthetic
+from bs_pin.report.measured_files import write_frf_uff, write_modal_table, write_shapes_csv
+from bs_pin.measured import calibration, synthetic
 
 OFFSETS = {"nut.axial": 0.6, "bearing.axial": 1.4, "guides.normal": 0.8}
 STROKES = (0.3, 0.5, 0.75, 1.0, 1.25)

@@ -11,8 +11,8 @@ import pstats
 
 import numpy as np
 
-from bs_pin.batch import sweep
-from bs_pin.machine import reference_machine
+from bs_pin.solvers.batch import sweep
+from bs_pin.model.machine import reference_machine
 
 
 def main() -> None:

@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import scipy.linalg
 
-from bs_pin import analysis
+from bs_pin.solvers import analysis
 from bs_pin.engines import robots
 from bs_pin.errors import BsPinError
 

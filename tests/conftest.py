@@ -16,8 +16,8 @@ import pytest
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
-from bs_pin.layout import Workpiece
-from bs_pin.machine import SUPPORTS, Machine, machine_from_dict, reference_machine
+from bs_pin.model.layout import Workpiece
+from bs_pin.model.machine import SUPPORTS, Machine, machine_from_dict, reference_machine
 
 # CI runs the same examples every time (a red CI must be reproducible); locally each run explores
 # new ones. CI=true is set by the CI runner.

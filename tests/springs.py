@@ -14,7 +14,7 @@ from typing import Sequence
 
 import numpy as np
 
-from bs_pin.layout import Bushing, Layout
+from bs_pin.model.layout import Bushing, Layout
 
 Label = tuple[str, str]
 COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")

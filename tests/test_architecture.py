@@ -1,7 +1,11 @@
 """The rules of the house (docs/architecture.md), checked on the source with ``ast``:
 
-- no import cycle between the modules of ``bs_pin`` (function-local imports count: a cycle
-  dodged by a late import is still a cycle in the design);
+- the layers, from the bottom: errors and version; ``model``; the modal core ``modal``;
+  ``engines``; ``solvers``; ``measured`` and ``studies``; ``api``; the faces ``report``,
+  ``viewer``; ``cli``; the package root. A module imports only from its own layer or below
+  (function-local imports count: a late import dodges nothing);
+- at most six modules flat at the top of the package;
+- no import cycle between the modules of ``bs_pin``;
 - no module imports another module's private (``_name``) helpers, nor reaches them as
   ``module._name``;
 - nothing outside ``bs_pin.cli`` imports it, and the command modules do not import each other
@@ -64,7 +68,60 @@ def graph() -> dict[str, set[str]]:
 
 
 def test_the_source_tree_is_found() -> None:
-    assert {"bs_pin.layout", "bs_pin.modal", "bs_pin.cli.main", "bs_pin.engines.lumped"} <= set(MODULES)
+    assert {"bs_pin.model.layout", "bs_pin.modal", "bs_pin.cli.main", "bs_pin.engines.lumped"} <= set(MODULES)
+
+
+LAYERS = (  # from the bottom; a module imports only from its own layer or below
+    ("bs_pin.errors", "bs_pin.version"),
+    ("bs_pin.model",),
+    ("bs_pin.modal",),
+    ("bs_pin.engines",),
+    ("bs_pin.solvers",),
+    ("bs_pin.measured", "bs_pin.studies"),
+    ("bs_pin.api",),
+    ("bs_pin.report", "bs_pin.viewer"),
+    ("bs_pin.cli",),
+    ("bs_pin",),
+)
+
+
+def layer_of(module: str) -> int:
+    """The layer of a module: that of the longest package or module of LAYERS that holds it."""
+    best, level = "", None
+    for i, names in enumerate(LAYERS):
+        for name in names:
+            if (module == name or module.startswith(name + ".")) and len(name) > len(best):
+                best, level = name, i
+    assert level is not None, f"{module} is in no layer of LAYERS"
+    return level
+
+
+def test_every_module_has_a_layer() -> None:
+    for module in MODULES:
+        layer_of(module)
+    assert layer_of("bs_pin.model.layout") < layer_of("bs_pin.modal") < layer_of("bs_pin.engines.lumped")
+    assert layer_of("bs_pin") == len(LAYERS) - 1
+
+
+def test_no_module_imports_a_higher_layer() -> None:
+    bad = [f"{MODULES[m].relative_to(SRC)}:{line} ({LAYERS[layer_of(m)][0]}) imports {target} "
+           f"({LAYERS[layer_of(target)][0]}, above it)"
+           for m in MODULES for target, _, line in imports(m) if layer_of(target) > layer_of(m)]
+    assert not bad, "\n".join(bad)
+
+
+def test_the_layer_rule_catches_an_upward_import(tmp_path) -> None:
+    """The rule's own check: an import of the CLI from the model layer is seen (also as a
+    function-local import)."""
+    tree = ast.parse("def f():\n    from ..cli.main import main\n")
+    node = next(n for n in ast.walk(tree) if isinstance(n, ast.ImportFrom))
+    target = resolve("bs_pin.model.layout", node)
+    assert target == "bs_pin.cli.main" and layer_of(target) > layer_of("bs_pin.model.layout")
+
+
+def test_at_most_six_modules_flat_at_the_top() -> None:
+    flat = sorted(p.name for p in SRC.glob("*.py"))
+    assert len(flat) <= 6, flat
 
 
 def find_cycles(edges: dict[str, set[str]]) -> list[list[str]]:
@@ -158,5 +215,5 @@ def test_the_checks_would_see_a_cycle_and_a_private_import() -> None:
     import resolves to the module it names."""
     assert find_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == [["a", "b", "c", "a"]]
     assert find_cycles({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == []
-    node = ast.parse("from ..layout import _bound").body[0]
-    assert isinstance(node, ast.ImportFrom) and resolve("bs_pin.cli.options", node) == "bs_pin.layout"
+    node = ast.parse("from ..model.layout import _bound").body[0]
+    assert isinstance(node, ast.ImportFrom) and resolve("bs_pin.cli.options", node) == "bs_pin.model.layout"

@@ -15,10 +15,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bs_pin import analysis, banded, batch
+from bs_pin.solvers import analysis, banded, batch
 from bs_pin.errors import ModelError
-from bs_pin.layout import Workpiece, build_layout, build_layout_batch
-from bs_pin.machine import Machine, reference_machine
+from bs_pin.model.layout import Workpiece, build_layout, build_layout_batch
+from bs_pin.model.machine import Machine, reference_machine
 
 from .conftest import fuzz, machines, workpieces
 

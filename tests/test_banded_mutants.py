@@ -14,16 +14,16 @@ import math
 import numpy as np
 import pytest
 
-from bs_pin import analysis, banded
+from bs_pin.solvers import analysis, banded
 from bs_pin.errors import ModelError, StrokeError, WorkpieceError
-from bs_pin.layout import (
+from bs_pin.model.layout import (
     COMPONENTS,
     LayoutBatch,
     LoadPoint,
     build_layout,
     build_layout_batch,
 )
-from bs_pin.machine import reference_machine
+from bs_pin.model.machine import reference_machine
 
 
 def chain(c, a: float, blocks: int, n: int = 1):

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from bs_pin.analysis import lumped_system
+from bs_pin.solvers.analysis import lumped_system
 from bs_pin.cli.main import main
-from bs_pin.machine import load_machine, reference_machine
-from bs_pin.measurements import (
+from bs_pin.model.machine import load_machine, reference_machine
+from bs_pin.measured.measurements import (
     Configuration,
     MeasurementError,
     modal_table_from_text,
@@ -23,13 +23,10 @@ from bs_pin.measurements import (
     sensors_from_toml,
     sensors_toml,
     shapes_from_uff,
-    write_frf_uff,
-    write_modal_table,
-    write_shapes_csv,
-    write_shapes_uff,
 )
-from bs_pin.studies import calibration as cal
-from bs_pin.studies import synthetic as syn
+from bs_pin.report.measured_files import write_frf_uff, write_modal_table, write_shapes_csv, write_shapes_uff
+from bs_pin.measured import calibration as cal
+from bs_pin.measured import synthetic as syn
 
 pytest.importorskip("pyuff", reason="pyuff is not installed (make test installs the calibrate extra)")
 
@@ -249,7 +246,7 @@ def test_fixed_floating_reports_bearing_and_nut_as_not_separately_identifiable(f
 def test_a_bad_start_does_not_decide() -> None:
     """From initial values that swap the guides' modes, the fit from them alone ends in a wrong
     minimum; the other starts (and MAC pairing) find the truth."""
-    from bs_pin.measurements import Shapes
+    from bs_pin.measured.measurements import Shapes
 
     truth = true_machine()
     rows = syn.synthetic_modes(truth, configurations("fixed-fixed")[::2], 6, 0.0)
@@ -282,7 +279,7 @@ def test_too_few_modes_and_unknown_parameters_are_refused() -> None:
                          ids=lambda c: c.describe())
 def test_ema_finds_the_frfs_modes_below_600_hz_within_half_a_percent(config: Configuration) -> None:
     pytest.importorskip("sdypy.EMA", reason="sdypy-EMA is not installed (make test installs it)")
-    from bs_pin.studies import ema
+    from bs_pin.measured import ema
 
     machine = true_machine()
     f = np.arange(0.0, 800.0001, 0.5)

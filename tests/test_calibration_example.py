@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from bs_pin.cli.main import main
-from bs_pin.measurements import read_frf_uff, read_modal_table
+from bs_pin.measured.measurements import read_frf_uff, read_modal_table
 
 ROOT = Path(__file__).resolve().parent.parent
 pytest.importorskip("pyuff", reason="pyuff is not installed (make test installs the calibrate extra)")

@@ -9,10 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from bs_pin.analysis import analyse
+from bs_pin.solvers.analysis import analyse
 from bs_pin.cli.main import main
-from bs_pin.layout import Workpiece, build_layout
-from bs_pin.machine import Machine
+from bs_pin.model.layout import Workpiece, build_layout
+from bs_pin.model.machine import Machine
 
 
 def test_modes_json_is_one_object_with_the_contract_keys(capsys, machine: Machine) -> None:
@@ -81,10 +81,10 @@ def test_an_extreme_stiffness_spread_is_not_mistaken_for_a_free_body() -> None:
     soft mode is elastic (1.96 Hz): the springs' geometry (lever arms) holds every motion."""
     import dataclasses
 
-    from bs_pin.analysis import check_layout, free_motions
+    from bs_pin.solvers.analysis import check_layout, free_motions
     from bs_pin.errors import ModelError
-    from bs_pin.layout import build_layout
-    from bs_pin.machine import reference_machine
+    from bs_pin.model.layout import build_layout
+    from bs_pin.model.machine import reference_machine
 
     m = reference_machine()
     m = dataclasses.replace(m, nut=dataclasses.replace(m.nut, model="diagonal", tilt=1e13),

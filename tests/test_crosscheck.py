@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from bs_pin.analysis import analyse_system, build_system
+from bs_pin.solvers.analysis import analyse_system, build_system
 from bs_pin.cli.main import main
-from bs_pin.layout import build_layout
-from bs_pin.machine import Machine
+from bs_pin.model.layout import build_layout
+from bs_pin.model.machine import Machine
 from bs_pin.studies.crosscheck import (
     TOLERANCE,
     compare_layout,

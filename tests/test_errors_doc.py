@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 
 from bs_pin.cli.main import main
-from bs_pin.layout import build_layout
-from bs_pin.machine import reference_machine
-from bs_pin.urdf import layout_to_urdf
+from bs_pin.model.layout import build_layout
+from bs_pin.model.machine import reference_machine
+from bs_pin.model.urdf import layout_to_urdf
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "errors.md"
 REFERENCE_TOML = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")

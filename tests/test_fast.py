@@ -7,10 +7,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from bs_pin.analysis import analyse, build_system
-from bs_pin.batch import assemble, layout_batch, plan_sweep, solve, sweep
-from bs_pin.layout import Workpiece, build_layout
-from bs_pin.machine import Machine
+from bs_pin.solvers.analysis import analyse, build_system
+from bs_pin.solvers.batch import assemble, layout_batch, plan_sweep, solve, sweep
+from bs_pin.model.layout import Workpiece, build_layout
+from bs_pin.model.machine import Machine
 from bs_pin.studies.paper import Sweep, mass_sweep, stroke_sweep, surface_map
 
 from .conftest import configurations

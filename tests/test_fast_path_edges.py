@@ -14,9 +14,9 @@ import os
 import numpy as np
 import pytest
 
-from bs_pin import batch as fast
-from bs_pin.analysis import analyse
-from bs_pin.batch import (
+from bs_pin.solvers import batch as fast
+from bs_pin.solvers.analysis import analyse
+from bs_pin.solvers.batch import (
     CHUNK,
     WORKER_ENV,
     SweepResult,
@@ -27,8 +27,8 @@ from bs_pin.batch import (
     sweep,
 )
 from bs_pin.errors import BsPinError
-from bs_pin.layout import Workpiece, build_layout
-from bs_pin.machine import Machine
+from bs_pin.model.layout import Workpiece, build_layout
+from bs_pin.model.machine import Machine
 
 
 def test_a_batch_longer_than_a_chunk_keeps_every_configuration_in_order(machine: Machine) -> None:

@@ -18,9 +18,9 @@ import math
 import numpy as np
 import pytest
 
-from bs_pin.analysis import analyse, build_system
-from bs_pin.banded import band_plan_for
-from bs_pin.batch import (
+from bs_pin.solvers.analysis import analyse, build_system
+from bs_pin.solvers.banded import band_plan_for
+from bs_pin.solvers.batch import (
     BANDED_MIN_SEGMENTS,
     BANDED_SECONDS_PER_CONFIG,
     POOL_MIN_SECONDS,
@@ -39,8 +39,8 @@ from bs_pin.batch import (
     task_size,
 )
 from bs_pin.errors import ModelError
-from bs_pin.layout import Workpiece, body_kind, build_layout, build_layout_batch
-from bs_pin.machine import Machine, Stroke
+from bs_pin.model.layout import Workpiece, body_kind, build_layout, build_layout_batch
+from bs_pin.model.machine import Machine, Stroke
 from bs_pin.modal import kind_of_coordinate
 
 from .conftest import scale_stiffnesses
@@ -435,7 +435,7 @@ def test_a_batch_of_other_springs_or_other_bodies_is_refused_word_for_word(machi
 def test_a_long_batch_is_solved_chunk_by_chunk(machine: Machine, monkeypatch) -> None:
     """``solve`` hands LAPACK at most CHUNK configurations at a time (the memory of the stacked
     arrays), in order, and joins them to the one-call answer."""
-    import bs_pin.batch as batch_module
+    import bs_pin.solvers.batch as batch_module
 
     plan = plan_sweep(machine)
     batch = layout_batch(plan, np.linspace(0.2, 1.3, 11))

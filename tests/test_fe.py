@@ -15,11 +15,11 @@ import math
 import numpy as np
 import pytest
 
-from bs_pin.analysis import analyse
+from bs_pin.solvers.analysis import analyse
 from bs_pin.engines import fe
 from bs_pin.engines.lumped import merged_mass_properties
-from bs_pin.layout import Workpiece, build_layout
-from bs_pin.machine import SUPPORTS, Machine
+from bs_pin.model.layout import Workpiece, build_layout
+from bs_pin.model.machine import SUPPORTS, Machine
 from bs_pin.studies import validation
 
 # Every test needs OpenSees: without it each one skips saying why (and fails under CI).

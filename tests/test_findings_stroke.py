@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from bs_pin.machine import Machine
+from bs_pin.model.machine import Machine
 from bs_pin.studies.findings import (
     everywhere_greater,
     has_interior_minimum,

@@ -14,18 +14,18 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bs_pin.analysis import analyse, analyse_system, multibody_system
+from bs_pin.solvers.analysis import analyse, analyse_system, multibody_system
 from bs_pin.cli.main import main
 from bs_pin.errors import BsPinError, ConfigError
-from bs_pin.layout import build_layout
-from bs_pin.machine import (
+from bs_pin.model.layout import build_layout
+from bs_pin.model.machine import (
     SCHEMA,
     machine_from_dict,
     machine_from_toml,
     machine_to_dict,
     reference_machine,
 )
-from bs_pin.urdf import layout_to_urdf
+from bs_pin.model.urdf import layout_to_urdf
 
 from .conftest import fuzz
 

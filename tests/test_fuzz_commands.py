@@ -20,10 +20,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bs_pin.analysis import analyse, analyse_urdf
+from bs_pin.solvers.analysis import analyse, analyse_urdf
 from bs_pin.cli.main import main
-from bs_pin.layout import Workpiece, build_layout
-from bs_pin.machine import SUPPORTS, Machine, machine_to_dict
+from bs_pin.model.layout import Workpiece, build_layout
+from bs_pin.model.machine import SUPPORTS, Machine, machine_to_dict
 from bs_pin.studies.crosscheck import TOLERANCE, frequency_difference
 
 from . import springs

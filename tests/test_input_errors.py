@@ -17,7 +17,7 @@ from typing import Callable
 
 import pytest
 
-from bs_pin.analysis import multibody_system
+from bs_pin.solvers.analysis import multibody_system
 from bs_pin.cli.main import main
 from bs_pin.errors import (
     BsPinError,
@@ -26,9 +26,9 @@ from bs_pin.errors import (
     UrdfError,
     WorkpieceError,
 )
-from bs_pin.layout import Workpiece, build_layout
-from bs_pin.machine import Machine, load_machine, reference_machine
-from bs_pin.urdf import layout_to_urdf, read_springs
+from bs_pin.model.layout import Workpiece, build_layout
+from bs_pin.model.machine import Machine, load_machine, reference_machine
+from bs_pin.model.urdf import layout_to_urdf, read_springs
 
 REF = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")
 REF_LINES = REF.splitlines(keepends=True)
@@ -243,7 +243,7 @@ def test_zero_or_negative_where_allowed_is_accepted(tmp_path: Path, section: str
 
 
 def test_text_source_is_named_with_the_line() -> None:
-    from bs_pin.machine import machine_from_toml
+    from bs_pin.model.machine import machine_from_toml
 
     with pytest.raises(ConfigError) as info:
         machine_from_toml(rename("nut", "axial", "axail")[0], source="given text")

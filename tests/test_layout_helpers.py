@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from bs_pin.errors import ConfigError
-from bs_pin.layout import (
+from bs_pin.model.layout import (
     Workpiece,
     body_kind,
     build_layout,
@@ -19,7 +19,7 @@ from bs_pin.layout import (
     marker_radius,
     workpiece_bounds,
 )
-from bs_pin.machine import Machine
+from bs_pin.model.machine import Machine
 
 from .test_physics import single_body_layout
 
@@ -99,7 +99,7 @@ def test_a_workpiece_on_the_edge_is_on_the_table(machine: Machine, workpiece: Wo
 
 @pytest.mark.parametrize("segments", [3, 6])
 def test_the_nut_block_is_drawn_in_the_nut_colour(machine: Machine, segments: int) -> None:
-    from bs_pin.layout import NUT_RGBA, SCREW_RGBA, TABLE_RGBA
+    from bs_pin.model.layout import NUT_RGBA, SCREW_RGBA, TABLE_RGBA
 
     layout = build_layout(machine, 0.9, segments=segments)
     colours = {b.name: b.parts[0].rgba for b in layout.bodies}
@@ -154,7 +154,7 @@ def test_a_nut_at_a_bearing_leaves_no_screw_segment(machine: Machine, stroke: fl
 def test_check_workpiece_itself_puts_the_edge_on_the_table(machine: Machine, workpiece: Workpiece) -> None:
     """build_layout screens valid cubes in a vectorised pass and calls check_workpiece only for
     a bad one, so the single check is asked directly here."""
-    from bs_pin.layout import check_workpiece
+    from bs_pin.model.layout import check_workpiece
 
     assert check_workpiece(machine, workpiece) is workpiece
 
@@ -190,7 +190,7 @@ def test_a_mass_that_is_no_plain_number_is_refused_in_a_batch_too(machine: Machi
 ])
 def test_a_stroke_in_millimetres_is_named_as_the_likely_slip(machine: Machine, stroke: float, hint: str) -> None:
     from bs_pin.errors import StrokeError
-    from bs_pin.layout import check_stroke
+    from bs_pin.model.layout import check_stroke
 
     with pytest.raises(StrokeError) as err:
         check_stroke(machine, stroke)
@@ -213,7 +213,7 @@ def test_a_stroke_in_millimetres_is_named_as_the_likely_slip(machine: Machine, s
 def test_a_workpiece_length_in_millimetres_is_named_as_the_likely_slip(machine: Machine, side: float, at,
                                                                         message: str) -> None:
     from bs_pin.errors import WorkpieceError
-    from bs_pin.layout import Workpiece, check_workpiece
+    from bs_pin.model.layout import Workpiece, check_workpiece
 
     with pytest.raises(WorkpieceError) as err:
         check_workpiece(machine, Workpiece(10.0, at, side))

@@ -1,13 +1,13 @@
 """The layout against the physics contract, typed from the page and nothing else.
 
-Every engine and the fast path read the same :class:`~bs_pin.layout.Layout`, so a wrong
+Every engine and the fast path read the same :class:`~bs_pin.model.layout.Layout`, so a wrong
 position or stiffness in ``layout.py`` is invisible to the cross-checks between them, and the
 committed URDF files are regenerated from the layout (``make urdf-models``). This file is the
 one check of the layout itself: :func:`spec_layout` writes down what ``shared/MODEL.md``
 ("Bodies", "Springs", "What is computed") and, for the refined screw, ``docs/model.md`` ("The
 refinable screw") say, with textbook formulas typed here from those pages, reading only the
-machine's raw fields. It calls nothing of ``bs_pin.layout`` but the two functions under test,
-``build_layout`` and ``build_layout_batch``, and nothing of ``bs_pin.rigid``.
+machine's raw fields. It calls nothing of ``bs_pin.model.layout`` but the two functions under test,
+``build_layout`` and ``build_layout_batch``, and nothing of ``bs_pin.model.rigid``.
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from bs_pin.errors import ConfigError
-from bs_pin.layout import Layout, Workpiece, build_layout, build_layout_batch
-from bs_pin.machine import Machine
+from bs_pin.model.layout import Layout, Workpiece, build_layout, build_layout_batch
+from bs_pin.model.machine import Machine
 
 from .conftest import any_configuration, fuzz
 

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from bs_pin.engines import lumped
-from bs_pin.layout import GROUND, Bushing, Layout, build_layout, dof_labels
-from bs_pin.machine import Machine
+from bs_pin.model.layout import GROUND, Bushing, Layout, build_layout, dof_labels
+from bs_pin.model.machine import Machine
 
 from . import springs
 

@@ -16,10 +16,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from bs_pin import analyse, build_layout
-from bs_pin.catalogue import buckling_load, critical_speed_rpm
+from bs_pin.model.catalogue import buckling_load, critical_speed_rpm
 from bs_pin.cli.main import main
 from bs_pin.errors import ConfigError
-from bs_pin.machine import PLAUSIBLE, machine_from_toml, reference_machine
+from bs_pin.model.machine import PLAUSIBLE, machine_from_toml, reference_machine
 from bs_pin.studies.paper import study_plan
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -92,7 +92,7 @@ def test_a_result_below_one_hertz_is_refused(tmp_path, capsys) -> None:
 
 
 def test_every_plausible_range_holds_the_reference_and_the_example_machines() -> None:
-    from bs_pin.machine import load_machine, resolved_values
+    from bs_pin.model.machine import load_machine, resolved_values
 
     for machine in [reference_machine(), *(load_machine(p) for p in MACHINES)]:
         for key, value in resolved_values(machine).items():
@@ -270,8 +270,8 @@ def test_the_main_job_runs_on_random_valid_machines(text: str, tmp_path_factory,
 
 
 def test_the_documented_ranges_are_the_codes() -> None:
-    from bs_pin.machine import unit_of
-    from bs_pin.units import engineering
+    from bs_pin.model.machine import unit_of
+    from bs_pin.model.units import engineering
 
     doc = (ROOT / "docs" / "machine.md").read_text(encoding="utf-8")
     documented = dict(re.findall(r"^\| `([a-z_]+\.[a-z_]+)` \| [^|]+ \| ([^|]+ \| [^|]+) \|$", doc, re.M))
@@ -288,7 +288,7 @@ def servo_machine(rotor: str = "12 kg*cm^2", servo: str = "2e4 N*m/rad", couplin
 
 
 def test_a_servo_motor_adds_a_rotor_body_with_its_inertia() -> None:
-    from bs_pin.layout import ROTOR
+    from bs_pin.model.layout import ROTOR
 
     m = servo_machine()
     layout = build_layout(m, 0.75)
@@ -358,7 +358,7 @@ def test_the_report_carries_the_catalogue_checks(tmp_path, capsys) -> None:
 # ------------------------------------------------------------------------ the nut contact
 def test_the_schema_table_of_the_docs_is_the_codes() -> None:
     """docs/machine.md's schema table lists exactly the keys the machine file takes."""
-    from bs_pin.machine import MOTOR, OPTIONAL, SCHEMA, STUDIES
+    from bs_pin.model.machine import MOTOR, OPTIONAL, SCHEMA, STUDIES
 
     doc = (ROOT / "docs" / "machine.md").read_text(encoding="utf-8")
     table = doc[doc.index("## Schema"):doc.index("## Catalogue conventions")]
@@ -381,7 +381,7 @@ def test_the_nut_contact_is_optional_rigid_by_default_and_checked() -> None:
 
 
 def test_the_nut_contact_round_trips_and_the_default_stays_out_of_the_dict() -> None:
-    from bs_pin.machine import machine_from_dict, machine_to_dict
+    from bs_pin.model.machine import machine_from_dict, machine_to_dict
 
     assert "screw_contact" not in machine_to_dict(reference_machine())["nut"]
     centre = dataclasses.replace(reference_machine(), nut=dataclasses.replace(reference_machine().nut,

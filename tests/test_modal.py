@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from bs_pin import modal
-from bs_pin.analysis import analyse, build_system
+from bs_pin.solvers.analysis import analyse, build_system
 from bs_pin.errors import ModelError
-from bs_pin.layout import Workpiece, build_layout
-from bs_pin.machine import Machine
+from bs_pin.model.layout import Workpiece, build_layout
+from bs_pin.model.machine import Machine
 
 
 @pytest.fixture(scope="module")

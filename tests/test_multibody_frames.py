@@ -12,7 +12,7 @@ import pinocchio as pin
 import pytest
 
 from bs_pin import modal
-from bs_pin.analysis import multibody_system
+from bs_pin.solvers.analysis import multibody_system
 from bs_pin.engines.multibody import (
     FRAME_PREFIX,
     load_multibody,
@@ -20,9 +20,9 @@ from bs_pin.engines.multibody import (
     stiffness_matrix,
 )
 from bs_pin.errors import UrdfError
-from bs_pin.layout import COMPONENTS, GROUND, build_layout
-from bs_pin.machine import Machine
-from bs_pin.urdf import layout_to_urdf
+from bs_pin.model.layout import COMPONENTS, GROUND, build_layout
+from bs_pin.model.machine import Machine
+from bs_pin.model.urdf import layout_to_urdf
 
 TABLE_JOINT = ('<child link="table"/>\n    <origin xyz="0.75 -0.05 0.1" rpy="0 0 0"/>')
 TABLE_INERTIAL = ('<link name="table">\n    <inertial>\n      <origin xyz="0 0 0" rpy="0 0 0"/>')

@@ -16,12 +16,12 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from bs_pin.analysis import analyse
-from bs_pin.batch import sweep
+from bs_pin.solvers.analysis import analyse
+from bs_pin.solvers.batch import sweep
 from bs_pin.cli.main import main
 from bs_pin.engines import fe
-from bs_pin.layout import build_layout
-from bs_pin.machine import SUPPORTS, Machine
+from bs_pin.model.layout import build_layout
+from bs_pin.model.machine import SUPPORTS, Machine
 
 REFERENCE_TOML = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")
 SEGMENTS = 33

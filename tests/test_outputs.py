@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from bs_pin.cli.main import main
-from bs_pin.io_files import FOLDER_MARKER
+from bs_pin.report.files import FOLDER_MARKER
 
 BS_PIN = [sys.executable, "-m", "bs_pin.cli"]
 
@@ -44,12 +44,12 @@ def test_an_unwritable_output_is_one_line_before_any_work(argv, needle, capsys, 
     build_layout_batch, whose first step is check_stroke; here that step fails the test, so an
     output checked only after the work shows (no stopwatch: a busy machine is no evidence). The
     missing folder is made under tmp_path: a fixed /nonexistent/... may exist on some machine."""
-    import bs_pin.layout
+    import bs_pin.model.layout
 
     def no_work(*args, **kwargs):
         raise AssertionError("a layout was built before the output was checked")
 
-    monkeypatch.setattr(bs_pin.layout, "check_stroke", no_work)
+    monkeypatch.setattr(bs_pin.model.layout, "check_stroke", no_work)
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
     assert needle.replace("{tmp}", str(tmp_path)) in one_error_line(capsys, main(argv))
 
@@ -231,11 +231,11 @@ def test_a_signal_while_the_command_loads_is_one_line_too(sig: str, code: int, l
 def test_the_package_root_loads_its_modules_on_first_use() -> None:
     """``import bs_pin`` (and the command's entry module) load none of the physics; a public name
     loads its module when first used, and every name of ``__all__`` resolves."""
-    code = ("import sys, bs_pin, bs_pin.cli.main; loaded = 'numpy' in sys.modules or 'bs_pin.analysis' in sys.modules;"
-            "names = [getattr(bs_pin, n) for n in bs_pin.__all__]; print(loaded, 'bs_pin.analysis' in sys.modules, "
+    code = ("import sys, bs_pin, bs_pin.cli.main; loaded = 'numpy' in sys.modules or 'bs_pin.solvers.analysis' in sys.modules;"
+            "names = [getattr(bs_pin, n) for n in bs_pin.__all__]; print(loaded, 'bs_pin.solvers.analysis' in sys.modules, "
             "bs_pin.analyse.__module__, sorted(set(bs_pin.__all__) - set(dir(bs_pin))))")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert run.stdout.split(maxsplit=3) == ["False", "True", "bs_pin.analysis", "[]\n"], run.stderr
+    assert run.stdout.split(maxsplit=3) == ["False", "True", "bs_pin.solvers.analysis", "[]\n"], run.stderr
     with pytest.raises(AttributeError, match="has no attribute 'analyze'"):
         import bs_pin
 

@@ -16,8 +16,8 @@ import pytest
 import scipy.stats
 
 from bs_pin.errors import ConfigError
-from bs_pin.layout import workpiece_bounds
-from bs_pin.machine import Machine, StudySpec
+from bs_pin.model.layout import workpiece_bounds
+from bs_pin.model.machine import Machine, StudySpec
 from bs_pin.studies import paper
 from bs_pin.studies.paper import (
     MAP_GRID,
@@ -208,8 +208,8 @@ def test_the_t_test_is_paired_and_one_tailed(machine: Machine) -> None:
 
 
 def test_a_mass_sweep_with_a_zero_mass_has_no_workpiece_there(machine: Machine) -> None:
-    from bs_pin.analysis import analyse
-    from bs_pin.layout import build_layout
+    from bs_pin.solvers.analysis import analyse
+    from bs_pin.model.layout import build_layout
 
     sweep = paper.mass_sweep(machine, "fixed-fixed", [0.0, 40.0], 0.9, how=LUMPED)
     assert sweep.stroke_m == 0.9 and sweep.masses_kg.tolist() == [0.0, 40.0] and sweep.masses_kg.dtype == float
@@ -253,17 +253,17 @@ def test_the_summarys_refined_screw_is_the_finest_n_over_the_stroke_and_supports
                                                                                  monkeypatch) -> None:
     """The summary's N: by convergence at both ends and the middle of the stroke on both supports,
     the finest; on the reference machine 32 everywhere."""
-    import bs_pin.analysis
+    import bs_pin.solvers.analysis
 
     assert paper.refined_segments(machine) == 32
     asked = []
 
     def fake(m, stroke, support, workpiece=None):
         asked.append((support, stroke))
-        return bs_pin.analysis.Refinement(64 if (support, stroke) == ("fixed-floating", m.stroke.min) else 16,
+        return bs_pin.solvers.analysis.Refinement(64 if (support, stroke) == ("fixed-floating", m.stroke.min) else 16,
                                           ((8, (1.0,)),), True)
 
-    monkeypatch.setattr(bs_pin.analysis, "auto_segments", fake)
+    monkeypatch.setattr(bs_pin.solvers.analysis, "auto_segments", fake)
     lo, hi = machine.stroke.min, machine.stroke.max
     assert paper.refined_segments(machine) == 64
     assert sorted(asked) == sorted((sup, s) for sup in ("fixed-fixed", "fixed-floating") for s in (lo, 0.5 * (lo + hi), hi))

@@ -16,11 +16,11 @@ import multiprocessing
 import numpy as np
 import pytest
 
-from bs_pin import batch as fast
-from bs_pin.analysis import analyse
+from bs_pin.solvers import batch as fast
+from bs_pin.solvers.analysis import analyse
 from bs_pin.errors import ConfigError
-from bs_pin.layout import Workpiece, build_layout, workpiece_bounds
-from bs_pin.machine import SUPPORTS, Machine, StudySpec
+from bs_pin.model.layout import Workpiece, build_layout, workpiece_bounds
+from bs_pin.model.machine import SUPPORTS, Machine, StudySpec
 from bs_pin.studies import paper
 from bs_pin.studies.paper import Sweep, even_points, study_plan
 

@@ -9,8 +9,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from bs_pin.analysis import analyse, analyse_system, build_system, multibody_system
-from bs_pin.layout import (
+from bs_pin.solvers.analysis import analyse, analyse_system, build_system, multibody_system
+from bs_pin.model.layout import (
     GROUND,
     Body,
     Bushing,
@@ -22,7 +22,7 @@ from bs_pin.layout import (
     build_layout,
     cylinder_x_inertia,
 )
-from bs_pin.machine import SUPPORTS, Machine
+from bs_pin.model.machine import SUPPORTS, Machine
 
 from . import springs
 from .conftest import scale_masses, scale_stiffnesses

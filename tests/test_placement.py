@@ -10,7 +10,7 @@ import pytest
 
 from bs_pin.cli.main import main
 from bs_pin.errors import BsPinError, WorkpieceError
-from bs_pin.machine import SUPPORTS, Machine
+from bs_pin.model.machine import SUPPORTS, Machine
 from bs_pin.studies import placement
 
 from .test_frf import run_cli
@@ -101,8 +101,8 @@ def test_place_cli_json_matches_the_library(capsys, machine: Machine) -> None:
 
 
 def test_place_refines_the_screw_by_default(capsys, machine: Machine) -> None:
-    from bs_pin.analysis import auto_segments
-    from bs_pin.layout import Workpiece
+    from bs_pin.solvers.analysis import auto_segments
+    from bs_pin.model.layout import Workpiece
 
     assert run_cli(["place", "--mass", "15.6", "--stroke", "0.9", "--grid", "3", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
@@ -136,8 +136,8 @@ def test_auto_refinement_over_the_whole_stroke_takes_the_finest_n(machine: Machi
     end); the output names the rule and the strokes."""
     import argparse
 
-    import bs_pin.analysis
-    from bs_pin.analysis import Refinement
+    import bs_pin.solvers.analysis
+    from bs_pin.solvers.analysis import Refinement
     from bs_pin.cli import options
 
     asked = []
@@ -146,7 +146,7 @@ def test_auto_refinement_over_the_whole_stroke_takes_the_finest_n(machine: Machi
         asked.append(stroke)
         return Refinement(64 if stroke == 1.3 else 16, ((8, (1.0,)),), True)
 
-    monkeypatch.setattr(bs_pin.analysis, "auto_segments", fake)
+    monkeypatch.setattr(bs_pin.solvers.analysis, "auto_segments", fake)
     args = argparse.Namespace(segments=options.AUTO)
     assert options.resolve_segments(args, machine, [0.2, 0.75, 1.3], "fixed-fixed", None) == 64
     assert asked == [0.2, 0.75, 1.3] and args.refinement.segments == 64

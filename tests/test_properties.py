@@ -17,8 +17,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bs_pin.analysis import analyse, build_system
-from bs_pin.layout import Layout, build_layout
+from bs_pin.solvers.analysis import analyse, build_system
+from bs_pin.model.layout import Layout, build_layout
 from bs_pin.studies.crosscheck import TOLERANCE, compare_layout, frequency_difference
 
 from . import springs

@@ -14,7 +14,7 @@ import pytest
 import scipy.stats
 
 from bs_pin.cli.main import main
-from bs_pin.machine import Machine
+from bs_pin.model.machine import Machine
 from bs_pin.studies.findings import decide_findings
 from bs_pin.studies.paper import run_paper_studies, study_plan
 
@@ -196,8 +196,8 @@ def test_the_report_opens_with_the_answers_and_says_what_made_it(tmp_path) -> No
     # the lowest lateral mode of the refined screw: far above the three-block model's (issue 12)
     assert head["supports"]["fixed-fixed"]["first_lateral"][0] == pytest.approx(76.7, abs=0.1)
     # its N chosen by convergence (the first ten frequencies within 0.5 % from N to 2N)
-    from bs_pin.analysis import auto_segments
-    from bs_pin.machine import reference_machine
+    from bs_pin.solvers.analysis import auto_segments
+    from bs_pin.model.machine import reference_machine
 
     auto = max(auto_segments(reference_machine(), 0.75, s).segments for s in ("fixed-fixed", "fixed-floating"))
     assert head["supports"]["fixed-fixed"]["segments"] == auto > 3
@@ -212,9 +212,9 @@ def test_the_report_opens_with_the_answers_and_says_what_made_it(tmp_path) -> No
     assert "## Dynamic stiffness at the table" in text and (out / "frf-fixed-fixed.png").stat().st_size > 10_000
     # on the summary's refined screw (y and z are lateral): the table's row is bs-pin frf's
     assert "with the refined screw of 32 bodies" in text
-    from bs_pin import frf as frf_module
-    from bs_pin.layout import build_layout
-    from bs_pin.machine import reference_machine
+    from bs_pin.solvers import frf as frf_module
+    from bs_pin.model.layout import build_layout
+    from bs_pin.model.machine import reference_machine
 
     stroke = head["supports"]["fixed-floating"]["feed_min"][1]
     layout = build_layout(reference_machine(), stroke, "fixed-floating", None, 32)

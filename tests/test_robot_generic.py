@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from bs_pin import analysis
+from bs_pin.solvers import analysis
 from bs_pin.engines import robots
 from bs_pin.errors import BsPinError, UrdfError
-from bs_pin.urdf import read_springs
+from bs_pin.model.urdf import read_springs
 
 ARMS = {"ur5": "ur_description/urdf/ur5_robot.urdf", "ur10": "ur_description/urdf/ur10_robot.urdf"}
 K_ROT, K_TRANS = 1.0e5, 1.0e8  # [N*m/rad], [N/m]: k_trans >> k_rot shows any off-axis bushing

@@ -15,9 +15,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bs_pin.analysis import analyse
+from bs_pin.solvers.analysis import analyse
 from bs_pin.errors import ConfigError
-from bs_pin.layout import (
+from bs_pin.model.layout import (
     GROUND,
     Body,
     Bushing,
@@ -27,7 +27,7 @@ from bs_pin.layout import (
     Workpiece,
     build_layout,
 )
-from bs_pin.machine import (
+from bs_pin.model.machine import (
     SCHEMA,
     Machine,
     machine_from_dict,

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from bs_pin import batch as fast
-from bs_pin.analysis import analyse, lumped_system
-from bs_pin.batch import (
+from bs_pin.solvers import batch as fast
+from bs_pin.solvers.analysis import analyse, lumped_system
+from bs_pin.solvers.batch import (
     PLAN_CACHE_SIZE,
     assemble,
     layout_batch,
@@ -23,8 +23,8 @@ from bs_pin.batch import (
     sweep,
 )
 from bs_pin.errors import BsPinError
-from bs_pin.layout import LoadPoint, Workpiece
-from bs_pin.machine import Machine
+from bs_pin.model.layout import LoadPoint, Workpiece
+from bs_pin.model.machine import Machine
 
 from .conftest import configurations
 

@@ -15,13 +15,14 @@ from pathlib import Path
 
 import pytest
 
-from bs_pin import analyse_urdf, memory
+from bs_pin import analyse_urdf
+from bs_pin.engines import memory
 from bs_pin.cli.main import main
 from bs_pin.engines import multibody
 from bs_pin.errors import ModelError
-from bs_pin.layout import build_layout
-from bs_pin.machine import reference_machine
-from bs_pin.urdf import layout_to_urdf
+from bs_pin.model.layout import build_layout
+from bs_pin.model.machine import reference_machine
+from bs_pin.model.urdf import layout_to_urdf
 
 
 @pytest.fixture(scope="module")
@@ -48,9 +49,9 @@ def test_the_estimate_is_what_building_a_data_takes() -> None:
         import sys
         import pinocchio as pin
         sys.path.insert(0, sys.argv[1])
-        from bs_pin.layout import build_layout
-        from bs_pin.machine import reference_machine
-        from bs_pin.urdf import layout_to_urdf
+        from bs_pin.model.layout import build_layout
+        from bs_pin.model.machine import reference_machine
+        from bs_pin.model.urdf import layout_to_urdf
 
         def status(key):
             with open("/proc/self/status") as f:

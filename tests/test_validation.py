@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from bs_pin.analysis import AUTO_TOL, analyse
+from bs_pin.solvers.analysis import AUTO_TOL, analyse
 from bs_pin.cli.main import main
-from bs_pin.layout import build_layout
-from bs_pin.machine import Machine
+from bs_pin.model.layout import build_layout
+from bs_pin.model.machine import Machine
 from bs_pin.studies.validation import (
     COMPARED_MODES,
     FEED_CRITERION,

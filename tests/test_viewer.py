@@ -36,7 +36,7 @@ from bs_pin import viewer
 from bs_pin.cli import main as cli
 from bs_pin.cli.view import select_modes
 from bs_pin.errors import BsPinError
-from bs_pin.layout import (
+from bs_pin.model.layout import (
     NUT_RGBA,
     SCREW_RGBA,
     TABLE_RGBA,
@@ -44,7 +44,7 @@ from bs_pin.layout import (
     Workpiece,
     build_layout,
 )
-from bs_pin.machine import reference_machine
+from bs_pin.model.machine import reference_machine
 from bs_pin.viewer import scene, shapes
 
 CHROMIUM = Path("/usr/bin/chromium")

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from bs_pin import viewer
-from bs_pin.layout import build_layout
-from bs_pin.machine import reference_machine
+from bs_pin.model.layout import build_layout
+from bs_pin.model.machine import reference_machine
 from bs_pin.viewer import info, shapes
 
 TOPS = (0.08, 0.2, 0.3, 0.524, 1.0)  # largest shares of a mode: a scale's top

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from bs_pin import viewer
-from bs_pin.layout import Workpiece, build_layout
-from bs_pin.machine import Machine
+from bs_pin.model.layout import Workpiece, build_layout
+from bs_pin.model.machine import Machine
 from bs_pin.viewer import shapes
 
 from . import springs

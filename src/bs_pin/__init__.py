@@ -31,18 +31,18 @@ from .version import VERSION as __version__
 # not with the package: `import bs_pin.cli.main` (the `bs-pin` command) then costs nothing
 # before its Ctrl-C guard is in place, and a script that needs one module does not pay for all.
 _EXPORTS: dict[str, str] = {
-    "Analysis": "analysis", "ModeInfo": "analysis", "analyse": "analysis", "analyse_urdf": "analysis",
+    "Analysis": "solvers.analysis", "ModeInfo": "solvers.analysis", "analyse": "solvers.analysis", "analyse_urdf": "solvers.analysis",
     "SweepResult": "api", "sweep": "api",
     "BsPinError": "errors", "ConfigError": "errors", "ModelError": "errors", "StrokeError": "errors",
     "UrdfError": "errors", "WorkpieceError": "errors",
-    "Layout": "layout", "Workpiece": "layout", "build_layout": "layout", "dof_labels": "layout",
-    "SUPPORTS": "machine", "Machine": "machine", "load_machine": "machine", "machine_from_toml": "machine",
-    "reference_machine": "machine",
+    "Layout": "model.layout", "Workpiece": "model.layout", "build_layout": "model.layout", "dof_labels": "model.layout",
+    "SUPPORTS": "model.machine", "Machine": "model.machine", "load_machine": "model.machine", "machine_from_toml": "model.machine",
+    "reference_machine": "model.machine",
     "Comparison": "studies.crosscheck", "crosscheck": "studies.crosscheck",
 }
 
 if TYPE_CHECKING:  # what type checkers and editors see: the same names, imported as usual
-    from .analysis import Analysis, ModeInfo, analyse, analyse_urdf
+    from .solvers.analysis import Analysis, ModeInfo, analyse, analyse_urdf
     from .api import SweepResult, sweep
     from .errors import (
         BsPinError,
@@ -52,8 +52,8 @@ if TYPE_CHECKING:  # what type checkers and editors see: the same names, importe
         UrdfError,
         WorkpieceError,
     )
-    from .layout import Layout, Workpiece, build_layout, dof_labels
-    from .machine import (
+    from .model.layout import Layout, Workpiece, build_layout, dof_labels
+    from .model.machine import (
         SUPPORTS,
         Machine,
         load_machine,

@@ -11,10 +11,10 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .analysis import analyse
+from .solvers.analysis import analyse
 from .errors import BsPinError
-from .layout import Workpiece, build_layout, check_segments
-from .machine import Machine, check_support
+from .model.layout import Workpiece, build_layout, check_segments
+from .model.machine import Machine, check_support
 
 SWEEP_PATHS = ("fast", "multibody", "lumped")
 
@@ -75,7 +75,7 @@ def sweep(machine: Machine, strokes: Sequence[float] | np.ndarray, support: str 
             raise BsPinError(f"workpiece: {len(workpieces)} workpieces for {len(strokes_m)} strokes; "
                              "give one workpiece, or one per stroke")
     if path == "fast":
-        from .batch import sweep as fast_sweep  # Pinocchio: only when a sweep is run
+        from .solvers.batch import sweep as fast_sweep  # Pinocchio: only when a sweep is run
 
         r = fast_sweep(machine, support, strokes_m, workpieces, segments, jobs=jobs, progress=progress)
         return SweepResult(strokes_m, r.frequencies_hz, np.asarray(r.feed_mode), r.feed_frequency_hz,

@@ -1,5 +1,9 @@
 import sys
 
-from .main import main
+from .main import EXIT_INTERRUPTED, main
 
-sys.exit(main())
+try:
+    code = main()
+except KeyboardInterrupt:  # a signal held back by a folder swap, landing as main reports the first
+    code = EXIT_INTERRUPTED
+sys.exit(code)

@@ -8,9 +8,9 @@ import sys
 from typing import Any
 
 from ..errors import BsPinError
-from ..io_files import atomic_write_text, check_folder_output
-from ..measurements import read_modal_table, read_sensors, read_shapes
-from ..studies import calibration
+from ..report.files import atomic_write_text, check_folder_output
+from ..measured.measurements import read_modal_table, read_sensors, read_shapes
+from ..measured import calibration
 from . import options
 
 

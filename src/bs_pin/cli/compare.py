@@ -6,8 +6,8 @@ import argparse
 import json
 from typing import Any
 
-from ..io_files import save_figure, staged_folder, write_csv
-from ..machine import SUPPORTS
+from ..report.files import save_figure, staged_folder, write_csv
+from ..model.machine import SUPPORTS
 from ..studies import paper
 from . import options
 

@@ -12,18 +12,17 @@ from typing import Any
 import numpy as np
 
 from ..errors import BsPinError
-from ..io_files import save_figure
-from ..machine import SUPPORTS
-from ..measurements import (
+from ..report.files import save_figure
+from ..model.machine import SUPPORTS
+from ..measured.measurements import (
     Configuration,
     MeasuredMode,
     read_frf_uff,
     read_modal_table,
     read_sensors,
-    write_modal_table,
-    write_shapes_csv,
 )
-from ..studies import ema
+from ..report.measured_files import write_modal_table, write_shapes_csv
+from ..measured import ema
 from . import options
 
 

@@ -8,10 +8,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .. import frf
-from ..analysis import check_memory
-from ..io_files import save_figure
-from ..memory import dense_memory_bytes
+from ..solvers import frf
+from ..solvers.analysis import check_memory
+from ..report.files import save_figure
+from ..engines.memory import dense_memory_bytes
 from ..report.text import frf_json, frf_summary
 from . import options
 

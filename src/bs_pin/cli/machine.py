@@ -6,10 +6,10 @@ import argparse
 import json
 from typing import Any
 
-from .. import catalogue
-from ..machine import Machine, resolved_values, unit_of
+from ..model import catalogue
+from ..model.machine import Machine, resolved_values, unit_of
 from ..studies.checks import screw_checks
-from ..units import engineering
+from ..model.units import engineering
 from . import options
 
 

@@ -8,9 +8,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..analysis import PATHS, analyse, analyse_urdf
+from ..solvers.analysis import PATHS, analyse, analyse_urdf
 from ..errors import BsPinError
-from ..io_files import write_csv
+from ..report.files import write_csv
 from ..modal import is_translation
 from ..report.text import configuration_json, describe, modes_json, modes_table
 from . import options

@@ -13,13 +13,13 @@ import warnings
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from ..analysis import check_layout, check_machine, finest_refinement
+from ..solvers.analysis import check_layout, check_machine, finest_refinement
 from ..errors import BsPinError, ImplausibleValue
-from ..io_files import check_file_output, check_folder_output
-from ..layout import Layout, Workpiece, build_layout, check_segments, check_stroke
-from ..machine import SUPPORTS, Machine, load_machine, reference_machine
+from ..report.files import check_file_output, check_folder_output
+from ..model.layout import Layout, Workpiece, build_layout, check_segments, check_stroke
+from ..model.machine import SUPPORTS, Machine, load_machine, reference_machine
 from ..studies.paper import StudyPlan, Sweep, study_plan
-from ..units import KINDS, UnitError, parse_quantity
+from ..model.units import KINDS, UnitError, parse_quantity
 
 SWEEP_PATHS = ("fast", "multibody", "lumped")
 

@@ -6,10 +6,10 @@ import argparse
 import json
 from typing import Any
 
-from .. import frf
-from ..analysis import ends_and_middle
+from ..solvers import frf
+from ..solvers.analysis import ends_and_middle
 from ..errors import BsPinError
-from ..layout import check_stroke
+from ..model.layout import check_stroke
 from ..report.text import place_json, place_summary
 from ..studies import placement
 from . import options

@@ -9,8 +9,8 @@ from pathlib import Path
 from typing import Any
 
 from ..engines import fe
-from ..io_files import staged_folder
-from ..machine import Machine
+from ..report.files import staged_folder
+from ..model.machine import Machine
 from ..studies import paper
 from ..studies.checks import screw_checks
 from ..studies.crosscheck import crosscheck, crosscheck_configurations

@@ -7,8 +7,8 @@ import sys
 from typing import Any
 
 from ..errors import BsPinError
-from ..io_files import save_figure
-from ..machine import SUPPORTS
+from ..report.files import save_figure
+from ..model.machine import SUPPORTS
 from ..studies import paper
 from . import options
 

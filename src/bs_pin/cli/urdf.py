@@ -6,8 +6,8 @@ import argparse
 import sys
 from typing import Any
 
-from ..io_files import atomic_write_text
-from ..urdf import layout_to_urdf
+from ..report.files import atomic_write_text
+from ..model.urdf import layout_to_urdf
 from . import options
 
 

@@ -10,5 +10,5 @@ Each is a separate derivation on purpose, and the tests hold them to one answer:
 - ``robots``: example-robot-data arms with joint bushings, and a Pinocchio-free finite
   difference reference (optional: ``pip install bs_pin[robots]``).
 
-They may share the primitives of :mod:`bs_pin.rigid`, never a formula of the model.
+They may share the primitives of :mod:`bs_pin.model.rigid`, never a formula of the model.
 """

@@ -3,11 +3,11 @@
 The lumped model idealises each free screw length as one cantilever spring
 (EA/l, 3EI/l^3, 3EI/l^3, GJ/l, EI/l, EI/l) between rigid screw blocks. This module does not:
 the screw is a continuous line of 3D Euler-Bernoulli beam elements with consistent mass,
-and everything else is taken from the same :class:`~bs_pin.layout.Layout`:
+and everything else is taken from the same :class:`~bs_pin.model.layout.Layout`:
 
 - screw: ``elasticBeamColumn`` elements along x = 0 .. L with ``-cMass``, A = pi d^2/4,
   Iy = Iz = pi d^4/64, J = 2I, mass per length rho A (d and rho A from the layout's screw
-  parts, E and G from the :class:`~bs_pin.machine.Screw`). Nodes at x = 0, s - ln/2, s,
+  parts, E and G from the :class:`~bs_pin.model.machine.Screw`). Nodes at x = 0, s - ln/2, s,
   s + ln/2, L and every screw body's centre, refined in between. The ``segment`` bushings of the layout are NOT used:
   the beam itself is the screw, which is the point of the comparison.
 - bearings, coupling, guides: ``zeroLength`` springs from fixed ground nodes, world axes,
@@ -22,7 +22,7 @@ and everything else is taken from the same :class:`~bs_pin.layout.Layout`:
 - table (+ workpiece): one rigid body. A massless master node at the moving centre of
   gravity, rigidly linked (``rigidLink beam``, Transformation handler) to a slave node at the
   nut point and at every guide point. Its mass and full 3x3 inertia about that centre
-  (parallel-axis merged, :func:`bs_pin.rigid.merge_mass`) are carried by
+  (parallel-axis merged, :func:`bs_pin.model.rigid.merge_mass`) are carried by
   rigidly linked point masses (:func:`equivalent_point_masses`), because OpenSees nodal mass
   is diagonal and would drop the products of inertia of an off-centre workpiece.
 
@@ -70,9 +70,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import ModelError
-from ..layout import COMPONENTS, GROUND, Body, Bushing, Layout
-from ..machine import Screw
-from ..rigid import merge_mass, point_transfer
+from ..model.layout import COMPONENTS, GROUND, Body, Bushing, Layout
+from ..model.machine import Screw
+from ..model.rigid import merge_mass, point_transfer
 
 DEFAULT_ELEMENTS_PER_METRE = 40.0
 DEFAULT_N_MODES = 20

@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..layout import GROUND, Body, Layout
-from ..rigid import merge_mass, point_transfer, spring_frame_rotation
+from ..model.layout import GROUND, Body, Layout
+from ..model.rigid import merge_mass, point_transfer, spring_frame_rotation
 
 DOF_PER_BODY = 6
 

@@ -20,11 +20,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ModelError, UrdfError
-from ..layout import GROUND
-from ..memory import available_memory_bytes, memory_text, pinocchio_data_bytes
+from ..model.layout import GROUND
+from .memory import available_memory_bytes, memory_text, pinocchio_data_bytes
 from ..modal import motion_component
-from ..rigid import spring_frame_rotation
-from ..urdf import UrdfSprings, read_springs
+from ..model.rigid import spring_frame_rotation
+from ..model.urdf import UrdfSprings, read_springs
 
 FRAME_PREFIX = "bs_pin"
 

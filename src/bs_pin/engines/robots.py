@@ -2,7 +2,7 @@
 
 :func:`find_robot_urdf` locates one of the package's URDF files, :func:`add_joint_bushings`
 puts a ``bs_pin:bushing`` on every revolute joint (between its parent and child link, at the
-joint origin) and a ``bs_pin:load`` at the end link, so :func:`bs_pin.analysis.multibody_system`
+joint origin) and a ``bs_pin:load`` at the end link, so :func:`bs_pin.solvers.analysis.multibody_system`
 can build (M, K, load) of the arm held by a torsion spring per joint.
 
 :func:`reference_system` is a Pinocchio-free cross-check of that result: link Jacobians by
@@ -23,10 +23,10 @@ import numpy as np
 import yourdfpy
 
 from ..errors import BsPinError, UrdfError
-from ..layout import Bushing
+from ..model.layout import Bushing
 from ..modal import System, motion_component
-from ..rigid import spring_frame_rotation
-from ..urdf import NAMESPACE, bushing_element, read_springs, vector_text
+from ..model.rigid import spring_frame_rotation
+from ..model.urdf import NAMESPACE, bushing_element, read_springs, vector_text
 
 DISTRIBUTION = "example-robot-data"
 ROBOTS_DIR = "share/example-robot-data/robots"

@@ -17,9 +17,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..frf import FrequencyResponse
-from ..io_files import atomic_write_text, save_figure, write_csv
-from ..machine import SUPPORTS, Machine, resolved_values, unit_of
+from ..solvers.frf import FrequencyResponse
+from .files import atomic_write_text, save_figure, write_csv
+from ..model.machine import SUPPORTS, Machine, resolved_values, unit_of
 from ..studies.crosscheck import TOLERANCE, Comparison
 from ..studies.findings import decide_findings
 from ..studies.paper import (
@@ -38,7 +38,7 @@ from ..studies.validation import (
     Validation,
     ValidationSet,
 )
-from ..units import engineering
+from ..model.units import engineering
 from . import plots
 
 
@@ -444,7 +444,7 @@ def write_mode_pages(out: Path, machine: Machine,
     ``progress`` is called after each page.
     """
     from .. import viewer
-    from ..layout import build_layout
+    from ..model.layout import build_layout
 
     strokes = (machine.stroke.min, 0.5 * (machine.stroke.min + machine.stroke.max), machine.stroke.max)
     written = []
@@ -482,8 +482,8 @@ def catalogue_section(machine: Machine, rows: list[dict[str, float | str]]) -> t
 def frf_section(out: Path, machine: Machine, heads: dict[str, Headline], zeta: float = 0.03) -> tuple[str, str]:
     """The dynamic stiffness at the table at each support's weakest stroke (x, y, z), its minimum
     and frequency, and the plot (axis and legend in N/um)."""
-    from .. import frf
-    from ..layout import build_layout
+    from ..solvers import frf
+    from ..model.layout import build_layout
 
     rows, names = [], []
     for support, h in heads.items():

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..io_files import atomic_write_text, save_figure, staged_folder
-from ..studies.calibration import Calibration, calibration_json
-from ..studies.ema import EmaResult
+from .files import atomic_write_text, save_figure, staged_folder
+from ..measured.calibration import Calibration, calibration_json
+from ..measured.ema import EmaResult
 from .plots import subplots
 
 

@@ -16,10 +16,10 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 from matplotlib.ticker import FuncFormatter, ScalarFormatter
 
-from ..analysis import AUTO_TOL, Analysis
-from ..frf import FrequencyResponse
-from ..layout import Layout
-from ..machine import Machine
+from ..solvers.analysis import AUTO_TOL, Analysis
+from ..solvers.frf import FrequencyResponse
+from ..model.layout import Layout
+from ..model.machine import Machine
 from ..studies.paper import MassSweep, PositionStudy, StrokeSweep, SurfaceMap
 from .text import MICRO, describe
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from .. import frf
-from ..analysis import Analysis
-from ..layout import NUT_CONTACT_POINTS, Layout
+from ..solvers import frf
+from ..solvers.analysis import Analysis
+from ..model.layout import NUT_CONTACT_POINTS, Layout
 from ..studies import placement
 from ..studies.crosscheck import Comparison
 from ..studies.findings import significance_text

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from .. import catalogue
-from ..analysis import first_screw_bending_hz
-from ..machine import SUPPORTS, Machine
+from ..model import catalogue
+from ..solvers.analysis import first_screw_bending_hz
+from ..model.machine import SUPPORTS, Machine
 
 
 def screw_checks(machine: Machine) -> list[dict[str, float | str]]:
     """Per support: the catalogue critical speed [1/min] and buckling load [N] with their
-    permissible values (:mod:`bs_pin.catalogue`), and 60 x the model's first bending frequency
+    permissible values (:mod:`bs_pin.model.catalogue`), and 60 x the model's first bending frequency
     of the refined screw, alone and with the nut (``model_screw_alone_rpm``,
     ``model_with_nut_rpm``)."""
     s = machine.screw

@@ -13,9 +13,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..analysis import analyse_system, build_system
-from ..layout import Layout, Workpiece, build_layout, workpiece_bounds
-from ..machine import SUPPORTS, Machine
+from ..solvers.analysis import analyse_system, build_system
+from ..model.layout import Layout, Workpiece, build_layout, workpiece_bounds
+from ..model.machine import SUPPORTS, Machine
 from .paper import even_points
 
 TOLERANCE = 1e-9

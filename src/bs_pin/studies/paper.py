@@ -11,10 +11,10 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from ..analysis import analyse
+from ..solvers.analysis import analyse
 from ..errors import ConfigError
-from ..layout import Workpiece, build_layout, workpiece_bounds
-from ..machine import SUPPORTS, Machine
+from ..model.layout import Workpiece, build_layout, workpiece_bounds
+from ..model.machine import SUPPORTS, Machine
 
 Progress = Optional[Callable[[], None]]  # called once per analysed configuration
 
@@ -55,7 +55,7 @@ def feed_frequencies(machine: Machine, support: str, strokes, workpieces, how: S
                      progress: Progress = None) -> np.ndarray:
     """Feed-mode frequency [Hz] of each (stroke, workpiece) configuration."""
     if how.path == "fast":
-        from ..batch import sweep
+        from ..solvers.batch import sweep
 
         return sweep(machine, support, strokes, workpieces, how.segments, jobs=how.jobs,
                      progress=progress).feed_frequency_hz
@@ -87,7 +87,7 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
         strokes_m = even_points(machine.stroke.min, machine.stroke.max, 23)
     strokes_m = np.asarray(strokes_m, dtype=float)
     if how.path == "fast":
-        from ..batch import mode_kinds, plan_for, sweep
+        from ..solvers.batch import mode_kinds, plan_for, sweep
 
         result = sweep(machine, support, strokes_m, [workpiece] * len(strokes_m), how.segments,
                        shapes=True, jobs=how.jobs, progress=progress)
@@ -405,10 +405,10 @@ class Headline:
 
 
 def refined_segments(machine: Machine) -> int:
-    """The refined screw of the summary: N chosen by convergence (:func:`bs_pin.analysis.auto_segments`)
+    """The refined screw of the summary: N chosen by convergence (:func:`bs_pin.solvers.analysis.auto_segments`)
     at both ends and the middle of the stroke, the finest of the two supports' (an N converged
     with the nut at mid-span need not be with the nut at an end)."""
-    from ..analysis import ends_and_middle, finest_refinement
+    from ..solvers.analysis import ends_and_middle, finest_refinement
 
     strokes = ends_and_middle(machine.stroke.min, machine.stroke.max)
     return max(finest_refinement(machine, strokes, support).segments for support in SUPPORTS)

@@ -28,11 +28,11 @@ from typing import Callable
 import numpy as np
 import scipy.optimize
 
-from .. import frf
-from ..analysis import analyse
+from ..solvers import frf
+from ..solvers.analysis import analyse
 from ..errors import BsPinError
-from ..layout import Workpiece, build_layout, check_workpiece, workpiece_bounds
-from ..machine import Machine
+from ..model.layout import Workpiece, build_layout, check_workpiece, workpiece_bounds
+from ..model.machine import Machine
 from .paper import even_points
 
 OBJECTIVES = ("frequency", "dynamic-stiffness")
@@ -40,7 +40,7 @@ UNITS = {"frequency": "Hz", "dynamic-stiffness": "N/m"}
 DEFAULT_GRID = 11
 DEFAULT_STROKE_POINTS = 5
 # "fast": the feed-mode frequency over all the strokes of one placement in one batch on the
-# fast path (bs_pin.batch, equal to the plain paths to 1e-9); the dynamic-stiffness objective
+# fast path (bs_pin.solvers.batch, equal to the plain paths to 1e-9); the dynamic-stiffness objective
 # needs the modal shapes of each configuration and takes the lumped path then (equal to the
 # multibody path to ~1e-12, bs-pin crosscheck).
 DEFAULT_PATH = "fast"
@@ -110,7 +110,7 @@ def check_grid(points: int | tuple[int, int] | list[int], name: str = "grid") ->
 
 
 def placement_bounds(machine: Machine, side_m: float) -> tuple[tuple[float, float], tuple[float, float]]:
-    """((-u_max, u_max), (-v_max, v_max)) [m] from :func:`bs_pin.layout.workpiece_bounds`."""
+    """((-u_max, u_max), (-v_max, v_max)) [m] from :func:`bs_pin.model.layout.workpiece_bounds`."""
     u_max, v_max = workpiece_bounds(machine, side_m)
     return (-u_max, u_max), (-v_max, v_max)
 

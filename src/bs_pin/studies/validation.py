@@ -16,7 +16,7 @@ rigid-finite-element multibody model and the OpenSees FE model (MODEL.md finding
   :func:`scipy.optimize.linear_sum_assignment`, not by rank; FE modes within CLUSTER_TOL (0.5 %)
   of each other as one subspace (:func:`pair_modes`): either model may mix nearly repeated modes.
 - The refined model's N is chosen by the one refinement rule of the package,
-  :func:`bs_pin.analysis.auto_segments` (``--segments auto``): the smallest N of 8, 16, 32, ...
+  :func:`bs_pin.solvers.analysis.auto_segments` (``--segments auto``): the smallest N of 8, 16, 32, ...
   whose first ten frequencies move less than 0.5 % from N to 2N.
 """
 
@@ -30,12 +30,12 @@ from typing import Sequence
 import numpy as np
 
 from .. import modal
-from ..analysis import Analysis, analyse, auto_segments
+from ..solvers.analysis import Analysis, analyse, auto_segments
 from ..engines import fe
 from ..engines.lumped import merged_mass_properties
-from ..layout import COMPONENTS, Layout, Workpiece, build_layout
-from ..machine import SUPPORTS, Machine
-from ..rigid import point_transfer
+from ..model.layout import COMPONENTS, Layout, Workpiece, build_layout
+from ..model.machine import SUPPORTS, Machine
+from ..model.rigid import point_transfer
 from .paper import even_points
 
 COMPARED_MODES = 10
@@ -178,8 +178,8 @@ class ValidationRow:
 def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpiece | None,
                      segments: int) -> list[tuple[Layout, Analysis]]:
     """The refined multibody model at every stroke: one Pinocchio model, batched (fast path)."""
-    from ..analysis import analyse_system
-    from ..batch import assemble, layout_batch, plan_for
+    from ..solvers.analysis import analyse_system
+    from ..solvers.batch import assemble, layout_batch, plan_for
     from ..modal import System
 
     plan = plan_for(machine, support, segments, workpiece.side if workpiece else None)
@@ -220,7 +220,7 @@ def validate_configuration(machine: Machine, stroke: float, support: str, workpi
 class Validation:
     """The validation of one nut model: a row per configuration, the refined screw's N and its
     convergence history at the middle stroke (fixed-fixed, no workpiece: every N tried by
-    :func:`~bs_pin.analysis.auto_segments`, the last one 2N), where the FE frequencies of the
+    :func:`~bs_pin.solvers.analysis.auto_segments`, the last one 2N), where the FE frequencies of the
     convergence plot are that row's FE frequencies."""
 
     rows: list[ValidationRow]

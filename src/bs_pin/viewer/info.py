@@ -4,7 +4,7 @@ the colour legend (the zero colour and the scale) and the table of spring shares
 One function, :func:`info_box`, builds it for both faces: a static page appends it to meshcat's
 ``static_html``, the live server shows it over its scene (``serve``); :func:`page_title` is the
 title of both. Pure: a
-:class:`~bs_pin.layout.Layout` and a :class:`~bs_pin.viewer.shapes.ModeView` in, a string out.
+:class:`~bs_pin.model.layout.Layout` and a :class:`~bs_pin.viewer.shapes.ModeView` in, a string out.
 Units in the text: Hz, ms, mm, m, % of the strain energy.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import html
 
-from ..layout import Layout
+from ..model.layout import Layout
 from .shapes import (
     DEFAULT_PERIOD_S,
     SCALE_STOPS,

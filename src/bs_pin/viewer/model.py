@@ -15,12 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..analysis import Analysis, analyse_system, check_memory, system_of_multibody
+from ..solvers.analysis import Analysis, analyse_system, check_memory, system_of_multibody
 from ..engines.multibody import MultibodyModel, load_multibody, relative_jacobians
-from ..layout import Layout
-from ..memory import dense_memory_bytes
+from ..model.layout import Layout
+from ..engines.memory import dense_memory_bytes
 from ..modal import energy_shares, spring_energies
-from ..urdf import layout_to_urdf
+from ..model.urdf import layout_to_urdf
 from .shapes import (
     DEFAULT_FRACTION,
     ModeView,

@@ -13,7 +13,7 @@ import html
 from pathlib import Path
 from typing import TYPE_CHECKING, Sequence
 
-from ..io_files import atomic_write_text
+from ..report.files import atomic_write_text
 from .info import info_box, page_title
 from .model import ViewModel
 from .scene import load_scene, show_mode

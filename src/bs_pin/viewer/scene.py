@@ -36,7 +36,7 @@ from meshcat.transformations import rotation_matrix, translation_matrix
 from PIL import Image, ImageDraw, ImageFont
 from pinocchio.visualize import MeshcatVisualizer
 
-from ..layout import Layout, marker_radius
+from ..model.layout import Layout, marker_radius
 from .model import ViewModel
 from .shapes import (
     CAMERA_FOV_DEG,

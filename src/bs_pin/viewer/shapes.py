@@ -1,7 +1,7 @@
 """What the animation shows of a mode, as pure functions: amplitude, spring shares, colours,
 key frames, camera framing and marker places.
 
-Everything here works on a :class:`~bs_pin.layout.Layout`, plain arrays and the frozen
+Everything here works on a :class:`~bs_pin.model.layout.Layout`, plain arrays and the frozen
 :class:`SpringShare` / :class:`ModeView`; nothing imports Pinocchio or meshcat (the SE(3)
 exponential the amplitude search needs is :func:`exp6`, in numpy). Units: m, kg, s, rad; a mode
 shape is mass-normalised (phi^T M phi = 1 [kg^-0.5]), so an amplitude is in kg^0.5 m.
@@ -16,8 +16,8 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import BsPinError
-from ..layout import Layout
-from ..rigid import skew
+from ..model.layout import Layout
+from ..model.rigid import skew
 
 DEFAULT_FRACTION = 0.05  # peak displacement / screw span of the automatic amplitude
 DEFAULT_PERIOD_S = 2.0  # [s] one oscillation on screen

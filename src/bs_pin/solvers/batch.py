@@ -35,13 +35,13 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
-from .errors import BsPinError, ModelError
-from .layout import GROUND, LayoutBatch, Workpiece, build_layout_batch
-from .machine import Machine
-from .modal import Label, coordinate_kinds, frequencies_from_eigenvalues
-from .modal import mode_kinds as classify_modes
-from .rigid import point_transfer, skew_batch
-from .urdf import layout_to_urdf
+from ..errors import BsPinError, ModelError
+from ..model.layout import GROUND, LayoutBatch, Workpiece, build_layout_batch
+from ..model.machine import Machine
+from ..modal import Label, coordinate_kinds, frequencies_from_eigenvalues
+from ..modal import mode_kinds as classify_modes
+from ..model.rigid import point_transfer, skew_batch
+from ..model.urdf import layout_to_urdf
 
 if TYPE_CHECKING:
     from multiprocessing.pool import Pool
@@ -81,7 +81,7 @@ class SweepPlan:
         labels: (body, component) of each of the ``nv`` coordinates.
         body_order: the bodies in coordinate order.
         body_kinds: "screw" or "table" of each body of ``body_order``
-            (:func:`bs_pin.layout.body_kind`).
+            (:func:`bs_pin.model.layout.body_kind`).
         coordinate_kinds: :func:`bs_pin.modal.coordinate_kinds` of every coordinate.
         n_springs: bushings of every batch of this plan.
         end_spring, end_block, end_sign: per bushing end on a moving body: its spring, its
@@ -168,7 +168,7 @@ def plan_sweep(machine: Machine, support: str = "fixed-fixed", segments: int = 3
     Raises:
         ModelError: the model is not of that form.
     """
-    from .engines import multibody  # Pinocchio: here only, once per plan
+    from ..engines import multibody  # Pinocchio: here only, once per plan
 
     mid = 0.5 * (machine.stroke.min + machine.stroke.max)
     wp = Workpiece(1.0, (0.0, 0.0), workpiece_side) if workpiece_side is not None else None
@@ -506,7 +506,7 @@ def _solve_part(args: tuple) -> SweepResult:
 
 def banded_sweep_part(machine: Machine, support: str, segments: int, side: float | None, strokes,
                       workpieces, shapes: bool = False, count: int = 10) -> SweepResult:
-    """A refined screw's sweep on the banded path (:mod:`bs_pin.banded`): the lowest modes."""
+    """A refined screw's sweep on the banded path (:mod:`bs_pin.solvers.banded`): the lowest modes."""
     from . import banded
 
     plan = banded.band_plan_for(machine, support, segments, side)

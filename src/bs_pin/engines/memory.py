@@ -11,7 +11,7 @@ import math
 import os
 from pathlib import Path
 
-from .errors import ModelError
+from ..errors import ModelError
 
 MEMORY_LIMIT_VARIABLE = "BS_PIN_MEMORY_LIMIT"  # environment: the memory [bytes] a model may take
 # [B] peak memory of building a Pinocchio Data, per nv^3: measured in engines/multibody.py
@@ -40,7 +40,7 @@ def _limit_from(text: str) -> int:
     try:
         value = float(text)
     except ValueError:
-        from .units import parse_quantity_bytes
+        from ..model.units import parse_quantity_bytes
 
         try:
             value = parse_quantity_bytes(text)

@@ -17,7 +17,7 @@ The same response without modes, used as an independent check:
 (C is the damping matrix whose modal projection Phi^T C Phi is diag(2 zeta w_j): the two
 forms are the same function of w to rounding).
 
-With the lowest modes only (the banded path, :func:`bs_pin.analysis.analyse_banded`, for a
+With the lowest modes only (the banded path, :func:`bs_pin.solvers.analysis.analyse_banded`, for a
 finely refined screw) the modes not found are added as their static part, the residual
 compliance r = g^T K^-1 g - sum_found (g . phi_j)^2 / w_j^2 >= 0 (the mode-acceleration
 method): H(w) = sum_found ... + r, exact at w = 0 and, for the modes missing from the sum all
@@ -38,11 +38,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from . import modal
+from .. import modal
 from .analysis import Analysis
-from .errors import BsPinError, ModelError
-from .layout import COMPONENTS, Layout
-from .modal import System
+from ..errors import BsPinError, ModelError
+from ..model.layout import COMPONENTS, Layout
+from ..modal import System
 
 DIRECTIONS = ("x", "y", "z")
 DEFAULT_ZETA = 0.03  # typical modal damping of a ball-screw feed axis (2-5 %)

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from . import catalogue
-from .errors import ConfigError, ImplausibleValue
+from ..errors import ConfigError, ImplausibleValue
 from .units import UnitError, engineering, parse_quantity
 
 SUPPORTS = ("fixed-fixed", "fixed-floating")
@@ -312,7 +312,7 @@ SCHEMA: dict[str, tuple[type, dict[str, Rule]]] = {
     "workpiece": (WorkpieceSpec, {"side": _positive("m"), "mass": _positive("kg")}),
 }
 # Keys a section may have beside its SI ones: catalogue values from which SI ones are derived
-# (bs_pin.catalogue, docs/machine.md), and SI values with a default.
+# (bs_pin.model.catalogue, docs/machine.md), and SI values with a default.
 OPTIONAL: dict[str, dict[str, Rule]] = {
     "screw": {"nominal_diameter": _positive("m"), "root_diameter": _positive("m"), "mass_diameter": _positive("m")},
     "nut": {"screw_contact": _choice(NUT_CONTACTS),

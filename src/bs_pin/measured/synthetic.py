@@ -14,9 +14,9 @@ from typing import Sequence
 import numpy as np
 
 from .. import modal
-from ..analysis import lumped_system
-from ..machine import Machine
-from ..measurements import Configuration, FrfSet, MeasuredMode, Sensor
+from ..solvers.analysis import lumped_system
+from ..model.machine import Machine
+from .measurements import Configuration, FrfSet, MeasuredMode, Sensor
 from .calibration import layout_of, sensor_matrix
 
 DEFAULT_SENSORS = (  # table corners and centre, and the screw near its middle

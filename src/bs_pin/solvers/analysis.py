@@ -15,10 +15,10 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg
 
-from . import modal
-from .engines import lumped
-from .errors import ImplausibleValue, ModelError
-from .layout import (
+from .. import modal
+from ..engines import lumped
+from ..errors import ImplausibleValue, ModelError
+from ..model.layout import (
     COMPONENTS,
     Bushing,
     Layout,
@@ -27,10 +27,10 @@ from .layout import (
     dof_labels,
     min_segments,
 )
-from .machine import SUPPORTS, Machine
-from .memory import available_memory_bytes, dense_memory_bytes, memory_text
-from .modal import System
-from .urdf import layout_to_urdf
+from ..model.machine import SUPPORTS, Machine
+from ..engines.memory import available_memory_bytes, dense_memory_bytes, memory_text
+from ..modal import System
+from ..model.urdf import layout_to_urdf
 
 PATHS = ("multibody", "lumped", "banded")
 # The paper's three-block screw holds the feed mode; its lateral and torsional modes are rigid
@@ -161,7 +161,7 @@ class Analysis:
 
 def multibody_system(urdf_text: str) -> System:
     """(M, K, load) of any URDF with bushing elements, through Pinocchio."""
-    from .engines import multibody  # Pinocchio is imported only when this path is used
+    from ..engines import multibody  # Pinocchio is imported only when this path is used
 
     return system_of_multibody(multibody.load_multibody(urdf_text))
 
@@ -169,7 +169,7 @@ def multibody_system(urdf_text: str) -> System:
 def system_of_multibody(mb) -> System:
     """(M, K, load) of an already built :class:`bs_pin.engines.multibody.MultibodyModel`
     (building one costs ~nv^3: reuse it)."""
-    from .engines import multibody
+    from ..engines import multibody
 
     load = None if mb.springs.load is None else multibody.load_vector(mb)
     return System(multibody.mass_matrix(mb), multibody.stiffness_matrix(mb), load, mb.dof_labels)
@@ -284,7 +284,7 @@ def ends_and_middle(lo: float, hi: float) -> tuple[float, ...]:
 
 
 def analyse_banded(layout: Layout, count: int = 10, below_hz: float = 1000.0) -> Analysis:
-    """The banded path (:mod:`bs_pin.banded`): the lowest modes only, at least ``count``, every
+    """The banded path (:mod:`bs_pin.solvers.banded`): the lowest modes only, at least ``count``, every
     one below ``below_hz`` [Hz] and the feed mode, in O(N) time and memory; M and K are sparse."""
     from . import banded
 
@@ -299,7 +299,7 @@ BANDED_HINT = "use the banded path (O(N) memory) or fewer screw segments"
 
 def check_memory(needed: float, what: str, nv: int, hint: str = BANDED_HINT) -> None:
     """Refuse (ModelError) a computation estimated to need more memory than is available
-    (:func:`bs_pin.memory.available_memory_bytes`); ``hint`` says what to do instead."""
+    (:func:`bs_pin.engines.memory.available_memory_bytes`); ``hint`` says what to do instead."""
     available, source = available_memory_bytes()
     if available is not None and needed > available:
         have = "available" if source == "MemAvailable" else f"allowed ({source})"
@@ -318,7 +318,7 @@ def analyse_urdf(urdf_text: str, memory_limit_bytes: int | None = None) -> Analy
     A model too large for the memory (``multibody.check_memory``; ``memory_limit_bytes``
     overrides the available memory) is refused before Pinocchio's Data is built.
     """
-    from .engines import multibody
+    from ..engines import multibody
 
     mb = multibody.load_multibody(urdf_text, memory_limit_bytes)
     system = system_of_multibody(mb)

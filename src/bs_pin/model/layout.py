@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .errors import ConfigError, StrokeError, WorkpieceError
+from ..errors import ConfigError, StrokeError, WorkpieceError
 from .machine import Machine, check_support, is_finite_number
 from .rigid import box_principal, circular_section, cylinder_x_principal
 
@@ -131,12 +131,12 @@ class Layout:
 
 # ----------------------------------------------------------------------------- inertias
 def cylinder_x_inertia(mass: float, diameter: float, length: float) -> np.ndarray:
-    """3x3 form of :func:`bs_pin.rigid.cylinder_x_principal` [kg*m^2]."""
+    """3x3 form of :func:`bs_pin.model.rigid.cylinder_x_principal` [kg*m^2]."""
     return np.diag(cylinder_x_principal(mass, diameter, length))
 
 
 def box_inertia(mass: float, lx: float, ly: float, lz: float) -> np.ndarray:
-    """3x3 form of :func:`bs_pin.rigid.box_principal` [kg*m^2]."""
+    """3x3 form of :func:`bs_pin.model.rigid.box_principal` [kg*m^2]."""
     return np.diag(box_principal(mass, lx, ly, lz))
 
 

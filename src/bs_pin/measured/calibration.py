@@ -37,10 +37,10 @@ import numpy as np
 import scipy.linalg
 
 from .. import modal
-from ..analysis import lumped_system
+from ..solvers.analysis import lumped_system
 from ..engines import lumped
 from ..errors import BsPinError
-from ..layout import (
+from ..model.layout import (
     GROUND,
     Layout,
     Workpiece,
@@ -48,9 +48,9 @@ from ..layout import (
     check_stroke,
     check_workpiece,
 )
-from ..machine import Machine, machine_from_dict, machine_to_dict
-from ..measurements import Configuration, MeasuredMode, Sensor, Shapes
-from .validation import mac_matrix
+from ..model.machine import Machine, machine_from_dict, machine_to_dict
+from .measurements import Configuration, MeasuredMode, Sensor, Shapes
+from ..studies.validation import mac_matrix
 
 PARAMETERS: dict[str, str] = {  # name -> unit; every one a stiffness the springs are proportional to
     "bearing.axial": "N/m", "bearing.radial": "N/m", "bearing.tilt": "N*m/rad",
@@ -713,7 +713,7 @@ def calibrate(machine: Machine, rows: Sequence[MeasuredMode], fit: Sequence[str]
 
     Args:
         machine: The model to update; its values are the initial ones.
-        rows: The measured modes (:func:`bs_pin.measurements.read_modal_table`).
+        rows: The measured modes (:func:`bs_pin.measured.measurements.read_modal_table`).
         fit: The parameters to fit (names of ``PARAMETERS``).
         shapes: Measured shapes at sensors, for pairing by MAC.
         bounds: Factors (lo < 1 < hi) around the initial values the fit stays within.

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import BsPinError
-from ..measurements import FrfSet
+from .measurements import FrfSet
 
 FREQUENCY_TOL = 0.005  # relative frequency change between orders of a stable pole
 DAMPING_TOL = 0.05  # relative damping change between orders of a stable pole

@@ -43,8 +43,8 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from .errors import ModelError
-from .layout import (
+from ..errors import ModelError
+from ..model.layout import (
     COMPONENTS,
     GROUND,
     Layout,
@@ -54,9 +54,9 @@ from .layout import (
     as_batch,
     build_layout_batch,
 )
-from .machine import Machine
-from .modal import Label, coordinate_kinds, frequencies_from_eigenvalues
-from .rigid import point_transfer, skew_batch
+from ..model.machine import Machine
+from ..modal import Label, coordinate_kinds, frequencies_from_eigenvalues
+from ..model.rigid import point_transfer, skew_batch
 
 BLOCK = 3  # Lanczos block size: the load and two more (a y/z pair of the screw converges together)
 RESIDUAL_TOL = 1e-9  # |A^-1 y - theta y| / theta of a converged Ritz pair (eigenvalue error ~ its square)

@@ -20,7 +20,7 @@ import tempfile
 from pathlib import Path
 from typing import Iterable, Iterator, Sequence
 
-from .errors import BsPinError
+from ..errors import BsPinError
 
 FOLDER_MARKER = ".bs-pin-output"  # in every folder bs_pin writes whole: it may be replaced whole
 

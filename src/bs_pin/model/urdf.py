@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import UrdfError
+from ..errors import UrdfError
 from .layout import (
     COMPONENTS,
     GROUND,
@@ -94,7 +94,7 @@ def _shape_geometry(part: Part) -> tuple[str, str]:
 
 
 def _marker_geometry(layout: Layout) -> str:
-    """Spring markers: spheres of :func:`bs_pin.layout.marker_radius`."""
+    """Spring markers: spheres of :func:`bs_pin.model.layout.marker_radius`."""
     return f'<sphere radius="{_num(marker_radius(layout))}"/>'
 
 

@@ -1,6 +1,6 @@
 """Measured modal data in and out: the modal table (CSV), sensors (TOML), mode shapes at the
 sensors (long-format CSV or UFF 55) and measured FRFs (UFF 58). Readers and writers only: the
-fit is :mod:`bs_pin.studies.calibration`, the pole picking :mod:`bs_pin.studies.ema`.
+fit is :mod:`bs_pin.measured.calibration`, the pole picking :mod:`bs_pin.measured.ema`.
 
 Formats (docs/measurements.md):
 
@@ -32,9 +32,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from .errors import BsPinError
-from .io_files import atomic_write_text
-from .machine import SUPPORTS
+from ..errors import BsPinError
+from ..model.machine import SUPPORTS
 
 MODAL_HEADER = ("support", "stroke_m", "workpiece_mass_kg", "workpiece_u_m", "workpiece_v_m",
                 "mode", "frequency_hz", "damping_ratio")
@@ -142,7 +141,8 @@ def _number(text: str, field: str, where: str, allowed: str, ok=lambda x: True,
     return value
 
 
-def _read_text(path: str | Path, name: str) -> str:
+def read_text_file(path: str | Path, name: str) -> str:
+    """A measured-data file's text; a MeasurementError naming ``name`` where it cannot be read."""
     path = Path(path)
     try:
         return path.read_text(encoding="utf-8")
@@ -222,7 +222,7 @@ def modal_table_from_text(text: str, source: str = "<modal table>") -> tuple[Mea
 
 def read_modal_table(path: str | Path, name: str = "path") -> tuple[MeasuredMode, ...]:
     """The measured modes of a modal-table CSV file (``name``: what to call the path in an error)."""
-    return modal_table_from_text(_read_text(path, name), str(path))
+    return modal_table_from_text(read_text_file(path, name), str(path))
 
 
 def modal_table_text(modes: Iterable[MeasuredMode], header: bool = True, comment: str = "") -> str:
@@ -241,20 +241,6 @@ def modal_table_text(modes: Iterable[MeasuredMode], header: bool = True, comment
 
 def _cells(values: Iterable[object]) -> list[object]:
     return [repr(float(v)) if isinstance(v, float) else v for v in values]
-
-
-def write_modal_table(path: str | Path, modes: Sequence[MeasuredMode], append: bool = False,
-                      comment: str = "", name: str = "path") -> Path:
-    """Write the rows as a modal table (atomically); ``append`` adds them to an existing table
-    (checked first: it must be one)."""
-    path = Path(path)
-    if append and path.exists():
-        old = _read_text(path, name)
-        modal_table_from_text(old, str(path))
-        text = old + ("" if old.endswith("\n") else "\n") + modal_table_text(modes, header=False)
-    else:
-        text = modal_table_text(modes, comment=comment)
-    return atomic_write_text(path, text)
 
 
 # ------------------------------------------------------------------------------ sensors
@@ -324,7 +310,7 @@ def sensors_from_toml(text: str, source: str = "<sensors>") -> tuple[Sensor, ...
 
 
 def read_sensors(path: str | Path, name: str = "path") -> tuple[Sensor, ...]:
-    return sensors_from_toml(_read_text(path, name), str(path))
+    return sensors_from_toml(read_text_file(path, name), str(path))
 
 
 def sensors_toml(sensors: Sequence[Sensor]) -> str:
@@ -404,18 +390,6 @@ def shapes_csv_text(rows: Iterable[tuple[MeasuredMode, Sequence[float]]], sensor
     return buffer.getvalue()
 
 
-def write_shapes_csv(path: str | Path, rows: Sequence[tuple[MeasuredMode, Sequence[float]]],
-                     sensors: Sequence[Sensor], append: bool = False) -> Path:
-    """Write mode shapes in the long CSV format (atomically; ``append`` adds to a file)."""
-    path = Path(path)
-    if append and path.exists():
-        old = path.read_text(encoding="utf-8")
-        text = old + ("" if old.endswith("\n") else "\n") + shapes_csv_text(rows, sensors, header=False)
-    else:
-        text = shapes_csv_text(rows, sensors)
-    return atomic_write_text(path, text)
-
-
 CONFIG_TAG = "bs_pin config"  # UFF id lines hold 80 characters: the tag is kept short
 
 
@@ -482,48 +456,7 @@ def read_shapes(path: str | Path, modes: Sequence[MeasuredMode], sensors: Sequen
     """Mode shapes from a ``.uff``/``.unv`` (UFF 55) or a long-format CSV file."""
     if Path(path).suffix.lower() in (".uff", ".unv"):
         return shapes_from_uff(path, modes, sensors, name)
-    return shapes_from_csv_text(_read_text(path, name), modes, sensors, str(path))
-
-
-def write_shapes_uff(path: str | Path, rows: Sequence[tuple[MeasuredMode, Sequence[float]]],
-                     sensors: Sequence[Sensor]) -> Path:
-    """UFF 55 sets (normal modes, one per row): each sensor a node whose r1..r3 hold its value
-    along its direction."""
-    import pyuff
-
-    sets = []
-    for k, (mode, vector) in enumerate(rows, start=1):
-        r = np.zeros((len(sensors), 3))
-        for j, (sensor, value) in enumerate(zip(sensors, vector)):
-            r[j] = value * sensor.unit_vector
-        sets.append(pyuff.prepare_55(
-            id1="bs_pin measured mode shape", id2=config_tag(mode.configuration), id3="", id4="", id5="",
-            model_type=1, analysis_type=2, data_ch=2, spec_data_type=8, data_type=2, n_data_per_node=3,
-            r1=r[:, 0], r2=r[:, 1], r3=r[:, 2], load_case=1, mode_n=k, freq=float(mode.frequency_hz),
-            modal_m=1.0, modal_damp_vis=0.0, modal_damp_his=0.0,
-            node_nums=np.array([s.node for s in sensors])))
-    return _write_uff(path, sets)
-
-
-def _write_uff(path: str | Path, sets: list[dict[str, Any]]) -> Path:
-    """pyuff writes a file in place: write into a temporary sibling, then rename (a fresh file
-    and mode 'add': 'overwrite' keeps one set only)."""
-    import os
-    import tempfile
-
-    import pyuff
-
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    os.unlink(tmp)
-    try:
-        pyuff.UFF(tmp).write_sets(sets, mode="add")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return shapes_from_csv_text(read_text_file(path, name), modes, sensors, str(path))
 
 
 # ---------------------------------------------------------------------------------- FRFs
@@ -576,25 +509,6 @@ def _direction(code: int, where: str, field: str) -> str:
                            "or -1, -2, -3", where)
 
 
-def write_frf_uff(path: str | Path, frfs: FrfSet, configuration: Configuration | None = None) -> Path:
-    """The FRFs as UFF 58 sets (complex double, one per response), written atomically."""
-    import pyuff
-
-    code = {v: k for k, v in FRF_FORMS.items()}[frfs.form]
-    ref_node, ref_dir = frfs.reference
-    sets = []
-    for (node, direction), y in zip(frfs.responses, frfs.frf):
-        sets.append(pyuff.prepare_58(
-            id1=f"bs_pin FRF {node}{direction}/{ref_node}{ref_dir}",
-            id2=config_tag(configuration) if configuration else "", id3="", id4="", id5="",
-            func_type=4, rsp_node=node, rsp_dir=UFF_DIRECTION[direction], ref_node=ref_node,
-            ref_dir=UFF_DIRECTION[ref_dir], data=np.asarray(y, dtype=complex),
-            x=np.asarray(frfs.frequencies_hz, dtype=float), abscissa_spacing=1,
-            abscissa_spec_data_type=18, ordinate_spec_data_type=code, orddenom_spec_data_type=13,
-            ))
-    return _write_uff(path, sets)
-
-
 def configuration_of_frf_uff(path: str | Path, name: str = "path") -> Configuration | None:
     """The configuration a bs_pin-written UFF 58 file names in its id lines (None: not named)."""
     for s in _uff_sets(path, name):
@@ -608,7 +522,7 @@ def configuration_of_frf_uff(path: str | Path, name: str = "path") -> Configurat
 __all__ = [
     "MODAL_HEADER", "SHAPES_HEADER", "MeasurementError", "Configuration", "MeasuredMode", "Sensor",
     "FrfSet", "Shapes", "modal_table_from_text", "read_modal_table", "modal_table_text",
-    "write_modal_table", "sensors_from_toml", "read_sensors", "sensors_toml", "shapes_from_csv_text",
-    "shapes_csv_text", "write_shapes_csv", "shapes_from_uff", "read_shapes", "write_shapes_uff",
-    "read_frf_uff", "write_frf_uff", "config_tag", "configuration_of_frf_uff",
+    "sensors_from_toml", "read_sensors", "sensors_toml", "shapes_from_csv_text",
+    "shapes_csv_text", "shapes_from_uff", "read_shapes",
+    "read_frf_uff", "read_text_file", "config_tag", "configuration_of_frf_uff",
 ]
