@@ -274,7 +274,6 @@ def test_unreadable_machine_file(tmp_path: Path, make: Callable[[Path], Path],
                     "there, so under CI=true this skip is a failure: see conftest.py)")
 def test_shared_reference_file_loads_unchanged() -> None:
     assert load_machine(SHARED) == reference_machine()
-    assert SHARED.read_text(encoding="utf-8") == REF
 
 
 # ------------------------------------------------------------------------------ layout

@@ -1,4 +1,4 @@
-"""An independent finite-element model of the feed axis in OpenSeesPy (MODEL.md finding 7).
+"""An independent finite-element model of the feed axis in OpenSeesPy (docs/model.md, "Findings": finding 7).
 
 The lumped model idealises each free screw length as one cantilever spring
 (EA/l, 3EI/l^3, 3EI/l^3, GJ/l, EI/l, EI/l) between rigid screw blocks. This module does not:
@@ -137,7 +137,7 @@ class FeResult:
         load_response: g . phi of each mode, the mass-normalised displacement along the
             layout's load direction at its load point [m/sqrt(kg)] (the load sits on the table:
             u_P = u_c + theta x (P - c) from the table's master node c).
-        feed_mode: index of the mode with the largest |load_response| (MODEL.md's feed mode).
+        feed_mode: index of the mode with the largest |load_response| (docs/model.md, "Load, feed mode and static stiffness").
         n_dofs: free equations of the FE model.
         n_elements: screw beam elements.
         eigen_residual: max over modes of |K phi - omega^2 M phi| / |K phi| with OpenSees' own
@@ -309,7 +309,7 @@ def lead_nut_springs(axial: float, lead: float, radius: float, count: int = LEAD
 
     .. math::
 
-        s_i = a (du_x + L\,d	heta_x) + a r (\sin\phi_i\,d	heta_y - \cos\phi_i\,d	heta_z)
+        s_i = a (du_x + L\,d\theta_x) + a r (\sin\phi_i\,d\theta_y - \cos\phi_i\,d\theta_z)
               + b (\cos\phi_i\,du_z - \sin\phi_i\,du_y),
         \quad a = r / \sqrt{r^2 + L^2},\ b = L / \sqrt{r^2 + L^2}.
 
@@ -318,9 +318,9 @@ def lead_nut_springs(axial: float, lead: float, radius: float, count: int = LEAD
 
     .. math::
 
-        V = 	frac12 k_h\,\mathrm{count}\,a^2 (du_x + L\,d	heta_x)^2
-          + 	frac12 k_h 	frac{\mathrm{count}}{2} a^2 [(r\,d	heta_y - 	frac{L}{r} du_y)^2
-          + (	frac{L}{r} du_z - r\,d	heta_z)^2],
+        V = \frac12 k_h\,\mathrm{count}\,a^2 (du_x + L\,d\theta_x)^2
+          + \frac12 k_h \frac{\mathrm{count}}{2} a^2 [(r\,d\theta_y - \frac{L}{r} du_y)^2
+          + (\frac{L}{r} du_z - r\,d\theta_z)^2],
 
     so k_h = k_ax / (count a^2) = k_ax (r^2 + L^2) / (count r^2) gives exactly the lumped nut's
     axial term 1/2 k_ax (du_x + L dtheta_x)^2, and no coupling between the y and z planes. The

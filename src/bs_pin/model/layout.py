@@ -1,7 +1,7 @@
 """Machine + stroke + support + workpiece -> plain data: the bodies and the bushings.
 
 This is the one place that knows where every body and every spring of the feed axis is
-(MODEL.md, "Bodies" and "Springs"). The URDF writer, the lumped model, the FE model and the
+(docs/model.md, "Bodies" and "Springs"). The URDF writer, the lumped model, the FE model and the
 viewer all read a :class:`Layout`; none of them re-derives a position or a stiffness.
 
 Conventions: world frame x along the screw from bearing 1 (x = 0) to bearing 2 (x = span),
@@ -252,7 +252,7 @@ def check_segments(segments: int) -> int:
 
 
 def cantilever_stiffness(machine: Machine, length):
-    """Screw segment of free length l as a cantilever (MODEL.md, paper eq. for K_s):
+    """Screw segment of free length l as a cantilever (docs/model.md, "Springs"; the paper's K_s):
 
     (EA/l, 3EI/l^3, 3EI/l^3, GJ/l, EI/l, EI/l) with A = pi d^2/4, I = pi d^4/64, J = 2I.
     ``length`` may be an array [m]; so are the six stiffnesses then.
@@ -537,7 +537,7 @@ def _check_workpieces(machine: Machine, workpieces: list[Workpiece | None]) -> N
 def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
                        workpieces: list[Workpiece | None] | None = None,
                        segments: int = PAPER_SEGMENTS) -> LayoutBatch:
-    """Bodies and springs of n configurations of the feed axis (MODEL.md), as arrays.
+    """Bodies and springs of n configurations of the feed axis (docs/model.md, "Bodies", "Springs"), as arrays.
 
     Args:
         machine: The machine description.
@@ -626,7 +626,7 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
 
 
 def _nut_springs(machine: Machine, s: np.ndarray, contacts: list[np.ndarray], nut_k, lead: float) -> list[BushingBatch]:
-    """The nut spring(s) from the screw to the table (MODEL.md, "Nut contact"): one ``nut`` at
+    """The nut spring(s) from the screw to the table (docs/model.md, "Nut contact"): one ``nut`` at
     (s, 0, 0) on ``screw_nut`` for the rigid and the centre contact; for the distributed one
     ``nut_1..n_c`` at the contact points on ``screw_nut_j``, each with 1/n_c of the axial, radial
     (and a diagonal nut's torsional) stiffness and no tilt: the tilt follows from the spread."""

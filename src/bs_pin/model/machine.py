@@ -1,6 +1,6 @@
 """The typed machine description: TOML loading, validation, the embedded reference machine.
 
-The schema is that of ``shared/reference-machine.toml``: one table per component, SI units
+The schema is docs/machine.md's: one table per component, SI units
 throughout ([m], [kg], [N/m] for translation, [N*m/rad] for rotation, [Pa], [kg/m^3]).
 Every field is checked on load; a bad one raises :class:`~bs_pin.errors.ConfigError` naming
 the field, the value, what is allowed and, for a file, where it is.
@@ -628,7 +628,7 @@ def _syntax_error(err: ValueError, text: str, source: str) -> ConfigError:
 
 
 def reference_machine() -> Machine:
-    """The embedded reference machine (a copy of ``shared/reference-machine.toml``)."""
+    """The embedded reference machine (``bs_pin/data/reference-machine.toml``)."""
     text = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")
     return machine_from_toml(text, source="reference-machine.toml")
 

@@ -2,7 +2,7 @@
 
 Each moving body is a link hung from ``world`` by a ``floating`` joint placed at the body's
 centre of gravity with world-aligned axes, so Pinocchio's free-flyer tangent coordinates at
-the neutral configuration are the 6 small-motion coordinates of MODEL.md. A part fixed to a
+the neutral configuration are the 6 small-motion coordinates of docs/model.md ("Bodies"). A part fixed to a
 body (the workpiece) is a child link on a ``fixed`` joint.
 
 The springs are stored as extension elements in the ``bs_pin`` namespace, which URDF

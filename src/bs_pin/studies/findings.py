@@ -69,7 +69,7 @@ def significance_text(relative: float, threshold: float = SIGNIFICANCE) -> str:
 
 def decide_findings(studies, nut_offset_m: tuple[float, float], p_threshold: float = 0.05,
                     fe_feed_error: float | None = None, significance: float = SIGNIFICANCE) -> list[dict]:
-    """The seven findings of MODEL.md, each decided from the computed studies by its rule.
+    """The seven findings of docs/model.md ("Findings"), each decided from the computed studies by its rule.
 
     ``studies`` is a :class:`bs_pin.studies.PaperStudies`. Finding 7 needs the FE comparison:
     without ``fe_feed_error`` (largest relative feed-frequency error, lumped vs FE) it is

@@ -1,5 +1,5 @@
 """Three-way validation of the lumped idealisation: the paper's three-block model, the refined
-rigid-finite-element multibody model and the OpenSees FE model (MODEL.md finding 7).
+rigid-finite-element multibody model and the OpenSees FE model (docs/model.md, "Findings": finding 7).
 
 - The primary validation uses the studies' nut, ``nut.model = "lead"``, on all three models
   (in the FE the thread is built of springs on the ball circle, :func:`bs_pin.engines.fe.lead_nut_springs`);
