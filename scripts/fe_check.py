@@ -28,9 +28,9 @@ def stroke_table(machine: Machine, strokes: np.ndarray) -> None:
     for support in SUPPORTS:
         for s in strokes:
             layout = build_layout(machine, float(s), support)
-            f_lumped = analysis.analyse(layout, "lumped").feed_frequency_hz
-            f_fe = fe.fe_modes(layout, machine.screw).feed_frequency_hz
-            f_rigid = fe.fe_modes(layout, machine.screw, rigid_nut=True).feed_frequency_hz
+            f_lumped = analysis.analyse(layout, "lumped").feed_mode_hz
+            f_fe = fe.fe_modes(layout, machine.screw).feed_mode_hz
+            f_rigid = fe.fe_modes(layout, machine.screw, rigid_nut=True).feed_mode_hz
             print(f"{support:15s} {s:6.2f} {f_lumped:8.2f} {f_fe:8.2f} {f_fe / f_lumped - 1:+7.2%} "
                   f"{f_rigid:12.2f} {f_rigid / f_lumped - 1:+7.2%}")
 

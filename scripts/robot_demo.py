@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
           f"(k_rot {args.k_rot:g} N*m/rad, k_trans {args.k_trans:g} N/m), zero configuration")
     for j, f in enumerate(result.modes.frequencies_hz[:args.modes]):
         print(f"  mode {j + 1}: {f:9.3f} Hz   (reference {reference_hz[j]:9.3f} Hz)")
-    print(f"  static stiffness at tool0, vertical: {result.static_stiffness_n_per_m:.6g} N/m")
+    print(f"  static stiffness at tool0, vertical: {result.static_axial_stiffness_n_per_m:.6g} N/m")
     print("Pinocchio vs yourdfpy finite differences, max |difference| / max |value|:")
     for name, a, b in (("M", system.mass, reference.mass), ("K", system.stiffness, reference.stiffness),
                        ("load", system.load, reference.load),

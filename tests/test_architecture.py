@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -122,6 +123,34 @@ def test_the_layer_rule_catches_an_upward_import(tmp_path) -> None:
 def test_at_most_six_modules_flat_at_the_top() -> None:
     flat = sorted(p.name for p in SRC.glob("*.py"))
     assert len(flat) <= 6, flat
+
+
+# one meaning per name: a public class or function is defined in one module, except
+TWINS = {  # the engines' deliberate twins (independent derivations of one quantity) ...
+    "mass_matrix", "stiffness_matrix", "load_vector",
+    "register", "run",  # ... every command's entry points (cli/main.py's registry calls them)
+    "main",  # the two programs: bs-pin (cli.main) and the live viewer's server (viewer.serve)
+}
+PENDING_MERGE = {"SweepResult", "sweep", "assemble", "solve"}  # batch/banded/api: one solver next (#22)
+
+
+def test_no_public_name_is_defined_in_two_modules() -> None:
+    where: dict[str, list[str]] = {}
+    for module, path in MODULES.items():
+        for node in ast.parse(path.read_text(encoding="utf-8")).body:
+            if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and not node.name.startswith("_"):
+                where.setdefault(node.name, []).append(module)
+    twice = {n: m for n, m in where.items() if len(m) > 1 and n not in TWINS | PENDING_MERGE}
+    assert not twice, twice
+    assert PENDING_MERGE <= {n for n, m in where.items() if len(m) > 1}, "merged: remove it from PENDING_MERGE"
+
+
+def test_no_alias_spellings_of_the_observables() -> None:
+    """The public API's spelling everywhere: feed_mode_hz, static_axial_stiffness_n_per_m."""
+    bad = [f"{p.relative_to(SRC)}:{i}" for p in MODULES.values()
+           for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), start=1)
+           if re.search(r"\bfeed_frequency_hz\b|\bstatic_stiffness_n_per_m\b", line)]
+    assert not bad, bad
 
 
 def find_cycles(edges: dict[str, set[str]]) -> list[list[str]]:

@@ -38,7 +38,7 @@ def _check_against_dense(layout) -> None:
     bound = TOL + 8 * np.finfo(float).eps * (dense.frequencies_hz[-1] / dense.frequencies_hz[:k]) ** 2
     assert np.all(np.abs(fast.frequencies_hz / dense.frequencies_hz[:k] - 1.0) <= bound)
     assert fast.feed_mode == dense.feed_mode
-    assert fast.static_stiffness_n_per_m == pytest.approx(dense.static_stiffness_n_per_m, rel=TOL)
+    assert fast.static_axial_stiffness_n_per_m == pytest.approx(dense.static_axial_stiffness_n_per_m, rel=TOL)
     # the shapes: for a mode clear of its neighbours, the same shape up to sign (by label)
     index = [dense.labels.index(label) for label in fast.labels]
     mass = dense.system.mass[np.ix_(index, index)]
@@ -95,8 +95,8 @@ def test_a_refined_sweep_takes_the_banded_path_and_equals_the_plain_one() -> Non
         one = analysis.analyse(build_layout(m, float(s), "fixed-floating", None, batch.BANDED_MIN_SEGMENTS + 1))
         np.testing.assert_allclose(r.frequencies_hz[i], one.frequencies_hz[:k], rtol=TOL)
         assert r.feed_mode[i] == one.feed_mode
-        assert r.static_stiffness_n_per_m[i] == pytest.approx(one.static_stiffness_n_per_m, rel=TOL)
-        assert batch.mode_kinds(None, r, 6)[i] == [one.mode_info(j).kind for j in range(6)]
+        assert r.static_axial_stiffness_n_per_m[i] == pytest.approx(one.static_axial_stiffness_n_per_m, rel=TOL)
+        assert batch.sweep_mode_kinds(None, r, 6)[i] == [one.mode_info(j).kind for j in range(6)]
 
 
 def test_the_sturm_count_equals_lapack_eigenvalue_counts() -> None:

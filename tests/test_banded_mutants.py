@@ -198,8 +198,8 @@ def reference_batch(n: int = 4, segments: int = 20, support: str = "fixed-fixed"
 def same_result(a, b, rtol: float = 1e-9) -> None:
     np.testing.assert_allclose(a.frequencies_hz, b.frequencies_hz, rtol=rtol)
     np.testing.assert_array_equal(a.feed_mode, b.feed_mode)
-    np.testing.assert_allclose(a.feed_frequency_hz, b.feed_frequency_hz, rtol=rtol)
-    np.testing.assert_allclose(a.static_stiffness_n_per_m, b.static_stiffness_n_per_m, rtol=rtol)
+    np.testing.assert_allclose(a.feed_mode_hz, b.feed_mode_hz, rtol=rtol)
+    np.testing.assert_allclose(a.static_axial_stiffness_n_per_m, b.static_axial_stiffness_n_per_m, rtol=rtol)
     np.testing.assert_array_equal(a.sturm_checked, b.sturm_checked)
     np.testing.assert_array_equal(a.fallback, b.fallback)
     for x, y in ((a.shapes, b.shapes), (a.energy, b.energy)):
@@ -277,7 +277,7 @@ def test_a_chunk_that_found_fewer_modes_is_solved_again_for_the_batch_k(monkeypa
     full = banded.lowest_modes(plan, lb, count=k, below_hz=150.0, shapes=True)
     same_result(r, full)
     np.testing.assert_array_equal(r.feed_mode, [2, 2, 2, 2])
-    np.testing.assert_allclose(r.feed_frequency_hz, [e.feed_frequency_hz[0] for e in each], rtol=1e-9)
+    np.testing.assert_allclose(r.feed_mode_hz, [e.feed_mode_hz[0] for e in each], rtol=1e-9)
 
 
 # ------------------------------------------------------------------ the feed mode beyond count
@@ -300,7 +300,7 @@ def test_the_feed_mode_is_found_when_it_lies_above_count_and_below_hz(segments: 
     for i, s in enumerate(strokes):
         one = analysis.analyse(build_layout(m, float(s), "fixed-fixed", None, segments), "multibody")
         assert r.feed_mode[i] == one.feed_mode
-        assert r.feed_frequency_hz[i] == pytest.approx(one.feed_mode_hz, rel=1e-9)
+        assert r.feed_mode_hz[i] == pytest.approx(one.feed_mode_hz, rel=1e-9)
 
 
 # ------------------------------------------------------------------ certification and fallbacks
@@ -320,8 +320,8 @@ def check_batch_against_dense(m, r, strokes, segments: int, below_hz: float = 10
         assert np.sum(one.frequencies_hz < below_hz) < k
         np.testing.assert_allclose(r.frequencies_hz[i], one.frequencies_hz[:k], rtol=1e-9)
         assert r.feed_mode[i] == one.feed_mode
-        assert r.feed_frequency_hz[i] == pytest.approx(one.feed_mode_hz, rel=1e-9)
-        assert r.static_stiffness_n_per_m[i] == pytest.approx(one.static_stiffness_n_per_m, rel=1e-9)
+        assert r.feed_mode_hz[i] == pytest.approx(one.feed_mode_hz, rel=1e-9)
+        assert r.static_axial_stiffness_n_per_m[i] == pytest.approx(one.static_axial_stiffness_n_per_m, rel=1e-9)
         if r.energy is not None:  # each mode's kinetic energy terms sum to 1 (mass-normalised)
             np.testing.assert_allclose(r.energy[i].sum(axis=0), 1.0, rtol=1e-9)
 
@@ -466,16 +466,16 @@ def test_a_load_elsewhere_is_the_layouts_own() -> None:
     layout = dataclasses.replace(layout, load=LoadPoint("table", (x + 0.05, 0.03, z + 0.02), (0.6, 0.8, 0.0)))
     lumped = analysis.analyse(layout, "lumped")
     r = banded.layout_modes(layout)
-    assert r.static_stiffness_n_per_m == pytest.approx(lumped.static_stiffness_n_per_m, rel=1e-9)
-    assert r.static_stiffness_n_per_m > 2 * banded.layout_modes(build_layout(m, 0.5, "fixed-fixed", None, 20)) \
-        .static_stiffness_n_per_m  # not the default load's (x at the table's centre of gravity)
+    assert r.static_axial_stiffness_n_per_m == pytest.approx(lumped.static_axial_stiffness_n_per_m, rel=1e-9)
+    assert r.static_axial_stiffness_n_per_m > 2 * banded.layout_modes(build_layout(m, 0.5, "fixed-fixed", None, 20)) \
+        .static_axial_stiffness_n_per_m  # not the default load's (x at the table's centre of gravity)
     index = [lumped.labels.index(label) for label in r.labels]
     np.testing.assert_allclose(r.load, lumped.system.load[index], rtol=1e-12, atol=1e-15)
     assert r.feed_mode == analysis.analyse(layout, "multibody").feed_mode
     assert r.sturm_checked and not r.fallback
     # the sparse M and K, and their static stiffness 1 / (g^T K^-1 g)
     k = r.stiffness.toarray()
-    assert 1.0 / (r.load @ np.linalg.solve(k, r.load)) == pytest.approx(r.static_stiffness_n_per_m, rel=1e-9)
+    assert 1.0 / (r.load @ np.linalg.solve(k, r.load)) == pytest.approx(r.static_axial_stiffness_n_per_m, rel=1e-9)
     np.testing.assert_allclose(r.mass.toarray(), lumped.system.mass[np.ix_(index, index)], atol=1e-12)
 
 

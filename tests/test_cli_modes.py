@@ -22,8 +22,8 @@ def test_modes_json_is_one_object_with_the_contract_keys(capsys, machine: Machin
     expected = analyse(build_layout(machine, 0.9, "fixed-floating", Workpiece(60.0, (0.0, 0.0), 0.15)), "lumped")
     np.testing.assert_allclose(data["frequencies_hz"], expected.modes.frequencies_hz, rtol=1e-9)
     assert len(data["frequencies_hz"]) == 24 and data["frequencies_hz"] == sorted(data["frequencies_hz"])
-    assert data["feed_mode_hz"] == pytest.approx(expected.feed_frequency_hz, rel=1e-9)
-    assert data["static_axial_stiffness_n_per_m"] == pytest.approx(expected.static_stiffness_n_per_m, rel=1e-9)
+    assert data["feed_mode_hz"] == pytest.approx(expected.feed_mode_hz, rel=1e-9)
+    assert data["static_axial_stiffness_n_per_m"] == pytest.approx(expected.static_axial_stiffness_n_per_m, rel=1e-9)
     assert len(data["modes"]) == 6
     for mode in data["modes"]:
         assert set(mode) >= {"index", "frequency_hz", "kind", "energy_fractions"}

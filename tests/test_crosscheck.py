@@ -38,7 +38,7 @@ def test_random_machines_agree(config) -> None:
     result = analyse_system(build_system(layout, "multibody"))
     f = result.modes.frequencies_hz
     assert np.all(np.isfinite(f)) and np.all(f >= 0) and np.all(np.diff(f) >= 0)
-    assert result.static_stiffness_n_per_m > 0
+    assert result.static_axial_stiffness_n_per_m > 0
 
 
 def test_comparison_detects_a_difference(machine: Machine) -> None:

@@ -11,7 +11,7 @@ from bs_pin.solvers.analysis import analyse, build_system
 from bs_pin.solvers.batch import assemble, layout_batch, plan_sweep, solve, sweep
 from bs_pin.model.layout import Workpiece, build_layout
 from bs_pin.model.machine import Machine
-from bs_pin.studies.paper import Sweep, mass_sweep, stroke_sweep, surface_map
+from bs_pin.studies.paper import StudyOptions, mass_sweep, stroke_sweep, surface_map
 
 from .conftest import configurations
 
@@ -38,8 +38,8 @@ def test_fast_equals_plain_on_random_machines(config, segments: int) -> None:
         assert np.abs(stiffness[i] - system.stiffness).max() <= TOL * np.abs(system.stiffness).max()
         np.testing.assert_allclose(result.frequencies_hz[i], ref.modes.frequencies_hz, rtol=TOL,
                                    atol=TOL * ref.modes.frequencies_hz.max())
-        assert result.feed_frequency_hz[i] == pytest.approx(ref.feed_frequency_hz, rel=TOL)
-        assert result.static_stiffness_n_per_m[i] == pytest.approx(ref.static_stiffness_n_per_m, rel=TOL)
+        assert result.feed_mode_hz[i] == pytest.approx(ref.feed_mode_hz, rel=TOL)
+        assert result.static_axial_stiffness_n_per_m[i] == pytest.approx(ref.static_axial_stiffness_n_per_m, rel=TOL)
 
 
 def test_targeted_feed_mode_equals_the_full_eigendecomposition(machine: Machine) -> None:
@@ -57,22 +57,22 @@ def test_jobs_give_the_same_results_in_the_same_order(machine: Machine) -> None:
     one = sweep(machine, "fixed-fixed", strokes, workpieces, jobs=1)
     two = sweep(machine, "fixed-fixed", strokes, workpieces, jobs=2)
     np.testing.assert_array_equal(one.frequencies_hz, two.frequencies_hz)
-    np.testing.assert_array_equal(one.static_stiffness_n_per_m, two.static_stiffness_n_per_m)
+    np.testing.assert_array_equal(one.static_axial_stiffness_n_per_m, two.static_axial_stiffness_n_per_m)
 
 
 @pytest.mark.parametrize("support", ["fixed-fixed", "fixed-floating"])
 def test_studies_on_the_fast_path_match_the_plain_path(machine: Machine, support: str) -> None:
     strokes = np.linspace(0.2, 1.3, 6)
-    fast, slow = stroke_sweep(machine, support, strokes), stroke_sweep(machine, support, strokes, how=Sweep("multibody"))
-    np.testing.assert_allclose(fast.feed_frequency_hz, slow.feed_frequency_hz, rtol=TOL)
-    np.testing.assert_allclose(fast.static_stiffness_n_per_m, slow.static_stiffness_n_per_m, rtol=TOL)
+    fast, slow = stroke_sweep(machine, support, strokes), stroke_sweep(machine, support, strokes, how=StudyOptions("multibody"))
+    np.testing.assert_allclose(fast.feed_mode_hz, slow.feed_mode_hz, rtol=TOL)
+    np.testing.assert_allclose(fast.static_axial_stiffness_n_per_m, slow.static_axial_stiffness_n_per_m, rtol=TOL)
     np.testing.assert_allclose(fast.lowest_frequencies_hz, slow.lowest_frequencies_hz, rtol=TOL)
     assert fast.lowest_kinds == slow.lowest_kinds
     masses = np.array([0.0, 40.0, 150.0])
-    np.testing.assert_allclose(mass_sweep(machine, support, masses).feed_frequency_hz,
-                               mass_sweep(machine, support, masses, how=Sweep("lumped")).feed_frequency_hz, rtol=TOL)
-    np.testing.assert_allclose(surface_map(machine, support, 3, 3).feed_frequency_hz,
-                               surface_map(machine, support, 3, 3, how=Sweep("multibody")).feed_frequency_hz, rtol=TOL)
+    np.testing.assert_allclose(mass_sweep(machine, support, masses).feed_mode_hz,
+                               mass_sweep(machine, support, masses, how=StudyOptions("lumped")).feed_mode_hz, rtol=TOL)
+    np.testing.assert_allclose(surface_map(machine, support, 3, 3).feed_mode_hz,
+                               surface_map(machine, support, 3, 3, how=StudyOptions("multibody")).feed_mode_hz, rtol=TOL)
 
 
 def test_a_sweeper_without_workpiece_refuses_one(machine: Machine) -> None:

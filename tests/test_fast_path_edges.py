@@ -21,7 +21,7 @@ from bs_pin.solvers.batch import (
     WORKER_ENV,
     SweepResult,
     layout_batch,
-    mode_kinds,
+    sweep_mode_kinds,
     plan_for,
     solve,
     sweep,
@@ -42,8 +42,8 @@ def test_a_batch_longer_than_a_chunk_keeps_every_configuration_in_order(machine:
     assert result.mass.shape == (n, plan.nv, plan.nv)
     for i in (0, CHUNK - 1, CHUNK, 2 * CHUNK - 1, 2 * CHUNK, n - 1):
         plain = analyse(build_layout(machine, float(strokes[i]), "fixed-fixed", workpieces[i]), "lumped")
-        assert result.feed_frequency_hz[i] == pytest.approx(plain.feed_frequency_hz, rel=1e-9), i
-        assert result.static_stiffness_n_per_m[i] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9), i
+        assert result.feed_mode_hz[i] == pytest.approx(plain.feed_mode_hz, rel=1e-9), i
+        assert result.static_axial_stiffness_n_per_m[i] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=1e-9), i
         np.testing.assert_allclose(result.frequencies_hz[i, 6:], plain.modes.frequencies_hz[6:], rtol=1e-8)
         # the shapes are mass-normalised against their own configuration's M
         phi, m = result.shapes[i], result.mass[i]
@@ -54,16 +54,16 @@ def test_mode_kinds_need_the_shapes_and_the_masses(machine: Machine) -> None:
     plan = plan_for(machine, "fixed-fixed", 3, None)
     with_shapes = solve(plan, layout_batch(plan, [0.9]), shapes=True)
     plain = analyse(build_layout(machine, 0.9, "fixed-fixed"), "lumped")
-    assert mode_kinds(plan, with_shapes, 4) == [[plain.mode_info(j).kind for j in range(4)]]
+    assert sweep_mode_kinds(plan, with_shapes, 4) == [[plain.mode_info(j).kind for j in range(4)]]
     for result in (solve(plan, layout_batch(plan, [0.9])),
                    SweepResult(*(getattr(with_shapes, f) for f in
-                                 ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m")),
+                                 ("frequencies_hz", "feed_mode", "feed_mode_hz", "static_axial_stiffness_n_per_m")),
                                shapes=with_shapes.shapes, mass=None),
                    SweepResult(*(getattr(with_shapes, f) for f in
-                                 ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m")),
+                                 ("frequencies_hz", "feed_mode", "feed_mode_hz", "static_axial_stiffness_n_per_m")),
                                shapes=None, mass=with_shapes.mass)):
         with pytest.raises(ValueError) as info:
-            mode_kinds(plan, result, 4)
+            sweep_mode_kinds(plan, result, 4)
         assert str(info.value) == "mode kinds need the shapes: solve with shapes=True first"
 
 
@@ -74,7 +74,7 @@ def test_one_sweep_takes_one_workpiece_side(machine: Machine) -> None:
     with pytest.raises(ValueError, match="^one sweep takes one workpiece side$"):
         sweep(machine, "fixed-fixed", [0.5, 0.7, 0.9], [Workpiece(10.0, (0, 0), s) for s in (0.15, 0.1, 0.12)])
     same = sweep(machine, "fixed-fixed", [0.5, 0.9], [None, Workpiece(10.0, (0, 0), 0.1)])
-    assert same.feed_frequency_hz.shape == (2,)
+    assert same.feed_mode_hz.shape == (2,)
 
 
 class _RecordingContext:
@@ -127,7 +127,7 @@ def test_the_pool_is_spawned_with_one_blas_thread_per_worker(machine: Machine, m
     expected = dict(WORKER_ENV, **({"OPENBLAS_NUM_THREADS": "3"} if preset else {}))
     assert env == expected
     assert dict(os.environ) == before
-    np.testing.assert_array_equal(two.feed_frequency_hz, sweep(machine, "fixed-floating", strokes).feed_frequency_hz)
+    np.testing.assert_array_equal(two.feed_mode_hz, sweep(machine, "fixed-floating", strokes).feed_mode_hz)
 
 
 def test_a_pool_starts_from_exactly_pool_min_seconds(monkeypatch) -> None:
@@ -252,7 +252,7 @@ def test_a_progress_bar_sees_the_sweep_in_about_twenty_pieces(machine: Machine, 
 def test_a_sweep_refuses_unequal_lists_and_jobs_that_are_no_count(machine: Machine) -> None:
     with pytest.raises(ValueError) as info:
         sweep(machine, "fixed-fixed", [0.5, 0.9], [None])
-    assert str(info.value) == "1 workpieces for 2 strokes"
+    assert str(info.value) == "workpiece: 1 workpieces for 2 strokes; give one workpiece, or one per stroke"
     for jobs in (True, 2.0, 0, -1):
         with pytest.raises(BsPinError) as err:
             sweep(machine, "fixed-fixed", [0.9], jobs=jobs)

@@ -30,7 +30,7 @@ from bs_pin.solvers.batch import (
     assemble,
     banded_sweep_part,
     layout_batch,
-    mode_kinds,
+    sweep_mode_kinds,
     plan_for,
     plan_sweep,
     solve,
@@ -102,7 +102,7 @@ def test_a_mode_the_load_does_not_excite_is_never_the_feed_mode(plan) -> None:
     for shapes in (False, True):
         result = _solve(plan, ks, gs, shapes)
         np.testing.assert_array_equal(result.feed_mode, [2, 2, 2])
-        np.testing.assert_allclose(result.feed_frequency_hz, np.sqrt(4e4) / (2 * np.pi), rtol=1e-12)
+        np.testing.assert_allclose(result.feed_mode_hz, np.sqrt(4e4) / (2 * np.pi), rtol=1e-12)
     for k, g in zip(ks, gs):
         feed, share = _feed_by_eigh(k, g)
         assert feed == 2 and share[1] < 1e-20
@@ -210,8 +210,8 @@ def test_random_spectra_by_the_batch_equal_the_full_eigendecomposition(plan) -> 
         checked += 1
         assert result.feed_mode[i] == feed, i
         w = np.linalg.eigvalsh(k)
-        assert result.feed_frequency_hz[i] == pytest.approx(np.sqrt(w[feed]) / (2 * np.pi), rel=1e-12)
-        assert result.static_stiffness_n_per_m[i] == pytest.approx(1.0 / (g @ np.linalg.solve(k, g)), rel=1e-9)
+        assert result.feed_mode_hz[i] == pytest.approx(np.sqrt(w[feed]) / (2 * np.pi), rel=1e-12)
+        assert result.static_axial_stiffness_n_per_m[i] == pytest.approx(1.0 / (g @ np.linalg.solve(k, g)), rel=1e-9)
     assert checked >= 50
 
 
@@ -229,8 +229,8 @@ def test_a_plan_is_built_inside_a_short_stroke(machine: Machine) -> None:
     result = sweep(short, "fixed-fixed", strokes)
     for i, s in enumerate(strokes):
         plain = analyse(build_layout(short, s, "fixed-fixed"), "lumped")
-        assert result.feed_frequency_hz[i] == pytest.approx(plain.feed_frequency_hz, rel=1e-9)
-        assert result.static_stiffness_n_per_m[i] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+        assert result.feed_mode_hz[i] == pytest.approx(plain.feed_mode_hz, rel=1e-9)
+        assert result.static_axial_stiffness_n_per_m[i] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=1e-9)
 
 
 def test_more_than_nine_segments_a_side_keep_pinocchios_body_order(machine: Machine) -> None:
@@ -244,7 +244,7 @@ def test_more_than_nine_segments_a_side_keep_pinocchios_body_order(machine: Mach
     plain = analyse(build_layout(machine, 0.45, "fixed-floating", None, segments))
     np.testing.assert_allclose(result.frequencies_hz[0, 6:16], plain.frequencies_hz[6:16], rtol=1e-9)
     assert result.feed_mode[0] == plain.feed_mode
-    assert result.static_stiffness_n_per_m[0] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+    assert result.static_axial_stiffness_n_per_m[0] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=1e-9)
 
 
 def test_mode_kinds_of_a_dense_result_that_carries_its_coordinate_kinds(machine: Machine) -> None:
@@ -254,10 +254,10 @@ def test_mode_kinds_of_a_dense_result_that_carries_its_coordinate_kinds(machine:
     dense = solve(plan, layout_batch(plan, [0.9]), shapes=True)
     plain = analyse(build_layout(machine, 0.9, "fixed-fixed"), "lumped")
     tagged = dataclasses.replace(dense, coordinate_kinds=plan.coordinate_kinds)
-    assert mode_kinds(plan, tagged, 4) == [[plain.mode_info(j).kind for j in range(4)]]
+    assert sweep_mode_kinds(plan, tagged, 4) == [[plain.mode_info(j).kind for j in range(4)]]
     energy_only = dataclasses.replace(dense, shapes=None, mass=None, energy=np.ones((1, plan.nv, 4)))
     with pytest.raises(ValueError, match="^mode kinds need the shapes: solve with shapes=True first$"):
-        mode_kinds(plan, energy_only, 4)
+        sweep_mode_kinds(plan, energy_only, 4)
 
 
 REFINED = BANDED_MIN_SEGMENTS + 1
@@ -275,8 +275,8 @@ def test_a_banded_part_is_the_plain_path_with_a_workpiece(machine: Machine) -> N
         plain = analyse(build_layout(machine, s, "fixed-floating", workpiece, REFINED))
         np.testing.assert_allclose(part.frequencies_hz[i], plain.frequencies_hz[:k], rtol=1e-9)
         assert part.feed_mode[i] == plain.feed_mode
-        assert part.feed_frequency_hz[i] == pytest.approx(plain.feed_frequency_hz, rel=1e-9)
-        assert part.static_stiffness_n_per_m[i] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+        assert part.feed_mode_hz[i] == pytest.approx(plain.feed_mode_hz, rel=1e-9)
+        assert part.static_axial_stiffness_n_per_m[i] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=1e-9)
     with_shapes = banded_sweep_part(machine, "fixed-floating", REFINED, 0.15, strokes, [workpiece, None],
                                     shapes=True)
     assert with_shapes.shapes is not None and with_shapes.energy is not None
@@ -288,7 +288,7 @@ def test_a_banded_part_without_workpieces_and_its_refusal(machine: Machine) -> N
     is refused word for word."""
     part = banded_sweep_part(machine, "fixed-fixed", REFINED, None, [0.7], None)
     plain = analyse(build_layout(machine, 0.7, "fixed-fixed", None, REFINED))
-    assert part.static_stiffness_n_per_m[0] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+    assert part.static_axial_stiffness_n_per_m[0] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=1e-9)
     with pytest.raises(ValueError) as info:
         banded_sweep_part(machine, "fixed-fixed", REFINED, None, [0.7], [Workpiece(10.0)])
     assert str(info.value) == "this sweep plan was built without a workpiece"
@@ -343,7 +343,7 @@ def test_a_sweep_of_the_banded_segments_takes_the_banded_path_with_its_workpiece
         assert 10 <= k < 6 * (segments + 1)
     plain = analyse(build_layout(machine, 0.8, "fixed-fixed", workpiece, REFINED))
     np.testing.assert_allclose(result.frequencies_hz[0], plain.frequencies_hz[:k], rtol=1e-9)
-    assert result.static_stiffness_n_per_m[0] == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+    assert result.static_axial_stiffness_n_per_m[0] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=1e-9)
 
 
 @pytest.mark.parametrize("segments", [BANDED_MIN_SEGMENTS, BANDED_MIN_SEGMENTS + 3])

@@ -204,10 +204,10 @@ def sweep(diagonal: Machine) -> dict[str, np.ndarray]:
         rows = []
         for s in STROKES:
             layout = build_layout(diagonal, float(s), support)
-            rows.append((analyse(layout, "lumped").feed_frequency_hz,
-                         fe.fe_modes(layout, diagonal.screw, n_modes=8).feed_frequency_hz,
+            rows.append((analyse(layout, "lumped").feed_mode_hz,
+                         fe.fe_modes(layout, diagonal.screw, n_modes=8).feed_mode_hz,
                          fe.fe_modes(layout, diagonal.screw, n_modes=8,
-                                     rigid_nut=True).feed_frequency_hz))
+                                     rigid_nut=True).feed_mode_hz))
         out[support] = np.array(rows)
     return out
 
@@ -249,10 +249,10 @@ def test_workpiece_off_centre_feed_mode(diagonal: Machine) -> None:
     (measured -1.94 %: checked in [-4 %, -1 %]), and with a rigid nut block it matches the
     lumped model within 1 % (measured -0.22 %)."""
     layout = build_layout(diagonal, 0.9, "fixed-fixed", Workpiece(60.0, (0.25, 0.15), 0.15))
-    lumped = analyse(layout, "lumped").feed_frequency_hz
-    error = fe.fe_modes(layout, diagonal.screw).feed_frequency_hz / lumped - 1.0
+    lumped = analyse(layout, "lumped").feed_mode_hz
+    error = fe.fe_modes(layout, diagonal.screw).feed_mode_hz / lumped - 1.0
     assert abs(error) < PAPER and -0.04 < error < -0.01
-    rigid = fe.fe_modes(layout, diagonal.screw, rigid_nut=True).feed_frequency_hz
+    rigid = fe.fe_modes(layout, diagonal.screw, rigid_nut=True).feed_mode_hz
     assert rigid / lumped - 1.0 == pytest.approx(0.0, abs=RIGID_NUT)
 
 
@@ -285,7 +285,7 @@ def test_lead_nut_fe_matches_the_lumped_lead_model(machine: Machine, support: st
         result = fe.fe_modes(layout, machine.screw, n_modes=12, rigid_nut=True)
         lumped = analyse(layout, "lumped")
         assert result.nut_model == "lead" and result.eigen_residual < 5e-6  # measured <= 1.1e-6
-        errors.append(result.feed_frequency_hz / lumped.feed_frequency_hz - 1.0)
+        errors.append(result.feed_mode_hz / lumped.feed_mode_hz - 1.0)
         at_points = validation.shapes_at_points(layout, lumped.modes.shapes, lumped.system.labels, result.points)
         assert validation.mac_matrix(result.shapes, at_points)[result.feed_mode, lumped.feed_mode] > 0.9
     assert np.max(np.abs(errors)) < LEAD_RIGID_NUT
@@ -297,7 +297,7 @@ def test_lead_and_diagonal_fe_differ_as_the_lumped_models_do(machine: Machine, d
     so the FE thread is not a diagonal spring in disguise."""
     for support in SUPPORTS:
         lead, diag = build_layout(machine, 1.2, support), build_layout(diagonal, 1.2, support)
-        fe_ratio = (fe.fe_modes(lead, machine.screw, rigid_nut=True).feed_frequency_hz
-                    / fe.fe_modes(diag, diagonal.screw, rigid_nut=True).feed_frequency_hz)
-        lumped_ratio = analyse(lead, "lumped").feed_frequency_hz / analyse(diag, "lumped").feed_frequency_hz
+        fe_ratio = (fe.fe_modes(lead, machine.screw, rigid_nut=True).feed_mode_hz
+                    / fe.fe_modes(diag, diagonal.screw, rigid_nut=True).feed_mode_hz)
+        lumped_ratio = analyse(lead, "lumped").feed_mode_hz / analyse(diag, "lumped").feed_mode_hz
         assert fe_ratio == pytest.approx(lumped_ratio, rel=1.5e-2) and fe_ratio < 0.985

@@ -248,8 +248,8 @@ def test_finding_seven_is_decided_by_the_fe_error_below_ten_percent() -> None:
 def replace_stroke(support: str, k=None, f=None) -> PaperStudies:
     base = studies().stroke
     sweep = base[support]
-    new = stroke(support, sweep.static_stiffness_n_per_m if k is None else k,
-                 sweep.feed_frequency_hz if f is None else f)
+    new = stroke(support, sweep.static_axial_stiffness_n_per_m if k is None else k,
+                 sweep.feed_mode_hz if f is None else f)
     return studies(stroke={**base, support: new})
 
 
@@ -273,7 +273,7 @@ def test_finding_three_needs_both_curves_higher_at_every_stroke() -> None:
 def test_finding_four_needs_every_mass_curve_falling() -> None:
     base = studies().mass
     for support in base:
-        flat = dataclasses.replace(base[support], feed_frequency_hz=np.array([300.0, 290.0, 290.0]))
+        flat = dataclasses.replace(base[support], feed_mode_hz=np.array([300.0, 290.0, 290.0]))
         assert holds(decide_findings(studies(mass={**base, support: flat}), NUT))[3] is False
 
 
@@ -302,9 +302,9 @@ def test_finding_six_needs_larger_mass_sensitivity_a_small_p_and_a_larger_spread
     assert holds(decide_findings(studies(), NUT, p_threshold=0.01))[5] is False
     assert holds(decide_findings(studies(), NUT, p_threshold=0.011))[5] is True
     base = studies().position
-    same = dataclasses.replace(base["fixed-floating"], feed_frequency_hz=np.array([250.0, 256.0]))
+    same = dataclasses.replace(base["fixed-floating"], feed_mode_hz=np.array([250.0, 256.0]))
     assert holds(decide_findings(studies(position={**base, "fixed-floating": same}), NUT))[5] is False
-    wider = dataclasses.replace(base["fixed-floating"], feed_frequency_hz=np.array([250.0, 255.0]))
+    wider = dataclasses.replace(base["fixed-floating"], feed_mode_hz=np.array([250.0, 255.0]))
     assert holds(decide_findings(studies(position={**base, "fixed-floating": wider}), NUT))[5] is True
 
 

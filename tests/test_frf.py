@@ -71,8 +71,8 @@ def test_receptance_at_zero_is_the_static_compliance(loaded, direction: str) -> 
     response = frf.frequency_response(result, layout, direction, 0.03, points=20)
     assert response.static_check_relative_difference < 1e-9
     if direction == "x":
-        assert response.static_stiffness_n_per_m == pytest.approx(result.static_stiffness_n_per_m, rel=1e-12)
-    assert response.min_dynamic_stiffness_n_per_m < response.static_stiffness_n_per_m
+        assert response.static_stiffness_in_direction_n_per_m == pytest.approx(result.static_axial_stiffness_n_per_m, rel=1e-12)
+    assert response.min_dynamic_stiffness_n_per_m < response.static_stiffness_in_direction_n_per_m
 
 
 @pytest.mark.parametrize("zeta", [0.01, 0.05, 0.3])
@@ -102,9 +102,9 @@ def test_minimum_along_x_is_at_the_feed_mode(machine: Machine, support: str, str
     layout = build_layout(machine, stroke, support)
     result = analyse(layout, "lumped")
     response = frf.frequency_response(result, layout, "x", zeta, points=50)
-    damped_peak = result.feed_frequency_hz * math.sqrt(1 - 2 * zeta**2)
+    damped_peak = result.feed_mode_hz * math.sqrt(1 - 2 * zeta**2)
     assert response.min_frequency_hz == pytest.approx(damped_peak, rel=5e-5)
-    assert abs(response.min_frequency_hz / result.feed_frequency_hz - 1) > 5e-4  # the shift is seen
+    assert abs(response.min_frequency_hz / result.feed_mode_hz - 1) > 5e-4  # the shift is seen
     load = frf.table_load_vector(result.system, layout, "x")
     assert frf.dominant_mode(result.modes, load, response.min_frequency_hz, 0.03) == result.feed_mode
 
@@ -219,17 +219,17 @@ def test_the_lowest_modes_and_the_static_residual_give_the_full_response(refined
     b = frf.frequency_response(band, layout, direction, 0.03, frequencies_hz=grid)
     error = np.abs(b.receptance_m_per_n / a.receptance_m_per_n - 1.0)
     assert error.max() < 2e-3 and error[grid < 500.0].max() < 1e-4
-    assert b.static_stiffness_n_per_m == pytest.approx(a.static_stiffness_n_per_m, rel=1e-12)
+    assert b.static_stiffness_in_direction_n_per_m == pytest.approx(a.static_stiffness_in_direction_n_per_m, rel=1e-12)
     assert b.min_dynamic_stiffness_n_per_m == pytest.approx(a.min_dynamic_stiffness_n_per_m, rel=1e-5)
     assert b.min_frequency_hz == pytest.approx(a.min_frequency_hz, rel=1e-4)
     # the residual is what the found modes miss of the static compliance; H(0) with it is exact
     assert a.residual_m_per_n == 0.0 and a.modes_in_sum == len(dense.modes.frequencies_hz)
-    assert 0.0 < b.residual_m_per_n < 1e-3 / b.static_stiffness_n_per_m
-    assert b.static_check_relative_difference == pytest.approx(b.residual_m_per_n * b.static_stiffness_n_per_m,
+    assert 0.0 < b.residual_m_per_n < 1e-3 / b.static_stiffness_in_direction_n_per_m
+    assert b.static_check_relative_difference == pytest.approx(b.residual_m_per_n * b.static_stiffness_in_direction_n_per_m,
                                                                rel=1e-9)
     h0 = frf.modal_receptance(band.modes, frf.table_load_vector(band.system, layout, direction), np.array([0.0]),
                               0.03, b.residual_m_per_n)[0]
-    assert h0.real * b.static_stiffness_n_per_m == pytest.approx(1.0, rel=1e-12) and h0.imag == 0.0
+    assert h0.real * b.static_stiffness_in_direction_n_per_m == pytest.approx(1.0, rel=1e-12) and h0.imag == 0.0
 
 
 def test_frf_of_a_fine_screw_takes_the_banded_path(capsys) -> None:

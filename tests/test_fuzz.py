@@ -47,7 +47,7 @@ def sane(machine) -> None:
         return
     f = result.modes.frequencies_hz
     assert np.all(np.isfinite(f)) and np.all(f >= 0) and np.all(np.diff(f) >= 0)
-    assert math.isfinite(result.static_stiffness_n_per_m) and result.static_stiffness_n_per_m >= 0
+    assert math.isfinite(result.static_axial_stiffness_n_per_m) and result.static_axial_stiffness_n_per_m >= 0
 
 
 # check_consistency's rules that span fields: a value that passes its own field's rule can make

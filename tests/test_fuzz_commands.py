@@ -108,7 +108,7 @@ def test_modes_on_random_machines(m: Machine, data, tmp_path_factory, capsys) ->
     # the cross-check's rule: relative, down to the eigensolver's round-off floor
     assert frequency_difference(f, expected.modes.frequencies_hz) <= TOLERANCE
     assert got["feed_mode_number"] == expected.feed_mode_number
-    assert got["static_axial_stiffness_n_per_m"] == pytest.approx(expected.static_stiffness_n_per_m, rel=1e-8)
+    assert got["static_axial_stiffness_n_per_m"] == pytest.approx(expected.static_axial_stiffness_n_per_m, rel=1e-8)
     assert_within_bounds(layout, got["static_axial_stiffness_n_per_m"])
 
 
@@ -123,7 +123,7 @@ def test_urdf_on_random_machines(m: Machine, data, tmp_path_factory, capsys) -> 
     from_file = analyse_urdf((folder / "axis.urdf").read_text(encoding="utf-8"))
     expected = analyse(build_layout(m, stroke, support, wp, segments), "lumped")
     assert frequency_difference(from_file.modes.frequencies_hz, expected.modes.frequencies_hz) <= TOLERANCE
-    assert from_file.static_stiffness_n_per_m == pytest.approx(expected.static_stiffness_n_per_m, rel=1e-8)
+    assert from_file.static_axial_stiffness_n_per_m == pytest.approx(expected.static_axial_stiffness_n_per_m, rel=1e-8)
 
 
 @fuzz(CASES)
@@ -147,8 +147,8 @@ def test_frf_on_random_machines(m: Machine, data, tmp_path_factory, capsys) -> N
     assert code == 0, err
     x = json.loads(out)["directions"]["x"]
     layout = build_layout(m, stroke, support, wp, segments)
-    static = analyse(layout).static_stiffness_n_per_m
-    assert x["static_stiffness_n_per_m"] == pytest.approx(static, rel=1e-8)
+    static = analyse(layout).static_axial_stiffness_n_per_m
+    assert x["static_stiffness_in_direction_n_per_m"] == pytest.approx(static, rel=1e-8)
     assert x["static_check_relative_difference"] < 1e-8
     # damping keeps the dynamic stiffness above zero, resonance brings it below the static one
     assert 0 < x["min_dynamic_stiffness_n_per_m"] < static and x["min_at_hz"] > 0
@@ -193,7 +193,7 @@ def test_study_on_random_machines(m: Machine, study: str, data, tmp_path_factory
         no_wp = [r for r in rows if float(r["workpiece_mass_kg"]) == 0.0]
         for r in no_wp:
             assert float(r["feed_mode_hz"]) == pytest.approx(
-                analyse(build_layout(m, stroke, r["support"]), "lumped").feed_frequency_hz, rel=1e-8)
+                analyse(build_layout(m, stroke, r["support"]), "lumped").feed_mode_hz, rel=1e-8)
     else:
         assert len(rows) == 2 * (5 if study == "position" else 6)
 

@@ -132,7 +132,7 @@ def test_the_batch_defaults_are_fixed_fixed_without_workpieces(machine: Machine)
 
 
 def test_a_batch_takes_one_workpiece_per_stroke(machine: Machine) -> None:
-    with pytest.raises(ValueError, match=r"^1 workpieces for 2 strokes$"):
+    with pytest.raises(ValueError, match=r"^workpiece: 1 workpieces for 2 strokes; give one workpiece, or one per stroke$"):
         build_layout_batch(machine, [0.5, 0.6], workpieces=[None])
 
 

@@ -332,7 +332,7 @@ def test_the_fe_model_carries_the_rotor() -> None:
     layout = build_layout(m, 0.75)
     result = fe.fe_modes(layout, m.screw, rigid_nut=True)
     lumped = analyse(layout, "lumped")
-    assert result.feed_frequency_hz == pytest.approx(lumped.feed_mode_hz, rel=5e-3)  # measured 0.3 %
+    assert result.feed_mode_hz == pytest.approx(lumped.feed_mode_hz, rel=5e-3)  # measured 0.3 %
     # the rotor's torsion on the servo is in both (the first torsion mode of each)
     torsion_lumped = next(f for j, f in enumerate(lumped.frequencies_hz) if lumped.mode_info(j).kind == "torsion")
     assert np.min(np.abs(result.frequencies_hz / torsion_lumped - 1.0)) < 0.01

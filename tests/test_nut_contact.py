@@ -45,7 +45,7 @@ def test_both_paths_and_the_fast_path_agree_on_every_contact(machine: Machine, c
         lumped, multibody = analyse(layout, "lumped"), analyse(layout, "multibody")
         np.testing.assert_allclose(multibody.modes.frequencies_hz, lumped.modes.frequencies_hz, rtol=1e-9)
         np.testing.assert_allclose(fast[i], lumped.modes.frequencies_hz, rtol=1e-9)
-        assert multibody.feed_frequency_hz == pytest.approx(lumped.feed_frequency_hz, rel=1e-9)
+        assert multibody.feed_mode_hz == pytest.approx(lumped.feed_mode_hz, rel=1e-9)
 
 
 def test_the_contacts_differ_where_they_should(machine: Machine) -> None:
@@ -55,7 +55,7 @@ def test_the_contacts_differ_where_they_should(machine: Machine) -> None:
     feed, first = {}, {}
     for contact in ("rigid", "centre", "distributed"):
         result = analyse(build_layout(with_contact(machine, contact), 0.75, "fixed-fixed", None, SEGMENTS), "lumped")
-        feed[contact], first[contact] = result.feed_frequency_hz, result.modes.frequencies_hz[:3]
+        feed[contact], first[contact] = result.feed_mode_hz, result.modes.frequencies_hz[:3]
     assert feed["centre"] < feed["distributed"] < feed["rigid"]
     assert first["distributed"][1] > 1.1 * first["centre"][1]
 

@@ -26,7 +26,7 @@ from bs_pin.studies.paper import (
     STROKE_OF_SPAN,
     StrokeSweep,
     StudyPlan,
-    Sweep,
+    StudyOptions,
     count_configurations,
     even_points,
     headline,
@@ -34,7 +34,7 @@ from bs_pin.studies.paper import (
     study_plan,
 )
 
-LUMPED = Sweep("lumped")
+LUMPED = StudyOptions("lumped")
 
 
 # ------------------------------------------------------------------------ even points
@@ -175,8 +175,8 @@ def test_the_reference_studies_count_their_analyses(machine: Machine) -> None:
     assert count_configurations(23, 31, study_plan(machine)) == 2 * (23 + 31 + 5 + 475 + 6) == 1080
 
 
-@pytest.mark.parametrize("how", [LUMPED, Sweep("fast")], ids=["lumped", "fast"])
-def test_the_progress_ticks_once_per_analysed_configuration(machine: Machine, how: Sweep) -> None:
+@pytest.mark.parametrize("how", [LUMPED, StudyOptions("fast")], ids=["lumped", "fast"])
+def test_the_progress_ticks_once_per_analysed_configuration(machine: Machine, how: StudyOptions) -> None:
     plan = study_plan(machine, placements_m=[(0.0, 0.0), (0.1, 0.1)], masses_kg=(30.0, 60.0), map_grid=(3, 2))
     ticks = []
     studies = paper.run_paper_studies(machine, stroke_points=3, mass_points=2, plan=plan, how=how,
@@ -184,7 +184,7 @@ def test_the_progress_ticks_once_per_analysed_configuration(machine: Machine, ho
     assert len(ticks) == count_configurations(3, 2, plan) == 2 * (3 + 2 + 2 + 6 + 1 + 2)
     assert studies.plan is plan
     assert studies.mass["fixed-fixed"].masses_kg.tolist() == [0.0, 60.0]  # 0 to the largest mass
-    assert studies.surface["fixed-floating"].feed_frequency_hz.shape == (2, 3)
+    assert studies.surface["fixed-floating"].feed_mode_hz.shape == (2, 3)
     assert studies.mass_sensitivity.df == 1 and studies.mass_sensitivity.masses_kg.tolist() == [30.0, 60.0]
 
 
@@ -213,9 +213,9 @@ def test_a_mass_sweep_with_a_zero_mass_has_no_workpiece_there(machine: Machine) 
 
     sweep = paper.mass_sweep(machine, "fixed-fixed", [0.0, 40.0], 0.9, how=LUMPED)
     assert sweep.stroke_m == 0.9 and sweep.masses_kg.tolist() == [0.0, 40.0] and sweep.masses_kg.dtype == float
-    assert sweep.feed_frequency_hz[0] == pytest.approx(
-        analyse(build_layout(machine, 0.9, "fixed-fixed"), "lumped").feed_frequency_hz, rel=1e-12)
-    assert sweep.feed_frequency_hz[1] < sweep.feed_frequency_hz[0]
+    assert sweep.feed_mode_hz[0] == pytest.approx(
+        analyse(build_layout(machine, 0.9, "fixed-fixed"), "lumped").feed_mode_hz, rel=1e-12)
+    assert sweep.feed_mode_hz[1] < sweep.feed_mode_hz[0]
 
 
 # ------------------------------------------------------------------------ the headline
@@ -229,7 +229,7 @@ def test_the_headline_reads_the_extremes_off_the_sweeps(machine: Machine) -> Non
     assert h.feed_min == (200.0, 1.2) and h.feed_max == (300.0, 0.8)
     # the lowest lateral and torsional modes of the refined screw at those strokes: the first
     # mode of each kind at each stroke, the lowest of them
-    refined = paper.stroke_sweep(machine, "fixed-floating", s, n_lowest=12, how=Sweep("lumped", 1, 6))
+    refined = paper.stroke_sweep(machine, "fixed-floating", s, n_lowest=12, how=StudyOptions("lumped", 1, 6))
     for prefix, got in (("lateral", h.first_lateral), ("torsion", h.first_torsion)):
         firsts = [(float(f[[k.startswith(prefix) for k in kinds].index(True)]), float(x))
                   for x, f, kinds in zip(s, refined.lowest_frequencies_hz, refined.lowest_kinds)]
@@ -241,7 +241,7 @@ def test_a_headline_without_such_a_mode_says_infinity(machine: Machine) -> None:
     s = np.array([0.9])
     drawn = StrokeSweep("fixed-fixed", s, np.array([1e8]), np.array([300.0]), np.zeros((1, 1)), [["axial"]])
     h = headline(machine, {"fixed-fixed": drawn}, how=LUMPED, segments=3)["fixed-fixed"]
-    kinds = paper.stroke_sweep(machine, "fixed-fixed", s, n_lowest=12, how=Sweep("lumped", 1, 3)).lowest_kinds[0]
+    kinds = paper.stroke_sweep(machine, "fixed-fixed", s, n_lowest=12, how=StudyOptions("lumped", 1, 3)).lowest_kinds[0]
     for prefix, got in (("lateral", h.first_lateral), ("torsion", h.first_torsion)):
         if not any(k.startswith(prefix) for k in kinds):
             assert got[0] == math.inf and math.isnan(got[1])

@@ -50,7 +50,7 @@ def test_single_spring_mass_gives_textbook_frequencies(path: str) -> None:
     expected = sorted([math.sqrt(kk / m) / (2 * math.pi) for kk in k[:3]]
                       + [math.sqrt(kk / i) / (2 * math.pi) for kk, i in zip(k[3:], inertia)])
     np.testing.assert_allclose(result.modes.frequencies_hz, expected, rtol=1e-12)
-    assert result.static_stiffness_n_per_m == pytest.approx(k[0], rel=1e-12)
+    assert result.static_axial_stiffness_n_per_m == pytest.approx(k[0], rel=1e-12)
     assert result.modes.frequencies_hz[result.feed_mode] == pytest.approx(math.sqrt(k[0] / m) / (2 * math.pi))
 
 
@@ -82,7 +82,7 @@ def test_stiffness_scaling_scales_frequencies_by_sqrt_alpha(machine: Machine, al
     base = analyse(build_layout(machine, 0.6, support, wp))
     scaled = analyse(build_layout(scale_stiffnesses(machine, alpha), 0.6, support, wp))
     np.testing.assert_allclose(scaled.modes.frequencies_hz, base.modes.frequencies_hz * math.sqrt(alpha), rtol=1e-9)
-    assert scaled.static_stiffness_n_per_m == pytest.approx(alpha * base.static_stiffness_n_per_m, rel=1e-10)
+    assert scaled.static_axial_stiffness_n_per_m == pytest.approx(alpha * base.static_axial_stiffness_n_per_m, rel=1e-10)
 
 
 @pytest.mark.parametrize("beta", [0.05, 3.0, 90.0])
@@ -92,7 +92,7 @@ def test_mass_scaling_divides_frequencies_by_sqrt_beta(machine: Machine, beta: f
     heavy = scale_masses(machine, beta)
     scaled = analyse(build_layout(heavy, 1.1, support, Workpiece(heavy.workpiece.mass, (0.2, 0.1), 0.15)))
     np.testing.assert_allclose(scaled.modes.frequencies_hz, base.modes.frequencies_hz / math.sqrt(beta), rtol=1e-9)
-    assert scaled.static_stiffness_n_per_m == pytest.approx(base.static_stiffness_n_per_m, rel=1e-10)
+    assert scaled.static_axial_stiffness_n_per_m == pytest.approx(base.static_axial_stiffness_n_per_m, rel=1e-10)
 
 
 # ------------------------------------------------------------- series-spring formula
@@ -129,7 +129,7 @@ def test_axial_stiffness_tends_to_spring_network(machine: Machine, stroke: float
     right = series(ea / l2, m.bearing.axial) if support == "fixed-fixed" else 0.0
     expected = series(m.nut.axial, left + right)
     for path in PATHS:
-        got = analyse(build_layout(m, stroke, support), path).static_stiffness_n_per_m
+        got = analyse(build_layout(m, stroke, support), path).static_axial_stiffness_n_per_m
         assert got == pytest.approx(expected, rel=NETWORK), path
 
 
@@ -141,7 +141,7 @@ def test_rigid_bearings_give_the_catalogue_rigidity(machine: Machine, support: s
     l1 = stroke - m.nut.length / 2
     l2 = m.screw.span - stroke - m.nut.length / 2
     screw = ea * (l1 + l2) / (l1 * l2) if support == "fixed-fixed" else ea / l1
-    got = analyse(build_layout(m, stroke, support)).static_stiffness_n_per_m
+    got = analyse(build_layout(m, stroke, support)).static_axial_stiffness_n_per_m
     assert got == pytest.approx(series(m.nut.axial, screw), rel=NETWORK)
 
 
@@ -197,7 +197,7 @@ def test_under_the_static_load_the_ground_holds_the_machine(machine: Machine, pa
     np.testing.assert_allclose(force, [-1000.0, 0.0, 0.0], rtol=0, atol=1e-9 * 1000.0)
     np.testing.assert_allclose(moment, -np.cross(load_point, [1000.0, 0.0, 0.0]), rtol=0, atol=1e-9 * 1000.0)
     along = springs.point_motion(layout, system.labels, u, "table", load_point)[0]
-    assert analyse_system(system).static_stiffness_n_per_m == pytest.approx(1000.0 / along, rel=1e-10)
+    assert analyse_system(system).static_axial_stiffness_n_per_m == pytest.approx(1000.0 / along, rel=1e-10)
 
 
 @pytest.mark.parametrize("path", PATHS)
@@ -230,7 +230,7 @@ def test_mode_shapes_are_mass_normalised(machine: Machine) -> None:
 def test_load_along_a_free_direction_has_zero_static_stiffness(path: str) -> None:
     layout = single_body_layout(2.0, (0.1, 0.1, 0.1), (0.0, 1e6, 1e6, 1e3, 1e3, 1e3))
     result = analyse(layout, path)
-    assert result.static_stiffness_n_per_m == 0.0
+    assert result.static_axial_stiffness_n_per_m == 0.0
     assert result.modes.rigid[0] and result.mode_info(0).kind == "axial"
 
 
@@ -251,4 +251,4 @@ def test_one_dof_urdf_without_a_world_link_is_a_spring_mass() -> None:
     """A single prismatic joint (nv = 1) grounded through the reserved name 'world'."""
     result = analyse_system(multibody_system(PRISMATIC_URDF))
     assert result.modes.frequencies_hz == pytest.approx([math.sqrt(4e5 / 2.5) / (2 * math.pi)], rel=1e-12)
-    assert result.static_stiffness_n_per_m == pytest.approx(4e5, rel=1e-12)
+    assert result.static_axial_stiffness_n_per_m == pytest.approx(4e5, rel=1e-12)

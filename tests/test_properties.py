@@ -33,7 +33,7 @@ def test_feed_mode_is_positive_and_moves_the_table_along_x_most(config) -> None:
     m, stroke, support, workpiece, segments = config
     layout = build_layout(m, stroke, support, workpiece, segments)
     result = analyse(layout, "lumped")
-    assert result.feed_frequency_hz > 0 and not result.modes.rigid[result.feed_mode]
+    assert result.feed_mode_hz > 0 and not result.modes.rigid[result.feed_mode]
     table_x = result.system.labels.index(("table", "x"))
     assert result.feed_mode == int(np.argmax(np.abs(result.modes.shapes[table_x])))
 
@@ -44,7 +44,7 @@ def test_static_stiffness_lies_between_the_series_and_parallel_bounds(config, pa
     m, stroke, support, workpiece, segments = config
     layout = build_layout(m, stroke, support, workpiece, segments)
     lower, upper = springs.static_stiffness_bounds(layout)
-    k = analyse(layout, path).static_stiffness_n_per_m
+    k = analyse(layout, path).static_axial_stiffness_n_per_m
     assert lower * (1 - BOUND) <= k <= upper * (1 + BOUND), (lower, k, upper)
     assert upper <= m.nut.axial * (1 + BOUND)  # the nut alone is in series with everything
 
@@ -80,7 +80,7 @@ def test_a_rigid_translation_of_the_whole_machine_changes_nothing(config, t, pat
     # relative, down to the eigensolver's round-off floor (crosscheck.frequency_difference)
     assert frequency_difference(moved.modes.frequencies_hz, base.modes.frequencies_hz) <= TOLERANCE
     assert moved.feed_mode == base.feed_mode
-    assert abs(moved.static_stiffness_n_per_m / base.static_stiffness_n_per_m - 1) < 1e-8
+    assert abs(moved.static_axial_stiffness_n_per_m / base.static_axial_stiffness_n_per_m - 1) < 1e-8
 
 
 @fuzz(25)

@@ -43,7 +43,7 @@ def test_refined_axial_stiffness_is_exact(machine: Machine, segments: int, suppo
     l1, l2 = stroke - m.nut.length / 2, m.screw.span - stroke - m.nut.length / 2
     right = series(ea / l2, m.bearing.axial) if support == "fixed-fixed" else 0.0
     expected = series(m.nut.axial, series(ea / l1, m.bearing.axial) + right)
-    got = analyse(build_layout(m, stroke, support, segments=segments)).static_stiffness_n_per_m
+    got = analyse(build_layout(m, stroke, support, segments=segments)).static_axial_stiffness_n_per_m
     assert got == pytest.approx(expected, rel=NETWORK)  # measured 1.2e-9
 
 

@@ -221,7 +221,7 @@ def test_the_report_opens_with_the_answers_and_says_what_made_it(tmp_path) -> No
     result, f_max = frf_module.response_analysis(layout, "lumped")
     y = frf_module.frequency_response(result, layout, "y", 0.03, frequencies_hz=frf_module.frequency_grid(
         result.modes, 0.03, f_max))
-    assert (f"| fixed-floating | {stroke:.3g} | y | {y.static_stiffness_n_per_m / 1e6:.1f} | "
+    assert (f"| fixed-floating | {stroke:.3g} | y | {y.static_stiffness_in_direction_n_per_m / 1e6:.1f} | "
             f"{y.min_dynamic_stiffness_n_per_m / 1e6:.2f} | {y.min_frequency_hz:.1f} |") in text
     assert "## Where to clamp the workpiece" in text and "negligible: below the 1 % threshold" in text
 
@@ -278,8 +278,8 @@ def test_the_stroke_figure_draws_the_sweeps_it_is_given(machine: Machine) -> Non
     sweeps = [stroke_sweep(machine, s, strokes, n_lowest=4) for s in ("fixed-fixed", "fixed-floating")]
     axes = stroke_figure(sweeps).axes
     for sw, stiffness, feed in zip(sweeps, axes[0].get_lines(), axes[1].get_lines()):
-        np.testing.assert_allclose(stiffness.get_ydata(), sw.static_stiffness_n_per_m / 1e6)
-        np.testing.assert_allclose(feed.get_ydata(), sw.feed_frequency_hz)
+        np.testing.assert_allclose(stiffness.get_ydata(), sw.static_axial_stiffness_n_per_m / 1e6)
+        np.testing.assert_allclose(feed.get_ydata(), sw.feed_mode_hz)
     markers = [(float(line.get_xdata()[0]), float(line.get_ydata()[0])) for line in axes[2].get_lines()]
     dodge = 0.006 * (1.3 - 0.2)
     expected = [(s + side * dodge, float(f)) for sw, side in zip(sweeps, (-1, 1))

@@ -105,7 +105,7 @@ def test_load_vector_and_frequencies_match_the_reference(arm):
     reference_hz = np.sqrt(scipy.linalg.eigh(arm.ref.stiffness, arm.ref.mass, eigvals_only=True)) / (2 * np.pi)
     assert not result.modes.rigid.any()
     np.testing.assert_allclose(result.modes.frequencies_hz, reference_hz, rtol=RTOL)
-    assert result.static_stiffness_n_per_m > 0
+    assert result.static_axial_stiffness_n_per_m > 0
 
 
 def test_find_robot_urdf_errors_are_bs_pin_errors(monkeypatch):

@@ -48,46 +48,46 @@ PAPER_PLACES = {(0.0, 0.0), (0.25, 0.15), (0.25, -0.15), (-0.25, 0.15), (-0.25, 
 
 
 def feed_hz(m: Machine, s: float, support: str, wp: Workpiece | None) -> float:
-    return analyse(build_layout(m, s, support, wp), "lumped").feed_frequency_hz
+    return analyse(build_layout(m, s, support, wp), "lumped").feed_mode_hz
 
 
 def test_mass_study_puts_the_nut_where_the_paper_does(machine: Machine) -> None:
     """The mass sweep's default nut position is 0.9 m, seen in its numbers, not only its label."""
-    sweep = paper.mass_sweep(machine, "fixed-fixed", np.array([0.0, 60.0]), how=paper.Sweep("lumped"))
+    sweep = paper.mass_sweep(machine, "fixed-fixed", np.array([0.0, 60.0]), how=paper.StudyOptions("lumped"))
     assert sweep.stroke_m == PAPER_S
     wp = Workpiece(60.0, (0.0, 0.0), machine.workpiece.side)
-    assert sweep.feed_frequency_hz == pytest.approx([feed_hz(machine, PAPER_S, "fixed-fixed", None),
+    assert sweep.feed_mode_hz == pytest.approx([feed_hz(machine, PAPER_S, "fixed-fixed", None),
                                                      feed_hz(machine, PAPER_S, "fixed-fixed", wp)], rel=1e-12)
 
 
 def test_default_mass_sweep_is_0_to_150_kg_at_the_table_centre(machine: Machine) -> None:
-    sweep = paper.mass_sweep(machine, "fixed-floating", how=paper.Sweep("lumped"))
+    sweep = paper.mass_sweep(machine, "fixed-floating", how=paper.StudyOptions("lumped"))
     assert sweep.masses_kg[0] == 0.0 and sweep.masses_kg[-1] == 150.0
     assert np.all(np.diff(sweep.masses_kg) > 0)
     i = int(np.argmin(np.abs(sweep.masses_kg - 75.0)))
     wp = Workpiece(float(sweep.masses_kg[i]), (0.0, 0.0), machine.workpiece.side)
-    assert sweep.feed_frequency_hz[i] == pytest.approx(feed_hz(machine, PAPER_S, "fixed-floating", wp), rel=1e-12)
+    assert sweep.feed_mode_hz[i] == pytest.approx(feed_hz(machine, PAPER_S, "fixed-floating", wp), rel=1e-12)
 
 
 def test_position_study_is_the_papers_five_places_at_0_9_m(machine: Machine) -> None:
-    study = paper.position_study(machine, "fixed-fixed", how=paper.Sweep("lumped"))
+    study = paper.position_study(machine, "fixed-fixed", how=paper.StudyOptions("lumped"))
     assert study.stroke_m == PAPER_S and set(study.positions_m) == PAPER_PLACES
     assert len(study.positions_m) == 5
-    for (u, v), f in zip(study.positions_m, study.feed_frequency_hz):
+    for (u, v), f in zip(study.positions_m, study.feed_mode_hz):
         wp = Workpiece(15.6, (u, v), 0.15)  # the paper's cube: 15.6 kg, side 0.15 m
         assert f == pytest.approx(feed_hz(machine, PAPER_S, "fixed-fixed", wp), rel=1e-12)
 
 
 def test_surface_map_is_at_0_9_m(machine: Machine) -> None:
-    surface = paper.surface_map(machine, "fixed-fixed", 3, 3, how=paper.Sweep("lumped"))
+    surface = paper.surface_map(machine, "fixed-fixed", 3, 3, how=paper.StudyOptions("lumped"))
     assert surface.stroke_m == PAPER_S
     wp = Workpiece(15.6, (float(surface.u_m[0]), float(surface.v_m[0])), 0.15)
-    assert surface.feed_frequency_hz[0, 0] == pytest.approx(feed_hz(machine, PAPER_S, "fixed-fixed", wp), rel=1e-12)
+    assert surface.feed_mode_hz[0, 0] == pytest.approx(feed_hz(machine, PAPER_S, "fixed-fixed", wp), rel=1e-12)
 
 
 def test_sensitivity_is_at_0_9_m_and_the_papers_masses(machine: Machine) -> None:
     """H_i = ((f_i - f_0)/f_0) / (m_i/m_table) at 30..150 kg with the nut at 0.9 m."""
-    sens = paper.mass_sensitivity(machine, how=paper.Sweep("lumped"))
+    sens = paper.mass_sensitivity(machine, how=paper.StudyOptions("lumped"))
     assert tuple(sens.masses_kg) == PAPER_MASSES and sens.df == 4
     side = machine.workpiece.side
     for support, h in (("fixed-fixed", sens.h_a), ("fixed-floating", sens.h_b)):
@@ -100,7 +100,7 @@ def test_sensitivity_is_at_0_9_m_and_the_papers_masses(machine: Machine) -> None
 
 def test_every_study_shares_the_papers_stroke(machine: Machine) -> None:
     studies = paper.run_paper_studies(machine, stroke_points=3, mass_points=2,
-                                      plan=paper.study_plan(machine, map_grid=(2, 2)), how=paper.Sweep("lumped"))
+                                      plan=paper.study_plan(machine, map_grid=(2, 2)), how=paper.StudyOptions("lumped"))
     for support in ("fixed-fixed", "fixed-floating"):
         assert studies.mass[support].stroke_m == PAPER_S
         assert studies.position[support].stroke_m == PAPER_S

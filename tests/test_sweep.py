@@ -69,11 +69,11 @@ def test_observables_come_from_g_for_a_load_off_the_centre(machine: Machine, sup
     for i in range(len(strokes)):
         layout = batch.at(i)
         plain = analyse(dataclasses.replace(layout, load=LoadPoint("table", tuple(points[i]), (1.0, 0.0, 0.0))))
-        assert targeted.feed_frequency_hz[i] == pytest.approx(plain.feed_frequency_hz, rel=TOL)
+        assert targeted.feed_mode_hz[i] == pytest.approx(plain.feed_mode_hz, rel=TOL)
         assert targeted.feed_mode[i] == plain.feed_mode
-        assert targeted.static_stiffness_n_per_m[i] == pytest.approx(plain.static_stiffness_n_per_m, rel=TOL)
+        assert targeted.static_axial_stiffness_n_per_m[i] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=TOL)
         # the load point matters: along x away from the centre of gravity the stiffness differs
-        assert abs(targeted.static_stiffness_n_per_m[i] / centred.static_stiffness_n_per_m[i] - 1) > 1e-6
+        assert abs(targeted.static_axial_stiffness_n_per_m[i] / centred.static_axial_stiffness_n_per_m[i] - 1) > 1e-6
 
 
 def test_the_plan_is_frozen(machine: Machine) -> None:

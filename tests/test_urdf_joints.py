@@ -160,7 +160,7 @@ def test_modes_need_no_load_and_the_load_results_are_not_available(tmp_path: Pat
     np.testing.assert_array_equal(result.frequencies_hz, with_load.frequencies_hz)
     assert result.system.load is None and not result.has_load and with_load.has_load
     assert (result.feed_mode, result.feed_mode_number, result.feed_mode_hz) == (None, None, None)
-    assert result.static_stiffness_n_per_m is None and result.static_axial_stiffness_n_per_m is None
+    assert result.static_axial_stiffness_n_per_m is None and result.static_axial_stiffness_n_per_m is None
     assert [result.mode_info(j).kind for j in range(2)] == [with_load.mode_info(j).kind for j in range(2)]
     assert result.system.permuted_to(result.labels[::-1]).load is None
     path = tmp_path / "no-load.urdf"

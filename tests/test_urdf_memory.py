@@ -90,7 +90,7 @@ def test_a_model_over_the_limit_is_refused_naming_nv_the_estimate_and_the_limit(
     with pytest.raises(ModelError, match="nv = 24"):
         analyse_urdf(urdf_text, memory_limit_bytes=900_000)
     assert analyse_urdf(urdf_text, memory_limit_bytes=913_000).frequencies_hz.size == 24
-    assert multibody.check_memory(24, 10**9) == 912_384
+    assert multibody.check_data_memory(24, 10**9) == 912_384
 
 
 def test_the_limit_comes_from_the_environment_or_the_machine(monkeypatch, urdf_text: str) -> None:
@@ -105,7 +105,7 @@ def test_the_limit_comes_from_the_environment_or_the_machine(monkeypatch, urdf_t
     for bad in ("lots", "-1", "nan", "inf"):
         monkeypatch.setenv(memory.MEMORY_LIMIT_VARIABLE, bad)
         with pytest.raises(ModelError, match=rf"^BS_PIN_MEMORY_LIMIT = '{bad}': must be a number of bytes >= 0"):
-            multibody.check_memory(24)
+            multibody.check_data_memory(24)
 
 
 def test_the_command_refuses_in_one_line_and_notes_a_large_model(monkeypatch, tmp_path: Path, capsys,

@@ -124,7 +124,7 @@ def test_turning_the_whole_model_leaves_the_frequencies_and_the_stiffness_unchan
     plain, turned = analyse_urdf(text), analyse_urdf(_rotated_text(text, rotation_from_rpy(rpy)))
     assert {b.rpy for b in read_springs(_rotated_text(text, rotation_from_rpy(rpy))).bushings} != {(0.0, 0.0, 0.0)}
     np.testing.assert_allclose(turned.frequencies_hz, plain.frequencies_hz, rtol=1e-9)
-    assert turned.static_stiffness_n_per_m == pytest.approx(plain.static_stiffness_n_per_m, rel=1e-9)
+    assert turned.static_axial_stiffness_n_per_m == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=1e-9)
     assert turned.feed_mode == plain.feed_mode
     assert np.allclose(analyse(layout, "lumped").frequencies_hz, plain.frequencies_hz, rtol=1e-9)
 

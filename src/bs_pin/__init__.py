@@ -33,7 +33,7 @@ from .version import VERSION as __version__
 _EXPORTS: dict[str, str] = {
     "Analysis": "solvers.analysis", "ModeInfo": "solvers.analysis", "analyse": "solvers.analysis", "analyse_urdf": "solvers.analysis",
     "SweepResult": "api", "sweep": "api",
-    "BsPinError": "errors", "ConfigError": "errors", "ModelError": "errors", "StrokeError": "errors",
+    "ArgumentError": "errors", "BsPinError": "errors", "ConfigError": "errors", "ModelError": "errors", "StrokeError": "errors",
     "UrdfError": "errors", "WorkpieceError": "errors",
     "Layout": "model.layout", "Workpiece": "model.layout", "build_layout": "model.layout", "dof_labels": "model.layout",
     "SUPPORTS": "model.machine", "Machine": "model.machine", "load_machine": "model.machine", "machine_from_toml": "model.machine",
@@ -45,6 +45,7 @@ if TYPE_CHECKING:  # what type checkers and editors see: the same names, importe
     from .solvers.analysis import Analysis, ModeInfo, analyse, analyse_urdf
     from .api import SweepResult, sweep
     from .errors import (
+        ArgumentError,
         BsPinError,
         ConfigError,
         ModelError,
@@ -71,7 +72,7 @@ __all__ = [
     "Analysis", "ModeInfo", "SweepResult", "Comparison",
     "analyse", "analyse_urdf", "sweep", "crosscheck",
     # errors
-    "BsPinError", "ConfigError", "StrokeError", "WorkpieceError", "UrdfError", "ModelError",
+    "BsPinError", "ConfigError", "StrokeError", "WorkpieceError", "UrdfError", "ModelError", "ArgumentError",
 ]
 
 

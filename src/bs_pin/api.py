@@ -13,7 +13,7 @@ import numpy as np
 
 from .solvers.analysis import analyse
 from .errors import BsPinError
-from .model.layout import Workpiece, build_layout, check_segments
+from .model.layout import Workpiece, build_layout, check_segments, workpieces_per_stroke
 from .model.machine import Machine, check_support
 
 SWEEP_PATHS = ("fast", "multibody", "lumped")
@@ -67,19 +67,13 @@ def sweep(machine: Machine, strokes: Sequence[float] | np.ndarray, support: str 
     check_support(support)
     check_segments(segments)
     strokes_m = np.atleast_1d(np.asarray(strokes, dtype=float))
-    if workpiece is None or isinstance(workpiece, Workpiece):
-        workpieces: list[Workpiece | None] = [workpiece] * len(strokes_m)
-    else:
-        workpieces = list(workpiece)
-        if len(workpieces) != len(strokes_m):
-            raise BsPinError(f"workpiece: {len(workpieces)} workpieces for {len(strokes_m)} strokes; "
-                             "give one workpiece, or one per stroke")
+    workpieces = workpieces_per_stroke(workpiece, len(strokes_m))
     if path == "fast":
         from .solvers.batch import sweep as fast_sweep  # Pinocchio: only when a sweep is run
 
         r = fast_sweep(machine, support, strokes_m, workpieces, segments, jobs=jobs, progress=progress)
-        return SweepResult(strokes_m, r.frequencies_hz, np.asarray(r.feed_mode), r.feed_frequency_hz,
-                           r.static_stiffness_n_per_m)
+        return SweepResult(strokes_m, r.frequencies_hz, np.asarray(r.feed_mode), r.feed_mode_hz,
+                           r.static_axial_stiffness_n_per_m)
     results = []
     for s, wp in zip(strokes_m, workpieces):
         results.append(analyse(build_layout(machine, float(s), support, wp, segments), path))

@@ -48,6 +48,22 @@ class WorkpieceError(BsPinError):
         super().__init__(f"workpiece {field} = {value!r}: {allowed}")
 
 
+class ArgumentError(BsPinError, ValueError):
+    """An argument of a library call outside what the call accepts (the Python API's
+    counterpart of a bad command-line option). It is a ``ValueError`` too, as Python's own
+    argument errors are.
+
+    Attributes:
+        field: The argument's name, e.g. ``"path"``.
+        value: The value that was given.
+        allowed: What would have been accepted.
+    """
+
+    def __init__(self, message: str, field: str, value: object, allowed: str):
+        self.field, self.value, self.allowed = field, value, allowed
+        super().__init__(message)
+
+
 class UrdfError(BsPinError):
     """A URDF text that cannot be turned into a spring-mass model."""
 

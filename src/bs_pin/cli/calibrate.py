@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
         raise BsPinError("--sensors and --shapes go together: the shapes are values at the sensors")
     output = options.output_file(args.output, "-o")
     report = check_folder_output(args.report, "--report") if args.report else None
-    starts = options.check_count(args.starts, "--starts", 1)
+    starts = options.check_option_count(args.starts, "--starts", 1)
     machine = options.machine_from_args(args)
     rows = read_modal_table(args.measured, "--measured")
     shapes = None
@@ -83,9 +83,9 @@ def run(args: argparse.Namespace) -> int:
         atomic_write_text(output, toml_text)
         print(f"wrote {output}", file=notes)
     if report is not None:
-        from ..report.calibration import write_report  # matplotlib: only when asked for
+        from ..report.calibration import write_calibration_report  # matplotlib: only when asked for
 
-        print(f"wrote {write_report(report, result, args.measured, toml_text)}", file=notes)
+        print(f"wrote {write_calibration_report(report, result, args.measured, toml_text)}", file=notes)
     if args.json:
         print(json.dumps({**calibration.calibration_json(result), "provenance": options.provenance(args)}, indent=2))
     else:

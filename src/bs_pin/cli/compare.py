@@ -35,7 +35,7 @@ QUANTITIES = (("stiffness_min", "lowest stiffness", 1e6, "N/um"), ("stiffness_ma
 def run(args: argparse.Namespace) -> int:
     from ..report import build, plots  # matplotlib: only when a page is made
 
-    options.check_count(args.points, "--points", 3)
+    options.check_option_count(args.points, "--points", 3)
     out = options.out_folder(args)
     machines = []
     for name in args.machines:

@@ -23,7 +23,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    options.check_count(args.points, "--points", 2)
+    options.check_option_count(args.points, "--points", 2)
     rows = crosscheck(options.machine_from_args(args), args.points, args.segments)
     print(crosscheck_table(rows, args.tolerance))
     return 0 if max(r.worst for r in rows) <= args.tolerance else EXIT_CHECK_FAILED

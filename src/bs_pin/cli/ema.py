@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     frfs = read_frf_uff(args.frf, "FRF.uff")
     lo, hi = args.band
     ema.check_band(frfs, lo, hi, "--band")
-    result = ema.identify(frfs, lo, hi, options.check_count(args.max_order, "--max-order", ema.MIN_ORDER))
+    result = ema.identify(frfs, lo, hi, options.check_option_count(args.max_order, "--max-order", ema.MIN_ORDER))
     u, v = args.workpiece_at or (0.0, 0.0)
     config = Configuration(args.support, float(args.stroke), float(args.workpiece_mass), float(u), float(v))
     labels = [""] * len(result.frequencies_hz)

@@ -35,7 +35,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    options.check_count(args.count, "--count", 1)
+    options.check_option_count(args.count, "--count", 1)
     shapes_file = options.output_file(args.shapes, "--shapes")
     if args.urdf is not None:  # any URDF with bushing elements: the generic engine
         options.refuse(args, ["machine", "allow_implausible", "stroke", "support", "workpiece_mass", "workpiece_at", "workpiece_side",
@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
             meta["refinement"] = args.refinement.as_json()
             title += f"\nscrew: {layout.segments} bodies ({args.refinement.rule})"
     if shapes_file is not None:
-        write_shapes_csv(shapes_file, result, args.count)
+        write_model_shapes_csv(shapes_file, result, args.count)
     if args.json:
         print(json.dumps({**modes_json(meta, result, args.count), "provenance": options.provenance(args, meta.get("segments"))}, indent=2))
     else:
@@ -76,7 +76,7 @@ def _analyse_urdf_file(text: str):
     from ..engines import multibody  # Pinocchio only when a URDF is analysed
 
     nv = multibody.degrees_of_freedom(text)
-    need = multibody.check_memory(nv)
+    need = multibody.check_data_memory(nv)
     if need > LARGE_MODEL_BYTES:
         print(f"bs-pin: note: the URDF has {nv} degrees of freedom: building its model needs about "
               f"{multibody.memory_text(need)} of memory", file=sys.stderr)
@@ -86,7 +86,7 @@ def _analyse_urdf_file(text: str):
     return result
 
 
-def write_shapes_csv(path, result, count: int) -> None:
+def write_model_shapes_csv(path, result, count: int) -> None:
     """Mode shapes for other tools: rows (body, coordinate, unit), columns mode 1..count with the
     frequency in the header; phi^T M phi = 1, so a translation is in m/sqrt(kg), a rotation in
     rad/sqrt(kg)."""

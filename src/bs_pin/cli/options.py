@@ -18,7 +18,7 @@ from ..errors import BsPinError, ImplausibleValue
 from ..report.files import check_file_output, check_folder_output
 from ..model.layout import Layout, Workpiece, build_layout, check_segments, check_stroke
 from ..model.machine import SUPPORTS, Machine, load_machine, reference_machine
-from ..studies.paper import StudyPlan, Sweep, study_plan
+from ..studies.paper import StudyPlan, StudyOptions, study_plan
 from ..model.units import KINDS, UnitError, parse_quantity
 
 SWEEP_PATHS = ("fast", "multibody", "lumped")
@@ -249,16 +249,16 @@ def resolve_segments(args: argparse.Namespace, machine: Machine, stroke: float |
     return check_segments(args.segments)
 
 
-def sweep_from_args(args: argparse.Namespace) -> Sweep:
+def study_options_from_args(args: argparse.Namespace) -> StudyOptions:
     """How a study sweeps (--path, --jobs, --segments)."""
     if args.path != "fast":
         refuse(args, ["jobs"], f"with --path {args.path}: only the fast path runs in processes")
     if args.jobs < 1:
         raise BsPinError(f"--jobs = {args.jobs}: must be a positive integer")
-    return Sweep(path=args.path, jobs=args.jobs, segments=check_segments(args.segments))
+    return StudyOptions(path=args.path, jobs=args.jobs, segments=check_segments(args.segments))
 
 
-def check_count(value: int, flag: str, minimum: int, what: str = "") -> int:
+def check_option_count(value: int, flag: str, minimum: int, what: str = "") -> int:
     """An integer option of at least ``minimum``."""
     if value < minimum:
         allowed = "must be a positive integer" if minimum == 1 else f"must be at least {minimum}"

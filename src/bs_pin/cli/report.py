@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     from ..report import build  # matplotlib and the viewer: only when a report is made
 
     out = options.out_folder(args)
-    machine, how = options.machine_from_args(args), options.sweep_from_args(args)
+    machine, how = options.machine_from_args(args), options.study_options_from_args(args)
     plan = options.plan_from_args(args, machine)
     # the report is written into a fresh sibling folder and swapped in at the end: the folder
     # is the complete old report or the complete new one, never a mix

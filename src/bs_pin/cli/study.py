@@ -44,10 +44,10 @@ def run(args: argparse.Namespace) -> int:
     if args.study != "position":
         options.refuse(args, ["placements"], f"on the {args.study} study: --placements sets the position study")
     out = options.out_dir(args)
-    how = options.sweep_from_args(args)
+    how = options.study_options_from_args(args)
     if args.grid is not None and (args.grid[0] < 2 or args.grid[1] < 2):
         raise BsPinError(f"--grid = {args.grid}: needs at least 2 x 2 points")
-    options.check_count(args.points, "--points", 3)
+    options.check_option_count(args.points, "--points", 3)
     machine = options.machine_from_args(args)
     plan = options.plan_from_args(args, machine)
     nu, nv = plan.map_grid

@@ -24,7 +24,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    options.check_count(args.points, "--points", 2)
+    options.check_option_count(args.points, "--points", 2)
     options.output_file(args.png, "--png")
     machine = options.machine_from_args(args)
     strokes = even_points(machine.stroke.min, machine.stroke.max, args.points)

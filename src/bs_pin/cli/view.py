@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
         options.refuse(args, ["count"], "without --mode all: one mode is shown")
     if args.html is not None:
         options.refuse(args, ["duration_s"], "with --html FILE: a page has no server to stop")
-    options.check_count(args.count, "--count", 1)
+    options.check_option_count(args.count, "--count", 1)
     _positive(args.amplitude, "--amplitude", "[kg^0.5 m]")
     _positive(args.fraction, "--fraction", "[-]", upper=1.0)
     _positive(args.duration_s, "--duration-s", "[s]")

@@ -69,7 +69,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import ArgumentError, ModelError
 from ..model.layout import COMPONENTS, GROUND, Body, Bushing, Layout
 from ..model.machine import Screw
 from ..model.rigid import merge_mass, point_transfer
@@ -158,7 +158,7 @@ class FeResult:
     nut_model: str
 
     @property
-    def feed_frequency_hz(self) -> float:
+    def feed_mode_hz(self) -> float:
         """[Hz] frequency of the feed mode."""
         return float(self.frequencies_hz[self.feed_mode])
 
@@ -332,9 +332,11 @@ def lead_nut_springs(axial: float, lead: float, radius: float, count: int = LEAD
     separate zeroLength spring. The result does not depend on r (checked in tests/test_fe.py).
     """
     if count < 3:
-        raise ValueError(f"a lead nut needs at least 3 thread springs, not {count}")
+        raise ArgumentError(f"a lead nut needs at least 3 thread springs, not {count}",
+                            'count', count, 'at least 3 thread springs')
     if not (axial > 0 and radius > 0):
-        raise ValueError("the thread springs need an axial stiffness > 0 and a radius > 0")
+        raise ArgumentError("the thread springs need an axial stiffness > 0 and a radius > 0",
+                            'axial', axial, 'an axial stiffness > 0 and a radius > 0')
     norm = math.hypot(radius, lead)
     a = radius / norm
     springs = []
@@ -572,7 +574,7 @@ def run_eigen(ops, n_modes: int, n_dofs: int, solver: str) -> tuple[np.ndarray, 
     the highest mode kept is an error. Its console banner goes to /dev/null.
     """
     if solver not in SOLVERS:
-        raise ValueError(f"solver must be one of {SOLVERS}, not {solver!r}")
+        raise ArgumentError(f"solver must be one of {SOLVERS}, not {solver!r}", 'solver', solver, f"one of {SOLVERS}")
     if solver == "genBandArpack":
         if n_modes >= n_dofs:
             raise ModelError(f"ARPACK needs n_modes < n_dofs = {n_dofs}; use fullGenLapack")
@@ -635,7 +637,8 @@ def fe_modes(layout: Layout, screw: Screw,
 
     check_fe_layout(layout)
     if not elements_per_metre > 0:
-        raise ValueError(f"elements_per_metre must be > 0, not {elements_per_metre!r}")
+        raise ArgumentError(f"elements_per_metre must be > 0, not {elements_per_metre!r}",
+                            'elements_per_metre', elements_per_metre, '> 0')
     sections = screw_sections(layout, screw)
     points = shared_points(layout, sections)
     ops.wipe()

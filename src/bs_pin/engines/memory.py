@@ -2,7 +2,7 @@
 
 One place for the limit: ``BS_PIN_MEMORY_LIMIT`` (bytes, or with a unit: ``"2 GB"``) if set,
 else ``MemAvailable`` of /proc/meminfo. The dense paths are refused before they start when their
-estimate exceeds it (``analysis.check_memory``, ``engines.multibody.check_memory``).
+estimate exceeds it (``analysis.check_memory``, ``engines.multibody.check_data_memory``).
 """
 
 from __future__ import annotations

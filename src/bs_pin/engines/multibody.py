@@ -137,7 +137,7 @@ def estimated_memory_bytes(nv: int) -> int:
     return pinocchio_data_bytes(nv)
 
 
-def check_memory(nv: int, limit_bytes: int | None = None) -> int:
+def check_data_memory(nv: int, limit_bytes: int | None = None) -> int:
     """The estimated memory of a model with ``nv`` coordinates (:func:`estimated_memory_bytes`),
     refused with a :class:`~bs_pin.errors.ModelError` when it exceeds ``limit_bytes`` (default:
     :func:`available_memory_bytes`; no check where that is unknown)."""
@@ -174,11 +174,11 @@ def degrees_of_freedom(urdf_text: str) -> int:
 def load_multibody(urdf_text: str, memory_limit_bytes: int | None = None) -> MultibodyModel:
     """Build the Pinocchio model, its bushing frames and load frame from a URDF text.
 
-    Before Pinocchio's Data is built, its memory is checked (:func:`check_memory`): a model too
+    Before Pinocchio's Data is built, its memory is checked (:func:`check_data_memory`): a model too
     large for ``memory_limit_bytes`` (default: what the machine has available) is refused.
     """
     springs, model = _build_model(urdf_text)
-    check_memory(model.nv, memory_limit_bytes)
+    check_data_memory(model.nv, memory_limit_bytes)
     q0 = pin.neutral(model)
     rest = _rest_placements(model)
     frames: list[tuple[int | None, int | None]] = []

@@ -267,7 +267,7 @@ def pair(model_hz: np.ndarray, rigid: np.ndarray, feed_index: int, rows: Sequenc
         cost = np.empty((len(shaped), len(free)))
         groups = modal.clusters(model_hz ** 2, DEGENERATE_RTOL)
         for a, r in enumerate(shaped):
-            mac = subspace_mac(measured_shapes[r], model_shapes, groups)[free]
+            mac = sensor_subspace_mac(measured_shapes[r], model_shapes, groups)[free]
             # MAC first; the frequency distance breaks near-ties
             cost[a] = 1.0 - mac + np.abs(np.log(np.maximum(model_hz[free], 1e-300) / rows[r].frequency_hz))
         rr, cc = linear_sum_assignment(cost)
@@ -459,7 +459,7 @@ def evaluate(problem: Problem, theta: np.ndarray, reference: np.ndarray | None =
                       tuple(int(f) for f in feeds), tuple(hz_all), vectors)
 
 
-def subspace_mac(shape: np.ndarray, at_sensors: np.ndarray, groups: Sequence[Sequence[int]]) -> np.ndarray:
+def sensor_subspace_mac(shape: np.ndarray, at_sensors: np.ndarray, groups: Sequence[Sequence[int]]) -> np.ndarray:
     """MAC of a measured shape with every model mode at the sensors (NaN entries: not measured);
     for a cluster of repeated eigenvalues, the MAC with the cluster's subspace (the share of the
     shape it spans), the same for each member: any basis of it is as good as another."""
@@ -476,10 +476,10 @@ def subspace_mac(shape: np.ndarray, at_sensors: np.ndarray, groups: Sequence[Seq
 def pair_mac(shape: np.ndarray | None, at_sensors: np.ndarray | None, j: int,
              groups: Sequence[Sequence[int]] = ()) -> float:
     """MAC of a measured shape (NaN entries: not measured) and model mode j at the sensors (of
-    its subspace when j is one of a cluster of repeated modes, :func:`subspace_mac`)."""
+    its subspace when j is one of a cluster of repeated modes, :func:`sensor_subspace_mac`)."""
     if shape is None or at_sensors is None:
         return math.nan
-    return float(subspace_mac(shape, at_sensors, groups)[j])
+    return float(sensor_subspace_mac(shape, at_sensors, groups)[j])
 
 
 # ----------------------------------------------------------------------------- the fit

@@ -80,7 +80,7 @@ def buckling_load(support: str, span: float, root_diameter: float, youngs_modulu
     return BUCKLING_ETA[support] * math.pi**2 * youngs_modulus * math.pi * root_diameter**4 / 64.0 / span**2
 
 
-def screw_checks(span: float, root_diameter: float, youngs_modulus: float, density: float,
+def screw_limits(span: float, root_diameter: float, youngs_modulus: float, density: float,
                  supports: tuple[str, ...] = ("fixed-fixed", "fixed-floating")) -> list[dict[str, float | str]]:
     """The catalogue critical speed and buckling load for each support, with their safety
     factors applied: [{"support", "critical_speed_rpm", "permissible_speed_rpm",

@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Sequence
 
 import numpy as np
 
-from ..errors import ConfigError, StrokeError, WorkpieceError
+from ..errors import ArgumentError, ConfigError, StrokeError, WorkpieceError
 from .machine import Machine, check_support, is_finite_number
 from .rigid import box_principal, circular_section, cylinder_x_principal
 
@@ -534,6 +535,19 @@ def _check_workpieces(machine: Machine, workpieces: list[Workpiece | None]) -> N
             check_workpiece(machine, wp)
 
 
+def workpieces_per_stroke(workpieces: Workpiece | Sequence[Workpiece | None] | None,
+                          n: int) -> list[Workpiece | None]:
+    """One entry per stroke of n: None (no workpiece anywhere), one workpiece for every stroke,
+    or one per stroke (None: none there)."""
+    if workpieces is None or isinstance(workpieces, Workpiece):
+        return [workpieces] * n
+    out = list(workpieces)
+    if len(out) != n:
+        raise ArgumentError(f"workpiece: {len(out)} workpieces for {n} strokes; give one workpiece, or one "
+                            "per stroke", "workpiece", len(out), "one workpiece, or one per stroke")
+    return out
+
+
 def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
                        workpieces: list[Workpiece | None] | None = None,
                        segments: int = PAPER_SEGMENTS) -> LayoutBatch:
@@ -551,9 +565,7 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
     n = len(s)
     check_support(support)
     check_segments(segments)
-    workpieces = list(workpieces) if workpieces is not None else [None] * n
-    if len(workpieces) != n:
-        raise ValueError(f"{len(workpieces)} workpieces for {n} strokes")
+    workpieces = workpieces_per_stroke(workpieces, n)
     _check_workpieces(machine, workpieces)
     span, ln = machine.screw.span, machine.nut.length
     x_left, x_right = s - ln / 2.0, s + ln / 2.0
@@ -577,7 +589,8 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
     if with_wp:
         side = with_wp[0].side
         if any(wp.side != side for wp in with_wp):
-            raise ValueError("a batch of configurations takes one workpiece side")
+            raise ArgumentError("a batch of configurations takes one workpiece side",
+                                'workpieces', workpieces, 'one workpiece side for the whole batch')
         mass = np.array([wp.mass if wp is not None else 0.0 for wp in workpieces])
         at = np.array([wp.at if wp is not None else (0.0, 0.0) for wp in workpieces], dtype=float)
         centre = np.stack([table_centre[:, 0] + at[:, 0], table_centre[:, 1] + at[:, 1],
@@ -665,7 +678,8 @@ def as_batch(layout: Layout) -> LayoutBatch:
         for p in body.parts:
             inertia = np.asarray(p.inertia_about_centre, dtype=float)
             if np.any(inertia != np.diag(np.diag(inertia))):
-                raise ValueError(f"part {p.name!r}: a batch takes axis-aligned parts (a diagonal inertia)")
+                raise ArgumentError(f"part {p.name!r}: a batch takes axis-aligned parts (a diagonal inertia)",
+                                    'parts', p.name, 'axis-aligned parts (a diagonal inertia)')
             parts.append(PartBatch(p.name, body.name, p.shape, p.rgba, np.array([p.mass]),
                                    np.array([p.centre_world], dtype=float), np.diag(inertia)[None, :],
                                    np.array([p.dims], dtype=float)))

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from . import catalogue
-from ..errors import ConfigError, ImplausibleValue
+from ..errors import ArgumentError, ConfigError, ImplausibleValue
 from .units import UnitError, engineering, parse_quantity
 
 SUPPORTS = ("fixed-fixed", "fixed-floating")
@@ -739,7 +739,8 @@ def check_plausible(m: Machine, plausibility: str = "error",
     (``"error"``), warned about (``"warn"``: an ImplausibleValue warning each) or let be
     (``"off"``). ``hint`` says how to let a research case through. Returns the messages."""
     if plausibility not in ("error", "warn", "off"):
-        raise ValueError(f"plausibility = {plausibility!r}: must be 'error', 'warn' or 'off'")
+        raise ArgumentError(f"plausibility = {plausibility!r}: must be 'error', 'warn' or 'off'",
+                            'plausibility', plausibility, "'error', 'warn' or 'off'")
     messages = []
     for key, value in resolved_values(m).items():
         base = re.sub(r"\[\d+\]", "", key)

@@ -13,6 +13,8 @@ import re
 from functools import lru_cache
 from typing import Any
 
+from ..errors import ArgumentError
+
 # the SI unit of each kind of machine value, as the schema names it, and what it measures
 KINDS: dict[str, str] = {
     "m": "a length", "kg": "a mass", "N/m": "a stiffness", "N*m/rad": "a rotational stiffness",
@@ -86,7 +88,8 @@ def parse_quantity_bytes(text: str) -> float:
         try:
             value = float(_registry().Quantity(text.strip()).to("byte").magnitude)
         except Exception:  # noqa: BLE001 - pint raises anything on junk
-            raise ValueError(f"{text!r} is not a memory size (bytes, or e.g. '2 GB')") from None
+            raise ArgumentError(f"{text!r} is not a memory size (bytes, or e.g. '2 GB')",
+                                'text', text, "a memory size: bytes, or with a unit ('2 GB')") from None
     if not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{text!r} is not a positive memory size")
+        raise ArgumentError(f"{text!r} is not a positive memory size", 'text', text, 'a positive memory size')
     return value

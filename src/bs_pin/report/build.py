@@ -49,25 +49,25 @@ def write_stroke_csv(path: Path, sweeps: list[StrokeSweep]) -> Path:
               + [f"mode{j + 1}_hz" for j in range(n_low)] + [f"mode{j + 1}_kind" for j in range(n_low)])
     rows = [[sw.support, float(s), float(k / 1e6), float(f), *map(float, low), *kinds]
             for sw in sweeps
-            for s, k, f, low, kinds in zip(sw.strokes_m, sw.static_stiffness_n_per_m,
-                                           sw.feed_frequency_hz, sw.lowest_frequencies_hz, sw.lowest_kinds)]
+            for s, k, f, low, kinds in zip(sw.strokes_m, sw.static_axial_stiffness_n_per_m,
+                                           sw.feed_mode_hz, sw.lowest_frequencies_hz, sw.lowest_kinds)]
     return write_csv(path, header, rows)
 
 
 def write_mass_csv(path: Path, sweeps: list[MassSweep]) -> Path:
     rows = [[sw.support, sw.stroke_m, float(m), float(f)]
-            for sw in sweeps for m, f in zip(sw.masses_kg, sw.feed_frequency_hz)]
+            for sw in sweeps for m, f in zip(sw.masses_kg, sw.feed_mode_hz)]
     return write_csv(path, ["support", "stroke_m", "workpiece_mass_kg", "feed_mode_hz"], rows)
 
 
 def write_position_csv(path: Path, studies: list[PositionStudy]) -> Path:
     rows = [[st.support, st.stroke_m, float(u), float(v), float(f)]
-            for st in studies for (u, v), f in zip(st.positions_m, st.feed_frequency_hz)]
+            for st in studies for (u, v), f in zip(st.positions_m, st.feed_mode_hz)]
     return write_csv(path, ["support", "stroke_m", "workpiece_u_m", "workpiece_v_m", "feed_mode_hz"], rows)
 
 
 def write_map_csv(path: Path, maps: list[SurfaceMap]) -> Path:
-    rows = [[mp.support, mp.stroke_m, float(u), float(v), float(mp.feed_frequency_hz[i, j])]
+    rows = [[mp.support, mp.stroke_m, float(u), float(v), float(mp.feed_mode_hz[i, j])]
             for mp in maps for i, v in enumerate(mp.v_m) for j, u in enumerate(mp.u_m)]
     return write_csv(path, ["support", "stroke_m", "workpiece_u_m", "workpiece_v_m", "feed_mode_hz"], rows)
 
@@ -77,7 +77,7 @@ def write_crosscheck_csv(path: Path, rows: list[Comparison]) -> Path:
                             "rel_diff_frequencies", "rel_diff_static_stiffness", "feed_mode_hz",
                             "static_axial_stiffness_n_per_um"],
                      [[r.support, r.stroke, r.workpiece, r.mass, r.stiffness, r.frequencies,
-                       r.static_stiffness, r.feed_frequency_hz, r.static_stiffness_n_per_m / 1e6]
+                       r.static_stiffness, r.feed_mode_hz, r.static_axial_stiffness_n_per_m / 1e6]
                       for r in rows])
 
 
@@ -104,7 +104,7 @@ def sensitivity_json(studies: PaperStudies) -> dict:
                  "mean_H_a": ms.mean_h_a, "mean_H_b": ms.mean_h_b, "t": ms.t, "df": ms.df, "p": ms.p,
                  "test": "paired t-test, one-tailed, alternative mean(H_a - H_b) < 0"},
         "position": {"stroke_m": pa.stroke_m, "positions_m": [list(p) for p in pa.positions_m],
-                     "f_a_hz": pa.feed_frequency_hz.tolist(), "f_b_hz": pb.feed_frequency_hz.tolist(),
+                     "f_a_hz": pa.feed_mode_hz.tolist(), "f_b_hz": pb.feed_mode_hz.tolist(),
                      "L_a": pa.spread_hz, "L_b": pb.spread_hz, "unit_L": "Hz"},
     }
 
@@ -243,7 +243,7 @@ def report_sections(machine: Machine, studies: PaperStudies, findings: list[dict
         body.append(f"![{key}]({png})\n\n*{caption}* Data: [{files.tables[key]}]({files.tables[key]})")
     sections.append(("Figures", "\n\n".join(body)))
     ms = studies.mass_sensitivity
-    f0 = {s: studies.mass[s].feed_frequency_hz[0] for s in studies.mass}
+    f0 = {s: studies.mass[s].feed_mode_hz[0] for s in studies.mass}
     sens_rows = [[f"{m:g}", f"{m / machine.table.mass:.3f}", _fmt(a), _fmt(b)]
                  for m, a, b in zip(ms.masses_kg, ms.h_a, ms.h_b)]
     sens_rows.append(["mean", "", _fmt(ms.mean_h_a), _fmt(ms.mean_h_b)])
@@ -256,7 +256,7 @@ def report_sections(machine: Machine, studies: PaperStudies, findings: list[dict
                      f"df = {ms.df}, p = {ms.p:.3e}."))
     pa, pb = studies.position["fixed-fixed"], studies.position["fixed-floating"]
     pos_rows = [[f"({u:+.2f}, {v:+.2f})", f"{fa:.4f}", f"{fb:.4f}"]
-                for (u, v), fa, fb in zip(pa.positions_m, pa.feed_frequency_hz, pb.feed_frequency_hz)]
+                for (u, v), fa, fb in zip(pa.positions_m, pa.feed_mode_hz, pb.feed_mode_hz)]
     pos_rows.append(["L = f_max − f_min", f"{pa.spread_hz:.4f}", f"{pb.spread_hz:.4f}"])
     sections.append(("Sensitivity to workpiece position (paper Table 11)",
                      _markdown_table(["(u, v) [m]", "f_a [Hz] fixed-fixed", "f_b [Hz] fixed-floating"], pos_rows)))
@@ -497,9 +497,9 @@ def frf_section(out: Path, machine: Machine, heads: dict[str, Headline], zeta: f
         save_figure(plots.frf_figure(responses, result, layout), out / name)
         names.append(name)
         for r in responses:
-            rows.append([support, f"{stroke:.3g}", r.direction, f"{r.static_stiffness_n_per_m / 1e6:.1f}",
+            rows.append([support, f"{stroke:.3g}", r.direction, f"{r.static_stiffness_in_direction_n_per_m / 1e6:.1f}",
                          f"{r.min_dynamic_stiffness_n_per_m / 1e6:.2f}", f"{r.min_frequency_hz:.1f}",
-                         f"{r.min_dynamic_stiffness_n_per_m / r.static_stiffness_n_per_m:.3f}"])
+                         f"{r.min_dynamic_stiffness_n_per_m / r.static_stiffness_in_direction_n_per_m:.3f}"])
     segments = next(iter(heads.values())).segments
     text = (f"Receptance and dynamic stiffness |F/X| at the table's centre of gravity, modal damping ζ = {zeta:g} "
             f"for every mode, at each support's weakest stroke (its lowest feed mode), with the refined screw of "

@@ -164,7 +164,7 @@ def report_html(result: Calibration, measured_from: str, has_mac: bool) -> str:
     return "\n".join(parts)
 
 
-def write_report(folder: str | Path, result: Calibration, measured_from: str, toml_text: str) -> Path:
+def write_calibration_report(folder: str | Path, result: Calibration, measured_from: str, toml_text: str) -> Path:
     """The report folder (replaced whole): index.html, the figures, calibration.json, updated.toml."""
     import json
 
@@ -182,4 +182,4 @@ def write_report(folder: str | Path, result: Calibration, measured_from: str, to
 
 
 __all__ = ["stability_figure", "reconstruction_figure", "residual_figure", "correlation_figure", "mac_figure",
-           "report_html", "write_report"]
+           "report_html", "write_calibration_report"]

@@ -48,8 +48,8 @@ def stroke_figure(sweeps: list[StrokeSweep], modes_of: list[StrokeSweep] | None 
     fig, axes = subplots(1, 3, figsize=(15, 4.4))
     for sw in sweeps:
         style = SUPPORT_STYLE.get(sw.support, {})
-        axes[0].plot(sw.strokes_m, sw.static_stiffness_n_per_m / 1e6, label=sw.support, ms=4, **style)
-        axes[1].plot(sw.strokes_m, sw.feed_frequency_hz, label=sw.support, ms=4, **style)
+        axes[0].plot(sw.strokes_m, sw.static_axial_stiffness_n_per_m / 1e6, label=sw.support, ms=4, **style)
+        axes[1].plot(sw.strokes_m, sw.feed_mode_hz, label=sw.support, ms=4, **style)
     axes[0].set(xlabel="nut position s [m]", ylabel="static axial stiffness [N/µm]",
                 title="Static stiffness at the table (paper Fig. 3)")
     axes[1].set(xlabel="nut position s [m]", ylabel="feed-mode frequency [Hz]",
@@ -90,7 +90,7 @@ def mass_figure(sweeps: list[MassSweep], sensitivity_masses: tuple[float, ...] =
     """Feed-mode frequency vs workpiece mass, both supports (paper Fig. 10)."""
     fig, ax = subplots(figsize=(7, 4.4))
     for sw in sweeps:
-        ax.plot(sw.masses_kg, sw.feed_frequency_hz, label=sw.support, ms=3,
+        ax.plot(sw.masses_kg, sw.feed_mode_hz, label=sw.support, ms=3,
                 **SUPPORT_STYLE.get(sw.support, {}))
     for m in sensitivity_masses:
         ax.axvline(m, color="0.6", lw=0.8, ls=":")
@@ -109,8 +109,8 @@ def position_figure(studies: list[PositionStudy], significance: float = 0.01) ->
     for ax, st in zip(axes[0], studies):
         labels = [f"({u:+.2f}, {v:+.2f})" for u, v in st.positions_m]
         color = SUPPORT_STYLE.get(st.support, {}).get("color")
-        f0 = st.feed_frequency_hz[0]
-        change = 100.0 * (st.feed_frequency_hz / f0 - 1.0)
+        f0 = st.feed_mode_hz[0]
+        change = 100.0 * (st.feed_mode_hz / f0 - 1.0)
         ax.bar(range(len(labels)), change, color=color, label=f"{st.support} (f = {f0:.2f} Hz at the centre)")
         ax.axhline(0.0, color="black", lw=0.8)
         for sign in (1, -1):
@@ -133,17 +133,17 @@ def map_figure(maps: list[SurfaceMap], machine: Machine) -> Figure:
     length, width = machine.table.size[0], machine.table.size[1]
     ox, oy = machine.table.nut_offset
     for ax, mp in zip(axes[0], maps):
-        mesh = ax.pcolormesh(mp.u_m, mp.v_m, mp.feed_frequency_hz, shading="auto", cmap="viridis")
-        ax.contour(mp.u_m, mp.v_m, mp.feed_frequency_hz, levels=8, colors="white", linewidths=0.6)
+        mesh = ax.pcolormesh(mp.u_m, mp.v_m, mp.feed_mode_hz, shading="auto", cmap="viridis")
+        ax.contour(mp.u_m, mp.v_m, mp.feed_mode_hz, levels=8, colors="white", linewidths=0.6)
         bar = fig.colorbar(mesh, ax=ax, label="feed-mode frequency [Hz]")
         bar.formatter = ScalarFormatter(useOffset=False)  # absolute Hz, not "+1.019e2"
         bar.update_ticks()
         ax.add_patch(Rectangle((-length / 2, -width / 2), length, width, fill=False, ec="black",
                                lw=2, label="table outline"))
         ax.plot(ox, oy, "P", color="red", ms=12, mec="white", label="nut (under the table)")
-        i, j = np.unravel_index(int(np.argmax(mp.feed_frequency_hz)), mp.feed_frequency_hz.shape)
+        i, j = np.unravel_index(int(np.argmax(mp.feed_mode_hz)), mp.feed_mode_hz.shape)
         ax.plot(mp.u_m[j], mp.v_m[i], "*", color="gold", ms=14, mec="black", label="highest")
-        f = mp.feed_frequency_hz
+        f = mp.feed_mode_hz
         span = 100.0 * (f.max() - f.min()) / f.max()
         ax.set(xlabel="workpiece centre u (along x) [m]", ylabel="workpiece centre v (along y) [m]",
                title=f"{mp.support}, nut at s = {mp.stroke_m:g} m\ncolours span {f.max() - f.min():.3g} Hz "
@@ -201,8 +201,8 @@ def frf_figure(responses: list[FrequencyResponse], result: Analysis, layout: Lay
         # the stiffness axis in N/um, the unit of the legend and of the catalogues
         bottom.loglog(f, r.dynamic_stiffness_n_per_m / MICRO, color=colour, lw=1.5,
                       label=f"|F/X| along {r.direction}")
-        bottom.axhline(r.static_stiffness_n_per_m / MICRO, color=colour, lw=0.8, ls="-.",
-                       label=f"static {r.direction}: {r.static_stiffness_n_per_m / MICRO:.1f} N/um")
+        bottom.axhline(r.static_stiffness_in_direction_n_per_m / MICRO, color=colour, lw=0.8, ls="-.",
+                       label=f"static {r.direction}: {r.static_stiffness_in_direction_n_per_m / MICRO:.1f} N/um")
         bottom.plot([r.min_frequency_hz], [r.min_dynamic_stiffness_n_per_m / MICRO], "o", color=colour, ms=6,
                     label=f"min {r.direction}: {r.min_dynamic_stiffness_n_per_m / MICRO:.2f} N/um "
                           f"at {r.min_frequency_hz:.1f} Hz")
@@ -242,9 +242,9 @@ def compare_figure(curves: dict[str, dict[str, StrokeSweep]]) -> Figure:
         colour = f"C{i}"
         for support, sw in sweeps.items():
             label = f"{name}, {support}"
-            left.plot(sw.strokes_m, sw.static_stiffness_n_per_m / MICRO, styles.get(support, "-"), color=colour,
+            left.plot(sw.strokes_m, sw.static_axial_stiffness_n_per_m / MICRO, styles.get(support, "-"), color=colour,
                       label=label)
-            right.plot(sw.strokes_m, sw.feed_frequency_hz, styles.get(support, "-"), color=colour, label=label)
+            right.plot(sw.strokes_m, sw.feed_mode_hz, styles.get(support, "-"), color=colour, label=label)
     left.set(xlabel="nut position s [m]", ylabel="static axial stiffness at the table [N/um]", ylim=(0, None))
     right.set(xlabel="nut position s [m]", ylabel="feed-mode frequency [Hz]", ylim=(0, None))
     right.legend(fontsize=8, loc="lower left")

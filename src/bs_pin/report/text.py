@@ -42,11 +42,11 @@ def describe(layout: Layout) -> str:
 
 def modes_table(title: str, result: Analysis, count: int) -> str:
     """A readable table of the first ``count`` modes, feed mode marked."""
-    if result.feed_mode is None or result.static_stiffness_n_per_m is None:
+    if result.feed_mode is None or result.static_axial_stiffness_n_per_m is None:
         head = [f"static axial stiffness: n/a ({NO_LOAD})", f"feed mode: n/a ({NO_LOAD})"]
     else:
-        head = [f"static axial stiffness at the table: {result.static_stiffness_n_per_m / 1e6:.2f} N/um",
-                f"feed mode: #{result.feed_mode + 1} at {result.feed_frequency_hz:.2f} Hz"]
+        head = [f"static axial stiffness at the table: {result.static_axial_stiffness_n_per_m / 1e6:.2f} N/um",
+                f"feed mode: #{result.feed_mode + 1} at {result.feed_mode_hz:.2f} Hz"]
     lines = [title, *head,
              "",
              f"{'#':>3}  {'f [Hz]':>10}  {'kind':<14} dominant bodies (kinetic energy)"]
@@ -98,8 +98,8 @@ def modes_json(meta: dict[str, Any], result: Analysis, count: int) -> dict[str, 
         "frequencies_hz": [float(f) for f in result.modes.frequencies_hz],
         "feed_mode_index": result.feed_mode + 1,  # a number (from 1), as "index" of each mode: kept as it was
         "feed_mode_number": result.feed_mode_number,
-        "feed_mode_hz": result.feed_frequency_hz,
-        "static_axial_stiffness_n_per_m": result.static_stiffness_n_per_m,
+        "feed_mode_hz": result.feed_mode_hz,
+        "static_axial_stiffness_n_per_m": result.static_axial_stiffness_n_per_m,
         "modes": modes,
     }
 
@@ -112,7 +112,7 @@ def crosscheck_table(rows: list[Comparison], tolerance: float) -> str:
     for r in rows:
         lines.append(f"{r.support:<15}{r.stroke:>9.3f}  {r.workpiece:<22}{r.mass:>9.1e}"
                      f"{r.stiffness:>9.1e}{r.frequencies:>9.1e}{r.static_stiffness:>9.1e}  "
-                     f"{r.feed_frequency_hz:>10.2f}{r.static_stiffness_n_per_m / 1e6:>9.2f}")
+                     f"{r.feed_mode_hz:>10.2f}{r.static_axial_stiffness_n_per_m / 1e6:>9.2f}")
     worst = max(r.worst for r in rows)
     verdict = "PASS" if worst <= tolerance else "FAIL"
     lines.append(f"{verdict}: largest relative difference {worst:.2e} over {len(rows)} "
@@ -204,10 +204,10 @@ def frf_summary(layout: Layout, result: Analysis, responses: list[frf.FrequencyR
              f"{'dir':<4}{'static [N/um]':>14}{'|H(0)|k-1':>11}{'min |F/X| [N/um]':>18}"
              f"{'at [Hz]':>10}{'min/static':>11}  dominant mode there"]
     for r in responses:
-        lines.append(f"{r.direction:<4}{r.static_stiffness_n_per_m / MICRO:>14.2f}"
+        lines.append(f"{r.direction:<4}{r.static_stiffness_in_direction_n_per_m / MICRO:>14.2f}"
                      f"{r.static_check_relative_difference:>11.1e}"
                      f"{r.min_dynamic_stiffness_n_per_m / MICRO:>18.3f}{r.min_frequency_hz:>10.2f}"
-                     f"{r.min_dynamic_stiffness_n_per_m / r.static_stiffness_n_per_m:>11.4f}  "
+                     f"{r.min_dynamic_stiffness_n_per_m / r.static_stiffness_in_direction_n_per_m:>11.4f}  "
                      f"{_mode_text(result, _dominant_mode(result, layout, r))}")
     return "\n".join(lines)
 
@@ -224,17 +224,17 @@ def frf_json(layout: Layout, result: Analysis, responses: list[frf.FrequencyResp
         "natural_frequencies_hz": [float(v) for v in result.modes.frequencies_hz],
         "feed_mode_index": result.feed_mode + 1,
         "feed_mode_number": result.feed_mode_number,
-        "feed_mode_hz": result.feed_frequency_hz,
+        "feed_mode_hz": result.feed_mode_hz,
         "modes_in_sum": responses[0].modes_in_sum,
         "all_modes": result.complete,  # False: the lowest modes and the static residual of the rest
         "directions": {r.direction: {
-            "static_stiffness_n_per_m": r.static_stiffness_n_per_m,
+            "static_stiffness_in_direction_n_per_m": r.static_stiffness_in_direction_n_per_m,
             "residual_m_per_n": r.residual_m_per_n,
             "receptance_at_zero_m_per_n": r.receptance_at_zero_m_per_n,
             "static_check_relative_difference": r.static_check_relative_difference,
             "min_dynamic_stiffness_n_per_m": r.min_dynamic_stiffness_n_per_m,
             "min_at_hz": r.min_frequency_hz,
-            "min_over_static": r.min_dynamic_stiffness_n_per_m / r.static_stiffness_n_per_m,
+            "min_over_static": r.min_dynamic_stiffness_n_per_m / r.static_stiffness_in_direction_n_per_m,
             "dominant_mode_index": _dominant_mode(result, layout, r) + 1,
             "dominant_mode_number": _dominant_mode(result, layout, r) + 1,
         } for r in responses},

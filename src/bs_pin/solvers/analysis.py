@@ -17,7 +17,7 @@ import scipy.linalg
 
 from .. import modal
 from ..engines import lumped
-from ..errors import ImplausibleValue, ModelError
+from ..errors import ArgumentError, ImplausibleValue, ModelError
 from ..model.layout import (
     COMPONENTS,
     Bushing,
@@ -74,21 +74,21 @@ class Analysis:
         modes: All modes, ascending: frequencies [Hz], mass-normalised shapes (phi^T M phi = 1,
             columns), rigid-mode flags.
         feed_mode: 0-based index of the feed mode, the mode with the largest |g . phi|.
-        static_stiffness_n_per_m: [N/m] 1 / (g^T K^-1 g), the static stiffness along the load
+        static_axial_stiffness_n_per_m: [N/m] 1 / (g^T K^-1 g), the static stiffness along the load
             (a unit force along x at the table's centre of gravity: the axial stiffness).
         body_kinds: ``"screw"`` or ``"table"`` of each body (for the mode kinds).
         warnings: what the user should know about this result (an ill-conditioned model:
             :func:`analyse_urdf` fills it; the machine path warns from ``check_layout``).
 
     Without a load (a URDF with no ``bs_pin:load`` element, ``system.load`` None) the modes
-    are all there, and ``feed_mode``, ``static_stiffness_n_per_m`` and the properties derived
+    are all there, and ``feed_mode``, ``static_axial_stiffness_n_per_m`` and the properties derived
     from them are None: not available, never NaN.
     """
 
     system: System
     modes: modal.Modes
     feed_mode: int | None
-    static_stiffness_n_per_m: float | None
+    static_axial_stiffness_n_per_m: float | None
     body_kinds: dict[str, str] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
     segments: int | None = None  # screw bodies of the layout (None: a URDF)
@@ -112,24 +112,14 @@ class Analysis:
         return self.feed_mode is not None
 
     @property
-    def feed_frequency_hz(self) -> float | None:
-        """[Hz] the feed mode's natural frequency (same as :attr:`feed_mode_hz`)."""
-        return None if self.feed_mode is None else float(self.modes.frequencies_hz[self.feed_mode])
-
-    @property
     def feed_mode_hz(self) -> float | None:
         """[Hz] the feed mode's natural frequency."""
-        return self.feed_frequency_hz
+        return None if self.feed_mode is None else float(self.modes.frequencies_hz[self.feed_mode])
 
     @property
     def feed_mode_number(self) -> int | None:
         """The feed mode's number, counted from 1 (as ``bs-pin modes`` prints it)."""
         return None if self.feed_mode is None else self.feed_mode + 1
-
-    @property
-    def static_axial_stiffness_n_per_m(self) -> float | None:
-        """[N/m] static stiffness along the load at the table (divide by 1e6 for N/um)."""
-        return self.static_stiffness_n_per_m
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -187,7 +177,7 @@ def build_system(layout: Layout, path: str = "multibody") -> System:
         return multibody_system(layout_to_urdf(layout))
     if path == "lumped":
         return lumped_system(layout)
-    raise ValueError(f"path must be one of {PATHS}, not {path!r}")
+    raise ArgumentError(f"path must be one of {PATHS}, not {path!r}", 'path', path, f"one of {PATHS}")
 
 
 def analyse_system(system: System, body_kinds: dict[str, str] | None = None) -> Analysis:
@@ -221,7 +211,7 @@ def analyse(layout: Layout, path: str = "multibody", count: int = 10) -> Analysi
     if path == "banded":
         return analyse_banded(layout, count)
     if path not in PATHS:
-        raise ValueError(f"path must be one of {PATHS}, not {path!r}")
+        raise ArgumentError(f"path must be one of {PATHS}, not {path!r}", 'path', path, f"one of {PATHS}")
     check_memory(dense_memory_bytes(6 * len(layout.bodies), path), f"the {path} path", len(layout.bodies) * 6)
     return replace(analyse_system(build_system(layout, path), kinds), segments=layout.segments)
 
@@ -291,7 +281,7 @@ def analyse_banded(layout: Layout, count: int = 10, below_hz: float = 1000.0) ->
     r = banded.layout_modes(layout, count, below_hz)
     modes = modal.Modes(r.frequencies_hz, r.shapes, np.zeros(len(r.frequencies_hz), dtype=bool))
     return Analysis(System(r.mass, r.stiffness, r.load, list(r.labels)), modes, r.feed_mode,
-                    r.static_stiffness_n_per_m, r.body_kinds, layout.segments, complete=False)
+                    r.static_axial_stiffness_n_per_m, r.body_kinds, layout.segments, complete=False)
 
 
 BANDED_HINT = "use the banded path (O(N) memory) or fewer screw segments"
@@ -315,7 +305,7 @@ def analyse_urdf(urdf_text: str, memory_limit_bytes: int | None = None) -> Analy
     other link as a table-like body; any joint type works (``modal.motion_component``). Without
     a load the feed mode and static stiffness are None. An eigenvalue spread of (K, M) above
     :data:`CONDITION_WARNING` puts a warning naming the springs behind it in ``warnings``.
-    A model too large for the memory (``multibody.check_memory``; ``memory_limit_bytes``
+    A model too large for the memory (``multibody.check_data_memory``; ``memory_limit_bytes``
     overrides the available memory) is refused before Pinocchio's Data is built.
     """
     from ..engines import multibody

@@ -123,8 +123,8 @@ class BandResult:
 
     Attributes:
         frequencies_hz: (n, k) [Hz] ascending, the same k for every configuration.
-        feed_mode: (n,) index (from 0) of the feed mode among them; feed_frequency_hz (n,) [Hz].
-        static_stiffness_n_per_m: (n,) [N/m] along the load.
+        feed_mode: (n,) index (from 0) of the feed mode among them; feed_mode_hz (n,) [Hz].
+        static_axial_stiffness_n_per_m: (n,) [N/m] along the load.
         shapes: (n, nv, k) mass-normalised shapes in the plan's band order, when asked for;
             energy (n, nv, k) their kinetic-energy terms phi_i (M phi)_i then.
         sturm_checked: (n,) True where the inertia count confirmed that no lower mode is missing.
@@ -133,8 +133,8 @@ class BandResult:
 
     frequencies_hz: np.ndarray
     feed_mode: np.ndarray
-    feed_frequency_hz: np.ndarray
-    static_stiffness_n_per_m: np.ndarray
+    feed_mode_hz: np.ndarray
+    static_axial_stiffness_n_per_m: np.ndarray
     shapes: np.ndarray | None
     sturm_checked: np.ndarray
     fallback: np.ndarray
@@ -475,7 +475,7 @@ class _Chunk:
         r = self.result
         if np.any(r.feed_mode >= k):
             raise ModelError("internal: a feed mode beyond the modes kept")
-        return BandResult(r.frequencies_hz[:, :k], r.feed_mode, r.feed_frequency_hz, r.static_stiffness_n_per_m,
+        return BandResult(r.frequencies_hz[:, :k], r.feed_mode, r.feed_mode_hz, r.static_axial_stiffness_n_per_m,
                           None if r.shapes is None else r.shapes[:, :, :k], r.sturm_checked, r.fallback,
                           None if r.energy is None else r.energy[:, :, :k])
 
@@ -607,7 +607,7 @@ def _join(parts: list[BandResult]) -> BandResult:
     """Results of consecutive chunks (one k) as one, in order."""
     if len(parts) == 1:
         return parts[0]
-    names = ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m", "shapes",
+    names = ("frequencies_hz", "feed_mode", "feed_mode_hz", "static_axial_stiffness_n_per_m", "shapes",
              "sturm_checked", "fallback", "energy")
     return BandResult(*(np.concatenate([getattr(p, f) for p in parts]) if getattr(parts[0], f) is not None
                         else None for f in names))
@@ -621,7 +621,7 @@ class LayoutModes:
     Attributes:
         labels: (body, component) of the nv coordinates.
         frequencies_hz: (k,) [Hz]; shapes (nv, k) mass-normalised.
-        feed_mode: index (from 0) among them; static_stiffness_n_per_m [N/m] along the load.
+        feed_mode: index (from 0) among them; static_axial_stiffness_n_per_m [N/m] along the load.
         mass, stiffness: M and K as sparse (CSR) matrices [kg, kg*m^2; N/m, N, N*m/rad].
         load: (nv,) g of the layout's load.
         sturm_checked, fallback: see :class:`BandResult`.
@@ -632,7 +632,7 @@ class LayoutModes:
     frequencies_hz: np.ndarray
     shapes: np.ndarray
     feed_mode: int
-    static_stiffness_n_per_m: float
+    static_axial_stiffness_n_per_m: float
     mass: scipy.sparse.csr_matrix
     stiffness: scipy.sparse.csr_matrix
     load: np.ndarray
@@ -656,7 +656,7 @@ def layout_modes(layout: Layout, count: int = DEFAULT_COUNT, below_hz: float = D
     g = (np.linalg.inv(l_inv[0]) @ h[0, :nv].reshape(-1, 6, 1)).reshape(nv)  # g = L h
     kinds = {body: kind for body, kind in zip(plan.body_order, plan.body_kinds)}
     return LayoutModes(plan.labels, kinds, result.frequencies_hz[0], result.shapes[0], int(result.feed_mode[0]),
-                       float(result.static_stiffness_n_per_m[0]), mass, stiffness, g,
+                       float(result.static_axial_stiffness_n_per_m[0]), mass, stiffness, g,
                        bool(result.sturm_checked[0]), bool(result.fallback[0]))
 
 

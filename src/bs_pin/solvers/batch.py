@@ -35,11 +35,10 @@ from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
-from ..errors import BsPinError, ModelError
-from ..model.layout import GROUND, LayoutBatch, Workpiece, build_layout_batch
+from ..errors import ArgumentError, BsPinError, ModelError
+from ..model.layout import GROUND, LayoutBatch, Workpiece, build_layout_batch, workpieces_per_stroke
 from ..model.machine import Machine
-from ..modal import Label, coordinate_kinds, frequencies_from_eigenvalues
-from ..modal import mode_kinds as classify_modes
+from ..modal import Label, coordinate_kinds, frequencies_from_eigenvalues, mode_kinds
 from ..model.rigid import point_transfer, skew_batch
 from ..model.urdf import layout_to_urdf
 
@@ -148,8 +147,8 @@ class SweepResult:
 
     frequencies_hz: np.ndarray
     feed_mode: np.ndarray
-    feed_frequency_hz: np.ndarray
-    static_stiffness_n_per_m: np.ndarray
+    feed_mode_hz: np.ndarray
+    static_axial_stiffness_n_per_m: np.ndarray
     shapes: np.ndarray | None = None
     mass: np.ndarray | None = None
     energy: np.ndarray | None = None
@@ -283,7 +282,8 @@ def layout_batch(plan: SweepPlan, strokes, workpieces: Sequence[Workpiece | None
     """The batch layout of these configurations (nut positions [m], workpieces), checked like
     any layout and refused when the plan was built without a workpiece and one is given."""
     if workpieces is not None and plan.workpiece_side is None and any(w is not None for w in workpieces):
-        raise ValueError("this sweep plan was built without a workpiece")
+        raise ArgumentError("this sweep plan was built without a workpiece",
+                            'workpiece', None, 'a plan built with a workpiece')
     return build_layout_batch(plan.machine, strokes, plan.support,
                               list(workpieces) if workpieces is not None else None, plan.segments)
 
@@ -460,24 +460,25 @@ def solve(plan: SweepPlan, batch: LayoutBatch, shapes: bool = False) -> SweepRes
     return _join([solve_batch(plan, *assemble(plan, chunk), shapes=shapes) for chunk in chunks])
 
 
-def mode_kinds(plan: SweepPlan | None, result: SweepResult, count: int) -> list[list[str]]:
+def sweep_mode_kinds(plan: SweepPlan | None, result: SweepResult, count: int) -> list[list[str]]:
     """Kind of each of the lowest ``count`` modes of every configuration: the kind holding the
     largest share of its kinetic energy phi_i (M phi)_i (:func:`bs_pin.modal.mode_kinds`).
     A banded result carries its energies and coordinate kinds (``plan`` unused)."""
     if result.energy is not None and result.coordinate_kinds is not None:
-        return classify_modes(result.energy[:, :, :count], result.coordinate_kinds).tolist()
+        return mode_kinds(result.energy[:, :, :count], result.coordinate_kinds).tolist()
     if plan is None or result.shapes is None or result.mass is None:
-        raise ValueError("mode kinds need the shapes: solve with shapes=True first")
+        raise ArgumentError("mode kinds need the shapes: solve with shapes=True first",
+                            'shapes', None, 'a result solved with shapes=True')
     phi = result.shapes[:, :, :count]
     energy = phi * np.einsum("nij,njm->nim", result.mass, phi)  # (n, nv, count)
-    return classify_modes(energy, plan.coordinate_kinds).tolist()
+    return mode_kinds(energy, plan.coordinate_kinds).tolist()
 
 
 def _join(results: list[SweepResult]) -> SweepResult:
     """Results of consecutive chunks as one, in order."""
     if len(results) == 1:
         return results[0]
-    names = ("frequencies_hz", "feed_mode", "feed_frequency_hz", "static_stiffness_n_per_m", "shapes", "mass",
+    names = ("frequencies_hz", "feed_mode", "feed_mode_hz", "static_axial_stiffness_n_per_m", "shapes", "mass",
              "energy")
     return SweepResult(*(np.concatenate([getattr(r, f) for r in results])
                          if getattr(results[0], f) is not None else None for f in names),
@@ -488,7 +489,8 @@ def _join(results: list[SweepResult]) -> SweepResult:
 def _side(workpieces: Sequence[Workpiece | None]) -> float | None:
     sides = {w.side for w in workpieces if w is not None}
     if len(sides) > 1:
-        raise ValueError("one sweep takes one workpiece side")
+        raise ArgumentError("one sweep takes one workpiece side",
+                            'workpieces', workpieces, 'one workpiece side for the whole sweep')
     return sides.pop() if sides else None
 
 
@@ -511,11 +513,12 @@ def banded_sweep_part(machine: Machine, support: str, segments: int, side: float
 
     plan = banded.band_plan_for(machine, support, segments, side)
     if workpieces is not None and side is None and any(w is not None for w in workpieces):
-        raise ValueError("this sweep plan was built without a workpiece")
+        raise ArgumentError("this sweep plan was built without a workpiece",
+                            'workpiece', None, 'a plan built with a workpiece')
     batch = build_layout_batch(machine, strokes, support, list(workpieces) if workpieces is not None else None,
                                segments)
     r = banded.lowest_modes(plan, batch, count=count, shapes=shapes)
-    return SweepResult(r.frequencies_hz, r.feed_mode, r.feed_frequency_hz, r.static_stiffness_n_per_m,
+    return SweepResult(r.frequencies_hz, r.feed_mode, r.feed_mode_hz, r.static_axial_stiffness_n_per_m,
                        r.shapes, None, r.energy, plan.coordinate_kinds if shapes else None)
 
 
@@ -573,9 +576,7 @@ def sweep(machine: Machine, support: str, strokes, workpieces: Sequence[Workpiec
     configuration as tasks finish.
     """
     strokes = list(np.atleast_1d(np.asarray(strokes, dtype=float)))
-    workpieces = list(workpieces) if workpieces is not None else [None] * len(strokes)
-    if len(workpieces) != len(strokes):
-        raise ValueError(f"{len(workpieces)} workpieces for {len(strokes)} strokes")
+    workpieces = workpieces_per_stroke(workpieces, len(strokes))
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise BsPinError(f"jobs = {jobs!r}: must be a positive integer")
     side = _side(workpieces)

@@ -272,7 +272,7 @@ class FrequencyResponse:
         zeta: modal damping ratio.
         frequencies_hz: [Hz] the grid.
         receptance_m_per_n: [m/N] complex H at each grid frequency.
-        static_stiffness_n_per_m: [N/m] 1 / (g^T K^-1 g) by a static solve.
+        static_stiffness_in_direction_n_per_m: [N/m] 1 / (g^T K^-1 g) by a static solve.
         receptance_at_zero_m_per_n: [m/N] the modal sum at w = 0 (equals 1 / static stiffness
             for a complete set of modes; without the residual for the lowest modes only, so
             that the check shows the share of the compliance the modes found miss).
@@ -287,7 +287,7 @@ class FrequencyResponse:
     zeta: float
     frequencies_hz: np.ndarray
     receptance_m_per_n: np.ndarray
-    static_stiffness_n_per_m: float
+    static_stiffness_in_direction_n_per_m: float
     receptance_at_zero_m_per_n: float
     min_dynamic_stiffness_n_per_m: float
     min_frequency_hz: float
@@ -303,7 +303,7 @@ class FrequencyResponse:
     def static_check_relative_difference(self) -> float:
         """|H(0)| * static stiffness - 1 of the modal sum: zero to rounding when it is complete,
         the share of the static compliance in the modes not computed otherwise."""
-        return abs(self.receptance_at_zero_m_per_n * self.static_stiffness_n_per_m - 1.0)
+        return abs(self.receptance_at_zero_m_per_n * self.static_stiffness_in_direction_n_per_m - 1.0)
 
 
 def frequency_response(analysis: Analysis, layout: Layout, direction: str = "x",

@@ -15,7 +15,7 @@ def screw_checks(machine: Machine) -> list[dict[str, float | str]]:
     of the refined screw, alone and with the nut (``model_screw_alone_rpm``,
     ``model_with_nut_rpm``)."""
     s = machine.screw
-    rows = catalogue.screw_checks(s.span, s.diameter, s.youngs_modulus, s.density, SUPPORTS)
+    rows = catalogue.screw_limits(s.span, s.diameter, s.youngs_modulus, s.density, SUPPORTS)
     # the catalogue idealises the screw alone between its supports: the model's counterpart is the
     # screw with the nut's radial and tilt springs released; with the nut on, it is a middle support
     alone = replace(machine, nut=replace(machine.nut, radial=0.0, tilt=0.0))

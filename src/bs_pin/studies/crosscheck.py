@@ -59,8 +59,8 @@ class Comparison:
     stiffness: float
     frequencies: float
     static_stiffness: float
-    feed_frequency_hz: float
-    static_stiffness_n_per_m: float
+    feed_mode_hz: float
+    static_axial_stiffness_n_per_m: float
 
     @property
     def worst(self) -> float:
@@ -79,9 +79,9 @@ def compare_layout(layout: Layout) -> Comparison:
         mass=relative_difference(multi_sys.mass, lumped_sys.mass),
         stiffness=relative_difference(multi_sys.stiffness, lumped_sys.stiffness),
         frequencies=frequency_difference(a_multi.modes.frequencies_hz, a_lumped.modes.frequencies_hz),
-        static_stiffness=abs(a_multi.static_stiffness_n_per_m / a_lumped.static_stiffness_n_per_m - 1),
-        feed_frequency_hz=a_multi.feed_frequency_hz,
-        static_stiffness_n_per_m=a_multi.static_stiffness_n_per_m,
+        static_stiffness=abs(a_multi.static_axial_stiffness_n_per_m / a_lumped.static_axial_stiffness_n_per_m - 1),
+        feed_mode_hz=a_multi.feed_mode_hz,
+        static_axial_stiffness_n_per_m=a_multi.static_axial_stiffness_n_per_m,
     )
 
 

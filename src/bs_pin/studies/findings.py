@@ -81,33 +81,33 @@ def decide_findings(studies, nut_offset_m: tuple[float, float], p_threshold: flo
     def where_min(y: np.ndarray) -> str:
         return f"min at s = {s[int(np.argmin(y))]:.3f} m of [{s[0]:.3f}, {s[-1]:.3f}] m"
 
-    f1 = has_interior_minimum(ff.static_stiffness_n_per_m) and has_interior_minimum(ff.feed_frequency_hz)
-    f2 = strictly_decreasing(fl.static_stiffness_n_per_m) and strictly_decreasing(fl.feed_frequency_hz)
-    f3 = (everywhere_greater(ff.static_stiffness_n_per_m, fl.static_stiffness_n_per_m)
-          and everywhere_greater(ff.feed_frequency_hz, fl.feed_frequency_hz))
-    margin_k = float(np.min(ff.static_stiffness_n_per_m - fl.static_stiffness_n_per_m)) / 1e6
-    margin_f = float(np.min(ff.feed_frequency_hz - fl.feed_frequency_hz))
-    mass_curves = {k: v.feed_frequency_hz for k, v in studies.mass.items()}
+    f1 = has_interior_minimum(ff.static_axial_stiffness_n_per_m) and has_interior_minimum(ff.feed_mode_hz)
+    f2 = strictly_decreasing(fl.static_axial_stiffness_n_per_m) and strictly_decreasing(fl.feed_mode_hz)
+    f3 = (everywhere_greater(ff.static_axial_stiffness_n_per_m, fl.static_axial_stiffness_n_per_m)
+          and everywhere_greater(ff.feed_mode_hz, fl.feed_mode_hz))
+    margin_k = float(np.min(ff.static_axial_stiffness_n_per_m - fl.static_axial_stiffness_n_per_m)) / 1e6
+    margin_f = float(np.min(ff.feed_mode_hz - fl.feed_mode_hz))
+    mass_curves = {k: v.feed_mode_hz for k, v in studies.mass.items()}
     f4 = all(strictly_decreasing(v) for v in mass_curves.values())
     surface = studies.surface["fixed-fixed"]
-    f5, evidence5 = map_peak_on_nut_side(surface.u_m, surface.v_m, surface.feed_frequency_hz, nut_offset_m)
+    f5, evidence5 = map_peak_on_nut_side(surface.u_m, surface.v_m, surface.feed_mode_hz, nut_offset_m)
     ms = studies.mass_sensitivity
     la, lb = studies.position["fixed-fixed"].spread_hz, studies.position["fixed-floating"].spread_hz
-    map_effect = float((surface.feed_frequency_hz.max() - surface.feed_frequency_hz.min())
-                       / surface.feed_frequency_hz.max())
+    map_effect = float((surface.feed_mode_hz.max() - surface.feed_mode_hz.min())
+                       / surface.feed_mode_hz.max())
     pa = studies.position["fixed-fixed"]
-    position_effect = la / float(pa.feed_frequency_hz.max())
+    position_effect = la / float(pa.feed_mode_hz.max())
     masses = next(iter(studies.mass.values())).masses_kg
     f6 = bool(abs(ms.mean_h_a) > abs(ms.mean_h_b) and ms.p < p_threshold and la > lb)
     findings = [
         _finding(1, "Fixed-fixed: static stiffness and feed-mode frequency first fall then rise along "
                  "the stroke (interior minimum).", f1,
-                 f"rule: interior minimum, falling before and rising after; stiffness {where_min(ff.static_stiffness_n_per_m)}, "
-                 f"frequency {where_min(ff.feed_frequency_hz)}"),
+                 f"rule: interior minimum, falling before and rising after; stiffness {where_min(ff.static_axial_stiffness_n_per_m)}, "
+                 f"frequency {where_min(ff.feed_mode_hz)}"),
         _finding(2, "Fixed-floating: both fall monotonically as the nut moves away from the motor.", f2,
-                 f"rule: strictly decreasing over {len(s)} strokes; stiffness {fl.static_stiffness_n_per_m[0] / 1e6:.1f} -> "
-                 f"{fl.static_stiffness_n_per_m[-1] / 1e6:.1f} N/um, frequency {fl.feed_frequency_hz[0]:.2f} -> "
-                 f"{fl.feed_frequency_hz[-1]:.2f} Hz"),
+                 f"rule: strictly decreasing over {len(s)} strokes; stiffness {fl.static_axial_stiffness_n_per_m[0] / 1e6:.1f} -> "
+                 f"{fl.static_axial_stiffness_n_per_m[-1] / 1e6:.1f} N/um, frequency {fl.feed_mode_hz[0]:.2f} -> "
+                 f"{fl.feed_mode_hz[-1]:.2f} Hz"),
         _finding(3, "Fixed-fixed is stiffer and has the higher feed-mode frequency at every stroke position.", f3,
                  f"rule: greater at every stroke; smallest margins {margin_k:.2f} N/um and {margin_f:.2f} Hz"),
         _finding(4, "The feed-mode frequency falls as the workpiece mass grows.", f4,

@@ -38,7 +38,7 @@ def _tick(progress: Progress) -> None:
 
 
 @dataclass(frozen=True)
-class Sweep:
+class StudyOptions:
     """How a study computes: ``path`` "fast" (one Pinocchio model, batched; the default),
     "multibody" (URDF + Pinocchio per configuration) or "lumped"; ``jobs`` processes for the
     fast path; ``segments`` rigid screw bodies (3: the paper's model)."""
@@ -48,20 +48,20 @@ class Sweep:
     segments: int = 3
 
 
-DEFAULT = Sweep()
+DEFAULT = StudyOptions()
 
 
-def feed_frequencies(machine: Machine, support: str, strokes, workpieces, how: Sweep = DEFAULT,
+def feed_frequencies(machine: Machine, support: str, strokes, workpieces, how: StudyOptions = DEFAULT,
                      progress: Progress = None) -> np.ndarray:
     """Feed-mode frequency [Hz] of each (stroke, workpiece) configuration."""
     if how.path == "fast":
         from ..solvers.batch import sweep
 
         return sweep(machine, support, strokes, workpieces, how.segments, jobs=how.jobs,
-                     progress=progress).feed_frequency_hz
+                     progress=progress).feed_mode_hz
     out = []
     for s, wp in zip(strokes, workpieces):
-        out.append(analyse(build_layout(machine, float(s), support, wp, how.segments), how.path).feed_frequency_hz)
+        out.append(analyse(build_layout(machine, float(s), support, wp, how.segments), how.path).feed_mode_hz)
         _tick(progress)
     return np.array(out)
 
@@ -72,8 +72,8 @@ class StrokeSweep:
 
     support: str
     strokes_m: np.ndarray
-    static_stiffness_n_per_m: np.ndarray
-    feed_frequency_hz: np.ndarray
+    static_axial_stiffness_n_per_m: np.ndarray
+    feed_mode_hz: np.ndarray
     lowest_frequencies_hz: np.ndarray  # (n_strokes, n_lowest)
     lowest_kinds: list[list[str]]
     segments: int = 3  # rigid screw bodies of the model swept
@@ -81,26 +81,26 @@ class StrokeSweep:
 
 def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = None,
                  workpiece: Workpiece | None = None, n_lowest: int = 4,
-                 how: Sweep = DEFAULT, progress: Progress = None) -> StrokeSweep:
+                 how: StudyOptions = DEFAULT, progress: Progress = None) -> StrokeSweep:
     """Sweep the nut over the stroke (default: 23 points over [stroke.min, stroke.max])."""
     if strokes_m is None:
         strokes_m = even_points(machine.stroke.min, machine.stroke.max, 23)
     strokes_m = np.asarray(strokes_m, dtype=float)
     if how.path == "fast":
-        from ..solvers.batch import mode_kinds, plan_for, sweep
+        from ..solvers.batch import plan_for, sweep, sweep_mode_kinds
 
         result = sweep(machine, support, strokes_m, [workpiece] * len(strokes_m), how.segments,
                        shapes=True, jobs=how.jobs, progress=progress)
         side = workpiece.side if workpiece is not None else None
         plan = None if result.energy is not None else plan_for(machine, support, how.segments, side)
-        kinds = mode_kinds(plan, result, n_lowest)
-        return StrokeSweep(support, strokes_m, result.static_stiffness_n_per_m, result.feed_frequency_hz,
+        kinds = sweep_mode_kinds(plan, result, n_lowest)
+        return StrokeSweep(support, strokes_m, result.static_axial_stiffness_n_per_m, result.feed_mode_hz,
                            result.frequencies_hz[:, :n_lowest], kinds, how.segments)
     k, f, low, kinds = [], [], [], []
     for s in strokes_m:
         one = analyse(build_layout(machine, float(s), support, workpiece, how.segments), how.path)
-        k.append(one.static_stiffness_n_per_m)
-        f.append(one.feed_frequency_hz)
+        k.append(one.static_axial_stiffness_n_per_m)
+        f.append(one.feed_mode_hz)
         low.append(one.modes.frequencies_hz[:n_lowest])
         kinds.append([one.mode_info(j).kind for j in range(n_lowest)])
         _tick(progress)
@@ -207,11 +207,11 @@ class MassSweep:
     support: str
     stroke_m: float
     masses_kg: np.ndarray
-    feed_frequency_hz: np.ndarray
+    feed_mode_hz: np.ndarray
 
 
 def mass_sweep(machine: Machine, support: str, masses_kg: np.ndarray | None = None,
-               stroke_m: float | None = None, how: Sweep = DEFAULT,
+               stroke_m: float | None = None, how: StudyOptions = DEFAULT,
                progress: Progress = None) -> MassSweep:
     """Workpiece mass at the table centre (mass 0: no workpiece), nut at ``stroke_m``; defaults
     from :func:`study_plan`: 31 masses from 0 to the largest sensitivity mass."""
@@ -236,17 +236,17 @@ class PositionStudy:
     support: str
     stroke_m: float
     positions_m: tuple[tuple[float, float], ...]
-    feed_frequency_hz: np.ndarray
+    feed_mode_hz: np.ndarray
 
     @property
     def spread_hz(self) -> float:
         """L = f_max - f_min over the positions [Hz] (the paper's L_a, L_b)."""
-        return float(self.feed_frequency_hz.max() - self.feed_frequency_hz.min())
+        return float(self.feed_mode_hz.max() - self.feed_mode_hz.min())
 
 
 def position_study(machine: Machine, support: str,
                    positions_m: tuple[tuple[float, float], ...] | None = None,
-                   stroke_m: float | None = None, how: Sweep = DEFAULT,
+                   stroke_m: float | None = None, how: StudyOptions = DEFAULT,
                    progress: Progress = None) -> PositionStudy:
     """The machine's workpiece cube at each table-plane position (default: :func:`study_plan`'s
     five, the paper's on the reference machine)."""
@@ -269,11 +269,11 @@ class SurfaceMap:
     stroke_m: float
     u_m: np.ndarray
     v_m: np.ndarray
-    feed_frequency_hz: np.ndarray
+    feed_mode_hz: np.ndarray
 
 
 def surface_map(machine: Machine, support: str, nu: int = 25, nv: int = 19,
-                stroke_m: float | None = None, how: Sweep = DEFAULT,
+                stroke_m: float | None = None, how: StudyOptions = DEFAULT,
                 progress: Progress = None) -> SurfaceMap:
     """The machine's workpiece over an nu x nv grid of the admissible table surface."""
     stroke_m = study_plan(machine).stroke_m if stroke_m is None else stroke_m
@@ -317,7 +317,7 @@ def sensitivity(masses_kg: np.ndarray, f0_hz: float, f_hz: np.ndarray, table_mas
 
 def mass_sensitivity(machine: Machine, stroke_m: float | None = None,
                      masses_kg: tuple[float, ...] | None = None,
-                     how: Sweep = DEFAULT) -> MassSensitivity:
+                     how: StudyOptions = DEFAULT) -> MassSensitivity:
     """H_a (fixed-fixed), H_b (fixed-floating) at the given masses (default: the plan's) and
     their paired t-test."""
     import scipy.stats
@@ -331,7 +331,7 @@ def mass_sensitivity(machine: Machine, stroke_m: float | None = None,
     h = {}
     for support in SUPPORTS:
         sweep = mass_sweep(machine, support, masses, stroke_m, how)
-        h[support] = sensitivity(masses[1:], sweep.feed_frequency_hz[0], sweep.feed_frequency_hz[1:],
+        h[support] = sensitivity(masses[1:], sweep.feed_mode_hz[0], sweep.feed_mode_hz[1:],
                                  machine.table.mass)
     test = scipy.stats.ttest_rel(h["fixed-fixed"], h["fixed-floating"], alternative="less")
     return MassSensitivity(masses[1:], h["fixed-fixed"], h["fixed-floating"], float(test.statistic),
@@ -359,7 +359,7 @@ def count_configurations(stroke_points: int, mass_points: int, plan: StudyPlan) 
 
 
 def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: int = 31,
-                      plan: StudyPlan | None = None, how: Sweep = DEFAULT,
+                      plan: StudyPlan | None = None, how: StudyOptions = DEFAULT,
                       progress: Progress = None) -> PaperStudies:
     """Stroke sweeps, mass sweeps, the placements, the surface maps and the sensitivity, as
     ``plan`` (default: :func:`study_plan` of the machine) says."""
@@ -379,7 +379,7 @@ def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: in
     )
 
 
-def _counted_sensitivity(machine: Machine, plan: StudyPlan, how: Sweep, progress: Progress) -> MassSensitivity:
+def _counted_sensitivity(machine: Machine, plan: StudyPlan, how: StudyOptions, progress: Progress) -> MassSensitivity:
     result = mass_sensitivity(machine, plan.stroke_m, plan.masses_kg, how=how)
     for _ in range(len(SUPPORTS) * (1 + len(plan.masses_kg))):
         _tick(progress)
@@ -414,7 +414,7 @@ def refined_segments(machine: Machine) -> int:
     return max(finest_refinement(machine, strokes, support).segments for support in SUPPORTS)
 
 
-def refined_sweeps(machine: Machine, sweeps: dict[str, StrokeSweep], how: Sweep = DEFAULT,
+def refined_sweeps(machine: Machine, sweeps: dict[str, StrokeSweep], how: StudyOptions = DEFAULT,
                    segments: int | None = None, n_lowest: int = 12,
                    progress: Progress = None) -> dict[str, StrokeSweep]:
     """The stroke sweeps of ``sweeps`` again with a refined screw (``segments``; None: by
@@ -422,11 +422,11 @@ def refined_sweeps(machine: Machine, sweeps: dict[str, StrokeSweep], how: Sweep 
     screw misses."""
     n = refined_segments(machine) if segments is None else segments
     return {support: stroke_sweep(machine, support, sw.strokes_m, n_lowest=n_lowest,
-                                  how=Sweep(how.path, how.jobs, n), progress=progress)
+                                  how=StudyOptions(how.path, how.jobs, n), progress=progress)
             for support, sw in sweeps.items()}
 
 
-def headline(machine: Machine, sweeps: dict[str, StrokeSweep], how: Sweep = DEFAULT,
+def headline(machine: Machine, sweeps: dict[str, StrokeSweep], how: StudyOptions = DEFAULT,
              segments: int | None = None, refined: dict[str, StrokeSweep] | None = None) -> dict[str, Headline]:
     """Per support: the extremes of static stiffness and feed mode from ``sweeps`` (the paper's
     stroke sweeps) and the lowest lateral and torsional modes over the same strokes with a
@@ -449,7 +449,7 @@ def headline(machine: Machine, sweeps: dict[str, StrokeSweep], how: Sweep = DEFA
                         break
             return best
 
-        k, f, x = sw.static_stiffness_n_per_m, sw.feed_frequency_hz, sw.strokes_m
+        k, f, x = sw.static_axial_stiffness_n_per_m, sw.feed_mode_hz, sw.strokes_m
         out[support] = Headline(support, (float(k.min()), float(x[k.argmin()])), (float(k.max()), float(x[k.argmax()])),
                                 (float(f.min()), float(x[f.argmin()])), (float(f.max()), float(x[f.argmax()])),
                                 lowest("lateral"), lowest("torsion"), n_refined)

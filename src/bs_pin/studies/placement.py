@@ -128,16 +128,16 @@ def objective_value(machine: Machine, at_m: tuple[float, float], strokes_m: tupl
     """J(u, v) = min over strokes of the objective with the cube centred at ``at_m`` [m]."""
     workpiece = Workpiece(mass_kg, (float(at_m[0]), float(at_m[1])), side_m)
     if objective == "frequency" and path == "fast":
-        from .paper import Sweep, feed_frequencies
+        from .paper import StudyOptions, feed_frequencies
 
         return float(feed_frequencies(machine, support, list(strokes_m), [workpiece] * len(strokes_m),
-                                      Sweep("fast", segments=segments)).min())
+                                      StudyOptions("fast", segments=segments)).min())
     values = []
     for s in strokes_m:
         layout = build_layout(machine, s, support, workpiece, segments)
         result = analyse(layout, "lumped" if path == "fast" else path)
         if objective == "frequency":
-            values.append(result.feed_frequency_hz)
+            values.append(result.feed_mode_hz)
         else:
             values.append(frf.frequency_response(result, layout, "x", zeta).min_dynamic_stiffness_n_per_m)
     return min(values)

@@ -30,6 +30,7 @@ from typing import Sequence
 import numpy as np
 
 from .. import modal
+from ..errors import ArgumentError
 from ..solvers.analysis import Analysis, analyse, auto_segments
 from ..engines import fe
 from ..engines.lumped import merged_mass_properties
@@ -56,7 +57,8 @@ def diagonal_nut_machine(machine: Machine) -> Machine:
 def nut_model_machine(machine: Machine, nut_model: str) -> Machine:
     """The machine with the lead-coupled nut (as the studies use it) or the diagonal one."""
     if nut_model not in NUT_MODELS_VALIDATED:
-        raise ValueError(f"nut_model must be one of {NUT_MODELS_VALIDATED}, not {nut_model!r}")
+        raise ArgumentError(f"nut_model must be one of {NUT_MODELS_VALIDATED}, not {nut_model!r}",
+                            'nut_model', nut_model, f"one of {NUT_MODELS_VALIDATED}")
     if nut_model == "diagonal":
         return diagonal_nut_machine(machine)
     return dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, model="lead"))
@@ -92,7 +94,7 @@ def _screw_body_at(layout: Layout, x: float):
         if body.kind == "screw" and part.centre_world[0] - part.dims[1] / 2 - 1e-12 <= x <= \
                 part.centre_world[0] + part.dims[1] / 2 + 1e-12:
             return body
-    raise ValueError(f"no screw body at x = {x}")
+    raise ArgumentError(f"no screw body at x = {x}", 'x', x, 'a point on the screw')
 
 
 def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -212,8 +214,8 @@ def validate_configuration(machine: Machine, stroke: float, support: str, workpi
     return ValidationRow(stroke, support, workpiece.mass if workpiece else 0.0,
                          reference.frequencies_hz[:COMPARED_MODES],
                          lumped.modes.frequencies_hz[li], lm, refined_analysis.modes.frequencies_hz[ri], rm,
-                         reference.feed_frequency_hz, flexible.feed_frequency_hz,
-                         lumped.feed_frequency_hz, refined_analysis.feed_frequency_hz)
+                         reference.feed_mode_hz, flexible.feed_mode_hz,
+                         lumped.feed_mode_hz, refined_analysis.feed_mode_hz)
 
 
 @dataclass(frozen=True)
@@ -333,9 +335,9 @@ def contact_spread(machine: Machine, strokes, segments: int, progress=None) -> C
             for c in CONTACTS:
                 layout = per_contact[c][i][0]
                 fe_feed[c] = fe.fe_modes(layout, machine.screw, n_modes=12,
-                                         rigid_nut=(c == "rigid")).feed_frequency_hz
+                                         rigid_nut=(c == "rigid")).feed_mode_hz
             rows.append(ContactRow(float(s), support,
-                                   {c: per_contact[c][i][1].feed_frequency_hz for c in CONTACTS},
+                                   {c: per_contact[c][i][1].feed_mode_hz for c in CONTACTS},
                                    {c: first_lateral_hz(per_contact[c][i][1]) for c in CONTACTS}, fe_feed))
             if progress is not None:
                 progress()
