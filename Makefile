@@ -11,7 +11,7 @@ REPORT_DIR ?= report
 # Debian packages: headless Chromium for the viewer tests, BLAS/LAPACK runtime for OpenSeesPy.
 DEBIAN_PACKAGES := chromium chromium-driver libblas3 liblapack3
 
-.PHONY: install install-all system-deps venv run test test-portability urdf-models bench mutation
+.PHONY: install install-all system-deps venv run test test-fast test-portability urdf-models bench mutation
 
 $(PYTHON):
 	$(SYSTEM_PYTHON) -m venv $(VENV)
@@ -43,6 +43,10 @@ run: system-deps $(PYTHON)
 # time limit of pyproject.toml, so a hang fails naming the test.
 test: install-all
 	$(PYTHON) -m pytest -q -n auto
+
+# The edit loop: every test not marked slow (each of those needs more than a few seconds).
+test-fast: install-all
+	$(PYTHON) -m pytest -q -n auto -m "not slow"
 
 # The suite under other CPUs' kernels (docs/testing.md): numpy's OpenBLAS picks its kernels by
 # CPU, OPENBLAS_CORETYPE forces another CPU's (SkylakeX only where this CPU has AVX-512), and

@@ -245,3 +245,15 @@ def any_configuration(draw: st.DrawFn, analysable: bool = True,
     stroke = draw(st.one_of(st.sampled_from((m.stroke.min, m.stroke.max)), st.floats(m.stroke.min, m.stroke.max)))
     segments = draw(st.one_of(st.just(3), st.integers(4, max_segments)) if max_segments > 3 else st.just(3))
     return m, stroke, draw(st.sampled_from(SUPPORTS)), draw(workpieces(m)), segments
+
+
+# module fixtures that take more than a few seconds to build (a whole report, the FE sweeps, the
+# calibration fits): every test that uses one is slow, whatever its own call costs
+SLOW_FIXTURES = {"report_dir", "everything", "result", "fits", "measured", "sweep"}
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if SLOW_FIXTURES & set(getattr(item, "fixturenames", ())) and item.path.name in {
+                "test_report.py", "test_validation.py", "test_calibration.py", "test_fe.py"}:
+            item.add_marker(pytest.mark.slow)

@@ -104,6 +104,7 @@ def test_every_module_has_a_layer() -> None:
     assert layer_of("bs_pin") == len(LAYERS) - 1
 
 
+@pytest.mark.slow
 def test_no_module_imports_a_higher_layer() -> None:
     bad = [f"{MODULES[m].relative_to(SRC)}:{line} ({LAYERS[layer_of(m)][0]}) imports {target} "
            f"({LAYERS[layer_of(target)][0]}, above it)"
@@ -180,6 +181,7 @@ def test_no_import_cycles() -> None:
     assert not cycles, "import cycles: " + "; ".join(" -> ".join(c) for c in cycles)
 
 
+@pytest.mark.slow
 def test_no_private_names_of_other_modules() -> None:
     bad = []
     for module in MODULES:
@@ -203,6 +205,7 @@ def test_no_private_names_of_other_modules() -> None:
     assert not bad, "\n".join(bad)
 
 
+@pytest.mark.slow
 def test_nothing_imports_the_cli_and_commands_do_not_import_each_other() -> None:
     bad = []
     commands = {m for m in MODULES if m.startswith("bs_pin.cli.")} - {
@@ -219,6 +222,7 @@ def test_nothing_imports_the_cli_and_commands_do_not_import_each_other() -> None
     assert not bad, "\n".join(bad)
 
 
+@pytest.mark.slow
 def test_nothing_imports_the_package_root() -> None:
     bad = [f"{MODULES[m].relative_to(SRC)}:{line}" for m in MODULES if m != "bs_pin"
            for target, name, line in imports(m) if target == "bs_pin" and name is not None]

@@ -80,8 +80,9 @@ def test_own_urdf_matches_the_textbook_two_mass_chain(capsys) -> None:
     assert result.static_axial_stiffness_n_per_m == pytest.approx(1.0 / (1.0 / k1 + 1.0 / k2), rel=1e-9)
 
 
+@pytest.mark.slow
 def test_own_urdf_on_a_ur_arm_when_example_robot_data_is_there() -> None:
-    from .test_robot_generic import MISSING
+    from .engines.test_robot_generic import MISSING
 
     if MISSING:
         pytest.skip(MISSING)

@@ -14,11 +14,12 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bs_pin.solvers.analysis import analyse, build_system
 from bs_pin.model.layout import Layout, build_layout
+from bs_pin.solvers.analysis import analyse, build_system
 from bs_pin.studies.crosscheck import TOLERANCE, compare_layout, frequency_difference
 
 from . import springs
@@ -27,6 +28,7 @@ from .conftest import any_configuration, fuzz
 BOUND = 1e-9  # relative slack on the bounds: round-off of the solves (the engines agree to ~1e-12)
 
 
+@pytest.mark.slow
 @fuzz(40)
 @given(any_configuration(max_segments=16))
 def test_feed_mode_is_positive_and_moves_the_table_along_x_most(config) -> None:
@@ -38,6 +40,7 @@ def test_feed_mode_is_positive_and_moves_the_table_along_x_most(config) -> None:
     assert result.feed_mode == int(np.argmax(np.abs(result.modes.shapes[table_x])))
 
 
+@pytest.mark.slow
 @fuzz(40)
 @given(any_configuration(max_segments=16), st.sampled_from(["multibody", "lumped"]))
 def test_static_stiffness_lies_between_the_series_and_parallel_bounds(config, path: str) -> None:
@@ -62,6 +65,7 @@ def translated(layout: Layout, t: np.ndarray) -> Layout:
                                load=dataclasses.replace(layout.load, point_world=move(layout.load.point_world)))
 
 
+@pytest.mark.slow
 @fuzz(30)
 @given(any_configuration(max_segments=12), st.tuples(*[st.floats(-5.0, 5.0)] * 3),
        st.sampled_from(["multibody", "lumped"]))
@@ -83,6 +87,7 @@ def test_a_rigid_translation_of_the_whole_machine_changes_nothing(config, t, pat
     assert abs(moved.static_axial_stiffness_n_per_m / base.static_axial_stiffness_n_per_m - 1) < 1e-8
 
 
+@pytest.mark.slow
 @fuzz(25)
 @given(any_configuration(max_segments=24).filter(lambda c: c[4] > 3))
 def test_the_two_paths_agree_on_refined_screws(config) -> None:

@@ -16,6 +16,7 @@ def run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=timeout)
 
 
+@pytest.mark.slow
 def test_bench_json_has_the_contract_keys_and_sane_ratios() -> None:
     out = run(str(SCRIPTS / "bench_sweep.py"), "--strokes", "40", "--grid", "5", "--repeats", "1", "--json")
     assert out.returncode == 0, out.stderr
@@ -35,14 +36,16 @@ def test_committed_urdf_models_are_current() -> None:
     assert out.returncode == 0, out.stderr
 
 
+@pytest.mark.slow
 def test_profile_script_names_the_eigensolver() -> None:
     out = run(str(SCRIPTS / "profile_sweep.py"), "--strokes", "200")
     assert out.returncode == 0, out.stderr
     assert "per configuration" in out.stdout and "eig" in out.stdout
 
 
+@pytest.mark.slow
 def test_robot_demo_runs() -> None:
-    from .test_robot_generic import MISSING
+    from .engines.test_robot_generic import MISSING
 
     if MISSING:
         pytest.skip(MISSING)
@@ -51,6 +54,7 @@ def test_robot_demo_runs() -> None:
     assert "Hz" in out.stdout
 
 
+@pytest.mark.slow
 def test_fe_check_runs() -> None:
     pytest.importorskip("openseespy.opensees", reason="OpenSeesPy is not installed (make test installs it)")
     out = run(str(SCRIPTS / "fe_check.py"))

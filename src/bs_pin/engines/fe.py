@@ -34,7 +34,7 @@ degenerate y/z screw pairs high in the spectrum into complex eigenvalues that Op
 reports as -|lambda| and sorts first, so ``eigen('-fullGenLapack', n)`` returns garbage for
 small n (see :func:`run_eigen` for the work-around).
 
-What the engine checks showed (tests/test_fe.py): ``elasticBeamColumn -cMass`` in OpenSeesPy
+What the engine checks showed (tests/engines/test_fe.py): ``elasticBeamColumn -cMass`` in OpenSeesPy
 3.7 includes the torsional rotary inertia rho J per length (a clamped-free shaft gives
 f = sqrt(G/rho)/(4L) within 0.03 % at 20 elements), so no nodal rotary mass is added. The
 default lumped mass (no -cMass) has no rotational mass at all: a torsion-only model then has a
@@ -329,7 +329,7 @@ def lead_nut_springs(axial: float, lead: float, radius: float, count: int = LEAD
     the screw's ring to an intermediate node that follows the screw in du_y, du_z, dtheta_y,
     dtheta_z and the nut side in du_x, dtheta_x (ties of ``TIE`` times the stiffness they
     carry), so they see (du_x, dtheta_x) only. The radial and tilt stiffness of the nut is a
-    separate zeroLength spring. The result does not depend on r (checked in tests/test_fe.py).
+    separate zeroLength spring. The result does not depend on r (checked in tests/engines/test_fe.py).
     """
     if count < 3:
         raise ArgumentError(f"a lead nut needs at least 3 thread springs, not {count}",
@@ -388,7 +388,7 @@ def _add_screw(ops, m: _Model, sections: list[ScrewSection], stations: np.ndarra
     """Beam elements between consecutive stations, each with its section's properties.
 
     The polar constant J = 2I (solid circle); -cMass gives the consistent mass matrix, its
-    torsional part rho J = rho A (J/A) per length included (checked in tests/test_fe.py).
+    torsional part rho J = rho A (J/A) per length included (checked in tests/engines/test_fe.py).
     """
     ops.geomTransf("Linear", 1, *VECXZ)
     for x in stations:

@@ -1,0 +1,139 @@
+"""The pieces of the fast path: the frozen plan and its bounded cache, the load vector G of the
+batched assembly, observables from G for a load anywhere on the table, and the process pool."""
+
+from __future__ import annotations
+
+import dataclasses
+import multiprocessing
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+from bs_pin.solvers import batch as fast
+from bs_pin.solvers.analysis import analyse, lumped_system
+from bs_pin.solvers.batch import (
+    PLAN_CACHE_SIZE,
+    assemble,
+    layout_batch,
+    plan_for,
+    plan_sweep,
+    solve,
+    solve_batch,
+    sweep,
+)
+from bs_pin.errors import BsPinError
+from bs_pin.model.layout import LoadPoint, Workpiece
+from bs_pin.model.machine import Machine
+
+from ..conftest import configurations
+
+TOL = 1e-9
+
+
+def off_centre(batch, offset=(0.21, -0.13, 0.08)) -> np.ndarray:
+    """(n, 3) [m] load points away from the table's centre of gravity (in all three axes)."""
+    return batch.reference_points()["table"] + np.asarray(offset)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(configurations())
+def test_load_vector_is_the_lumped_one(config) -> None:
+    m, stroke, support, workpiece = config
+    plan = plan_sweep(m, support, 3, workpiece.side if workpiece is not None else None)
+    batch = layout_batch(plan, [stroke, m.stroke.min, m.stroke.max], [workpiece] * 3)
+    points = off_centre(batch)
+    _, _, g = assemble(plan, batch)
+    _, _, g_off = assemble(plan, batch, load_point=points)
+    for i in range(3):
+        layout = batch.at(i)
+        moved = dataclasses.replace(layout, load=LoadPoint("table", tuple(points[i]), (1.0, 0.0, 0.0)))
+        np.testing.assert_allclose(g[i], lumped_system(layout).permuted_to(plan.labels).load, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(g_off[i], lumped_system(moved).permuted_to(plan.labels).load,
+                                   rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("segments, workpiece", [(3, None), (3, Workpiece(60.0, (0.25, -0.15), 0.15)),
+                                                 (6, Workpiece(120.0, (-0.3, 0.2), 0.2))])
+@pytest.mark.parametrize("support", ["fixed-fixed", "fixed-floating"])
+def test_observables_come_from_g_for_a_load_off_the_centre(machine: Machine, support: str, segments: int,
+                                                           workpiece: Workpiece | None) -> None:
+    plan = plan_sweep(machine, support, segments, workpiece.side if workpiece is not None else None)
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, 5)
+    batch = layout_batch(plan, strokes, [workpiece] * len(strokes))
+    points = off_centre(batch)
+    m, k, g = assemble(plan, batch, load_point=points)
+    targeted, full = solve_batch(plan, m, k, g), solve_batch(plan, m, k, g, shapes=True)
+    centred = solve(plan, batch)
+    np.testing.assert_array_equal(targeted.feed_mode, full.feed_mode)
+    for i in range(len(strokes)):
+        layout = batch.at(i)
+        plain = analyse(dataclasses.replace(layout, load=LoadPoint("table", tuple(points[i]), (1.0, 0.0, 0.0))))
+        assert targeted.feed_mode_hz[i] == pytest.approx(plain.feed_mode_hz, rel=TOL)
+        assert targeted.feed_mode[i] == plain.feed_mode
+        assert targeted.static_axial_stiffness_n_per_m[i] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=TOL)
+        # the load point matters: along x away from the centre of gravity the stiffness differs
+        assert abs(targeted.static_axial_stiffness_n_per_m[i] / centred.static_axial_stiffness_n_per_m[i] - 1) > 1e-6
+
+
+def test_the_plan_is_frozen(machine: Machine) -> None:
+    plan = plan_sweep(machine)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        plan.nv = 0  # type: ignore[misc]
+    with pytest.raises(ValueError, match="read-only"):
+        plan.end_piece[0, 0, 0] = 2.0
+    assert plan.nv == len(plan.labels) == 6 * len(plan.body_order)
+
+
+def test_the_plan_cache_is_bounded(machine: Machine) -> None:
+    plan_for.cache_clear()
+    first = plan_for(machine, "fixed-fixed", 3, None)
+    assert plan_for(machine, "fixed-fixed", 3, None) is first  # built once
+    for i in range(PLAN_CACHE_SIZE + 3):
+        plan_for(dataclasses.replace(machine, name=f"variant {i}"), "fixed-fixed", 3, None)
+    info = plan_for.cache_info()
+    assert info.maxsize == PLAN_CACHE_SIZE and info.currsize == PLAN_CACHE_SIZE
+    assert plan_for(machine, "fixed-fixed", 3, None) is not first  # the oldest one went
+
+
+def test_a_batch_of_another_plan_is_refused(machine: Machine) -> None:
+    with pytest.raises(ValueError, match="not a layout of this sweep plan"):
+        assemble(plan_sweep(machine, segments=3), layout_batch(plan_sweep(machine, segments=4), [0.9]))
+
+
+@pytest.mark.slow
+def test_jobs_2_on_a_pool_equals_jobs_1(machine: Machine, monkeypatch) -> None:
+    monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 0.0)  # this short sweep on a pool too
+    strokes = np.linspace(machine.stroke.min, machine.stroke.max, 20)
+    workpieces = [Workpiece(float(m), (0.2, -0.1), 0.15) for m in np.linspace(5.0, 150.0, 20)]
+    for segments, shapes in ((3, False), (6, True)):
+        workers: list[int] = []  # pool processes alive at each tick of the progress
+        one = sweep(machine, "fixed-floating", strokes, workpieces, segments, shapes=shapes, jobs=1)
+        two = sweep(machine, "fixed-floating", strokes, workpieces, segments, shapes=shapes, jobs=2,
+                    progress=lambda: workers.append(len(multiprocessing.active_children())))
+        assert len(workers) == len(strokes) and max(workers) == 2
+        # the pool's workers run one BLAS thread, this process the default: at 2+ threads
+        # OpenBLAS may split a product differently (3.7e-14 measured at nv = 144), so floats
+        # within 1e-12 and integers (mode numbers) exactly
+        for field in dataclasses.fields(one):
+            a, b = getattr(one, field.name), getattr(two, field.name)
+            if a is None or b is None:
+                assert a is None and b is None, field.name
+            elif np.asarray(a).dtype.kind == "f":
+                np.testing.assert_allclose(a, b, rtol=1e-12, atol=0.0, err_msg=field.name)
+            else:
+                np.testing.assert_array_equal(a, b, err_msg=field.name)
+
+
+def test_a_pool_only_for_sweeps_it_speeds_up() -> None:
+    assert fast.task_size(100_000, 24, 1) is None  # one job
+    assert fast.task_size(475, 24, 2) is None  # the paper's surface map: ~20 ms, under the start-up
+    assert fast.task_size(4000, 126, 2) == 81  # 20 screw bodies, dense: 1.24 ms each, tasks of 0.1 s
+    assert fast.task_size(475, 204, 2) is None  # 33 bodies, banded: 2.1 ms each, ~1 s in all
+    assert fast.task_size(2000, 204, 2) == 47  # 4.3 s: tasks of 0.1 s
+    assert fast.task_size(120_000, 24, 2) == 2071  # 58 tasks of 0.1 s, not 16 of 0.36 s
+
+
+def test_bad_jobs_names_no_command_line_flag(machine: Machine) -> None:
+    with pytest.raises(BsPinError, match=r"^jobs = 0: must be a positive integer$"):
+        sweep(machine, "fixed-fixed", [0.9], jobs=0)
