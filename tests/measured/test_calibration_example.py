@@ -84,3 +84,30 @@ def test_the_readme_walk_through_runs(tmp_path, capsys) -> None:
     out = capsys.readouterr().out
     assert "not separated: bearing.axial, nut.axial" in out
     assert (tmp_path / "report" / "index.html").exists()
+
+
+def test_ema_takes_the_files_own_lines_as_its_band(tmp_path, capsys) -> None:
+    """A file whose lines stop at 599.75 Hz is analysed with no --band; a band partly outside
+    the lines is clipped with a note; one wholly outside is refused in one line."""
+    from dataclasses import replace
+
+    from bs_pin.report.measured_files import write_frf_uff
+
+    full = read_frf_uff(ROOT / "examples" / "calibrate" / "frf-fixed-fixed-s0.5.uff")
+    grid = np.arange(0.0, 599.751, 0.25)
+    frf = np.array([np.interp(grid, full.frequencies_hz, h.real) + 1j * np.interp(grid, full.frequencies_hz, h.imag)
+                    for h in full.frf])
+    short = tmp_path / "short.uff"
+    write_frf_uff(short, replace(full, frequencies_hz=grid, frf=frf))
+    assert read_frf_uff(short).frequencies_hz[-1] == 599.75
+    args = ["ema", str(short), "--stroke", "0.5", "--support", "fixed-fixed"]
+    assert main([*args, "--out", str(tmp_path / "a.csv")]) == 0
+    found = [r.frequency_hz for r in read_modal_table(tmp_path / "a.csv")]
+    assert len(found) >= 2 and max(found) < 599.75
+    capsys.readouterr()
+    assert main([*args, "--band", "5", "800", "--out", str(tmp_path / "b.csv")]) == 0
+    assert "bs-pin: note: --band = [5, 800] Hz clipped to the measured lines: [5, 599.75] Hz" in capsys.readouterr().err
+    assert main([*args, "--band", "650", "800", "--out", str(tmp_path / "c.csv")]) == 2
+    assert capsys.readouterr().err.strip() == ("bs-pin: error: --band = [650, 800] Hz: lies outside the measured "
+                                               "lines [0, 599.75] Hz")
+    assert not (tmp_path / "c.csv").exists()

@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from bs_pin import analyse, build_layout
-from bs_pin.model.catalogue import buckling_load, critical_speed_rpm
+from bs_pin.model.catalogue import ARRANGEMENT_ROWS, bearing_set, buckling_load, critical_speed_rpm
 from bs_pin.cli.main import main
 from bs_pin.errors import ConfigError
 from bs_pin.model.machine import PLAUSIBLE, machine_from_toml, reference_machine
@@ -136,6 +136,46 @@ def test_nominal_and_root_diameters_split_stiffness_from_mass() -> None:
     assert ratio == pytest.approx((37 / 34) ** 2, rel=1e-12)
 
 
+def ball_by_ball(axial: float, rows: int, alpha: float, spread: float, balls: int = 11,
+                 same_way: bool = False) -> np.ndarray:
+    """The 6 x 6 stiffness (about the set's centre, x along the axis) of ``rows`` rings of
+    ``balls`` balls, each a spring along its contact line, which meets the axis at its row's
+    load centre (evenly over ``spread``) at ``alpha`` to the radial plane; alternate rows face
+    the other way (DB, DF) or all the same way (DT); scaled to the set's axial rigidity."""
+    k = np.zeros((6, 6))
+    for i in range(rows):
+        centre = np.array([spread * (i / (rows - 1) - 0.5), 0.0, 0.0])
+        side = 1.0 if same_way or i % 2 == 0 else -1.0
+        for j in range(balls):
+            psi = 2 * math.pi * (j + 0.3) / balls
+            n = np.array([side * math.sin(alpha), math.cos(alpha) * math.cos(psi), math.cos(alpha) * math.sin(psi)])
+            w = np.concatenate([n, np.cross(centre, n)])  # the wrench of a unit force along the line
+            k += np.outer(w, w)
+    return k * axial / k[0, 0]
+
+
+@pytest.mark.parametrize("arrangement", sorted(ARRANGEMENT_ROWS))
+@pytest.mark.parametrize("degrees", [15.0, 30.0, 45.0, 60.0, 75.0])
+def test_a_bearing_set_is_its_rings_of_balls(arrangement: str, degrees: float) -> None:
+    """Radial and tilt rigidity of every arrangement against the sum over its balls (the set's
+    axial rigidity matched): K_r = K_a cot^2(alpha) / 2, tilt sum_i k_r x_i^2."""
+    alpha, spread, axial = math.radians(degrees), 0.04, 900e6
+    rows = ARRANGEMENT_ROWS[arrangement]
+    radial, tilt = bearing_set(axial, arrangement, alpha, spread)
+    k = ball_by_ball(axial, rows, alpha, spread, same_way=arrangement.startswith("DT"))
+    assert radial == pytest.approx(k[1, 1], rel=1e-12) and radial == pytest.approx(k[2, 2], rel=1e-12)
+    assert tilt == pytest.approx(k[4, 4], rel=1e-12) and tilt == pytest.approx(k[5, 5], rel=1e-12)
+    assert radial == pytest.approx(axial / math.tan(alpha) ** 2 / 2, rel=1e-12)
+
+
+def test_a_db_pair_of_600_n_per_um_at_60_degrees_is_100_n_per_um_radial(capsys) -> None:
+    text = (ROOT / "examples" / "machines" / "small-25x5.toml").read_text()
+    text = text.replace('catalogue_axial = "750 N/um"', 'catalogue_axial = "600 N/um"').replace(
+        'arrangement = "DF"', 'arrangement = "DB"')
+    m = machine_from_toml(text)
+    assert m.bearing.radial == pytest.approx(100e6, rel=1e-12)
+
+
 def test_a_catalogue_bearing_set_and_guide_blocks() -> None:
     bearing = ('catalogue_axial = "900 N/um"\narrangement = "DB"\ncontact_angle = "60 deg"\n'
                'spread = "40 mm"\n')
@@ -144,9 +184,9 @@ def test_a_catalogue_bearing_set_and_guide_blocks() -> None:
             .replace("lateral = 6.0e8", 'catalogue_lateral = "450 N/um"'))
     m = machine_from_toml(text)
     assert m.bearing.axial == 900e6
-    assert m.bearing.radial == pytest.approx(900e6 / 3.0, rel=1e-12)  # cot^2(60 deg) = 1/3
-    # two rows of 150 N/um radial each, at +-20 mm: 2 x 1.5e8 x 0.02^2
-    assert m.bearing.tilt == pytest.approx(2 * 1.5e8 * 0.02**2, rel=1e-12)
+    assert m.bearing.radial == pytest.approx(900e6 / 6.0, rel=1e-12)  # cot^2(60 deg) / 2 = 1/6
+    # two rows of 75 N/um radial each, at +-20 mm: 2 x 7.5e7 x 0.02^2
+    assert m.bearing.tilt == pytest.approx(2 * 7.5e7 * 0.02**2, rel=1e-12)
     assert m.guides.normal == 400e6 and m.guides.lateral == 450e6
 
 
@@ -170,6 +210,55 @@ def test_machine_check_puts_the_model_beside_the_catalogue(capsys) -> None:
     supported = ff["critical_speed_rpm"] * (math.pi / 4.730) ** 2
     assert supported < ff["model_screw_alone_rpm"] < ff["critical_speed_rpm"] * 1.05
     assert ff["model_with_nut_rpm"] > ff["model_screw_alone_rpm"]  # the nut holds the screw in the middle
+
+
+def test_machine_show_and_check_take_machine_like_every_command(capsys) -> None:
+    small = str(ROOT / "examples" / "machines" / "small-25x5.toml")
+    assert main(["machine", "show", "--json", "--machine", small]) == 0
+    by_flag = json.loads(capsys.readouterr().out)
+    assert main(["machine", "show", "--json", small]) == 0
+    assert json.loads(capsys.readouterr().out) == by_flag != {}
+    assert main(["machine", "show", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) != by_flag  # not the reference machine
+    assert main(["machine", "check", "--json", "--machine", small, "--support", "fixed-floating"]) == 0
+    assert [r["support"] for r in json.loads(capsys.readouterr().out)] == ["fixed-floating"]
+    assert main(["machine", "show", small, "--machine", "other.toml"]) == 2
+    assert capsys.readouterr().err.strip() == (f"bs-pin: error: FILE = {small!r} and --machine = 'other.toml': "
+                                               "give the machine once")
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (('preload = "600 N" ', 'preload = "20 kN" '),
+     ":20: nut.preload = 20000 N: must be below nut.dynamic_load_rating = 12000 N (preloads are 1-15 % of it)"),
+    (('preload = "600 N" ', 'preload = "12 kN" '),
+     ":20: nut.preload = 12000 N: must be below nut.dynamic_load_rating = 12000 N (preloads are 1-15 % of it)"),
+    (('contact_angle = "60 deg"', "contact_angle = 60"),
+     ':28: bearing.contact_angle = 60: must be an angle strictly between 0 and 90 deg (e.g. "60 deg"; a bare '
+     "number is radians); in degrees? write '60 deg'"),
+    (('contact_angle = "60 deg"', 'contact_angle = "120 deg"'),
+     ":28: bearing.contact_angle = '120 deg': must be an angle strictly between 0 and 90 deg (e.g. \"60 deg\"; a "
+     "bare number is radians)"),
+    (('contact_angle = "60 deg"', 'contact_angle = "90 deg"'), ":28: bearing.contact_angle = '90 deg': must be"),
+    (('contact_angle = "60 deg"', 'contact_angle = "0 deg"'), ":28: bearing.contact_angle = '0 deg': must be"),
+])
+def test_catalogue_values_that_cannot_be_are_refused_naming_the_field(tmp_path, capsys, edit, message) -> None:
+    """A preload at or above the nut's rating, an angle read as radians that was meant in degrees,
+    a contact angle of a radial or a thrust bearing: exit 2, one line naming the field (they
+    gave 1,001 N/um, or a bearing 7,322 N/um radial, without a word)."""
+    text = (ROOT / "examples" / "machines" / "small-25x5.toml").read_text()
+    assert edit[0] in text
+    path = tmp_path / "m.toml"
+    path.write_text(text.replace(edit[0], edit[1]))
+    assert main(["machine", "show", "--machine", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"bs-pin: error: {path}{message}") and "\n" not in err, err
+
+
+def test_a_contact_angle_within_the_quarter_is_taken_in_any_unit() -> None:
+    text = (ROOT / "examples" / "machines" / "small-25x5.toml").read_text()
+    a = machine_from_toml(text)
+    b = machine_from_toml(text.replace('contact_angle = "60 deg"', f"contact_angle = {math.pi / 3!r}"))
+    assert a.bearing.radial == pytest.approx(b.bearing.radial, rel=1e-12)
 
 
 # ------------------------------------------------------------------- studies on any axis

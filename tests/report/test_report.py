@@ -259,9 +259,10 @@ def test_compare_puts_two_machines_side_by_side(tmp_path, monkeypatch) -> None:
     assert main(["compare", "reference", str(small), "--out", str(out), "--points", "5"]) == 0
     assert bars == [[2 * 2 * 5 * 2, 2 * 2 * 5 * 2]] and at_headline == [20, 40]
     rows = list(csv.DictReader((out / "compare.csv").open()))
+    # labelled by the names the machine files declare, not by their paths
     assert [(r["machine"], r["support"]) for r in rows] == [
-        ("reference", "fixed-fixed"), ("reference", "fixed-floating"),
-        (str(small), "fixed-fixed"), (str(small), "fixed-floating")]
+        ("reference-40x10", "fixed-fixed"), ("reference-40x10", "fixed-floating"),
+        ("small-25x5", "fixed-fixed"), ("small-25x5", "fixed-floating")]
     ref, other = rows[0], rows[2]
     change = float(other["stiffness_min_n_per_m"]) / float(ref["stiffness_min_n_per_m"]) - 1.0
     assert float(other["stiffness_min_change_from_first"]) == pytest.approx(change, rel=1e-12)
@@ -288,3 +289,12 @@ def test_the_stroke_figure_draws_the_sweeps_it_is_given(machine: Machine) -> Non
     expected = [(s + side * dodge, float(f)) for sw, side in zip(sweeps, (-1, 1))
                 for s, freqs in zip(strokes, sw.lowest_frequencies_hz) for f in freqs[:4]]
     np.testing.assert_allclose(markers, expected, rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_compare_tells_two_machines_of_one_name_apart_by_their_files(tmp_path) -> None:
+    copy = tmp_path / "copy.toml"
+    copy.write_text((Path(__file__).resolve().parents[2] / "examples" / "machines" / "reference-40x10.toml").read_text())
+    assert main(["compare", "reference", str(copy), "--out", str(tmp_path / "cmp"), "--points", "3"]) == 0
+    rows = list(csv.DictReader((tmp_path / "cmp" / "compare.csv").open()))
+    assert sorted({r["machine"] for r in rows}) == [f"reference-40x10 ({copy})", "reference-40x10 (reference)"]

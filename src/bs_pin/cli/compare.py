@@ -37,11 +37,14 @@ def run(args: argparse.Namespace) -> int:
 
     options.check_option_count(args.points, "--points", 3)
     out = options.out_folder(args)
-    machines = []
-    for name in args.machines:
-        args.machine = None if name == "reference" else name
-        machine = options.machine_from_args(args)
-        machines.append((name, machine))
+    loaded = []
+    for given in args.machines:
+        args.machine = None if given == "reference" else given
+        loaded.append((given, options.machine_from_args(args)))
+    # each machine by the name its file declares; where two share one (a machine and its
+    # calibrated copy), the file as given beside it
+    names = [m.name for _, m in loaded]
+    machines = [(m.name if names.count(m.name) == 1 else f"{m.name} ({given})", m) for given, m in loaded]
     curves, heads = {}, {}
     bar, tick = options.progress_bar(len(machines) * len(SUPPORTS) * args.points * 2, "compare")
     with bar:

@@ -47,8 +47,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                         "mode) and writes the mode shapes at them")
     p.add_argument("--out", required=True, metavar="FILE", help="modal-table CSV to write")
     p.add_argument("--append", action="store_true", help="add the rows to --out (and its shapes file)")
-    p.add_argument("--band", type=options.FREQUENCY, nargs=2, default=[5.0, 600.0], metavar=("LO", "HI"),
-                   help="frequency band [Hz] of the analysis (default 5 600)")
+    p.add_argument("--band", type=options.FREQUENCY, nargs=2, metavar=("LO", "HI"),
+                   help="frequency band [Hz] of the analysis (default: the file's measured lines from 5 Hz; one partly "
+                        "outside them is clipped to them)")
     p.add_argument("--max-order", type=int, default=ema.DEFAULT_ORDER, metavar="N",
                    help=f"highest LSCF polynomial order (default {ema.DEFAULT_ORDER}; model orders up to 2N)")
     p.add_argument("--stability-png", metavar="FILE",
@@ -107,7 +108,9 @@ def run(args: argparse.Namespace) -> int:
         if args.sensors else None
     sensors = read_sensors(args.sensors, "--sensors") if args.sensors else None
     frfs = read_frf_uff(args.frf, "FRF.uff")
-    lo, hi = args.band
+    lo, hi, note = ema.band_of(frfs, args.band, "--band")
+    if note:
+        print(f"bs-pin: note: {note}", file=sys.stderr)
     ema.check_band(frfs, lo, hi, "--band")
     result = ema.identify(frfs, lo, hi, options.check_option_count(args.max_order, "--max-order", ema.MIN_ORDER))
     u, v = args.workpiece_at or (0.0, 0.0)

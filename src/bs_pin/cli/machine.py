@@ -1,4 +1,4 @@
-"""``bs-pin machine show|check FILE``: every resolved value with its source, and the catalogue checks."""
+"""``bs-pin machine show|check [FILE | --machine FILE]``: every resolved value with its source, and the catalogue checks."""
 
 from __future__ import annotations
 
@@ -6,8 +6,9 @@ import argparse
 import json
 from typing import Any
 
+from ..errors import BsPinError
 from ..model import catalogue
-from ..model.machine import Machine, resolved_values, unit_of
+from ..model.machine import SUPPORTS, Machine, resolved_values, unit_of
 from ..studies.checks import screw_checks
 from ..model.units import engineering
 from . import options
@@ -23,15 +24,20 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     for name, helptext in (("show", "every resolved value, SI and engineering units, and its source"),
                            ("check", "critical speed and buckling load of the screw")):
         q = inner.add_parser(name, help=helptext)
-        q.add_argument("file", nargs="?", metavar="FILE", help="machine TOML (default: the reference machine)")
-        q.add_argument("--allow-implausible", action="store_true", help=argparse.SUPPRESS)
+        q.add_argument("file", nargs="?", metavar="FILE", help="machine TOML (the same as --machine FILE)")
+        options.add_machine(q)
+        if name == "check":
+            q.add_argument("--support", choices=SUPPORTS, action="append",
+                           help="only this mounting (repeatable; default: every one)")
         q.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
         q.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    args.machine = args.file
+    if args.file is not None and args.machine is not None and args.file != args.machine:
+        raise BsPinError(f"FILE = {args.file!r} and --machine = {args.machine!r}: give the machine once")
+    args.machine = args.machine or args.file
     machine = options.machine_from_args(args)
     if args.what == "show":
         values = resolved_values(machine)
@@ -40,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             print(show_table(machine, values))
         return 0
-    checks = screw_checks(machine)
+    checks = [r for r in screw_checks(machine) if not args.support or r["support"] in args.support]
     if args.json:
         print(json.dumps(checks, indent=2))
     else:

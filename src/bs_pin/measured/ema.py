@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -64,6 +65,29 @@ class EmaResult:
         """Relative difference |H_rec - H| / |H| (RMS over the band) of every response."""
         h = self.measured.frf[:, self.band_lines]
         return np.sqrt(np.mean(np.abs(self.reconstructed - h) ** 2, axis=1) / np.mean(np.abs(h) ** 2, axis=1))
+
+
+DEFAULT_LOWER_HZ = 5.0  # [Hz] the default band's lower end (if the file's lines reach below it)
+
+
+def band_of(frfs: FrfSet, band: Sequence[float] | None, name: str = "band") -> tuple[float, float, str | None]:
+    """(lower, upper [Hz], a note or None): the band to analyse. None: the file's measured lines,
+    from DEFAULT_LOWER_HZ up (an accelerance falls to zero towards 0 Hz, where a feed axis has no
+    mode, and the poles' fit needs its lines off zero). A band partly outside the lines is
+    clipped to them (the note says so); one wholly outside is refused."""
+    f = frfs.frequencies_hz
+    if band is None:
+        return max(float(f[0]), min(DEFAULT_LOWER_HZ, float(f[-1]) / 2)), float(f[-1]), None
+    lower, upper = (float(x) for x in band)
+    if not (math.isfinite(lower) and math.isfinite(upper) and 0.0 <= lower < upper):
+        raise EmaError(f"{name} = [{lower!r}, {upper!r}]: must be two frequencies 0 <= lower < upper [Hz]")
+    if upper <= f[0] or lower >= f[-1]:
+        raise EmaError(f"{name} = [{lower:g}, {upper:g}] Hz: lies outside the measured lines "
+                       f"[{f[0]:g}, {f[-1]:g}] Hz")
+    lo, hi = max(lower, float(f[0])), min(upper, float(f[-1]))
+    note = None if (lo, hi) == (lower, upper) else (
+        f"{name} = [{lower:g}, {upper:g}] Hz clipped to the measured lines: [{lo:g}, {hi:g}] Hz")
+    return lo, hi, note
 
 
 def check_band(frfs: FrfSet, lower: float, upper: float, name: str = "band") -> tuple[float, float]:
@@ -155,8 +179,9 @@ def identify(frfs: FrfSet, lower: float = 5.0, upper: float = 600.0, max_order: 
     freqs = wn / (2 * np.pi)
     damping = -np.real(poles) / wn
     order = np.argsort(freqs)
-    lines = np.flatnonzero((f >= lower) & (f <= upper))
-    rec = np.asarray(reconstructed)[:, lines]  # sdypy-EMA reconstructs every line up to its upper
+    rec_all = np.asarray(reconstructed)  # sdypy-EMA reconstructs the lines below its upper (not the last one)
+    lines = np.flatnonzero((f >= lower) & (f <= upper) & (np.arange(len(f)) < rec_all.shape[1]))
+    rec = rec_all[:, lines]
     return EmaResult(freqs[order], damping[order], np.array([p[3] for p in picked])[order],
                      np.asarray(shapes)[:, order], np.asarray(constants)[:, order], orders, (lower, upper),
                      frfs, rec, lines)
@@ -169,4 +194,4 @@ def feed_mode_of(result: EmaResult, response: int) -> int:
 
 
 __all__ = ["EmaError", "EmaResult", "OrderPoles", "identify", "stability", "select_poles", "feed_mode_of",
-           "check_band"]
+           "check_band", "band_of"]

@@ -13,11 +13,15 @@ The conventions (docs/machine.md has them with their sources):
   the mass the mean of the nominal and root diameters (the threaded screw's metal, to a few %).
 - **Support-bearing sets** of angular-contact rows (contact angle alpha, 60 deg for ball-screw
   support bearings): the catalogue lists the set's axial rigidity K_a for its arrangement (DB,
-  DF, DT; DBD, DFD, DTD; DBB, DFF, DTT). Each of the n rows is a spring of k_row = K_a / n
-  along its contact line, so its radial rigidity is k_row cot^2(alpha) and the set's is
-  K_r = K_a cot^2(alpha). With the load-centre spread a of the set (the distance between the
-  outermost rows' pressure centres on the axis, from the catalogue drawing), the rows sit
-  evenly over a and the tilt rigidity is sum_i k_row cot^2(alpha) x_i^2.
+  DF, DT; DBD, DFD, DTD; DBB, DFF, DTT). Each of the n rows is a ring of Z balls, each a
+  spring along its contact line at the angle psi_j around the axis; the row's axial rigidity
+  is K_a / n, and summing its balls (the radial part of each is cot(alpha) times its axial
+  part, and the mean of cos^2 psi_j is 1/2) gives its radial rigidity
+  k_r = (K_a / n) cot^2(alpha) / 2, so the set's is K_r = K_a cot^2(alpha) / 2 (60 deg: K_a / 6).
+  Every contact line of a row meets the axis at the row's load centre; with the load-centre
+  spread a of the set (the distance between the outermost rows' load centres on the axis, from
+  the catalogue drawing), the load centres sit evenly over a and the tilt rigidity about the
+  set's centre is sum_i k_r x_i^2 (docs/machine.md derives both).
 - **Guide blocks**: the catalogue's radial, reverse-radial and lateral rigidities per block; the
   normal (vertical) spring of the linear model is the mean of radial and reverse radial (a
   linear spring cannot differ up and down), the lateral one the lateral rigidity.
@@ -54,7 +58,8 @@ def bearing_set(axial: float, arrangement: str, contact_angle: float = SUPPORT_B
     """(radial [N/m], tilt [N*m/rad] or None without ``spread``) of a bearing set from its
     catalogue axial rigidity [N/m], arrangement, contact angle [rad] and load-centre spread [m]."""
     rows = ARRANGEMENT_ROWS[arrangement]
-    per_row_radial = axial / rows / math.tan(contact_angle) ** 2
+    # a ring of balls: each ball's radial share is cot^2(alpha) times its axial one, along cos psi
+    per_row_radial = axial / rows / math.tan(contact_angle) ** 2 / 2.0
     radial = rows * per_row_radial
     if spread is None:
         return radial, None

@@ -216,6 +216,19 @@ def _real(unit: str) -> Rule:
     return _bounded(f"must be a finite number [{unit}]", math.isfinite, unit)
 
 
+def _contact_angle(field: str, value: Any) -> float:
+    """An angular-contact angle, strictly between 0 and 90 degrees (0: a radial bearing with no
+    axial stiffness, 90: a thrust bearing with no radial one). A bare number is radians: one
+    above 2 pi was meant in degrees."""
+    allowed = "must be an angle strictly between 0 and 90 deg (e.g. \"60 deg\"; a bare number is radians)"
+    x = _number(field, value, allowed, "rad")
+    if not isinstance(value, str) and is_finite_number(value) and x > 2.0 * math.pi:
+        raise ConfigError(field, value, f"{allowed}; in degrees? write '{value:g} deg'")
+    if not 0.0 < x < 0.5 * math.pi:
+        raise ConfigError(field, value, allowed)
+    return x
+
+
 def _fraction(field: str, value: Any) -> float:
     x = _number(field, value, "must be a number with 0 < value <= 1 [-]")
     if not 0.0 < x <= 1.0:
@@ -319,7 +332,7 @@ OPTIONAL: dict[str, dict[str, Rule]] = {
             "catalogue_rigidity": _positive("N/m"), "preload": _positive("N"),
             "dynamic_load_rating": _positive("N"), "catalogue_factor": _fraction},
     "bearing": {"catalogue_axial": _positive("N/m"), "arrangement": _choice(tuple(catalogue.ARRANGEMENT_ROWS)),
-                "contact_angle": _positive("rad"), "spread": _positive("m")},
+                "contact_angle": _contact_angle, "spread": _positive("m")},
     "guides": {"catalogue_radial": _positive("N/m"), "catalogue_reverse_radial": _positive("N/m"),
                "catalogue_lateral": _positive("N/m")},
     "coupling": {"inertia": _non_negative("kg*m^2")},
@@ -364,6 +377,9 @@ def _resolve(section: str, given: dict[str, Any], where: Callable[[str], str | N
             need(keys, "a catalogue nut rigidity needs")
             factor = values.pop("catalogue_factor", catalogue.NUT_FACTOR)
             k_cat, preload, rating = (values.pop(k) for k in keys)
+            if preload >= rating:  # the nut would be loaded beyond its rating before any work
+                raise ConfigError("nut.preload", preload, f"must be below nut.dynamic_load_rating = {rating:g} N "
+                                  "(preloads are 1-15 % of it)", where("preload"), shown=f"{preload:g} N")
             derive("axial", catalogue.nut_axial_stiffness(k_cat, preload, rating, factor),
                    f"{factor:g} x catalogue_rigidity x (preload / (0.1 x dynamic_load_rating))^(1/3)", keys)
         elif "catalogue_factor" in given:
