@@ -261,6 +261,20 @@ def test_a_contact_angle_within_the_quarter_is_taken_in_any_unit() -> None:
     assert a.bearing.radial == pytest.approx(b.bearing.radial, rel=1e-12)
 
 
+def test_the_yield_limit_governs_the_small_axis_fixed_fixed(capsys) -> None:
+    """THK's P_2 = 116 d_r^2 (d_r in mm): 55.6 kN for the 25 x 5 screw's 21.9 mm root, below
+    half its fixed-fixed buckling load (71.7 kN); fixed-floating buckling still governs."""
+    small = str(ROOT / "examples" / "machines" / "small-25x5.toml")
+    assert main(["machine", "check", "--json", "--machine", small]) == 0
+    ff, fl = json.loads(capsys.readouterr().out)
+    d_mm = machine_from_toml(Path(small).read_text()).screw.diameter * 1e3
+    assert ff["yield_load_n"] == pytest.approx(116 * d_mm**2, rel=1e-12) == fl["yield_load_n"]
+    assert ff["load_limit"] == "yield" and ff["permissible_load_n"] == ff["yield_load_n"] < 0.5 * ff["buckling_load_n"]
+    assert fl["load_limit"] == "buckling" and fl["permissible_load_n"] == pytest.approx(0.5 * fl["buckling_load_n"])
+    assert main(["machine", "check", "--machine", small]) == 0
+    assert "55.6  yield" in capsys.readouterr().out
+
+
 # ------------------------------------------------------------------- studies on any axis
 def test_the_study_plan_is_the_papers_on_the_reference_machine() -> None:
     plan = study_plan(reference_machine())

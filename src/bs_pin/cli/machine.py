@@ -74,13 +74,15 @@ def check_table(machine: Machine, rows: list[dict[str, float | str]]) -> str:
              "the supports",
              f"critical speed n_c = 60 lambda^2/(2 pi L^2) sqrt(E I/(rho A)), permissible "
              f"{catalogue.CRITICAL_SPEED_SAFETY:g} n_c; buckling P_k = eta pi^2 E I/L^2, permissible "
-             f"{catalogue.BUCKLING_SAFETY:g} P_k (docs/machine.md)", "",
+             f"{catalogue.BUCKLING_SAFETY:g} P_k or the yield limit P_2 = 116 d_r^2 (d_r in mm), the lower "
+             "(docs/machine.md)", "",
              f"{'support':<16}{'n_c [1/min]':>12}{'permitted':>11}{'model alone':>13}{'with nut':>10}"
-             f"{'P_k [kN]':>10}{'permitted':>11}"]
+             f"{'P_k [kN]':>10}{'P_2 [kN]':>10}{'permitted':>11}  limit"]
     for r in rows:
         lines.append(f"{r['support']:<16}{r['critical_speed_rpm']:>12.0f}{r['permissible_speed_rpm']:>11.0f}"
                      f"{r['model_screw_alone_rpm']:>13.0f}{r['model_with_nut_rpm']:>10.0f}"
-                     f"{r['buckling_load_n'] / 1e3:>10.1f}{r['permissible_load_n'] / 1e3:>11.1f}")
+                     f"{r['buckling_load_n'] / 1e3:>10.1f}{r['yield_load_n'] / 1e3:>10.1f}"
+                     f"{r['permissible_load_n'] / 1e3:>11.1f}  {r['load_limit']}")
     lines.append("model: 60 x the first bending frequency [1/min] of the refined screw (33 bodies) at "
                  "mid-stroke, alone (the nut's radial and tilt springs released: the catalogue's case, which "
                  "also takes the supports as rigid) and with the nut, which holds the screw in the middle")

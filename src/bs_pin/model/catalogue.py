@@ -28,8 +28,8 @@ The conventions (docs/machine.md has them with their sources):
 - **Critical speed** (catalogue formula, Euler-Bernoulli beam between the supports):
   n_c = 60 lambda^2 / (2 pi L^2) sqrt(E I / (rho A)) [1/min], lambda = 4.730 (fixed-fixed),
   3.927 (fixed-supported: the fixed-floating support), and a permissible speed of 0.8 n_c.
-- **Buckling load**: P_k = eta pi^2 E I / L^2 with eta = 4 (fixed-fixed), 2 (fixed-supported),
-  and a permissible load of 0.5 P_k.
+- **Buckling load**: P_k = eta pi^2 E I / L^2 with eta = 4 (fixed-fixed), 2 (fixed-supported);
+  the permissible load is the lower of 0.5 P_k and the yield limit P_2 = 116 d_r^2 [N], d_r in mm.
 """
 
 from __future__ import annotations
@@ -88,13 +88,27 @@ def buckling_load(support: str, span: float, root_diameter: float, youngs_modulu
 def screw_limits(span: float, root_diameter: float, youngs_modulus: float, density: float,
                  supports: tuple[str, ...] = ("fixed-fixed", "fixed-floating")) -> list[dict[str, float | str]]:
     """The catalogue critical speed and buckling load for each support, with their safety
-    factors applied: [{"support", "critical_speed_rpm", "permissible_speed_rpm",
-    "buckling_load_n", "permissible_load_n"}, ...]."""
+    factors applied, and the screw's yield limit: [{"support", "critical_speed_rpm",
+    "permissible_speed_rpm", "buckling_load_n", "yield_load_n", "permissible_load_n",
+    "load_limit"}, ...]. The permissible load is the lower of 0.5 P_k and the yield load
+    (``load_limit`` names which governs)."""
     out: list[dict[str, float | str]] = []
+    p_y = yield_load(root_diameter)
     for support in supports:
         n_c = critical_speed_rpm(support, span, root_diameter, youngs_modulus, density)
         p_k = buckling_load(support, span, root_diameter, youngs_modulus)
         out.append({"support": support, "critical_speed_rpm": n_c,
                     "permissible_speed_rpm": CRITICAL_SPEED_SAFETY * n_c,
-                    "buckling_load_n": p_k, "permissible_load_n": BUCKLING_SAFETY * p_k})
+                    "buckling_load_n": p_k, "yield_load_n": p_y,
+                    "permissible_load_n": min(BUCKLING_SAFETY * p_k, p_y),
+                    "load_limit": "buckling" if BUCKLING_SAFETY * p_k <= p_y else "yield"})
     return out
+
+
+YIELD_LOAD_PER_MM2 = 116.0  # [N/mm^2] the catalogues' permissible tensile-compressive load P_2 = 116 d_r^2
+
+
+def yield_load(root_diameter: float) -> float:
+    """[N] the screw's permissible load from its yield stress, P_2 = 116 d_r^2 with d_r in mm
+    (THK's formula; the screw shaft's allowable stress on its root section)."""
+    return YIELD_LOAD_PER_MM2 * (root_diameter * 1e3) ** 2
