@@ -254,6 +254,24 @@ def test_catalogue_values_that_cannot_be_are_refused_naming_the_field(tmp_path, 
     assert err.startswith(f"bs-pin: error: {path}{message}") and "\n" not in err, err
 
 
+@pytest.mark.parametrize(("written", "outcome"), [
+    ('"df"', "DF"), ('" Df "', "DF"),
+    ('"DFX"', "bearing.arrangement = 'DFX': must be one of DB, DF, DT, DBD, DFD, DTD, DBB, DFF, DTT; "
+              "did you mean 'DF'?"),
+    ('"QQ"', "bearing.arrangement = 'QQ': must be one of DB, DF, DT, DBD, DFD, DTD, DBB, DFF, DTT"),
+])
+def test_a_bearing_arrangement_in_any_case_or_a_near_miss_named(written: str, outcome: str) -> None:
+    text = (ROOT / "examples" / "machines" / "small-25x5.toml").read_text()
+    text = text.replace('arrangement = "DF"', f"arrangement = {written}")
+    if len(outcome) <= 3:
+        assert machine_from_toml(text).bearing.radial == pytest.approx(
+            machine_from_toml(text.replace(f"arrangement = {written}", 'arrangement = "DF"')).bearing.radial, rel=1e-15)
+    else:
+        with pytest.raises(ConfigError) as info:
+            machine_from_toml(text)
+        assert str(info.value).endswith(outcome)
+
+
 def test_a_contact_angle_within_the_quarter_is_taken_in_any_unit() -> None:
     text = (ROOT / "examples" / "machines" / "small-25x5.toml").read_text()
     a = machine_from_toml(text)

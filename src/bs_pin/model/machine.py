@@ -216,6 +216,18 @@ def _real(unit: str) -> Rule:
     return _bounded(f"must be a finite number [{unit}]", math.isfinite, unit)
 
 
+def _arrangement(field: str, value: Any) -> str:
+    """A bearing set's arrangement by its catalogue letters, in any case ("db" is DB)."""
+    choices = tuple(catalogue.ARRANGEMENT_ROWS)
+    allowed = "must be one of " + ", ".join(choices)
+    if not isinstance(value, str):
+        raise ConfigError(field, value, allowed)
+    if value.strip().upper() in choices:
+        return value.strip().upper()
+    close = difflib.get_close_matches(value.strip().upper(), list(choices), n=1, cutoff=0.5)
+    raise ConfigError(field, value, allowed + (f"; did you mean {close[0]!r}?" if close else ""))
+
+
 def _contact_angle(field: str, value: Any) -> float:
     """An angular-contact angle, strictly between 0 and 90 degrees (0: a radial bearing with no
     axial stiffness, 90: a thrust bearing with no radial one). A bare number is radians: one
@@ -331,7 +343,7 @@ OPTIONAL: dict[str, dict[str, Rule]] = {
     "nut": {"screw_contact": _choice(NUT_CONTACTS),
             "catalogue_rigidity": _positive("N/m"), "preload": _positive("N"),
             "dynamic_load_rating": _positive("N"), "catalogue_factor": _fraction},
-    "bearing": {"catalogue_axial": _positive("N/m"), "arrangement": _choice(tuple(catalogue.ARRANGEMENT_ROWS)),
+    "bearing": {"catalogue_axial": _positive("N/m"), "arrangement": _arrangement,
                 "contact_angle": _contact_angle, "spread": _positive("m")},
     "guides": {"catalogue_radial": _positive("N/m"), "catalogue_reverse_radial": _positive("N/m"),
                "catalogue_lateral": _positive("N/m")},
