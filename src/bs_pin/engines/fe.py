@@ -333,10 +333,10 @@ def lead_nut_springs(axial: float, lead: float, radius: float, count: int = LEAD
     """
     if count < 3:
         raise ArgumentError(f"a lead nut needs at least 3 thread springs, not {count}",
-                            'count', count, 'at least 3 thread springs')
+                            "count", count, "at least 3 thread springs")
     if not (axial > 0 and radius > 0):
         raise ArgumentError("the thread springs need an axial stiffness > 0 and a radius > 0",
-                            'axial', axial, 'an axial stiffness > 0 and a radius > 0')
+                            "axial", axial, "an axial stiffness > 0 and a radius > 0")
     norm = math.hypot(radius, lead)
     a = radius / norm
     springs = []
@@ -574,7 +574,7 @@ def run_eigen(ops, n_modes: int, n_dofs: int, solver: str) -> tuple[np.ndarray, 
     the highest mode kept is an error. Its console banner goes to /dev/null.
     """
     if solver not in SOLVERS:
-        raise ArgumentError(f"solver must be one of {SOLVERS}, not {solver!r}", 'solver', solver, f"one of {SOLVERS}")
+        raise ArgumentError(f"solver must be one of {SOLVERS}, not {solver!r}", "solver", solver, f"one of {SOLVERS}")
     if solver == "genBandArpack":
         if n_modes >= n_dofs:
             raise ModelError(f"ARPACK needs n_modes < n_dofs = {n_dofs}; use fullGenLapack")
@@ -638,7 +638,7 @@ def fe_modes(layout: Layout, screw: Screw,
     check_fe_layout(layout)
     if not elements_per_metre > 0:
         raise ArgumentError(f"elements_per_metre must be > 0, not {elements_per_metre!r}",
-                            'elements_per_metre', elements_per_metre, '> 0')
+                            "elements_per_metre", elements_per_metre, "> 0")
     sections = screw_sections(layout, screw)
     points = shared_points(layout, sections)
     ops.wipe()

@@ -67,6 +67,11 @@ class EmaResult:
         return np.sqrt(np.mean(np.abs(self.reconstructed - h) ** 2, axis=1) / np.mean(np.abs(h) ** 2, axis=1))
 
 
+def _check_order(lower: float, upper: float, name: str) -> None:
+    if not (math.isfinite(lower) and math.isfinite(upper) and 0.0 <= lower < upper):
+        raise EmaError(f"{name} = [{lower!r}, {upper!r}]: must be two frequencies 0 <= lower < upper [Hz]")
+
+
 DEFAULT_LOWER_HZ = 5.0  # [Hz] the default band's lower end (if the file's lines reach below it)
 
 
@@ -79,8 +84,7 @@ def band_of(frfs: FrfSet, band: Sequence[float] | None, name: str = "band") -> t
     if band is None:
         return max(float(f[0]), min(DEFAULT_LOWER_HZ, float(f[-1]) / 2)), float(f[-1]), None
     lower, upper = (float(x) for x in band)
-    if not (math.isfinite(lower) and math.isfinite(upper) and 0.0 <= lower < upper):
-        raise EmaError(f"{name} = [{lower!r}, {upper!r}]: must be two frequencies 0 <= lower < upper [Hz]")
+    _check_order(lower, upper, name)
     if upper <= f[0] or lower >= f[-1]:
         raise EmaError(f"{name} = [{lower:g}, {upper:g}] Hz: lies outside the measured lines "
                        f"[{f[0]:g}, {f[-1]:g}] Hz")
@@ -92,8 +96,7 @@ def band_of(frfs: FrfSet, band: Sequence[float] | None, name: str = "band") -> t
 
 def check_band(frfs: FrfSet, lower: float, upper: float, name: str = "band") -> tuple[float, float]:
     f = frfs.frequencies_hz
-    if not (math.isfinite(lower) and math.isfinite(upper) and 0.0 <= lower < upper):
-        raise EmaError(f"{name} = [{lower!r}, {upper!r}]: must be two frequencies 0 <= lower < upper [Hz]")
+    _check_order(lower, upper, name)
     if upper > f[-1] or lower < f[0] and lower > 0.0 and f[0] > lower:
         raise EmaError(f"{name} = [{lower!r}, {upper!r}]: must lie within the measured lines "
                        f"[{f[0]:g}, {f[-1]:g}] Hz")

@@ -590,7 +590,7 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
         side = with_wp[0].side
         if any(wp.side != side for wp in with_wp):
             raise ArgumentError("a batch of configurations takes one workpiece side",
-                                'workpieces', workpieces, 'one workpiece side for the whole batch')
+                                "workpieces", workpieces, "one workpiece side for the whole batch")
         mass = np.array([wp.mass if wp is not None else 0.0 for wp in workpieces])
         at = np.array([wp.at if wp is not None else (0.0, 0.0) for wp in workpieces], dtype=float)
         centre = np.stack([table_centre[:, 0] + at[:, 0], table_centre[:, 1] + at[:, 1],
@@ -679,7 +679,7 @@ def as_batch(layout: Layout) -> LayoutBatch:
             inertia = np.asarray(p.inertia_about_centre, dtype=float)
             if np.any(inertia != np.diag(np.diag(inertia))):
                 raise ArgumentError(f"part {p.name!r}: a batch takes axis-aligned parts (a diagonal inertia)",
-                                    'parts', p.name, 'axis-aligned parts (a diagonal inertia)')
+                                    "parts", p.name, "axis-aligned parts (a diagonal inertia)")
             parts.append(PartBatch(p.name, body.name, p.shape, p.rgba, np.array([p.mass]),
                                    np.array([p.centre_world], dtype=float), np.diag(inertia)[None, :],
                                    np.array([p.dims], dtype=float)))

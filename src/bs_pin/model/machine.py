@@ -224,8 +224,7 @@ def _arrangement(field: str, value: Any) -> str:
         raise ConfigError(field, value, allowed)
     if value.strip().upper() in choices:
         return value.strip().upper()
-    close = difflib.get_close_matches(value.strip().upper(), list(choices), n=1, cutoff=0.5)
-    raise ConfigError(field, value, allowed + (f"; did you mean {close[0]!r}?" if close else ""))
+    raise ConfigError(field, value, allowed + _did_you_mean(value.strip().upper(), choices))
 
 
 def _contact_angle(field: str, value: Any) -> float:
@@ -234,7 +233,7 @@ def _contact_angle(field: str, value: Any) -> float:
     above 2 pi was meant in degrees."""
     allowed = "must be an angle strictly between 0 and 90 deg (e.g. \"60 deg\"; a bare number is radians)"
     x = _number(field, value, allowed, "rad")
-    if not isinstance(value, str) and is_finite_number(value) and x > 2.0 * math.pi:
+    if not isinstance(value, str) and x > 2.0 * math.pi:
         raise ConfigError(field, value, f"{allowed}; in degrees? write '{value:g} deg'")
     if not 0.0 < x < 0.5 * math.pi:
         raise ConfigError(field, value, allowed)
@@ -431,10 +430,14 @@ def _resolve(section: str, given: dict[str, Any], where: Callable[[str], str | N
     return values, sources
 
 
+def _did_you_mean(text: str, valid: tuple[str, ...] | list[str]) -> str:
+    """'; did you mean 'x'?' for the closest valid name, or nothing."""
+    close = difflib.get_close_matches(text, list(valid), n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
 def _suggest(key: str, valid: tuple[str, ...] | list[str]) -> str:
-    close = difflib.get_close_matches(key, list(valid), n=1, cutoff=0.6)
-    hint = f"; did you mean {close[0]!r}?" if close else ""
-    return "unknown key" + hint + " Valid keys: " + ", ".join(valid)
+    return "unknown key" + _did_you_mean(key, valid) + " Valid keys: " + ", ".join(valid)
 
 
 def _line_of(text: str | None, section: str, key: str | None) -> int | None:
@@ -768,7 +771,7 @@ def check_plausible(m: Machine, plausibility: str = "error",
     (``"off"``). ``hint`` says how to let a research case through. Returns the messages."""
     if plausibility not in ("error", "warn", "off"):
         raise ArgumentError(f"plausibility = {plausibility!r}: must be 'error', 'warn' or 'off'",
-                            'plausibility', plausibility, "'error', 'warn' or 'off'")
+                            "plausibility", plausibility, "'error', 'warn' or 'off'")
     messages = []
     for key, value in resolved_values(m).items():
         base = re.sub(r"\[\d+\]", "", key)

@@ -89,7 +89,7 @@ def parse_quantity_bytes(text: str) -> float:
             value = float(_registry().Quantity(text.strip()).to("byte").magnitude)
         except Exception:  # noqa: BLE001 - pint raises anything on junk
             raise ArgumentError(f"{text!r} is not a memory size (bytes, or e.g. '2 GB')",
-                                'text', text, "a memory size: bytes, or with a unit ('2 GB')") from None
+                                "text", text, "a memory size: bytes, or with a unit ('2 GB')") from None
     if not math.isfinite(value) or value <= 0:
-        raise ArgumentError(f"{text!r} is not a positive memory size", 'text', text, 'a positive memory size')
+        raise ArgumentError(f"{text!r} is not a positive memory size", "text", text, "a positive memory size")
     return value

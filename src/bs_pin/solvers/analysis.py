@@ -177,7 +177,7 @@ def build_system(layout: Layout, path: str = "multibody") -> System:
         return multibody_system(layout_to_urdf(layout))
     if path == "lumped":
         return lumped_system(layout)
-    raise ArgumentError(f"path must be one of {PATHS}, not {path!r}", 'path', path, f"one of {PATHS}")
+    raise ArgumentError(f"path must be one of {PATHS}, not {path!r}", "path", path, f"one of {PATHS}")
 
 
 def analyse_system(system: System, body_kinds: dict[str, str] | None = None) -> Analysis:
@@ -211,7 +211,7 @@ def analyse(layout: Layout, path: str = "multibody", count: int = 10) -> Analysi
     if path == "banded":
         return analyse_banded(layout, count)
     if path not in PATHS:
-        raise ArgumentError(f"path must be one of {PATHS}, not {path!r}", 'path', path, f"one of {PATHS}")
+        raise ArgumentError(f"path must be one of {PATHS}, not {path!r}", "path", path, f"one of {PATHS}")
     check_memory(dense_memory_bytes(6 * len(layout.bodies), path), f"the {path} path", len(layout.bodies) * 6)
     return replace(analyse_system(build_system(layout, path), kinds), segments=layout.segments)
 

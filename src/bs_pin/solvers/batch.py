@@ -283,7 +283,7 @@ def layout_batch(plan: SweepPlan, strokes, workpieces: Sequence[Workpiece | None
     any layout and refused when the plan was built without a workpiece and one is given."""
     if workpieces is not None and plan.workpiece_side is None and any(w is not None for w in workpieces):
         raise ArgumentError("this sweep plan was built without a workpiece",
-                            'workpiece', None, 'a plan built with a workpiece')
+                            "workpiece", None, "a plan built with a workpiece")
     return build_layout_batch(plan.machine, strokes, plan.support,
                               list(workpieces) if workpieces is not None else None, plan.segments)
 
@@ -468,7 +468,7 @@ def sweep_mode_kinds(plan: SweepPlan | None, result: SweepResult, count: int) ->
         return mode_kinds(result.energy[:, :, :count], result.coordinate_kinds).tolist()
     if plan is None or result.shapes is None or result.mass is None:
         raise ArgumentError("mode kinds need the shapes: solve with shapes=True first",
-                            'shapes', None, 'a result solved with shapes=True')
+                            "shapes", None, "a result solved with shapes=True")
     phi = result.shapes[:, :, :count]
     energy = phi * np.einsum("nij,njm->nim", result.mass, phi)  # (n, nv, count)
     return mode_kinds(energy, plan.coordinate_kinds).tolist()
@@ -490,7 +490,7 @@ def _side(workpieces: Sequence[Workpiece | None]) -> float | None:
     sides = {w.side for w in workpieces if w is not None}
     if len(sides) > 1:
         raise ArgumentError("one sweep takes one workpiece side",
-                            'workpieces', workpieces, 'one workpiece side for the whole sweep')
+                            "workpieces", workpieces, "one workpiece side for the whole sweep")
     return sides.pop() if sides else None
 
 
@@ -514,7 +514,7 @@ def banded_sweep_part(machine: Machine, support: str, segments: int, side: float
     plan = banded.band_plan_for(machine, support, segments, side)
     if workpieces is not None and side is None and any(w is not None for w in workpieces):
         raise ArgumentError("this sweep plan was built without a workpiece",
-                            'workpiece', None, 'a plan built with a workpiece')
+                            "workpiece", None, "a plan built with a workpiece")
     batch = build_layout_batch(machine, strokes, support, list(workpieces) if workpieces is not None else None,
                                segments)
     r = banded.lowest_modes(plan, batch, count=count, shapes=shapes)

@@ -58,7 +58,7 @@ def nut_model_machine(machine: Machine, nut_model: str) -> Machine:
     """The machine with the lead-coupled nut (as the studies use it) or the diagonal one."""
     if nut_model not in NUT_MODELS_VALIDATED:
         raise ArgumentError(f"nut_model must be one of {NUT_MODELS_VALIDATED}, not {nut_model!r}",
-                            'nut_model', nut_model, f"one of {NUT_MODELS_VALIDATED}")
+                            "nut_model", nut_model, f"one of {NUT_MODELS_VALIDATED}")
     if nut_model == "diagonal":
         return diagonal_nut_machine(machine)
     return dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, model="lead"))
@@ -94,7 +94,7 @@ def _screw_body_at(layout: Layout, x: float):
         if body.kind == "screw" and part.centre_world[0] - part.dims[1] / 2 - 1e-12 <= x <= \
                 part.centre_world[0] + part.dims[1] / 2 + 1e-12:
             return body
-    raise ArgumentError(f"no screw body at x = {x}", 'x', x, 'a point on the screw')
+    raise ArgumentError(f"no screw body at x = {x}", "x", x, "a point on the screw")
 
 
 def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
