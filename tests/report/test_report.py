@@ -268,6 +268,7 @@ def test_compare_puts_two_machines_side_by_side(tmp_path, monkeypatch) -> None:
     assert float(other["stiffness_min_change_from_first"]) == pytest.approx(change, rel=1e-12)
     assert float(ref["feed_min_change_from_first"]) == 0.0
     text = (out / "index.md").read_text()
+    assert text.startswith("# bs_pin comparison — reference-40x10 vs small-25x5\n")
     assert f"{100 * change:+.1f} %" in text and (out / "compare.png").stat().st_size > 10_000
 
 

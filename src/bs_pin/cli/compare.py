@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
                 + build.markdown_table(["machine", "support", *[label for _, label, _, _ in QUANTITIES]], table)
                 + "\n\n![the stroke curves](compare.png)")
         sections = [("Side by side", body), build.provenance_section(provenance)]
-        title = "bs_pin comparison — " + " vs ".join(args.machines)
+        title = "bs_pin comparison — " + " vs ".join(label for label, _ in machines)
         (stage / "index.md").write_text(build.markdown_document(title, sections))
         (stage / "index.html").write_text(build.html_document(title, sections))
         (stage / "provenance.json").write_text(json.dumps(provenance, indent=2) + "\n")
