@@ -6,7 +6,7 @@
 
 - naive:  regenerate the URDF and rebuild the Pinocchio model for every configuration, then
           M, K, eigh, static solve (the plain path of the core: analysis.analyse);
-- fast:   the fast path end to end (bs_pin.solvers.batch: batch layout, assembly, stacked LAPACK);
+- fast:   the fast path end to end (bs_pin.solvers.sweep: batch layout, assembly, stacked LAPACK);
 - lapack: scipy.linalg.eigh(K, M) alone on the very same (M, K) pairs, precomputed: the floor.
 - refined: the refined screw on the banded path (N = 33, 100, 1000) and the dense fast path (N = 33);
 - floor_*: what LAPACK takes for the refined target's 16 lowest modes on the banded path's own
@@ -30,8 +30,9 @@ import numpy as np
 import scipy.linalg
 
 from bs_pin.solvers.analysis import analyse
-from bs_pin.solvers.batch import assemble, layout_batch, plan_for, sweep, task_size
-from bs_pin.model.layout import Workpiece, build_layout, build_layout_batch, workpiece_bounds
+from bs_pin.solvers.plan import assemble, layout_batch, plan_for
+from bs_pin.solvers.sweep import solve, sweep, task_size
+from bs_pin.model.layout import Workpiece, build_layout, workpiece_bounds
 from bs_pin.model.machine import SUPPORTS, reference_machine
 
 
@@ -62,7 +63,7 @@ def run_fast(machine, configs, segments: int = 3) -> None:
         for with_wp in (False, True):
             group = [(s, w) for sup, s, w in configs if sup == support and (w is not None) == with_wp]
             if group:
-                sweep(machine, support, [s for s, _ in group], [w for _, w in group], segments)
+                sweep(machine, [s for s, _ in group], support, [w for _, w in group], segments)
 
 
 def run_naive(machine, configs, segments: int = 3) -> None:
@@ -78,7 +79,7 @@ def matrices(machine, configs, segments: int = 3):
             if not group:
                 continue
             plan = plan_for(machine, support, segments, group[0][1].side if with_wp else None)
-            m, k, _ = assemble(plan, layout_batch(plan, [s for s, _ in group], [w for _, w in group]))
+            m, k, _ = assemble(plan, layout_batch(plan, [s for s, _ in group], [w for _, w in group])).physical(plan)
             pairs += list(zip(m, k))
     return pairs
 
@@ -101,20 +102,18 @@ def refined_rows(machine, strokes: int, repeats: int, n1000_strokes: int = 8) ->
     """The refined screw, measured side by side in this run: stroke sweeps of both supports,
     every mode below 1 kHz and the feed mode, on the banded path (N = 33, 100, 1000) and on the
     dense fast path (the path before the banded one: one Pinocchio model, stacked eigh) at N = 33."""
-    from bs_pin.solvers import banded
-    from bs_pin.solvers.batch import solve
 
     def banded_run(n: int, points: int) -> None:
         for support in SUPPORTS:
-            plan = banded.band_plan_for(machine, support, n, None)
-            batch = build_layout_batch(machine, np.linspace(machine.stroke.min, machine.stroke.max, points),
-                                       support, None, n)
-            banded.lowest_modes(plan, batch)
+            plan = plan_for(machine, support, n, None)
+            solve(plan, layout_batch(plan, np.linspace(machine.stroke.min, machine.stroke.max, points)),
+                  backend="banded")
 
     def dense_run(n: int, points: int) -> None:
         for support in SUPPORTS:
             plan = plan_for(machine, support, n, None)
-            solve(plan, layout_batch(plan, np.linspace(machine.stroke.min, machine.stroke.max, points)))
+            solve(plan, layout_batch(plan, np.linspace(machine.stroke.min, machine.stroke.max, points)),
+                  backend="dense")
 
     banded_run(REFINED_N, 4), banded_run(100, 4), banded_run(1000, 2), dense_run(REFINED_N, 4)  # warm-up
     per = 2 * strokes
@@ -137,11 +136,10 @@ def floor_rows(machine, strokes: int, repeats: int, wanted: int = 16, basis: int
 
     pairs = []
     for support in SUPPORTS:
-        plan = banded.band_plan_for(machine, support, n, None)
-        batch = build_layout_batch(machine, np.linspace(machine.stroke.min, machine.stroke.max, strokes),
-                                   support, None, n)
-        d, b, _, _ = banded.assemble(plan, batch)
-        a = banded.dense(d, b)[:, :plan.nv, :plan.nv]
+        plan = plan_for(machine, support, n, None)
+        batch = layout_batch(plan, np.linspace(machine.stroke.min, machine.stroke.max, strokes))
+        d, b, _ = banded.band_blocks(plan, assemble(plan, batch))
+        a = banded.band_to_dense(d, b)[:, :plan.nv, :plan.nv]
         width = 2 * plan.size - 1
         for m in a:
             lower = np.zeros((width + 1, plan.nv))  # LAPACK's lower band storage
@@ -170,8 +168,6 @@ def floor_rows(machine, strokes: int, repeats: int, wanted: int = 16, basis: int
 def refined_scan(machine, ns: list[int], repeats: int, dense_max: int = 64) -> list[dict]:
     """Cost per configuration against N on the banded path and (N <= dense_max) the dense fast
     path, side by side: stroke sweeps of both supports, fewer strokes for larger N."""
-    from bs_pin.solvers import banded
-    from bs_pin.solvers.batch import solve
 
     rows = []
     for n in ns:
@@ -180,13 +176,13 @@ def refined_scan(machine, ns: list[int], repeats: int, dense_max: int = 64) -> l
 
         def banded_run() -> None:
             for support in SUPPORTS:
-                banded.lowest_modes(banded.band_plan_for(machine, support, n, None),
-                                    build_layout_batch(machine, strokes, support, None, n))
+                plan = plan_for(machine, support, n, None)
+                solve(plan, layout_batch(plan, strokes), backend="banded")
 
         def dense_run() -> None:
             for support in SUPPORTS:
                 plan = plan_for(machine, support, n, None)
-                solve(plan, layout_batch(plan, strokes))
+                solve(plan, layout_batch(plan, strokes), backend="dense")
 
         banded_run()
         row = {"segments": n, "nv": 6 * (n + 1), "configs": 2 * points,
@@ -232,7 +228,7 @@ def pool_rows(machine, cases: str, repeats: int) -> list[dict]:
         times: dict[int, list[float]] = {1: [], 2: []}
         for _ in range(repeats):
             for jobs in (1, 2):
-                times[jobs].append(time_it(lambda: sweep(machine, "fixed-fixed", [0.9] * n, workpieces,
+                times[jobs].append(time_it(lambda: sweep(machine, [0.9] * n, "fixed-fixed", workpieces,
                                                          segments, jobs=jobs), 1))
         step = task_size(n, 6 * (segments + 1), 2)
         rows.append({"segments": segments, "configs": n, "task_configs": step,

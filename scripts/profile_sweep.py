@@ -11,7 +11,7 @@ import pstats
 
 import numpy as np
 
-from bs_pin.solvers.batch import sweep
+from bs_pin.solvers.sweep import sweep
 from bs_pin.model.machine import reference_machine
 
 
@@ -22,10 +22,10 @@ def main() -> None:
     args = parser.parse_args()
     machine = reference_machine()
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, args.strokes)
-    sweep(machine, "fixed-fixed", strokes[:10], segments=args.segments)  # build the model first
+    sweep(machine, strokes[:10], segments=args.segments)  # build the model first
     profile = cProfile.Profile()
     profile.enable()
-    sweep(machine, "fixed-fixed", strokes, segments=args.segments)
+    sweep(machine, strokes, segments=args.segments)
     profile.disable()
     stats = pstats.Stats(profile)
     total = stats.total_tt

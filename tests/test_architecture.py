@@ -79,7 +79,6 @@ LAYERS = (  # from the bottom; a module imports only from its own layer or below
     ("bs_pin.engines",),
     ("bs_pin.solvers",),
     ("bs_pin.measured", "bs_pin.studies"),
-    ("bs_pin.api",),
     ("bs_pin.report", "bs_pin.viewer"),
     ("bs_pin.cli",),
     ("bs_pin",),
@@ -132,7 +131,6 @@ TWINS = {  # the engines' deliberate twins (independent derivations of one quant
     "register", "run",  # ... every command's entry points (cli/main.py's registry calls them)
     "main",  # the two programs: bs-pin (cli.main) and the live viewer's server (viewer.serve)
 }
-PENDING_MERGE = {"SweepResult", "sweep", "assemble", "solve"}  # batch/banded/api: one solver next (#22)
 
 
 def test_no_public_name_is_defined_in_two_modules() -> None:
@@ -141,9 +139,8 @@ def test_no_public_name_is_defined_in_two_modules() -> None:
         for node in ast.parse(path.read_text(encoding="utf-8")).body:
             if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and not node.name.startswith("_"):
                 where.setdefault(node.name, []).append(module)
-    twice = {n: m for n, m in where.items() if len(m) > 1 and n not in TWINS | PENDING_MERGE}
+    twice = {n: m for n, m in where.items() if len(m) > 1 and n not in TWINS}
     assert not twice, twice
-    assert PENDING_MERGE <= {n for n, m in where.items() if len(m) > 1}, "merged: remove it from PENDING_MERGE"
 
 
 def test_no_alias_spellings_of_the_observables() -> None:

@@ -109,7 +109,7 @@ def test_version_after_install() -> None:
     assert out.returncode == 0 and out.stdout.strip() == bs_pin.__version__
 
 
-@pytest.mark.parametrize("module", ["bs_pin.solvers.analysis", "bs_pin.api"])
+@pytest.mark.parametrize("module", ["bs_pin.solvers.analysis", "bs_pin.solvers.sweep"])
 def test_docstring_examples(module: str) -> None:
     import doctest
     import importlib

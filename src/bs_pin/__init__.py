@@ -32,7 +32,7 @@ from .version import VERSION as __version__
 # before its Ctrl-C guard is in place, and a script that needs one module does not pay for all.
 _EXPORTS: dict[str, str] = {
     "Analysis": "solvers.analysis", "ModeInfo": "solvers.analysis", "analyse": "solvers.analysis", "analyse_urdf": "solvers.analysis",
-    "SweepResult": "api", "sweep": "api",
+    "SweepResult": "solvers.plan", "sweep": "solvers.sweep",
     "ArgumentError": "errors", "BsPinError": "errors", "ConfigError": "errors", "ModelError": "errors", "StrokeError": "errors",
     "UrdfError": "errors", "WorkpieceError": "errors",
     "Layout": "model.layout", "Workpiece": "model.layout", "build_layout": "model.layout", "dof_labels": "model.layout",
@@ -43,7 +43,8 @@ _EXPORTS: dict[str, str] = {
 
 if TYPE_CHECKING:  # what type checkers and editors see: the same names, imported as usual
     from .solvers.analysis import Analysis, ModeInfo, analyse, analyse_urdf
-    from .api import SweepResult, sweep
+    from .solvers.plan import SweepResult
+    from .solvers.sweep import sweep
     from .errors import (
         ArgumentError,
         BsPinError,

@@ -33,11 +33,19 @@ from bs_pin.model.layout import (
     build_layout_batch,
 )
 from bs_pin.model.machine import Machine, reference_machine
-from bs_pin.solvers import analysis, banded, batch
+from bs_pin.solvers import analysis, banded
+from bs_pin.solvers import plan as plans
+from bs_pin.solvers import sweep as sweeps
 
 from ..conftest import fuzz, machines, workpieces
 
 TOL = 1e-9
+
+
+def assembled(plan, batch):
+    """The banded backend's blocks of a batch: D, B, h (padded) and the blocks of L^-1."""
+    asm = plans.assemble(plan, batch)
+    return (*banded.band_blocks(plan, asm), asm.l_inv)
 
 
 def _check_against_dense(layout) -> None:
@@ -107,23 +115,23 @@ def test_banded_equals_the_dense_path_for_every_nut_contact(contact: str, segmen
 def test_a_refined_sweep_takes_the_banded_path_and_equals_the_plain_one() -> None:
     m = reference_machine()
     strokes = np.linspace(m.stroke.min, m.stroke.max, 7)
-    r = batch.sweep(m, "fixed-floating", strokes, segments=batch.BANDED_MIN_SEGMENTS + 1, shapes=True)
+    r = sweeps.sweep(m, strokes, "fixed-floating", segments=sweeps.BANDED_MIN_SEGMENTS + 1, shapes=True)
     k = r.frequencies_hz.shape[1]
-    assert 10 <= k < 6 * (batch.BANDED_MIN_SEGMENTS + 2)  # the lowest modes only
+    assert 10 <= k < 6 * (sweeps.BANDED_MIN_SEGMENTS + 2)  # the lowest modes only
     for i, s in enumerate(strokes):
-        one = analysis.analyse(build_layout(m, float(s), "fixed-floating", None, batch.BANDED_MIN_SEGMENTS + 1))
+        one = analysis.analyse(build_layout(m, float(s), "fixed-floating", None, sweeps.BANDED_MIN_SEGMENTS + 1))
         np.testing.assert_allclose(r.frequencies_hz[i], one.frequencies_hz[:k], rtol=TOL)
         assert r.feed_mode[i] == one.feed_mode
         assert r.static_axial_stiffness_n_per_m[i] == pytest.approx(one.static_axial_stiffness_n_per_m, rel=TOL)
-        assert batch.sweep_mode_kinds(None, r, 6)[i] == [one.mode_info(j).kind for j in range(6)]
+        assert sweeps.sweep_mode_kinds(r, 6)[i] == [one.mode_info(j).kind for j in range(6)]
 
 
 def test_the_sturm_count_equals_lapack_eigenvalue_counts() -> None:
     m = reference_machine()
     layout_batch = build_layout_batch(m, [0.3, 0.9], "fixed-fixed", None, 12)
-    plan = banded.plan_of(layout_batch)
-    d, b, _, _ = banded.assemble(plan, layout_batch)
-    eigenvalues = np.linalg.eigvalsh(banded.dense(d, b))
+    plan = plans.plan_of(layout_batch)
+    d, b, _, _ = assembled(plan, layout_batch)
+    eigenvalues = np.linalg.eigvalsh(banded.band_to_dense(d, b))
     for sigma in (1e4, 1e6, 4e7, 3e8):
         expected = np.sum(eigenvalues < sigma, axis=1)
         assert list(banded.negative_count(d, b, np.full(2, sigma))) == list(expected)
@@ -133,7 +141,7 @@ def test_the_sturm_count_equals_lapack_eigenvalue_counts() -> None:
 def test_the_band_is_narrow_whatever_the_number_of_bodies() -> None:
     m = reference_machine()
     for n in (8, 100, 1000):
-        plan = banded.plan_band(m, "fixed-fixed", n)
+        plan = plans.plan_sweep(m, "fixed-fixed", n)
         assert plan.width == 2  # the table next to the nut's screw body
         assert plan.blocks == math.ceil((n + 1) / 2)
 
@@ -251,7 +259,7 @@ def random_band(n: int, blocks: int, s: int, seed: int, shift: float = 0.0):
 # ------------------------------------------------------------------ dense and sparse
 def test_dense_places_every_block_and_its_transpose() -> None:
     d, b = random_band(2, 4, 3, seed=1)
-    a = banded.dense(d, b)
+    a = banded.band_to_dense(d, b)
     assert a.shape == (2, 12, 12)
     for i in range(4):
         np.testing.assert_array_equal(a[:, 3 * i:3 * i + 3, 3 * i:3 * i + 3], d[:, i])
@@ -267,18 +275,18 @@ def test_dense_places_every_block_and_its_transpose() -> None:
 
 def test_the_analytic_chain_has_its_known_eigenvalues() -> None:
     d, b, lam = chain([1.0, 3.5, 7.25], 2.0, 5)
-    np.testing.assert_allclose(np.linalg.eigvalsh(banded.dense(d, b))[0], lam, rtol=1e-13)
+    np.testing.assert_allclose(np.linalg.eigvalsh(banded.band_to_dense(d, b))[0], lam, rtol=1e-13)
 
 
 # ------------------------------------------------------------------ factor and solve
 @pytest.mark.parametrize("blocks", [1, 2, 5])
 def test_factor_and_solve_equal_a_dense_solve(blocks: int) -> None:
     d, b = random_band(3, blocks, 4, seed=blocks, shift=40.0)  # diagonally dominant: positive definite
-    a = banded.dense(d, b)
+    a = banded.band_to_dense(d, b)
     assert np.all(np.linalg.eigvalsh(a) > 0)
     rhs = np.random.default_rng(7).standard_normal((3, 4 * blocks, 2))
     f = banded.factor(d, b)
-    np.testing.assert_allclose(banded.solve(f, rhs), np.linalg.solve(a, rhs), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(banded.solve_factored(f, rhs), np.linalg.solve(a, rhs), rtol=1e-12, atol=1e-14)
     # the kept arrays are what their names say
     assert f.l_inv.shape == (blocks, 3, 4, 4) and f.g.shape == (blocks - 1, 3, 4, 4)
     np.testing.assert_array_equal(f.l_inv_t, np.swapaxes(f.l_inv, 2, 3))
@@ -293,12 +301,12 @@ def test_factor_with_a_shift_per_configuration() -> None:
     sigma = np.array([0.0, 0.5, -3.0])
     f = banded.factor(d, b, sigma)
     rhs = np.random.default_rng(3).standard_normal((3, 18, 1))
-    a = banded.dense(d, b)
+    a = banded.band_to_dense(d, b)
     for i in range(3):
         expected = np.linalg.solve(a[i] - sigma[i] * np.eye(18), rhs[i])
-        np.testing.assert_allclose(banded.solve(f, rhs)[i], expected, rtol=1e-12)
+        np.testing.assert_allclose(banded.solve_factored(f, rhs)[i], expected, rtol=1e-12)
     # a scalar shift is every configuration's
-    np.testing.assert_allclose(banded.solve(banded.factor(d, b, 0.5), rhs)[2],
+    np.testing.assert_allclose(banded.solve_factored(banded.factor(d, b, 0.5), rhs)[2],
                                np.linalg.solve(a[2] - 0.5 * np.eye(18), rhs[2]), rtol=1e-12)
 
 
@@ -307,8 +315,8 @@ def test_factor_rows_keeps_the_configurations_asked_for() -> None:
     f = banded.factor(d, b)
     rhs = np.random.default_rng(4).standard_normal((4, 6, 1))
     which = np.array([False, True, False, True])
-    np.testing.assert_allclose(banded.solve(f.rows(which), rhs[which]), banded.solve(f, rhs)[which], rtol=1e-14)
-    np.testing.assert_allclose(banded.solve(f.rows(np.array([2])), rhs[[2]]), banded.solve(f, rhs)[[2]], rtol=1e-14)
+    np.testing.assert_allclose(banded.solve_factored(f.rows(which), rhs[which]), banded.solve_factored(f, rhs)[which], rtol=1e-14)
+    np.testing.assert_allclose(banded.solve_factored(f.rows(np.array([2])), rhs[[2]]), banded.solve_factored(f, rhs)[[2]], rtol=1e-14)
 
 
 @pytest.mark.parametrize("at", [0, 3])
@@ -335,7 +343,7 @@ def test_the_sturm_count_at_shifts_between_known_eigenvalues() -> None:
 
 def test_the_sturm_count_per_configuration_on_random_matrices() -> None:
     d, b = random_band(3, 6, 4, seed=11)  # indefinite
-    lam = np.linalg.eigvalsh(banded.dense(d, b))
+    lam = np.linalg.eigvalsh(banded.band_to_dense(d, b))
     # a different shift in every configuration, each halfway between two of its eigenvalues
     picks = np.array([3, 11, 20])
     sigma = 0.5 * (lam[np.arange(3), picks] + lam[np.arange(3), picks + 1])
@@ -356,7 +364,7 @@ def test_the_sturm_count_of_one_block() -> None:
 # ------------------------------------------------------------------ the plan
 def test_a_plan_keeps_what_it_was_built_for() -> None:
     m = reference_machine()
-    plan = banded.plan_band(m, "fixed-floating", 12, 0.15)
+    plan = plans.plan_sweep(m, "fixed-floating", 12, 0.15)
     assert plan.machine is m and plan.support == "fixed-floating" and plan.segments == 12
     assert plan.workpiece_side == 0.15
     assert plan.width == 2 and plan.size == 12 and plan.blocks == 7 and plan.padded == 84
@@ -366,26 +374,26 @@ def test_a_plan_keeps_what_it_was_built_for() -> None:
     for a in (plan.end_spring, plan.end_body, plan.end_sign, plan.end_lead, plan.pair_first, plan.pair_second):
         assert not a.flags.writeable  # a cached plan is shared by every sweep: read-only
     # a workpiece is a part of the table: the plan is the one without it
-    bare = banded.plan_band(m, "fixed-floating", 12)
+    bare = plans.plan_sweep(m, "fixed-floating", 12)
     assert bare.workpiece_side is None and bare.body_order == plan.body_order
     # a side that cannot fit on the table is refused as a batch with that cube refuses it
     with pytest.raises(WorkpieceError, match=r"^workpiece side = 5\.0: the cube must fit on the table top"):
-        banded.plan_band(m, "fixed-floating", 12, 5.0)
+        plans.plan_sweep(m, "fixed-floating", 12, 5.0)
     # the defaults: fixed-fixed, 33 segments, no workpiece
-    for default in (banded.plan_band(m), banded.band_plan_for(m)):
-        assert (default.support, default.segments, default.workpiece_side) == ("fixed-fixed", 33, None)
-        assert default.nv == 204  # 33 segments, the nut block, the table
+    for default in (plans.plan_sweep(m), plans.plan_for(m)):
+        assert (default.support, default.segments, default.workpiece_side) == ("fixed-fixed", 3, None)
+        assert default.nv == 24  # the paper's three blocks and the table
     # the same plan, cached
-    assert banded.band_plan_for(m, "fixed-floating", 12, 0.15) is banded.band_plan_for(m, "fixed-floating", 12, 0.15)
-    assert banded.band_plan_for(m, "fixed-floating", 12, 0.15).workpiece_side == 0.15
+    assert plans.plan_for(m, "fixed-floating", 12, 0.15) is plans.plan_for(m, "fixed-floating", 12, 0.15)
+    assert plans.plan_for(m, "fixed-floating", 12, 0.15).workpiece_side == 0.15
 
 
 def test_the_plan_of_a_machine_with_a_short_stroke_range() -> None:
     m = reference_machine()
     short = dataclasses.replace(m, stroke=dataclasses.replace(m.stroke, min=0.5, max=0.6))
     # built at the middle of the range (any stroke outside it is refused)
-    plan = banded.plan_band(short, "fixed-fixed", 8, 0.15)
-    assert plan.body_order == banded.plan_band(m, "fixed-fixed", 8).body_order
+    plan = plans.plan_sweep(short, "fixed-fixed", 8, 0.15)
+    assert plan.body_order == plans.plan_sweep(m, "fixed-fixed", 8).body_order
     with pytest.raises(StrokeError):
         build_layout_batch(short, [0.7], "fixed-fixed", None, 8)
 
@@ -394,7 +402,7 @@ def test_the_plan_of_a_machine_with_a_short_stroke_range() -> None:
 def reference_batch(n: int = 4, segments: int = 20, support: str = "fixed-fixed"):
     m = reference_machine()
     strokes = np.linspace(m.stroke.min, m.stroke.max, n)
-    return m, banded.plan_band(m, support, segments), build_layout_batch(m, strokes, support, None, segments)
+    return m, plans.plan_sweep(m, support, segments), build_layout_batch(m, strokes, support, None, segments)
 
 
 def same_result(a, b, rtol: float = 1e-9) -> None:
@@ -402,7 +410,7 @@ def same_result(a, b, rtol: float = 1e-9) -> None:
     np.testing.assert_array_equal(a.feed_mode, b.feed_mode)
     np.testing.assert_allclose(a.feed_mode_hz, b.feed_mode_hz, rtol=rtol)
     np.testing.assert_allclose(a.static_axial_stiffness_n_per_m, b.static_axial_stiffness_n_per_m, rtol=rtol)
-    np.testing.assert_array_equal(a.sturm_checked, b.sturm_checked)
+    np.testing.assert_array_equal(a.certified, b.certified)
     np.testing.assert_array_equal(a.fallback, b.fallback)
     for x, y in ((a.shapes, b.shapes), (a.energy, b.energy)):
         assert (x is None) == (y is None)
@@ -431,9 +439,9 @@ class Spy:
             self.chunks.append((i, j))
             return configurations(batch, i, j)
 
-        def spy_assemble(plan, batch, load=None):
+        def spy_assemble(plan, batch, load_point=None):
             self.assembled.append(len(batch.strokes))
-            return assemble(plan, batch, load)
+            return assemble(plan, batch, load_point)
 
         monkeypatch.setattr(LayoutBatch, "configurations", spy_configurations)
         monkeypatch.setattr(banded, "assemble", spy_assemble)
@@ -467,7 +475,7 @@ def test_a_chunk_that_found_fewer_modes_is_solved_again_for_the_batch_k(monkeypa
     k = max(widths)
     # what each chunk's Lanczos run certified before the batch's k is known: at least its
     # need, more where the residuals allowed (near the tolerance: how many depends on the CPU)
-    certified = [banded._lowest(plan, lb.configurations(i, i + 1), 1, 150.0, True).frequencies_hz.shape[1]
+    certified = [banded._lowest(plan, lb.configurations(i, i + 1), 1, 150.0, True)[0].frequencies_hz.shape[1]
                  for i in range(4)]
     assert all(c >= w for c, w in zip(certified, widths))
     monkeypatch.setattr(banded, "WORK_BYTES", 1)  # one configuration a chunk
@@ -500,7 +508,7 @@ def test_the_feed_mode_is_found_when_it_lies_above_count_and_below_hz(segments: 
         np.testing.assert_allclose(r.frequencies_hz, dense.frequencies_hz[:3], rtol=1e-9)
     strokes = np.linspace(m.stroke.min, m.stroke.max, 4)
     lb = build_layout_batch(m, strokes, "fixed-fixed", None, segments)
-    r = banded.lowest_modes(banded.plan_of(lb), lb, count=2, below_hz=100.0)
+    r = banded.lowest_modes(plans.plan_of(lb), lb, count=2, below_hz=100.0)
     for i, s in enumerate(strokes):
         one = analysis.analyse(build_layout(m, float(s), "fixed-fixed", None, segments), "multibody")
         assert r.feed_mode[i] == one.feed_mode
@@ -537,11 +545,11 @@ def test_exact_pairs_missed_by_a_single_vector_lanczos_are_caught_by_the_sturm_c
     m = decoupled_nut()
     strokes = np.linspace(m.stroke.min, m.stroke.max, 6)
     lb = build_layout_batch(m, strokes, "fixed-fixed", None, 20)
-    plan = banded.plan_of(lb)
+    plan = plans.plan_of(lb)
     assert plan.nv > banded.DENSE_DIRECT_MAX
     monkeypatch.setattr(banded, "BLOCK", 1)
     r = banded.lowest_modes(plan, lb, shapes=True)
-    assert r.fallback.all() and r.sturm_checked.all()
+    assert r.fallback.all() and r.certified.all()
     f = r.frequencies_hz
     assert np.any(np.abs(f[:, 1:] / f[:, :-1] - 1) < 1e-12)  # the exact pairs are there
     check_batch_against_dense(m, r, strokes, 20)
@@ -565,11 +573,11 @@ def test_a_breakdown_goes_on_from_fresh_directions(monkeypatch) -> None:
         return rng(seed)
 
     monkeypatch.setattr(np.random, "default_rng", spy)
-    r = banded.lowest_modes(banded.plan_of(lb), lb, count=25, shapes=True)
+    r = banded.lowest_modes(plans.plan_of(lb), lb, count=25, shapes=True)
     monkeypatch.undo()
     assert banded.SEED + 38 in seeds  # fresh directions at dim 38: the breakdown
     assert r.frequencies_hz.shape == (6, 25)
-    assert np.all(r.fallback | r.sturm_checked)  # not certified by the first try: tried again
+    assert np.all(r.fallback | r.certified)  # not certified by the first try: tried again
     check_batch_against_dense(m, r, strokes, 16)
 
 
@@ -582,8 +590,8 @@ def test_a_configuration_no_lanczos_try_certifies_gets_the_dense_solvers_modes(m
     m = decoupled_nut()
     strokes = np.linspace(m.stroke.min, m.stroke.max, 6)
     lb = build_layout_batch(m, strokes, "fixed-fixed", None, 16)
-    plan = banded.plan_of(lb)
-    last = banded.assemble(plan, lb)[0][-1]
+    plan = plans.plan_of(lb)
+    last = assembled(plan, lb)[0][-1]
     count = banded.negative_count
     lied = []
 
@@ -598,8 +606,8 @@ def test_a_configuration_no_lanczos_try_certifies_gets_the_dense_solvers_modes(m
     monkeypatch.undo()
     assert lied.count(1) >= 2  # both tries asked about it
     assert r.frequencies_hz.shape == (6, 25)
-    assert r.fallback[-1] and not r.sturm_checked[-1]
-    np.testing.assert_array_equal(r.sturm_checked[:-1], [True] * 5)
+    assert r.fallback[-1] and not r.certified[-1]
+    np.testing.assert_array_equal(r.certified[:-1], [True] * 5)
     check_batch_against_dense(m, r, strokes, 16)
 
 
@@ -609,7 +617,7 @@ def test_every_mode_below_hz_is_more_than_lanczos_holds_so_the_dense_solver_give
     layout = build_layout(m, 0.5, "fixed-fixed", None, 16)
     dense = analysis.analyse(layout, "multibody")
     r = banded.layout_modes(layout, 10, 1e6)  # every one of the 102 modes is below 1 MHz
-    assert len(r.frequencies_hz) == 102 and r.fallback and not r.sturm_checked
+    assert len(r.frequencies_hz) == 102 and r.fallback and not r.certified
     np.testing.assert_allclose(r.frequencies_hz, dense.frequencies_hz, rtol=1e-9)
     assert r.feed_mode == dense.feed_mode
     monkeypatch.setattr(banded, "DENSE_FALLBACK_MAX", 101)
@@ -625,7 +633,7 @@ def test_the_dense_direct_solve_keeps_what_the_neediest_configuration_needs() ->
     m = reference_machine()
     strokes = np.linspace(m.stroke.min, m.stroke.max, 4)
     lb = build_layout_batch(m, strokes, "fixed-fixed", None, 8)
-    plan = banded.plan_of(lb)
+    plan = plans.plan_of(lb)
     assert plan.nv <= banded.DENSE_DIRECT_MAX
     below = [np.sum(analysis.analyse(build_layout(m, float(s), "fixed-fixed", None, 8), "multibody")
                     .frequencies_hz < 150.0) for s in strokes]
@@ -643,9 +651,9 @@ def test_a_mode_exactly_at_below_hz_is_the_first_above_not_below() -> None:
     eigenvalue exactly for any float f (it depends on the CPU's LAPACK kernels)."""
     m = reference_machine()
     lb = build_layout_batch(m, [0.5], "fixed-fixed", None, 8)
-    plan = banded.plan_of(lb)
-    d, b, h, _ = banded.assemble(plan, lb)
-    lam = np.linalg.eigh(banded.dense(d, b))[0][0]  # the dense direct solve's own eigenvalues
+    plan = plans.plan_of(lb)
+    d, b, h, _ = assembled(plan, lb)
+    lam = np.linalg.eigh(banded.band_to_dense(d, b))[0][0]  # the dense direct solve's own eigenvalues
     h_unit = h / np.linalg.norm(h, axis=1, keepdims=True)
     assert banded._dense_modes(d, b, plan.nv, 1, float(lam[6]), h_unit)[2] == 7  # exactly at: not below
     assert banded._dense_modes(d, b, plan.nv, 1, float(np.nextafter(lam[6], np.inf)), h_unit)[2] == 8
@@ -680,7 +688,7 @@ def test_a_load_elsewhere_is_the_layouts_own() -> None:
     index = [lumped.labels.index(label) for label in r.labels]
     np.testing.assert_allclose(r.load, lumped.system.load[index], rtol=1e-12, atol=1e-15)
     assert r.feed_mode == analysis.analyse(layout, "multibody").feed_mode
-    assert r.sturm_checked and not r.fallback
+    assert r.certified and not r.fallback
     # the sparse M and K, and their static stiffness 1 / (g^T K^-1 g)
     k = r.stiffness.toarray()
     assert 1.0 / (r.load @ np.linalg.solve(k, r.load)) == pytest.approx(r.static_axial_stiffness_n_per_m, rel=1e-9)
@@ -693,7 +701,7 @@ def test_on_the_dense_direct_path_only_the_chunks_with_fewer_modes_are_solved_ag
     m = reference_machine()
     strokes = np.linspace(m.stroke.min, m.stroke.max, 4)
     lb = build_layout_batch(m, strokes, "fixed-fixed", None, 8)
-    plan = banded.plan_of(lb)
+    plan = plans.plan_of(lb)
     widths = [banded.lowest_modes(plan, lb.configurations(i, i + 1), count=1, below_hz=150.0).frequencies_hz.shape[1]
               for i in range(4)]
     k = max(widths)
@@ -719,7 +727,7 @@ def test_a_feed_mode_high_among_the_modes_is_proven_not_guessed(mass_diameter: f
     dense = analysis.analyse(layout, "multibody")
     assert dense.feed_mode >= 3
     r = banded.layout_modes(layout, 1, 1.0)
-    assert r.feed_mode == dense.feed_mode and r.sturm_checked
+    assert r.feed_mode == dense.feed_mode and r.certified
     k = len(r.frequencies_hz)
     assert k > dense.feed_mode
     np.testing.assert_allclose(r.frequencies_hz, dense.frequencies_hz[:k], rtol=1e-9)
@@ -733,7 +741,7 @@ def test_a_batch_proves_each_configurations_feed_mode_on_its_own() -> None:
     m = dataclasses.replace(m, screw=dataclasses.replace(m.screw, mass_diameter=0.1), nut=decoupled_nut().nut)
     strokes = np.linspace(m.stroke.min, m.stroke.max, 5)
     lb = build_layout_batch(m, strokes, "fixed-fixed", None, 20)
-    r = banded.lowest_modes(banded.plan_of(lb), lb, count=1, below_hz=1.0)
+    r = banded.lowest_modes(plans.plan_of(lb), lb, count=1, below_hz=1.0)
     k = r.frequencies_hz.shape[1]
     for i, s in enumerate(strokes):
         one = analysis.analyse(build_layout(m, float(s), "fixed-fixed", None, 20), "multibody")
@@ -749,7 +757,7 @@ def test_sixty_modes_fit_the_first_lanczos_run() -> None:
     layout = build_layout(m, 0.5, "fixed-fixed", None, 60)
     r = banded.layout_modes(layout, 60, 1.0)
     k = len(r.frequencies_hz)
-    assert k >= 60 and r.sturm_checked and not r.fallback
+    assert k >= 60 and r.certified and not r.fallback
     dense = analysis.analyse(layout, "multibody")
     np.testing.assert_allclose(r.frequencies_hz, dense.frequencies_hz[:k], rtol=1e-9)
 
@@ -788,10 +796,10 @@ def test_the_same_modes_on_every_run() -> None:
 def test_ninety_coordinates_are_solved_dense_and_say_so() -> None:
     m = reference_machine()
     lb = build_layout_batch(m, [0.3, 0.9], "fixed-fixed", None, 14)
-    plan = banded.plan_of(lb)
+    plan = plans.plan_of(lb)
     assert plan.nv == banded.DENSE_DIRECT_MAX == 90
     r = banded.lowest_modes(plan, lb, count=1, below_hz=150.0)
-    assert r.fallback.dtype == bool and not r.fallback.any() and r.sturm_checked.all()
+    assert r.fallback.dtype == bool and not r.fallback.any() and r.certified.all()
     # the dense solve keeps exactly what is needed: every mode below 150 Hz, the next and the feed mode
     below = [np.sum(analysis.analyse(build_layout(m, s, "fixed-fixed", None, 14), "multibody").frequencies_hz < 150.0)
              for s in (0.3, 0.9)]
@@ -802,11 +810,11 @@ def test_ninety_coordinates_are_solved_dense_and_say_so() -> None:
 def test_a_batch_of_another_plan_is_refused() -> None:
     _, plan, lb = reference_batch(2, segments=20)
     other = build_layout_batch(reference_machine(), [0.5], "fixed-fixed", None, 8)
-    with pytest.raises(ValueError, match=r"^the batch is not a layout of this band plan \(other bodies or springs\)$"):
-        banded.assemble(plan, other)
+    with pytest.raises(ValueError, match=r"^the batch is not a layout of this sweep plan \(other bodies or springs\)$"):
+        assembled(plan, other)
     # the same bodies, one spring fewer
-    with pytest.raises(ValueError, match=r"^the batch is not a layout of this band plan"):
-        banded.assemble(plan, dataclasses.replace(lb, bushings=lb.bushings[:-1]))
+    with pytest.raises(ValueError, match=r"^the batch is not a layout of this sweep plan"):
+        assembled(plan, dataclasses.replace(lb, bushings=lb.bushings[:-1]))
 
 
 def test_a_body_without_mass_or_with_a_rotary_inertia_not_positive_is_refused() -> None:
@@ -820,11 +828,11 @@ def test_a_body_without_mass_or_with_a_rotary_inertia_not_positive_is_refused() 
     with np.errstate(invalid="ignore", divide="ignore"):  # its centre of gravity is 0/0
         massless = with_parts(mass=lambda p: np.where(np.arange(2) == 1, 0.0, p.mass))
         with pytest.raises(ModelError, match=rf"^body '{body}' has no mass: its mass matrix is not positive definite$"):
-            banded.mass_factors(plan, massless)
+            plans.mass_factors(plan, massless)
     flat = with_parts(inertia=lambda p: p.inertia * np.array([1.0, -1.0, 1.0]))
     with pytest.raises(ModelError, match=rf"^body '{body}': its rotary inertia is not positive definite$"):
-        banded.mass_factors(plan, flat)
-    centres, l_inv = banded.mass_factors(plan, lb)  # and what it gives: M = L L^T body by body
+        plans.mass_factors(plan, flat)
+    centres, l_inv = plans.mass_factors(plan, lb)  # and what it gives: M = L L^T body by body
     props = lb.mass_properties()
     m, _, inertia = props[body]
     block = np.linalg.inv(l_inv[:, 3])
@@ -841,8 +849,8 @@ def test_a_feed_mode_beyond_the_modes_every_configuration_certified_is_asked_for
     m = dataclasses.replace(m, screw=dataclasses.replace(m.screw, mass_diameter=0.1))
     strokes = np.linspace(m.stroke.min, m.stroke.max, 6)
     lb = build_layout_batch(m, strokes, "fixed-fixed", None, 20)
-    r = banded.lowest_modes(banded.plan_of(lb), lb, count=1, below_hz=1.0, shapes=True)
+    r = banded.lowest_modes(plans.plan_of(lb), lb, count=1, below_hz=1.0, shapes=True)
     np.testing.assert_array_equal(r.feed_mode, [8, 6, 5, 5, 6, 8])
     assert r.frequencies_hz.shape == (6, 9) and r.shapes.shape[2] == 9
-    assert r.sturm_checked.all() and not r.fallback.any()
+    assert r.certified.all() and not r.fallback.any()
     check_batch_against_dense(m, r, strokes, 20, below_hz=1.0)

@@ -11,12 +11,12 @@ from typing import Sequence
 import numpy as np
 import pytest
 
-from bs_pin.solvers import frf
-from bs_pin.solvers.analysis import analyse
 from bs_pin.cli import main as cli
 from bs_pin.errors import BsPinError, ModelError
 from bs_pin.model.layout import Workpiece, build_layout
 from bs_pin.model.machine import SUPPORTS, Machine
+from bs_pin.solvers import frf
+from bs_pin.solvers.analysis import analyse
 
 from ..test_physics import single_body_layout
 

@@ -16,12 +16,12 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from bs_pin.solvers.analysis import analyse
-from bs_pin.solvers.batch import sweep
 from bs_pin.cli.main import main
 from bs_pin.engines import fe
 from bs_pin.model.layout import build_layout
 from bs_pin.model.machine import SUPPORTS, Machine
+from bs_pin.solvers.analysis import analyse
+from bs_pin.solvers.sweep import sweep
 
 REFERENCE_TOML = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")
 SEGMENTS = 33
@@ -39,7 +39,7 @@ def test_both_paths_and_the_fast_path_agree_on_every_contact(machine: Machine, c
     ~5e-12)."""
     m = with_contact(machine, contact)
     strokes = [0.3, 0.75, 1.2]
-    fast = sweep(m, "fixed-floating", strokes, None, 13).frequencies_hz
+    fast = sweep(m, strokes, "fixed-floating", None, 13).frequencies_hz
     for i, s in enumerate(strokes):
         layout = build_layout(m, s, "fixed-floating", None, 13)
         lumped, multibody = analyse(layout, "lumped"), analyse(layout, "multibody")

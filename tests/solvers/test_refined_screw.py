@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from bs_pin.solvers.analysis import analyse
 from bs_pin.cli.main import main
 from bs_pin.errors import ConfigError
 from bs_pin.model.layout import Workpiece, build_layout
 from bs_pin.model.machine import Machine
-from bs_pin.studies.crosscheck import TOLERANCE, compare_layout
 from bs_pin.model.urdf import layout_to_urdf, read_springs
+from bs_pin.solvers.analysis import analyse
+from bs_pin.studies.crosscheck import TOLERANCE, compare_layout
 
 from ..test_physics import NETWORK, axial_only, series
 

@@ -1,5 +1,5 @@
-"""The pieces of the fast path: the frozen plan and its bounded cache, the load vector G of the
-batched assembly, observables from G for a load anywhere on the table, and the process pool."""
+"""The pieces of the fast path: the frozen plan and its bounded cache, the load vector g of the
+one batched assembly, observables from g for a load anywhere on the table, and the process pool."""
 
 from __future__ import annotations
 
@@ -10,21 +10,20 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from bs_pin.solvers import batch as fast
+from bs_pin.errors import BsPinError
+from bs_pin.model.layout import LoadPoint, Workpiece
+from bs_pin.model.machine import Machine
+from bs_pin.solvers import sweep as fast
 from bs_pin.solvers.analysis import analyse, lumped_system
-from bs_pin.solvers.batch import (
+from bs_pin.solvers.dense import solve_dense
+from bs_pin.solvers.plan import (
     PLAN_CACHE_SIZE,
     assemble,
     layout_batch,
     plan_for,
     plan_sweep,
-    solve,
-    solve_batch,
-    sweep,
 )
-from bs_pin.errors import BsPinError
-from bs_pin.model.layout import LoadPoint, Workpiece
-from bs_pin.model.machine import Machine
+from bs_pin.solvers.sweep import solve, sweep
 
 from ..conftest import configurations
 
@@ -43,8 +42,8 @@ def test_load_vector_is_the_lumped_one(config) -> None:
     plan = plan_sweep(m, support, 3, workpiece.side if workpiece is not None else None)
     batch = layout_batch(plan, [stroke, m.stroke.min, m.stroke.max], [workpiece] * 3)
     points = off_centre(batch)
-    _, _, g = assemble(plan, batch)
-    _, _, g_off = assemble(plan, batch, load_point=points)
+    _, _, g = assemble(plan, batch).physical(plan)
+    _, _, g_off = assemble(plan, batch, load_point=points).physical(plan)
     for i in range(3):
         layout = batch.at(i)
         moved = dataclasses.replace(layout, load=LoadPoint("table", tuple(points[i]), (1.0, 0.0, 0.0)))
@@ -62,8 +61,8 @@ def test_observables_come_from_g_for_a_load_off_the_centre(machine: Machine, sup
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, 5)
     batch = layout_batch(plan, strokes, [workpiece] * len(strokes))
     points = off_centre(batch)
-    m, k, g = assemble(plan, batch, load_point=points)
-    targeted, full = solve_batch(plan, m, k, g), solve_batch(plan, m, k, g, shapes=True)
+    assembled = assemble(plan, batch, load_point=points)
+    targeted, full = solve_dense(plan, assembled), solve_dense(plan, assembled, shapes=True)
     centred = solve(plan, batch)
     np.testing.assert_array_equal(targeted.feed_mode, full.feed_mode)
     for i in range(len(strokes)):
@@ -108,8 +107,8 @@ def test_jobs_2_on_a_pool_equals_jobs_1(machine: Machine, monkeypatch) -> None:
     workpieces = [Workpiece(float(m), (0.2, -0.1), 0.15) for m in np.linspace(5.0, 150.0, 20)]
     for segments, shapes in ((3, False), (6, True)):
         workers: list[int] = []  # pool processes alive at each tick of the progress
-        one = sweep(machine, "fixed-floating", strokes, workpieces, segments, shapes=shapes, jobs=1)
-        two = sweep(machine, "fixed-floating", strokes, workpieces, segments, shapes=shapes, jobs=2,
+        one = sweep(machine, strokes, "fixed-floating", workpieces, segments, shapes=shapes, jobs=1)
+        two = sweep(machine, strokes, "fixed-floating", workpieces, segments, shapes=shapes, jobs=2,
                     progress=lambda: workers.append(len(multiprocessing.active_children())))
         assert len(workers) == len(strokes) and max(workers) == 2
         # the pool's workers run one BLAS thread, this process the default: at 2+ threads
@@ -136,4 +135,28 @@ def test_a_pool_only_for_sweeps_it_speeds_up() -> None:
 
 def test_bad_jobs_names_no_command_line_flag(machine: Machine) -> None:
     with pytest.raises(BsPinError, match=r"^jobs = 0: must be a positive integer$"):
-        sweep(machine, "fixed-fixed", [0.9], jobs=0)
+        sweep(machine, [0.9], "fixed-fixed", jobs=0)
+
+
+def test_an_unknown_path_or_backend_is_refused_word_for_word(machine: Machine) -> None:
+    with pytest.raises(ValueError) as info:
+        sweep(machine, [0.9], path="abaqus")
+    assert str(info.value) == "path must be one of ('fast', 'multibody', 'lumped'), not 'abaqus'"
+    plan = plan_for(machine)
+    with pytest.raises(ValueError) as info:
+        solve(plan, layout_batch(plan, [0.9]), backend="sparse")
+    assert str(info.value) == "backend = 'sparse': must be one of dense, banded"
+
+
+@pytest.mark.parametrize("path", ["multibody", "lumped"])
+def test_every_path_gives_one_result_type_with_shapes_and_kinds(machine: Machine, path: str) -> None:
+    """A plain path's sweep carries the same fields as the fast path's: its energies classify
+    its modes as the fast path's do, in its own coordinate order."""
+    fast_result = sweep(machine, [0.4, 1.0], "fixed-floating", shapes=True)
+    plain = sweep(machine, [0.4, 1.0], "fixed-floating", shapes=True, path=path)
+    np.testing.assert_allclose(plain.feed_mode_hz, fast_result.feed_mode_hz, rtol=TOL)
+    np.testing.assert_array_equal(plain.feed_mode, fast_result.feed_mode)
+    assert fast.sweep_mode_kinds(plain, 6) == fast.sweep_mode_kinds(fast_result, 6)
+    assert plain.energy.shape == plain.shapes.shape == (2, 24, 24) and len(plain.labels) == 24
+    np.testing.assert_allclose(plain.energy.sum(axis=1), 1.0, rtol=1e-12)
+    assert plain.certified.all() and not plain.fallback.any()

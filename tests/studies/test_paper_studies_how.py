@@ -16,7 +16,7 @@ import multiprocessing
 import numpy as np
 import pytest
 
-from bs_pin.solvers import batch as fast
+from bs_pin.solvers import sweep as fast
 from bs_pin.solvers.analysis import analyse
 from bs_pin.errors import ConfigError
 from bs_pin.model.layout import Workpiece, build_layout, workpiece_bounds
@@ -24,7 +24,7 @@ from bs_pin.model.machine import SUPPORTS, Machine, StudySpec
 from bs_pin.studies import paper
 from bs_pin.studies.paper import StudyOptions, even_points, study_plan
 
-from ..solvers.test_batch import _RecordingContext
+from ..solvers.test_fast_sweep import _RecordingContext
 
 N = 4  # a screw of four bodies: not the default three
 

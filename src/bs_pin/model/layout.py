@@ -670,6 +670,38 @@ def dof_labels(layout: Layout) -> list[tuple[str, str]]:
     return [(b.name, c) for b in layout.bodies for c in COMPONENTS]
 
 
+def stack_batches(batches: Sequence[LayoutBatch]) -> LayoutBatch:
+    """Batches with the same bodies, parts and springs (of one machine, or of machines that
+    differ in values: stiffnesses, masses, lengths) as one batch, in order: a sweep plan of
+    one of them solves them all in one stacked call.
+
+    Raises:
+        ArgumentError: the batches differ in bodies, parts, springs, support, screw bodies
+            or a spring's lead (the plan's one structural value).
+    """
+    first = batches[0]
+
+    def layout_of(b: LayoutBatch) -> tuple:
+        return (b.support, b.segments, b.body_names, tuple((p.name, p.body) for p in b.parts),
+                tuple((s.name, s.body_a, s.body_b, s.lead) for s in b.bushings))
+
+    for b in batches[1:]:
+        if layout_of(b) != layout_of(first):
+            raise ArgumentError(f"batch of {b.machine_name!r}: other bodies, parts, springs or leads than "
+                                f"{first.machine_name!r}'s", "batches", b.machine_name,
+                                "batches of one layout (values may differ)")
+    parts = tuple(replace(p, **{f: np.concatenate([getattr(b.parts[i], f) for b in batches])
+                                for f in ("mass", "centre", "inertia", "dims")})
+                  for i, p in enumerate(first.parts))
+    springs = tuple(replace(s, point=np.concatenate([b.bushings[i].point for b in batches]),
+                            stiffness=np.concatenate([b.bushings[i].stiffness for b in batches]))
+                    for i, s in enumerate(first.bushings))
+    names = {b.machine_name for b in batches}
+    return replace(first, machine_name=first.machine_name if len(names) == 1 else f"{len(names)} machines",
+                   strokes=np.concatenate([b.strokes for b in batches]), parts=parts, bushings=springs,
+                   workpieces=tuple(w for b in batches for w in b.workpieces))
+
+
 def as_batch(layout: Layout) -> LayoutBatch:
     """One layout as a batch of one configuration (its parts axis-aligned, as every layout of
     :func:`build_layout` is): the inverse of :meth:`LayoutBatch.at`."""

@@ -17,7 +17,9 @@ import scipy.linalg
 
 from .. import modal
 from ..engines import lumped
+from ..engines.memory import available_memory_bytes, dense_memory_bytes, memory_text
 from ..errors import ArgumentError, ImplausibleValue, ModelError
+from ..modal import System
 from ..model.layout import (
     COMPONENTS,
     Bushing,
@@ -28,8 +30,6 @@ from ..model.layout import (
     min_segments,
 )
 from ..model.machine import SUPPORTS, Machine
-from ..engines.memory import available_memory_bytes, dense_memory_bytes, memory_text
-from ..modal import System
 from ..model.urdf import layout_to_urdf
 
 PATHS = ("multibody", "lumped", "banded")

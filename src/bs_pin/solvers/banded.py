@@ -11,11 +11,11 @@ of ``s = 6 w`` coordinates makes the mass-reduced stiffness
 block tridiagonal: diagonal blocks D_i and sub-diagonal blocks B_i = A_{i+1,i}, each s x s.
 Every step below is O(N) in time and memory:
 
-1. :func:`assemble`: each bushing end's rigid transfer ``T = [[E, -[r]x], [0, E]]`` (the lead
-   row applied) times its body's ``L_b^{-T}``, then ``A_ab += J_a^T diag(k) J_b`` scattered into
-   D and B; ``h = L^{-1} g`` for the unit load along x at the table's centre of gravity.
+1. :func:`band_blocks`: the pairs of ends of the one assembly (:func:`bs_pin.solvers.plan.assemble`:
+   each end's Jacobian piece times its body's ``L_b^{-T}``), ``A_ab += J_a^T diag(k) J_b``,
+   scattered into D and B.
 2. :func:`factor`: the block Cholesky factor of ``A - sigma E`` (diagonal blocks L_i and
-   sub-diagonal blocks C_i = B_i L_i^{-T}); :func:`solve` applies ``(A - sigma E)^{-1}``.
+   sub-diagonal blocks C_i = B_i L_i^{-T}); :func:`solve_factored` applies ``(A - sigma E)^{-1}``.
 3. :func:`lowest_modes`: block Lanczos on ``A^{-1}`` (shift-invert at 0, blocks of 3 vectors:
    the load direction h and two fixed pseudo-random ones, so that near-degenerate y/z pairs of
    the screw come together), full re-orthogonalisation, Rayleigh-Ritz; a Ritz pair counts
@@ -27,36 +27,22 @@ Every step below is O(N) in time and memory:
    equal the number of modes found. A configuration that fails it (a missed degenerate partner)
    is solved again with a larger block, then by the dense LAPACK eigensolver.
 
-The static stiffness along the load is ``1 / (h^T A^{-1} h)``. Pinocchio's frame Jacobians are
-the rigid transfers used here for every world-aligned free body (checked in ``batch.plan_sweep``
-for every model the dense fast path builds); the tests hold this path to the dense Pinocchio
-path to 1e-9 on random machines.
+The static stiffness along the load is ``1 / (h^T A^{-1} h)``. The tests hold this backend to
+the dense one and to the plain Pinocchio path to 1e-9 on random machines.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse
-from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from ..errors import ModelError
-from ..model.layout import (
-    COMPONENTS,
-    GROUND,
-    Layout,
-    LayoutBatch,
-    LoadPoint,
-    Workpiece,
-    as_batch,
-    build_layout_batch,
-)
-from ..model.machine import Machine
-from ..modal import Label, coordinate_kinds, frequencies_from_eigenvalues
-from ..model.rigid import point_transfer, skew_batch
+from ..modal import Label, frequencies_from_eigenvalues
+from ..model.layout import Layout, LayoutBatch, as_batch
+from .plan import Assembled, SweepPlan, SweepResult, assemble, join, plan_of
 
 BLOCK = 3  # Lanczos block size: the load and two more (a y/z pair of the screw converges together)
 RESIDUAL_TOL = 1e-9  # |A^-1 y - theta y| / theta of a converged Ritz pair (eigenvalue error ~ its square)
@@ -69,209 +55,14 @@ WORK_BYTES = 256 * 2**20  # bound on the stacked arrays of one chunk of configur
 SEED = 20261215  # the fixed start vectors: the same modes on every run
 
 
-@dataclass(frozen=True, eq=False)
-class BandPlan:
-    """What stays fixed over a sweep of one (machine, support, segments, workpiece side).
 
-    Attributes:
-        body_order: the bodies in band order; body ``body_order[i]`` owns coordinates 6i..6i+5
-            (ux, uy, uz, rx, ry, rz of its centre of gravity, world axes).
-        width: bodies per super-block (the band's half-width in bodies); ``size = 6 width``.
-        blocks: super-blocks; the last one is padded with decoupled unit coordinates.
-        labels, body_kinds, coordinate_kinds: of the ``nv`` real coordinates, band order.
-        end_spring, end_body, end_sign: per bushing end on a moving body (A: -1, B: +1).
-        pair_first, pair_second: ends of one spring taken two by two (e1, e2).
-        scatter: sparse 0/1 matrix summing the 36 entries of every pair into D and B (flat).
-        load_body: the body the unit load acts on (along x, at its centre of gravity).
-    """
-
-    machine: Machine | None
-    support: str
-    segments: int
-    workpiece_side: float | None
-    body_order: tuple[str, ...]
-    body_kinds: tuple[str, ...]
-    labels: tuple[Label, ...]
-    coordinate_kinds: tuple[str, ...]
-    nv: int
-    width: int
-    blocks: int
-    n_springs: int
-    end_spring: np.ndarray
-    end_body: np.ndarray
-    end_sign: np.ndarray
-    end_lead: np.ndarray
-    pair_first: np.ndarray
-    pair_second: np.ndarray
-    scatter: scipy.sparse.csr_matrix
-    load_body: int
-
-    @property
-    def size(self) -> int:
-        """Coordinates per super-block."""
-        return 6 * self.width
-
-    @property
-    def padded(self) -> int:
-        """Coordinates including the padding of the last super-block."""
-        return self.blocks * self.size
-
-
-@dataclass(frozen=True)
-class BandResult:
-    """The lowest modes of every configuration of a batch.
-
-    Attributes:
-        frequencies_hz: (n, k) [Hz] ascending, the same k for every configuration.
-        feed_mode: (n,) index (from 0) of the feed mode among them; feed_mode_hz (n,) [Hz].
-        static_axial_stiffness_n_per_m: (n,) [N/m] along the load.
-        shapes: (n, nv, k) mass-normalised shapes in the plan's band order, when asked for;
-            energy (n, nv, k) their kinetic-energy terms phi_i (M phi)_i then.
-        sturm_checked: (n,) True where the inertia count confirmed that no lower mode is missing.
-        fallback: (n,) True where the configuration needed the larger block or the dense solver.
-    """
-
-    frequencies_hz: np.ndarray
-    feed_mode: np.ndarray
-    feed_mode_hz: np.ndarray
-    static_axial_stiffness_n_per_m: np.ndarray
-    shapes: np.ndarray | None
-    sturm_checked: np.ndarray
-    fallback: np.ndarray
-    energy: np.ndarray | None = None  # (n, nv, k) phi_i (M phi)_i of every mode, with the shapes
-
-
-# ------------------------------------------------------------------------------ the plan
-def band_order(batch: LayoutBatch) -> tuple[list[str], int]:
-    """The bodies in reverse Cuthill-McKee order of the spring graph, and the band's half-width
-    in bodies (the largest distance, in that order, between the two bodies of a spring)."""
-    names = list(batch.body_names)
-    index = {b: i for i, b in enumerate(names)}
-    rows, cols = [], []
-    for b in batch.bushings:
-        if b.body_a != GROUND and b.body_b != GROUND:
-            rows += [index[b.body_a], index[b.body_b]]
-            cols += [index[b.body_b], index[b.body_a]]
-    graph = scipy.sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(len(names),) * 2)
-    perm = reverse_cuthill_mckee(graph, symmetric_mode=True)
-    order = [names[i] for i in perm]
-    position = {b: i for i, b in enumerate(order)}
-    width = max([abs(position[b.body_a] - position[b.body_b]) for b in batch.bushings
-                 if b.body_a != GROUND and b.body_b != GROUND] or [1])
-    return order, max(width, 1)
-
-
-def plan_band(machine: Machine, support: str = "fixed-fixed", segments: int = 33,
-              workpiece_side: float | None = None) -> BandPlan:
-    """The band plan of every sweep of this machine, support, screw and workpiece side [m]."""
-    mid = 0.5 * (machine.stroke.min + machine.stroke.max)
-    wp = Workpiece(1.0, (0.0, 0.0), workpiece_side) if workpiece_side is not None else None
-    return plan_of(build_layout_batch(machine, [mid], support, [wp], segments), machine, workpiece_side)
-
-
-@functools.lru_cache(maxsize=16)
-def band_plan_for(machine: Machine, support: str = "fixed-fixed", segments: int = 33,
-                  side: float | None = None) -> BandPlan:
-    """:func:`plan_band`, cached per process (a sweep's chunks and tasks share it)."""
-    return plan_band(machine, support, segments, side)
-
-
-def plan_of(reference: LayoutBatch, machine: Machine | None = None, workpiece_side: float | None = None) -> BandPlan:
-    """The band plan of the bodies and springs of ``reference`` (any layout batch)."""
-    order, width = band_order(reference)
-    position = {b: i for i, b in enumerate(order)}
-    nb = len(order)
-    blocks = -(-nb // width)
-    size = 6 * width
-    spring, body, sign, lead = [], [], [], []
-    for index, b in enumerate(reference.bushings):
-        for name, sgn in ((b.body_a, -1.0), (b.body_b, 1.0)):
-            if name != GROUND:
-                spring.append(index), body.append(position[name]), sign.append(sgn), lead.append(b.lead)
-    pairs = [(e1, e2) for e1 in range(len(spring)) for e2 in range(len(spring)) if spring[e1] == spring[e2]]
-    # where entry (i, j) of pair (e1, e2) lands: D (blocks, s, s) then B (blocks - 1, s, s), flat
-    n_d = blocks * size * size
-    targets, sources = [], []
-    for p, (e1, e2) in enumerate(pairs):
-        b1, b2 = body[e1], body[e2]
-        i1, i2 = b1 // width, b2 // width
-        o1, o2 = 6 * (b1 % width), 6 * (b2 % width)
-        if i1 == i2:
-            base = i1 * size * size
-        elif i1 == i2 + 1:
-            base = n_d + i2 * size * size
-        else:  # the upper triangle: B holds its transpose, added by the pair (e2, e1)
-            continue
-        for i in range(6):
-            for j in range(6):
-                targets.append(base + (o1 + i) * size + o2 + j)
-                sources.append(36 * p + 6 * i + j)
-    scatter = scipy.sparse.csr_matrix((np.ones(len(targets)), (targets, sources)),
-                                      shape=(n_d + (blocks - 1) * size * size, 36 * len(pairs)))
-    kinds = dict(zip(reference.body_names, reference.body_kinds))
-    labels = tuple((b, c) for b in order for c in COMPONENTS)
-    plan = BandPlan(machine, reference.support, reference.segments, workpiece_side, tuple(order),
-                    tuple(kinds[b] for b in order), labels, tuple(coordinate_kinds(list(labels), kinds)),
-                    6 * nb, width, blocks, len(reference.bushings),
-                    np.array(spring, dtype=int), np.array(body, dtype=int), np.array(sign), np.array(lead),
-                    np.array([p[0] for p in pairs], dtype=int), np.array([p[1] for p in pairs], dtype=int),
-                    scatter, position["table"] if "table" in position else 0)
-    for a in (plan.end_spring, plan.end_body, plan.end_sign, plan.end_lead, plan.pair_first, plan.pair_second):
-        a.setflags(write=False)
-    return plan
-
-
-# ------------------------------------------------------------------------------ assembly
-def mass_factors(plan: BandPlan, batch: LayoutBatch) -> tuple[np.ndarray, np.ndarray]:
-    """Centres of gravity (n, nb, 3) [m] and the 6 x 6 blocks (n, nb, 6, 6) of L^-1, M = L L^T:
-    E3 / sqrt(m) and the inverse Cholesky factor of the inertia about the centre of gravity
-    (:meth:`LayoutBatch.mass_properties`)."""
-    n = len(batch.strokes)
-    props = batch.mass_properties()
-    centres = np.stack([props[b][1] for b in plan.body_order], axis=1)
-    mass = np.stack([props[b][0] for b in plan.body_order], axis=1)  # (n, nb)
-    inertia = np.stack([props[b][2] for b in plan.body_order], axis=1)  # (n, nb, 3, 3)
-    massless = np.flatnonzero(np.any(~(mass > 0), axis=0))
-    if len(massless):
-        raise ModelError(f"body {plan.body_order[massless[0]]!r} has no mass: its mass matrix is not positive definite")
-    l_inv = np.zeros((n, len(plan.body_order), 6, 6))
-    l_inv[:, :, [0, 1, 2], [0, 1, 2]] = 1.0 / np.sqrt(mass)[:, :, None]
-    try:  # every body at once: one LAPACK call, not one per body (N = 1000: 8 ms a configuration)
-        l_inv[:, :, 3:, 3:] = np.linalg.inv(np.linalg.cholesky(inertia))
-    except np.linalg.LinAlgError:
-        for i, b in enumerate(plan.body_order):  # which one: Cholesky body by body, as above
-            try:
-                np.linalg.cholesky(inertia[:, i])
-            except np.linalg.LinAlgError:
-                raise ModelError(f"body {b!r}: its rotary inertia is not positive definite") from None
-        raise
-    return centres, l_inv
-
-
-def assemble(plan: BandPlan, batch: LayoutBatch,
-             load: LoadPoint | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+# ------------------------------------------------------------------------------ the blocks
+def band_blocks(plan: SweepPlan, asm: Assembled) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     r"""The mass-reduced stiffness A = L^-1 K L^-T of every configuration as block-tridiagonal
-    blocks D (n, blocks, s, s) and B (n, blocks - 1, s, s) [1/s^2], ``h = L^-1 g`` (n, padded)
-    and the 6 x 6 blocks of L^-1 (n, nb, 6, 6), band order.
-
-    ``g = d^T T(P)[:3]`` on the load body's columns, a unit force along d at P; default
-    (``load`` None) along x at the table's centre of gravity, as :meth:`LayoutBatch.at` puts it.
-    """
-    if len(batch.bushings) != plan.n_springs or set(batch.body_names) != set(plan.body_order):
-        raise ValueError("the batch is not a layout of this band plan (other bodies or springs)")
-    n, s = len(batch.strokes), plan.size
-    centres, l_inv = mass_factors(plan, batch)
-    points = np.stack([b.point for b in batch.bushings], axis=1)  # (n, S, 3)
-    stiffness = np.stack([b.stiffness for b in batch.bushings], axis=1)  # (n, S, 6)
-    jac = np.zeros((n, len(plan.end_spring), 6, 6))
-    jac[:] = np.eye(6)
-    jac[:, :, :3, 3:] = -skew_batch(points[:, plan.end_spring] - centres[:, plan.end_body])
-    jac[:, :, 0, :] += plan.end_lead[:, None] * jac[:, :, 3, :]  # the nut's thread
-    jac *= plan.end_sign[:, None, None]
-    jac = jac @ np.swapaxes(l_inv[:, plan.end_body], 2, 3)  # J L^-T: straight into A's coordinates
-    weighted = stiffness[:, plan.end_spring, :, None] * jac
-    pair = np.swapaxes(jac[:, plan.pair_first], 2, 3) @ weighted[:, plan.pair_second]  # (n, P, 6, 6)
-    flat = (plan.scatter @ pair.reshape(n, -1).T).T
+    blocks D (n, blocks, s, s) and B (n, blocks - 1, s, s) [1/s^2], and ``h = L^-1 g`` padded
+    (n, padded), band order; the padding decoupled far above every mode."""
+    n, s = asm.h.shape[0], plan.size
+    flat = (plan.band_scatter @ asm.pairs(plan).reshape(n, -1).T).T
     n_d = plan.blocks * s * s
     d = flat[:, :n_d].reshape(n, plan.blocks, s, s)
     b = flat[:, n_d:].reshape(n, plan.blocks - 1, s, s)
@@ -282,14 +73,8 @@ def assemble(plan: BandPlan, batch: LayoutBatch,
         idx = np.arange(s - pad, s)
         d[:, -1, idx, idx] = 1e3 * scale[:, None]
     h = np.zeros((n, plan.padded))
-    if load is None:
-        at, g = plan.load_body, np.eye(6)[0]
-    else:
-        at = plan.body_order.index(load.body)
-        g = np.asarray(load.direction, dtype=float) @ point_transfer(centres[0, at], load.point_world)[:3]
-    h[:, 6 * at:6 * at + 6] = l_inv[:, at] @ g
-    return d, b, h, l_inv
-
+    h[:, :plan.nv] = asm.h
+    return d, b, h
 
 # ------------------------------------------------------------------------------ factor and solve
 @dataclass(frozen=True)
@@ -332,7 +117,7 @@ def factor(d: np.ndarray, b: np.ndarray, sigma: np.ndarray | float = 0.0) -> Fac
                   np.ascontiguousarray(np.swapaxes(g, 2, 3)))
 
 
-def solve(f: Factor, r: np.ndarray) -> np.ndarray:
+def solve_factored(f: Factor, r: np.ndarray) -> np.ndarray:
     """(A - sigma E)^-1 r for r (n, padded, m): O(N m).
 
     Forward, L y = r: y_0 = L_0^-1 r_0, y_(i+1) = L_(i+1)^-1 r_(i+1) - G_i y_i. Backward,
@@ -365,7 +150,7 @@ def negative_count(d: np.ndarray, b: np.ndarray, sigma: np.ndarray) -> np.ndarra
     return np.sum(np.linalg.eigvalsh(schur) < 0.0, axis=(0, 2))
 
 
-def dense(d: np.ndarray, b: np.ndarray) -> np.ndarray:
+def band_to_dense(d: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The full A (n, padded, padded) of block-tridiagonal (D, B): for the fallback and tests."""
     n, blocks, s, _ = d.shape
     a = np.zeros((n, blocks * s, blocks * s))
@@ -398,7 +183,7 @@ def _lanczos(f: Factor, start: np.ndarray, count: int, below: float, max_dim: in
     rows[:, :block] = np.swapaxes(np.linalg.qr(start)[0], 1, 2)
     dim, steps = block, 0
     while True:
-        w = solve(f, np.swapaxes(rows[:, dim - block:dim], 1, 2))
+        w = solve_factored(f, np.swapaxes(rows[:, dim - block:dim], 1, 2))
         v = rows[:, :dim]  # (n, dim, p)
         before = np.linalg.norm(w, axis=1)
         coeff = v @ w
@@ -445,8 +230,8 @@ def _feed_proven(ritz: np.ndarray, theta: np.ndarray, leading: np.ndarray, h_uni
     return found.max(axis=1) > 1.0 - found.sum(axis=1)
 
 
-def lowest_modes(plan: BandPlan, batch: LayoutBatch, count: int = DEFAULT_COUNT,
-                 below_hz: float = DEFAULT_BELOW_HZ, shapes: bool = False) -> BandResult:
+def lowest_modes(plan: SweepPlan, batch: LayoutBatch, count: int = DEFAULT_COUNT,
+                 below_hz: float = DEFAULT_BELOW_HZ, shapes: bool = False) -> SweepResult:
     """The lowest modes of every configuration: at least ``count``, every one below ``below_hz``
     [Hz], the first above it, and the feed mode (see the module's docstring); the same number k
     for every configuration of the batch; and the static stiffness along the load."""
@@ -454,47 +239,32 @@ def lowest_modes(plan: BandPlan, batch: LayoutBatch, count: int = DEFAULT_COUNT,
     chunk = max(1, min(n, int(WORK_BYTES // (8 * plan.padded * (4 * count + 24 * BLOCK)))))
     pieces = [batch.configurations(i, min(i + chunk, n)) for i in range(0, n, chunk)]
     parts = [_lowest(plan, piece, count, below_hz, shapes) for piece in pieces]
-    k = max(p.needed for p in parts)
+    k = max(needed for _, needed in parts)
     # one k for the whole batch; a chunk that found fewer (rare: a mode crossing below_hz
     # between chunks) is solved again asking for k
-    parts = [p if p.frequencies_hz.shape[1] >= k else _lowest(plan, piece, k, below_hz, shapes)
+    parts = [p if p[0].frequencies_hz.shape[1] >= k else _lowest(plan, piece, k, below_hz, shapes)
              for p, piece in zip(parts, pieces)]
-    return _join([p.truncated(k) for p in parts])
-
-
-@dataclass(frozen=True)
-class _Chunk:
-    result: BandResult
-    needed: int
-
-    @property
-    def frequencies_hz(self) -> np.ndarray:
-        return self.result.frequencies_hz
-
-    def truncated(self, k: int) -> BandResult:
-        r = self.result
-        if np.any(r.feed_mode >= k):
-            raise ModelError("internal: a feed mode beyond the modes kept")
-        return BandResult(r.frequencies_hz[:, :k], r.feed_mode, r.feed_mode_hz, r.static_axial_stiffness_n_per_m,
-                          None if r.shapes is None else r.shapes[:, :, :k], r.sturm_checked, r.fallback,
-                          None if r.energy is None else r.energy[:, :, :k])
+    return join([result.truncated(k) for result, _ in parts])
 
 
 DENSE_DIRECT_MAX = 90  # coordinates up to which the dense LAPACK solve is the cheaper one
 DENSE_FALLBACK_MAX = 1500  # coordinates up to which a configuration the Sturm check refuses goes dense
 
 
-def _lowest(plan: BandPlan, batch: LayoutBatch, count: int, below_hz: float, shapes: bool) -> _Chunk:
-    return _lowest_assembled(plan, *assemble(plan, batch), count, below_hz, shapes)
+def _lowest(plan: SweepPlan, batch: LayoutBatch, count: int, below_hz: float,
+            shapes: bool) -> tuple[SweepResult, int]:
+    asm = assemble(plan, batch)
+    return _lowest_assembled(plan, asm, *band_blocks(plan, asm), count, below_hz, shapes)
 
 
-def _lowest_assembled(plan: BandPlan, d: np.ndarray, b: np.ndarray, h: np.ndarray, l_inv: np.ndarray,
-                      count: int, below_hz: float, shapes: bool) -> _Chunk:
+def _lowest_assembled(plan: SweepPlan, asm: Assembled, d: np.ndarray, b: np.ndarray, h: np.ndarray,
+                      count: int, below_hz: float, shapes: bool) -> tuple[SweepResult, int]:
+    """The lowest modes of one chunk, and how many modes its configurations need together."""
     n = d.shape[0]
     if not np.all(np.any(h != 0.0, axis=1)):
         raise ModelError("the static load does no work on any coordinate (zero load vector)")
     f = factor(d, b)
-    static = 1.0 / np.einsum("ni,ni->n", h, solve(f, h[:, :, None])[:, :, 0])
+    static = 1.0 / np.einsum("ni,ni->n", h, solve_factored(f, h[:, :, None])[:, :, 0])
     below = (2.0 * math.pi * below_hz) ** 2
     count = min(count, plan.nv)
     h_unit = h / np.linalg.norm(h, axis=1, keepdims=True)
@@ -523,20 +293,22 @@ def _lowest_assembled(plan: BandPlan, d: np.ndarray, b: np.ndarray, h: np.ndarra
     feed = np.argmax(np.where(np.arange(vec.shape[2])[None, :] < leading[:, None], share, -1.0), axis=1)
     k = int(leading.min())
     if feed.max() >= k:
-        return _lowest_assembled(plan, d, b, h, l_inv, int(feed.max()) + 1, below_hz, shapes)
+        return _lowest_assembled(plan, asm, d, b, h, int(feed.max()) + 1, below_hz, shapes)
     lam, vec = lam[:, :k], vec[:, :, :k]
     frequencies, _ = frequencies_from_eigenvalues(lam)
     phi = energy = None
     if shapes:
         nb = len(plan.body_order)
         y = vec[:, :plan.nv].reshape(n, nb, 6, k)
-        phi = (np.swapaxes(l_inv, 2, 3) @ y).reshape(n, plan.nv, k)  # L^-T y, body by body
-        energy = phi * (np.linalg.inv(l_inv) @ y).reshape(n, plan.nv, k)  # M phi = L L^T L^-T y = L y
-    result = BandResult(frequencies, feed, frequencies[np.arange(n), feed], static, phi, ~still, fallback, energy)
-    return _Chunk(result, max(int(need.max()), int(feed.max()) + 1))
+        phi = (np.swapaxes(asm.l_inv, 2, 3) @ y).reshape(n, plan.nv, k)  # L^-T y, body by body
+        energy = phi * (np.linalg.inv(asm.l_inv) @ y).reshape(n, plan.nv, k)  # M phi = L L^T L^-T y = L y
+    result = SweepResult(asm.strokes_m, frequencies, feed, frequencies[np.arange(n), feed], static, phi, energy,
+                         plan.labels if shapes else None, plan.coordinate_kinds if shapes else None,
+                         ~still, fallback)
+    return result, max(int(need.max()), int(feed.max()) + 1)
 
 
-def _certified(plan: BandPlan, f: Factor, d: np.ndarray, b: np.ndarray, h_unit: np.ndarray, count: int,
+def _certified(plan: SweepPlan, f: Factor, d: np.ndarray, b: np.ndarray, h_unit: np.ndarray, count: int,
                below: float, block: int, sub: np.ndarray | None = None):
     """Lanczos, then the Sturm check of the modes it found: (eigenvalues (n, m), vectors
     (n, padded, m), the number k of lowest modes certified (0: none), the number needed).
@@ -586,13 +358,13 @@ def _dense_modes(d: np.ndarray, b: np.ndarray, nv: int, count: int, below: float
     """The lowest k eigenpairs by LAPACK on the dense A, O(nv^3): k = count, or every one below
     ``below`` and the first above it, or up to the feed mode (the one of largest share of the
     load ``h_unit``), whichever is most in any configuration, at most nv."""
-    lam, vec = np.linalg.eigh(dense(d, b))
+    lam, vec = np.linalg.eigh(band_to_dense(d, b))
     feed = np.argmax(np.abs(np.einsum("np,npk->nk", h_unit, vec[:, :, :nv])), axis=1)
     k = min(nv, max(count, int(np.max(np.sum(lam[:, :nv] < below, axis=1))) + 1, int(feed.max()) + 1))
     return lam[:, :k], vec[:, :, :k], k
 
 
-def _start(h_unit: np.ndarray, plan: BandPlan, block: int) -> np.ndarray:
+def _start(h_unit: np.ndarray, plan: SweepPlan, block: int) -> np.ndarray:
     """The first Lanczos block: the load direction and block - 1 fixed pseudo-random vectors,
     zero on the padding (which stays decoupled)."""
     n, p = h_unit.shape
@@ -601,16 +373,6 @@ def _start(h_unit: np.ndarray, plan: BandPlan, block: int) -> np.ndarray:
     start[:, :, 0] = h_unit
     start[:, :plan.nv, 1:] = rng.standard_normal((plan.nv, block - 1))[None]
     return start
-
-
-def _join(parts: list[BandResult]) -> BandResult:
-    """Results of consecutive chunks (one k) as one, in order."""
-    if len(parts) == 1:
-        return parts[0]
-    names = ("frequencies_hz", "feed_mode", "feed_mode_hz", "static_axial_stiffness_n_per_m", "shapes",
-             "sturm_checked", "fallback", "energy")
-    return BandResult(*(np.concatenate([getattr(p, f) for p in parts]) if getattr(parts[0], f) is not None
-                        else None for f in names))
 
 
 # ------------------------------------------------------------------------------ one layout
@@ -624,7 +386,7 @@ class LayoutModes:
         feed_mode: index (from 0) among them; static_axial_stiffness_n_per_m [N/m] along the load.
         mass, stiffness: M and K as sparse (CSR) matrices [kg, kg*m^2; N/m, N, N*m/rad].
         load: (nv,) g of the layout's load.
-        sturm_checked, fallback: see :class:`BandResult`.
+        certified, fallback: see :class:`bs_pin.solvers.plan.SweepResult`.
     """
 
     labels: tuple[Label, ...]
@@ -636,7 +398,7 @@ class LayoutModes:
     mass: scipy.sparse.csr_matrix
     stiffness: scipy.sparse.csr_matrix
     load: np.ndarray
-    sturm_checked: bool
+    certified: bool
     fallback: bool
 
 
@@ -644,20 +406,21 @@ def layout_modes(layout: Layout, count: int = DEFAULT_COUNT, below_hz: float = D
     """The lowest modes (at least ``count``, all below ``below_hz`` [Hz], and the feed mode)
     and the static stiffness of one layout, O(N)."""
     batch = as_batch(layout)
-    plan = plan_of(batch)
-    d, b, h, l_inv = assemble(plan, batch, layout.load)
-    result = _lowest_assembled(plan, d, b, h, l_inv, count, below_hz, True).result
+    plan = plan_of(batch, load=layout.load)
+    asm = assemble(plan, batch)
+    d, b, h = band_blocks(plan, asm)
+    result, _ = _lowest_assembled(plan, asm, d, b, h, count, below_hz, True)
     nv = plan.nv
-    l_blocks = np.linalg.inv(l_inv[0])  # (nb, 6, 6): M = L L^T body by body
+    l_blocks = np.linalg.inv(asm.l_inv[0])  # (nb, 6, 6): M = L L^T body by body
     l_full = scipy.sparse.block_diag(list(l_blocks), format="csr")
     mass = (l_full @ l_full.T).tocsr()
     a = scipy.sparse.csr_matrix(dense_sparse_blocks(d[0], b[0]))[:nv, :nv]
     stiffness = (l_full @ a @ l_full.T).tocsr()
-    g = (np.linalg.inv(l_inv[0]) @ h[0, :nv].reshape(-1, 6, 1)).reshape(nv)  # g = L h
+    g = (l_blocks @ h[0, :nv].reshape(-1, 6, 1)).reshape(nv)  # g = L h
     kinds = {body: kind for body, kind in zip(plan.body_order, plan.body_kinds)}
     return LayoutModes(plan.labels, kinds, result.frequencies_hz[0], result.shapes[0], int(result.feed_mode[0]),
                        float(result.static_axial_stiffness_n_per_m[0]), mass, stiffness, g,
-                       bool(result.sturm_checked[0]), bool(result.fallback[0]))
+                       bool(result.certified[0]), bool(result.fallback[0]))
 
 
 def dense_sparse_blocks(d: np.ndarray, b: np.ndarray) -> scipy.sparse.coo_matrix:

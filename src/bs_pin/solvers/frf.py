@@ -39,10 +39,10 @@ import numpy as np
 import scipy.optimize
 
 from .. import modal
-from .analysis import Analysis
 from ..errors import BsPinError, ModelError
-from ..model.layout import COMPONENTS, Layout
 from ..modal import System
+from ..model.layout import COMPONENTS, Layout
+from .analysis import Analysis
 
 DIRECTIONS = ("x", "y", "z")
 DEFAULT_ZETA = 0.03  # typical modal damping of a ball-screw feed axis (2-5 %)

@@ -11,9 +11,8 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from ..solvers.analysis import analyse
 from ..errors import ConfigError
-from ..model.layout import Workpiece, build_layout, workpiece_bounds
+from ..model.layout import Workpiece, workpiece_bounds
 from ..model.machine import SUPPORTS, Machine
 
 Progress = Optional[Callable[[], None]]  # called once per analysed configuration
@@ -54,16 +53,10 @@ DEFAULT = StudyOptions()
 def feed_frequencies(machine: Machine, support: str, strokes, workpieces, how: StudyOptions = DEFAULT,
                      progress: Progress = None) -> np.ndarray:
     """Feed-mode frequency [Hz] of each (stroke, workpiece) configuration."""
-    if how.path == "fast":
-        from ..solvers.batch import sweep
+    from ..solvers.sweep import sweep
 
-        return sweep(machine, support, strokes, workpieces, how.segments, jobs=how.jobs,
-                     progress=progress).feed_mode_hz
-    out = []
-    for s, wp in zip(strokes, workpieces):
-        out.append(analyse(build_layout(machine, float(s), support, wp, how.segments), how.path).feed_mode_hz)
-        _tick(progress)
-    return np.array(out)
+    return sweep(machine, strokes, support, list(workpieces), how.segments, jobs=how.jobs, path=how.path,
+                 progress=progress).feed_mode_hz
 
 
 @dataclass(frozen=True)
@@ -86,25 +79,12 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
     if strokes_m is None:
         strokes_m = even_points(machine.stroke.min, machine.stroke.max, 23)
     strokes_m = np.asarray(strokes_m, dtype=float)
-    if how.path == "fast":
-        from ..solvers.batch import plan_for, sweep, sweep_mode_kinds
+    from ..solvers.sweep import sweep, sweep_mode_kinds
 
-        result = sweep(machine, support, strokes_m, [workpiece] * len(strokes_m), how.segments,
-                       shapes=True, jobs=how.jobs, progress=progress)
-        side = workpiece.side if workpiece is not None else None
-        plan = None if result.energy is not None else plan_for(machine, support, how.segments, side)
-        kinds = sweep_mode_kinds(plan, result, n_lowest)
-        return StrokeSweep(support, strokes_m, result.static_axial_stiffness_n_per_m, result.feed_mode_hz,
-                           result.frequencies_hz[:, :n_lowest], kinds, how.segments)
-    k, f, low, kinds = [], [], [], []
-    for s in strokes_m:
-        one = analyse(build_layout(machine, float(s), support, workpiece, how.segments), how.path)
-        k.append(one.static_axial_stiffness_n_per_m)
-        f.append(one.feed_mode_hz)
-        low.append(one.modes.frequencies_hz[:n_lowest])
-        kinds.append([one.mode_info(j).kind for j in range(n_lowest)])
-        _tick(progress)
-    return StrokeSweep(support, strokes_m, np.array(k), np.array(f), np.array(low), kinds, how.segments)
+    result = sweep(machine, strokes_m, support, [workpiece] * len(strokes_m), how.segments, jobs=how.jobs,
+                   path=how.path, progress=progress, shapes=True)
+    return StrokeSweep(support, strokes_m, result.static_axial_stiffness_n_per_m, result.feed_mode_hz,
+                       result.frequencies_hz[:, :n_lowest], sweep_mode_kinds(result, n_lowest), how.segments)
 
 
 # ---------------------------------------------------------------------- the plan

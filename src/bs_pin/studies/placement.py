@@ -40,7 +40,7 @@ UNITS = {"frequency": "Hz", "dynamic-stiffness": "N/m"}
 DEFAULT_GRID = 11
 DEFAULT_STROKE_POINTS = 5
 # "fast": the feed-mode frequency over all the strokes of one placement in one batch on the
-# fast path (bs_pin.solvers.batch, equal to the plain paths to 1e-9); the dynamic-stiffness objective
+# fast path (bs_pin.solvers.sweep, equal to the plain paths to 1e-9); the dynamic-stiffness objective
 # needs the modal shapes of each configuration and takes the lumped path then (equal to the
 # multibody path to ~1e-12, bs-pin crosscheck).
 DEFAULT_PATH = "fast"

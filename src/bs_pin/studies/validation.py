@@ -181,12 +181,12 @@ def refined_analyses(machine: Machine, strokes, support: str, workpiece: Workpie
                      segments: int) -> list[tuple[Layout, Analysis]]:
     """The refined multibody model at every stroke: one Pinocchio model, batched (fast path)."""
     from ..solvers.analysis import analyse_system
-    from ..solvers.batch import assemble, layout_batch, plan_for
+    from ..solvers.plan import assemble, layout_batch, plan_for
     from ..modal import System
 
     plan = plan_for(machine, support, segments, workpiece.side if workpiece else None)
     batch = layout_batch(plan, strokes, [workpiece] * len(strokes))
-    mass, stiffness, load = assemble(plan, batch)
+    mass, stiffness, load = assemble(plan, batch).physical(plan)
     kinds = dict(zip(plan.body_order, plan.body_kinds))
     out = []
     for i in range(len(strokes)):

@@ -1,4 +1,4 @@
-"""Tests of the fast sweep path (bs_pin.solvers.batch).
+"""Tests of the fast sweep path (bs_pin.solvers.sweep on the plan and the dense backend).
 
 The fast sweep path gives the plain path's numbers, in the same order, on any number of jobs.
 
@@ -11,7 +11,7 @@ entry point, not through the module's private names.
 
 Its feed mode on spectra built to fool its shortcut.
 
-``solve_batch`` finds the feed mode (the largest |g . phi_j|) without all the eigenvectors:
+``solve_reduced`` finds the feed mode (the largest |g . phi_j|) without all the eigenvectors:
 a candidate from the static shape, one inverse iteration, and a proof that the candidate
 holds more than half of the load's share. These tests give it (M, K, g) whose answer is
 known from the full eigendecomposition and where a careless proof goes wrong: a mode the
@@ -35,12 +35,20 @@ from hypothesis import strategies as st
 
 from bs_pin.errors import BsPinError, ModelError
 from bs_pin.modal import kind_of_coordinate
-from bs_pin.model.layout import Workpiece, body_kind, build_layout, build_layout_batch
-from bs_pin.model.machine import Machine, Stroke
-from bs_pin.solvers import batch as fast
+from bs_pin.model.layout import (
+    Workpiece,
+    body_kind,
+    build_layout,
+    build_layout_batch,
+    stack_batches,
+)
+from bs_pin.model.machine import Machine, Stroke, reference_machine
+from bs_pin.solvers import dense as dense_backend
+from bs_pin.solvers import sweep as fast
 from bs_pin.solvers.analysis import analyse, build_system
-from bs_pin.solvers.banded import band_plan_for
-from bs_pin.solvers.batch import (
+from bs_pin.solvers.dense import solve_reduced
+from bs_pin.solvers.plan import assemble, layout_batch, plan_for, plan_sweep
+from bs_pin.solvers.sweep import (
     BANDED_MIN_SEGMENTS,
     BANDED_SECONDS_PER_CONFIG,
     CHUNK,
@@ -49,21 +57,14 @@ from bs_pin.solvers.batch import (
     TASK_SECONDS,
     TASKS_PER_JOB,
     WORKER_ENV,
-    SweepResult,
-    assemble,
-    banded_sweep_part,
-    layout_batch,
-    plan_for,
-    plan_sweep,
     solve,
-    solve_batch,
     sweep,
     sweep_mode_kinds,
     task_size,
 )
 from bs_pin.studies.paper import StudyOptions, mass_sweep, stroke_sweep, surface_map
 
-from ..conftest import configurations, scale_stiffnesses
+from ..conftest import configurations, scale_masses, scale_stiffnesses
 
 TOL = 1e-9
 
@@ -81,10 +82,10 @@ def test_fast_equals_plain_on_random_machines(config, segments: int) -> None:
     plan = plan_sweep(m, support, segments, side)
     batch = layout_batch(plan, [stroke, m.stroke.min], [workpiece, workpiece])
     result = solve(plan, batch)
-    mass, stiffness, _ = assemble(plan, batch)
+    mass, stiffness, _ = assemble(plan, batch).physical(plan)
     for i, s in enumerate((stroke, m.stroke.min)):
         ref = plain(m, s, support, workpiece, segments)
-        system = build_system(build_layout(m, s, support, workpiece, segments), "multibody")
+        system = build_system(build_layout(m, s, support, workpiece, segments), "multibody").permuted_to(plan.labels)
         assert np.abs(mass[i] - system.mass).max() <= TOL * np.abs(system.mass).max()
         assert np.abs(stiffness[i] - system.stiffness).max() <= TOL * np.abs(system.stiffness).max()
         np.testing.assert_allclose(result.frequencies_hz[i], ref.modes.frequencies_hz, rtol=TOL,
@@ -97,16 +98,16 @@ def test_targeted_feed_mode_equals_the_full_eigendecomposition(machine: Machine)
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, 40)
     heavy = [Workpiece(float(m), (0.3, -0.2), 0.15) for m in np.linspace(1, 400, 40)]
     for workpieces in ([None] * 40, heavy):
-        fast = sweep(machine, "fixed-floating", strokes, workpieces)
-        full = sweep(machine, "fixed-floating", strokes, workpieces, shapes=True)
+        fast = sweep(machine, strokes, "fixed-floating", workpieces)
+        full = sweep(machine, strokes, "fixed-floating", workpieces, shapes=True)
         np.testing.assert_array_equal(fast.feed_mode, full.feed_mode)
 
 
 def test_jobs_give_the_same_results_in_the_same_order(machine: Machine) -> None:
     workpieces = [Workpiece(15.6, (u, v), 0.15) for u in np.linspace(-0.3, 0.3, 9) for v in (-0.2, 0.0, 0.2)]
     strokes = np.linspace(0.2, 1.3, len(workpieces))
-    one = sweep(machine, "fixed-fixed", strokes, workpieces, jobs=1)
-    two = sweep(machine, "fixed-fixed", strokes, workpieces, jobs=2)
+    one = sweep(machine, strokes, "fixed-fixed", workpieces, jobs=1)
+    two = sweep(machine, strokes, "fixed-fixed", workpieces, jobs=2)
     np.testing.assert_array_equal(one.frequencies_hz, two.frequencies_hz)
     np.testing.assert_array_equal(one.static_axial_stiffness_n_per_m, two.static_axial_stiffness_n_per_m)
 
@@ -146,41 +147,40 @@ def test_a_batch_longer_than_a_chunk_keeps_every_configuration_in_order(machine:
     plan = plan_for(machine, "fixed-fixed", 3, 0.15)
     result = solve(plan, layout_batch(plan, strokes, workpieces), shapes=True)
     assert result.frequencies_hz.shape == (n, plan.nv) and result.shapes.shape == (n, plan.nv, plan.nv)
-    assert result.mass.shape == (n, plan.nv, plan.nv)
+    assert result.energy.shape == (n, plan.nv, plan.nv)
     for i in (0, CHUNK - 1, CHUNK, 2 * CHUNK - 1, 2 * CHUNK, n - 1):
         plain = analyse(build_layout(machine, float(strokes[i]), "fixed-fixed", workpieces[i]), "lumped")
         assert result.feed_mode_hz[i] == pytest.approx(plain.feed_mode_hz, rel=1e-9), i
         assert result.static_axial_stiffness_n_per_m[i] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=1e-9), i
         np.testing.assert_allclose(result.frequencies_hz[i, 6:], plain.modes.frequencies_hz[6:], rtol=1e-8)
-        # the shapes are mass-normalised against their own configuration's M
-        phi, m = result.shapes[i], result.mass[i]
+        # the shapes are mass-normalised against their own configuration's M, and the energies
+        # are their phi_i (M phi)_i
+        phi = result.shapes[i]
+        m = build_system(layout_batch(plan, [strokes[i]], [workpieces[i]]).at(0), "multibody").permuted_to(plan.labels).mass
         np.testing.assert_allclose(phi.T @ m @ phi, np.eye(plan.nv), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(result.energy[i], phi * (m @ phi), rtol=0, atol=1e-9)
 
 
-def test_mode_kinds_need_the_shapes_and_the_masses(machine: Machine) -> None:
+def test_mode_kinds_need_the_energies_and_the_coordinate_kinds(machine: Machine) -> None:
     plan = plan_for(machine, "fixed-fixed", 3, None)
     with_shapes = solve(plan, layout_batch(plan, [0.9]), shapes=True)
     plain = analyse(build_layout(machine, 0.9, "fixed-fixed"), "lumped")
-    assert sweep_mode_kinds(plan, with_shapes, 4) == [[plain.mode_info(j).kind for j in range(4)]]
+    assert sweep_mode_kinds(with_shapes, 4) == [[plain.mode_info(j).kind for j in range(4)]]
     for result in (solve(plan, layout_batch(plan, [0.9])),
-                   SweepResult(*(getattr(with_shapes, f) for f in
-                                 ("frequencies_hz", "feed_mode", "feed_mode_hz", "static_axial_stiffness_n_per_m")),
-                               shapes=with_shapes.shapes, mass=None),
-                   SweepResult(*(getattr(with_shapes, f) for f in
-                                 ("frequencies_hz", "feed_mode", "feed_mode_hz", "static_axial_stiffness_n_per_m")),
-                               shapes=None, mass=with_shapes.mass)):
+                   dataclasses.replace(with_shapes, energy=None),
+                   dataclasses.replace(with_shapes, coordinate_kinds=None)):
         with pytest.raises(ValueError) as info:
-            sweep_mode_kinds(plan, result, 4)
+            sweep_mode_kinds(result, 4)
         assert str(info.value) == "mode kinds need the shapes: solve with shapes=True first"
 
 
 def test_one_sweep_takes_one_workpiece_side(machine: Machine) -> None:
     with pytest.raises(ValueError) as info:
-        sweep(machine, "fixed-fixed", [0.5, 0.9], [Workpiece(10.0, (0, 0), 0.15), Workpiece(10.0, (0, 0), 0.1)])
+        sweep(machine, [0.5, 0.9], "fixed-fixed", [Workpiece(10.0, (0, 0), 0.15), Workpiece(10.0, (0, 0), 0.1)])
     assert str(info.value) == "one sweep takes one workpiece side"
     with pytest.raises(ValueError, match="^one sweep takes one workpiece side$"):
-        sweep(machine, "fixed-fixed", [0.5, 0.7, 0.9], [Workpiece(10.0, (0, 0), s) for s in (0.15, 0.1, 0.12)])
-    same = sweep(machine, "fixed-fixed", [0.5, 0.9], [None, Workpiece(10.0, (0, 0), 0.1)])
+        sweep(machine, [0.5, 0.7, 0.9], "fixed-fixed", [Workpiece(10.0, (0, 0), s) for s in (0.15, 0.1, 0.12)])
+    same = sweep(machine, [0.5, 0.9], "fixed-fixed", [None, Workpiece(10.0, (0, 0), 0.1)])
     assert same.feed_mode_hz.shape == (2,)
 
 
@@ -226,7 +226,7 @@ def test_the_pool_is_spawned_with_one_blas_thread_per_worker(machine: Machine, m
 
     monkeypatch.setattr(multiprocessing, "get_context", get_context)
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, 40)
-    two = sweep(machine, "fixed-floating", strokes, jobs=2)
+    two = sweep(machine, strokes, "fixed-floating", jobs=2)
     assert methods == ["spawn"]
     assert len(log) == 1
     processes, env = log[0]
@@ -234,7 +234,7 @@ def test_the_pool_is_spawned_with_one_blas_thread_per_worker(machine: Machine, m
     expected = dict(WORKER_ENV, **({"OPENBLAS_NUM_THREADS": "3"} if preset else {}))
     assert env == expected
     assert dict(os.environ) == before
-    np.testing.assert_array_equal(two.feed_mode_hz, sweep(machine, "fixed-floating", strokes).feed_mode_hz)
+    np.testing.assert_array_equal(two.feed_mode_hz, sweep(machine, strokes, "fixed-floating").feed_mode_hz)
 
 
 def test_a_pool_starts_from_exactly_pool_min_seconds(monkeypatch) -> None:
@@ -259,10 +259,10 @@ def test_a_sweep_by_default_is_the_papers_model_without_shapes_on_one_process(ma
     monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 0.0)  # any pool would start: none must
     asked: list = []
     monkeypatch.setattr(multiprocessing, "get_context", lambda method=None: asked.append(method))
-    result = sweep(machine, "fixed-fixed", np.linspace(0.3, 1.2, 40))
+    result = sweep(machine, np.linspace(0.3, 1.2, 40), "fixed-fixed")
     assert asked == []
     assert result.frequencies_hz.shape == (40, 24)  # 3 screw bodies and the table, 6 coordinates each
-    assert result.shapes is None and result.mass is None
+    assert result.shapes is None and result.energy is None
 
 
 class _CallLog(_InlinePool):
@@ -297,9 +297,9 @@ def test_a_pool_starts_when_the_estimate_of_the_papers_model_reaches_the_thresho
     monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 1000 * c24)
     calls: list = []
     _watch_pools(monkeypatch, calls)
-    sweep(machine, "fixed-fixed", np.linspace(0.3, 1.2, 999), jobs=2)
+    sweep(machine, np.linspace(0.3, 1.2, 999), "fixed-fixed", jobs=2)
     assert calls == []
-    sweep(machine, "fixed-fixed", np.linspace(0.3, 1.2, 1000), jobs=2)
+    sweep(machine, np.linspace(0.3, 1.2, 1000), "fixed-fixed", jobs=2)
     assert calls[0] == ("pool", 2) and calls[-2:] == ["close", "join"]
 
 
@@ -307,9 +307,9 @@ def test_one_task_is_solved_here_and_two_on_the_pool(machine: Machine, monkeypat
     monkeypatch.setattr(fast, "POOL_MIN_SECONDS", 0.0)
     calls: list = []
     _watch_pools(monkeypatch, calls)
-    sweep(machine, "fixed-fixed", [0.9], jobs=2)
+    sweep(machine, [0.9], "fixed-fixed", jobs=2)
     assert calls == []
-    sweep(machine, "fixed-fixed", [0.5, 0.9], jobs=2)
+    sweep(machine, [0.5, 0.9], "fixed-fixed", jobs=2)
     assert calls == [("pool", 2), "close", "join"]
 
 
@@ -318,7 +318,7 @@ def test_a_progress_bar_on_one_process_starts_no_pool(machine: Machine, monkeypa
     calls: list = []
     _watch_pools(monkeypatch, calls)
     ticks: list = []
-    sweep(machine, "fixed-fixed", np.linspace(0.3, 1.2, 100), progress=lambda: ticks.append(1))
+    sweep(machine, np.linspace(0.3, 1.2, 100), "fixed-fixed", progress=lambda: ticks.append(1))
     assert calls == [] and len(ticks) == 100
 
 
@@ -331,7 +331,7 @@ def test_an_error_in_the_progress_ends_the_pool_at_once(machine: Machine, monkey
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        sweep(machine, "fixed-fixed", np.linspace(0.3, 1.2, 40), jobs=2, progress=progress)
+        sweep(machine, np.linspace(0.3, 1.2, 40), "fixed-fixed", jobs=2, progress=progress)
     assert calls == [("pool", 2), "terminate", "join"]
 
 
@@ -343,27 +343,27 @@ def test_a_progress_bar_sees_the_sweep_in_about_twenty_pieces(machine: Machine, 
     sizes: list = []
     real = fast.solve
 
-    def solve_and_count(plan, batch, shapes=False):
+    def solve_and_count(plan, batch, shapes=False, backend=None, count=10):
         sizes.append(len(batch.strokes))
-        return real(plan, batch, shapes)
+        return real(plan, batch, shapes, backend, count)
 
     monkeypatch.setattr(fast, "solve", solve_and_count)
     strokes = np.linspace(0.3, 1.2, n)
     ticks: list = []
-    sweep(machine, "fixed-fixed", strokes, progress=lambda: ticks.append(1))
+    sweep(machine, strokes, "fixed-fixed", progress=lambda: ticks.append(1))
     assert sizes == pieces and len(ticks) == n
     sizes.clear()
-    sweep(machine, "fixed-fixed", strokes)
+    sweep(machine, strokes, "fixed-fixed")
     assert sizes == [CHUNK] * (n // CHUNK) + ([n % CHUNK] if n % CHUNK else [])
 
 
 def test_a_sweep_refuses_unequal_lists_and_jobs_that_are_no_count(machine: Machine) -> None:
     with pytest.raises(ValueError) as info:
-        sweep(machine, "fixed-fixed", [0.5, 0.9], [None])
+        sweep(machine, [0.5, 0.9], "fixed-fixed", [None])
     assert str(info.value) == "workpiece: 1 workpieces for 2 strokes; give one workpiece, or one per stroke"
     for jobs in (True, 2.0, 0, -1):
         with pytest.raises(BsPinError) as err:
-            sweep(machine, "fixed-fixed", [0.9], jobs=jobs)
+            sweep(machine, [0.9], "fixed-fixed", jobs=jobs)
         assert str(err.value) == f"jobs = {jobs!r}: must be a positive integer"
 
 
@@ -372,7 +372,6 @@ def fresh_plans() -> None:
     """Every test builds its own plans: one cached by an earlier test would hide the plan
     builder from it."""
     plan_for.cache_clear()
-    band_plan_for.cache_clear()
 
 
 @pytest.fixture
@@ -397,10 +396,14 @@ def _feed_by_eigh(k: np.ndarray, g: np.ndarray) -> tuple[int, np.ndarray]:
     return int(np.argmax(share)), share
 
 
+def _unit_masses(n: int, nv: int) -> np.ndarray:
+    """L^-1 of M = E: identity blocks."""
+    return np.broadcast_to(np.eye(6), (n, nv // 6, 6, 6)).copy()
+
+
 def _solve(plan, ks: list[np.ndarray], gs: list[np.ndarray], shapes: bool = False):
     n, nv = len(ks), plan.nv
-    return solve_batch(plan, np.broadcast_to(np.eye(nv), (n, nv, nv)).copy(), np.stack(ks), np.stack(gs),
-                       shapes=shapes)
+    return solve_reduced(np.zeros(n), np.stack(ks), np.stack(gs), _unit_masses(n, nv), shapes=shapes)
 
 
 def _spectrum(nv: int, low: list[float], top: float = 2e6) -> np.ndarray:
@@ -547,41 +550,46 @@ def test_a_plan_is_built_inside_a_short_stroke(machine: Machine) -> None:
     whose stroke is only 0.6-0.9 m has a plan and its sweep is the plain path's."""
     short = dataclasses.replace(machine, stroke=Stroke(0.6, 0.9))
     strokes = [0.6, 0.75, 0.9]
-    result = sweep(short, "fixed-fixed", strokes)
+    result = sweep(short, strokes, "fixed-fixed")
     for i, s in enumerate(strokes):
         plain = analyse(build_layout(short, s, "fixed-fixed"), "lumped")
         assert result.feed_mode_hz[i] == pytest.approx(plain.feed_mode_hz, rel=1e-9)
         assert result.static_axial_stiffness_n_per_m[i] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=1e-9)
 
 
-def test_more_than_nine_segments_a_side_keep_pinocchios_body_order(machine: Machine) -> None:
+def test_more_than_nine_segments_a_side_take_pinocchios_pieces_by_body_name(machine: Machine) -> None:
     """With 23 segments the bodies screw_left_10 and screw_left_2 sort one way by name and the
-    other way in Pinocchio's coordinates: the plan takes Pinocchio's, and its answers are the
-    plain path's."""
+    other way in Pinocchio's coordinates, and the plan's band order is a third: its pieces are
+    Pinocchio's, found by body name, and its answers are the plain path's."""
     segments = BANDED_MIN_SEGMENTS - 1
     plan = plan_for(machine, "fixed-floating", segments, None)
-    assert list(plan.body_order) != sorted(plan.body_order)
-    result = sweep(machine, "fixed-floating", [0.45], segments=segments)
+    assert plan.pinocchio and list(plan.body_order) != sorted(plan.body_order)
+    result = sweep(machine, [0.45], "fixed-floating", segments=segments)
     plain = analyse(build_layout(machine, 0.45, "fixed-floating", None, segments))
     np.testing.assert_allclose(result.frequencies_hz[0, 6:16], plain.frequencies_hz[6:16], rtol=1e-9)
     assert result.feed_mode[0] == plain.feed_mode
     assert result.static_axial_stiffness_n_per_m[0] == pytest.approx(plain.static_axial_stiffness_n_per_m, rel=1e-9)
 
 
-def test_mode_kinds_of_a_dense_result_that_carries_its_coordinate_kinds(machine: Machine) -> None:
-    """A dense result is classified from its shapes and masses whether or not it also carries
-    the coordinate kinds; a result with energies but no coordinate kinds and no shapes is refused."""
+def test_mode_kinds_of_a_result_from_its_energies_alone(machine: Machine) -> None:
+    """A result is classified from its energies and coordinate kinds, not its shapes; one with
+    the shapes but no energies is refused."""
     plan = plan_for(machine, "fixed-fixed", 3, None)
     dense = solve(plan, layout_batch(plan, [0.9]), shapes=True)
     plain = analyse(build_layout(machine, 0.9, "fixed-fixed"), "lumped")
-    tagged = dataclasses.replace(dense, coordinate_kinds=plan.coordinate_kinds)
-    assert sweep_mode_kinds(plan, tagged, 4) == [[plain.mode_info(j).kind for j in range(4)]]
-    energy_only = dataclasses.replace(dense, shapes=None, mass=None, energy=np.ones((1, plan.nv, 4)))
+    assert sweep_mode_kinds(dataclasses.replace(dense, shapes=None), 4) == [[plain.mode_info(j).kind for j in range(4)]]
     with pytest.raises(ValueError, match="^mode kinds need the shapes: solve with shapes=True first$"):
-        sweep_mode_kinds(plan, energy_only, 4)
+        sweep_mode_kinds(dataclasses.replace(dense, energy=None), 4)
 
 
 REFINED = BANDED_MIN_SEGMENTS + 1
+
+
+def banded_sweep_part(machine, support, segments, side, strokes, workpieces, shapes=False, count=10):
+    """A sweep's task on the banded backend: the plan of the machine, a batch, solve()."""
+    plan = plan_for(machine, support, segments, side)
+    assert fast.backend_for(plan) == "banded"
+    return solve(plan, layout_batch(plan, strokes, workpieces), shapes, count=count)
 
 
 @pytest.mark.slow
@@ -591,7 +599,7 @@ def test_a_banded_part_is_the_plain_path_with_a_workpiece(machine: Machine) -> N
     workpiece = Workpiece(80.0, (0.2, -0.1), 0.15)
     strokes = [0.3, 1.1]
     part = banded_sweep_part(machine, "fixed-floating", REFINED, 0.15, strokes, [workpiece, workpiece])
-    assert part.shapes is None and part.energy is None and part.coordinate_kinds is None and part.mass is None
+    assert part.shapes is None and part.energy is None and part.coordinate_kinds is None
     k = part.frequencies_hz.shape[1]
     for i, s in enumerate(strokes):
         plain = analyse(build_layout(machine, s, "fixed-floating", workpiece, REFINED))
@@ -642,17 +650,17 @@ def test_a_batch_with_stiffness_where_the_plans_machine_has_none(machine: Machin
     no_tilt = dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, tilt=0.0))
     plan = plan_sweep(no_tilt, "fixed-fixed", 3)
     batch = build_layout_batch(machine, [0.4, 1.0], "fixed-fixed", None, 3)
-    _, k, _ = assemble(plan, batch)
+    _, k, _ = assemble(plan, batch).physical(plan)
     for i in range(2):
-        system = build_system(batch.at(i), "multibody")
+        system = build_system(batch.at(i), "multibody").permuted_to(plan.labels)
         assert np.abs(k[i] - system.stiffness).max() <= 1e-9 * np.abs(system.stiffness).max()
 
 
-def test_solve_batch_keeps_no_shapes_unless_asked(plan) -> None:
+def test_solve_reduced_keeps_no_shapes_unless_asked(plan) -> None:
     nv = plan.nv
     q = _rotation(nv, 3)
-    result = solve_batch(plan, np.eye(nv)[None], _stiffness(q, _spectrum(nv, []))[None], q[:, :1].T.copy())
-    assert result.shapes is None and result.mass is None and result.feed_mode.tolist() == [0]
+    result = solve_reduced(np.zeros(1), _stiffness(q, _spectrum(nv, []))[None], q[:, :1].T.copy(), _unit_masses(1, nv))
+    assert result.shapes is None and result.energy is None and result.feed_mode.tolist() == [0]
 
 
 @pytest.mark.slow
@@ -661,7 +669,7 @@ def test_a_sweep_of_the_banded_segments_takes_the_banded_path_with_its_workpiece
     lowest modes, not all 6 (N + 1); with a workpiece they are the plain path's with it."""
     workpiece = Workpiece(60.0, (-0.15, 0.1), 0.15)
     for segments in (BANDED_MIN_SEGMENTS, REFINED):
-        result = sweep(machine, "fixed-fixed", [0.8], [workpiece], segments=segments)
+        result = sweep(machine, [0.8], "fixed-fixed", [workpiece], segments=segments)
         k = result.frequencies_hz.shape[1]
         assert 10 <= k < 6 * (segments + 1)
     plain = analyse(build_layout(machine, 0.8, "fixed-fixed", workpiece, REFINED))
@@ -697,7 +705,7 @@ def test_banded_tasks_that_keep_different_numbers_of_modes_are_joined_on_the_mos
     stiff = scale_stiffnesses(machine, 4.0)
     workpieces = [Workpiece(1.0, (0.0, 0.0), 0.15)] * 8 + [Workpiece(600.0, (0.0, 0.0), 0.15)] * 8
     ticks = []
-    result = sweep(stiff, "fixed-fixed", [0.75] * 16, workpieces, segments=REFINED, shapes=True,
+    result = sweep(stiff, [0.75] * 16, "fixed-fixed", workpieces, segments=REFINED, shapes=True,
                    progress=lambda: ticks.append(1))
     assert len(ticks) == 16
     assert result.frequencies_hz.shape == (16, 11) and result.energy.shape == (16, 6 * (REFINED + 1), 11)
@@ -708,38 +716,37 @@ def test_banded_tasks_that_keep_different_numbers_of_modes_are_joined_on_the_mos
     assert np.sum(result.frequencies_hz[0] < 1000.0) < np.sum(result.frequencies_hz[15] < 1000.0)
 
 
-def test_solve_batch_refuses_any_one_array_of_the_wrong_shape(plan) -> None:
+def test_solve_reduced_refuses_any_one_array_of_the_wrong_shape(plan) -> None:
     nv, eye = plan.nv, np.eye(plan.nv)
-    good = (eye[None], 1e6 * eye[None], np.ones((1, nv)))
+    good = (1e6 * eye[None], np.ones((1, nv)), _unit_masses(1, nv))
     for bad in range(3):
         arrays = list(good)
-        arrays[bad] = arrays[bad][..., :-1]
+        arrays[bad] = arrays[bad][..., :-1] if bad != 1 else arrays[bad][:, :-6]
         with pytest.raises(ValueError) as info:
-            solve_batch(plan, *arrays)
-        shapes = ", ".join(str(a.shape) for a in arrays)
-        assert str(info.value) == f"solve_batch needs M, K (n, {nv}, {nv}) and G (n, {nv}), not {shapes}"
+            solve_reduced(np.zeros(1), *arrays)
+        if bad == 1:
+            nv_bad = nv - 6
+            assert str(info.value) == (f"solve_reduced needs A (n, {nv_bad}, {nv_bad}) and L^-1 (n, {nv_bad // 6}, 6, 6), "
+                                       f"not {arrays[0].shape}, {arrays[2].shape}")
+        else:
+            assert str(info.value) == (f"solve_reduced needs A (n, {nv}, {nv}) and L^-1 (n, {nv // 6}, 6, 6), "
+                                       f"not {arrays[0].shape}, {arrays[2].shape}")
 
 
-def test_solve_batch_refuses_what_has_no_modes_word_for_word(plan) -> None:
-    """A body of zero or negative mass, an inertia not positive definite, a free direction of
-    K and a load doing no work are refused, each in its own words, wherever in the batch."""
+def test_solve_reduced_refuses_what_has_no_modes_word_for_word(plan) -> None:
+    """A free direction of K and a load doing no work are refused, each in its own words,
+    wherever in the batch (a body without mass: see the plan's mass factors)."""
     nv, eye = plan.nv, np.eye(plan.nv)
-    m, k, g = np.stack([eye, eye]), 1e6 * np.stack([eye, eye]), np.ones((2, nv))
-    for index, value in ((6, 0.0), (12, -2.0), (21, -1.0)):  # a mass, a mass, an inertia
-        bad = m.copy()
-        bad[1, index, index] = value
-        with pytest.raises(ModelError) as info:
-            solve_batch(plan, bad, k, g)
-        assert str(info.value) == "a mass matrix of the sweep is not positive definite"
+    l_inv, k, g = _unit_masses(2, nv), 1e6 * np.stack([eye, eye]), np.ones((2, nv))
     free = k.copy()
     free[1, 4, :] = free[1, :, 4] = 0.0
     with pytest.raises(ModelError) as info:
-        solve_batch(plan, m, free, g)
+        solve_reduced(np.zeros(2), free, g, l_inv)
     assert str(info.value) == "a stiffness matrix of the sweep is singular (a free direction)"
     unloaded = g.copy()
     unloaded[1] = 0.0
     with pytest.raises(ModelError) as info:
-        solve_batch(plan, m, k, unloaded)
+        solve_reduced(np.zeros(2), k, unloaded, l_inv)
     assert str(info.value) == ("the static load does no work on any coordinate (zero load vector): "
                                "there is no stiffness along it")
 
@@ -759,20 +766,71 @@ def test_a_batch_of_other_springs_or_other_bodies_is_refused_word_for_word(machi
 def test_a_long_batch_is_solved_chunk_by_chunk(machine: Machine, monkeypatch) -> None:
     """``solve`` hands LAPACK at most CHUNK configurations at a time (the memory of the stacked
     arrays), in order, and joins them to the one-call answer."""
-    import bs_pin.solvers.batch as batch_module
-
     plan = plan_sweep(machine)
     batch = layout_batch(plan, np.linspace(0.2, 1.3, 11))
     whole = solve(plan, batch)
-    sizes, solve_batch_of = [], batch_module.solve_batch
+    sizes, solve_dense_of = [], dense_backend.solve_dense
 
-    def counted(p, m, k, g, shapes=False):
-        sizes.append(len(m))
-        return solve_batch_of(p, m, k, g, shapes=shapes)
+    def counted(p, asm, shapes=False):
+        sizes.append(len(asm.strokes_m))
+        return solve_dense_of(p, asm, shapes)
 
-    monkeypatch.setattr(batch_module, "CHUNK", 4)
-    monkeypatch.setattr(batch_module, "solve_batch", counted)
+    monkeypatch.setattr(fast, "CHUNK", 4)
+    monkeypatch.setattr(dense_backend, "solve_dense", counted)
     chunked = solve(plan, batch)
     assert sizes == [4, 4, 3]
     np.testing.assert_array_equal(chunked.frequencies_hz, whole.frequencies_hz)
     np.testing.assert_array_equal(chunked.feed_mode, whole.feed_mode)
+
+
+# ------------------------------------------------------------------ machines that share one layout
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(st.floats(0.3, 3.0), st.floats(0.3, 3.0), st.floats(0.5, 2.0)), min_size=2, max_size=4),
+       st.sampled_from(["fixed-fixed", "fixed-floating"]))
+def test_a_batch_of_machines_that_differ_in_values_is_solved_on_one_plan(factors, support: str) -> None:
+    """Machines that differ in their stiffnesses, masses and the nut's rigidity (what an
+    uncertainty study samples), stacked into one batch and solved on the plan of the first:
+    every configuration is the plain path's of its own machine, and no second plan is built."""
+    base = reference_machine()
+    machines = []
+    for k, m, nut in factors:
+        one = scale_masses(scale_stiffnesses(base, k), m)
+        machines.append(dataclasses.replace(one, nut=dataclasses.replace(one.nut, axial=one.nut.axial * nut)))
+    strokes = [base.stroke.min, 0.5 * (base.stroke.min + base.stroke.max), base.stroke.max]
+    plan_for.cache_clear()
+    plan = plan_for(machines[0], support, 3, None)
+    stacked = stack_batches([layout_batch(plan, strokes, machine=m) for m in machines])
+    result = solve(plan, stacked)
+    assert plan_for.cache_info().misses == 1 and len(result.strokes_m) == len(strokes) * len(machines)
+    for i, m in enumerate(machines):
+        for j, s in enumerate(strokes):
+            ref = analyse(build_layout(m, s, support), "lumped")
+            row = i * len(strokes) + j
+            assert result.feed_mode_hz[row] == pytest.approx(ref.feed_mode_hz, rel=TOL)
+            assert result.static_axial_stiffness_n_per_m[row] == pytest.approx(ref.static_axial_stiffness_n_per_m, rel=TOL)
+            np.testing.assert_allclose(result.frequencies_hz[row, 6:], ref.modes.frequencies_hz[6:], rtol=1e-8)
+
+
+@pytest.mark.slow
+def test_a_batch_of_machines_on_the_banded_backend(machine: Machine) -> None:
+    """The same on a refined screw (banded backend): a softer nut and a heavier table share the
+    plan of the reference machine."""
+    other = dataclasses.replace(machine, nut=dataclasses.replace(machine.nut, axial=0.7 * machine.nut.axial),
+                                table=dataclasses.replace(machine.table, mass=1.3 * machine.table.mass))
+    plan = plan_for(machine, "fixed-fixed", REFINED, None)
+    stacked = stack_batches([layout_batch(plan, [0.4, 1.1], machine=m) for m in (machine, other)])
+    result = solve(plan, stacked)
+    for row, (m, s) in enumerate([(machine, 0.4), (machine, 1.1), (other, 0.4), (other, 1.1)]):
+        ref = analyse(build_layout(m, s, "fixed-fixed", None, REFINED), "banded")
+        assert result.feed_mode_hz[row] == pytest.approx(ref.feed_mode_hz, rel=TOL)
+        assert result.static_axial_stiffness_n_per_m[row] == pytest.approx(ref.static_axial_stiffness_n_per_m, rel=TOL)
+
+
+def test_batches_of_other_layouts_or_leads_are_not_stacked(machine: Machine) -> None:
+    plan = plan_for(machine, "fixed-fixed", 3, None)
+    other_lead = dataclasses.replace(machine, screw=dataclasses.replace(machine.screw, lead=2 * machine.screw.lead))
+    for other in (build_layout_batch(machine, [0.9], "fixed-fixed", None, 4), layout_batch(plan, [0.9], machine=other_lead)):
+        with pytest.raises(ValueError) as info:
+            stack_batches([layout_batch(plan, [0.9]), other])
+        assert str(info.value) == (f"batch of {machine.name!r}: other bodies, parts, springs or leads than "
+                                   f"{machine.name!r}'s")
