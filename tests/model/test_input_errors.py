@@ -17,7 +17,6 @@ from typing import Callable
 
 import pytest
 
-from bs_pin.solvers.analysis import multibody_system
 from bs_pin.cli.main import main
 from bs_pin.errors import (
     BsPinError,
@@ -29,6 +28,7 @@ from bs_pin.errors import (
 from bs_pin.model.layout import Workpiece, build_layout
 from bs_pin.model.machine import Machine, load_machine, reference_machine
 from bs_pin.model.urdf import layout_to_urdf, read_springs
+from bs_pin.solvers.analysis import multibody_system
 
 REF = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")
 REF_LINES = REF.splitlines(keepends=True)

@@ -16,10 +16,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from bs_pin import analyse, build_layout
-from bs_pin.model.catalogue import ARRANGEMENT_ROWS, bearing_set, buckling_load, critical_speed_rpm
 from bs_pin.cli.main import main
 from bs_pin.errors import ConfigError
-from bs_pin.model.machine import PLAUSIBLE, machine_from_toml, reference_machine
+from bs_pin.model.catalogue import (
+    ARRANGEMENT_ROWS,
+    bearing_set,
+    buckling_load,
+    critical_speed_rpm,
+)
+from bs_pin.model.machine import machine_from_toml, reference_machine
+from bs_pin.model.plausibility import PLAUSIBLE
 from bs_pin.studies.paper import study_plan
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -395,7 +401,7 @@ def test_the_main_job_runs_on_random_valid_machines(text: str, tmp_path_factory,
 
 
 def test_the_documented_ranges_are_the_codes() -> None:
-    from bs_pin.model.machine import unit_of
+    from bs_pin.model.rules import unit_of
     from bs_pin.model.units import engineering
 
     doc = (ROOT / "docs" / "machine.md").read_text(encoding="utf-8")
@@ -485,7 +491,8 @@ def test_the_report_carries_the_catalogue_checks(tmp_path, capsys) -> None:
 # ------------------------------------------------------------------------ the nut contact
 def test_the_schema_table_of_the_docs_is_the_codes() -> None:
     """docs/machine.md's schema table lists exactly the keys the machine file takes."""
-    from bs_pin.model.machine import MOTOR, OPTIONAL, SCHEMA, STUDIES
+    from bs_pin.model.machine import SCHEMA
+    from bs_pin.model.rules import MOTOR, OPTIONAL, STUDIES
 
     doc = (ROOT / "docs" / "machine.md").read_text(encoding="utf-8")
     table = doc[doc.index("## Schema"):doc.index("## Catalogue conventions")]
@@ -516,3 +523,23 @@ def test_the_nut_contact_round_trips_and_the_default_stays_out_of_the_dict() -> 
     raw = machine_to_dict(centre)
     assert raw["nut"]["screw_contact"] == "centre"
     assert machine_from_dict(raw).nut == centre.nut
+
+
+def test_every_rule_carries_the_unit_its_words_name() -> None:
+    """A rule's unit is an attribute, not parsed from its words; where the words name a unit in
+    brackets it is that one, and the unit of a few fields by name."""
+    import re
+
+    from bs_pin.model.machine import SCHEMA
+    from bs_pin.model.rules import MOTOR, OPTIONAL, STUDIES, unit_of
+
+    rules = {f"{section}.{key}": rule for section, (_, keys) in SCHEMA.items() for key, rule in keys.items()}
+    rules |= {f"{section}.{key}": rule for section, keys in OPTIONAL.items() for key, rule in keys.items()}
+    rules |= {f"motor.{key}": rule for key, rule in MOTOR.items()} | {f"studies.{key}": rule for key, rule in STUDIES.items()}
+    for field, rule in rules.items():
+        named = re.search(r"\[([^\]]+)\]\s*$", rule.allowed(field))
+        if named and named.group(1) not in ("x, y", "u, v"):
+            assert rule.unit == named.group(1), field
+        assert unit_of(field) == rule.unit
+    assert (unit_of("bearing.contact_angle"), unit_of("table.size[1]"), unit_of("nut.model"),
+            unit_of("guides.blocks"), unit_of("no.such")) == ("rad", "m", "-", "m", "-")

@@ -10,11 +10,11 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 
-from bs_pin.solvers.analysis import lumped_system, multibody_system
 from bs_pin.cli.main import main
 from bs_pin.model.layout import Workpiece, build_layout
 from bs_pin.model.machine import Machine
 from bs_pin.model.urdf import layout_to_urdf, read_springs
+from bs_pin.solvers.analysis import lumped_system, multibody_system
 
 ROOT = Path(__file__).resolve().parents[2]
 _spec = importlib.util.spec_from_file_location("generate_urdf_models", ROOT / "scripts" / "generate_urdf_models.py")

@@ -14,7 +14,6 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from bs_pin import analyse_urdf
-from bs_pin.solvers.analysis import analyse, lumped_system, multibody_system
 from bs_pin.errors import UrdfError
 from bs_pin.model.layout import (
     GROUND,
@@ -29,6 +28,7 @@ from bs_pin.model.layout import (
 from bs_pin.model.machine import reference_machine
 from bs_pin.model.rigid import rotation_from_rpy, spring_frame_rotation
 from bs_pin.model.urdf import NAMESPACE, layout_to_urdf, read_springs
+from bs_pin.solvers.analysis import analyse, lumped_system, multibody_system
 
 K = (3.0e8, 2.0e7, 5.0e7, 4.0e4, 6.0e4, 9.0e4)  # [N/m] x3, [N*m/rad] x3, in the spring frame
 

@@ -8,7 +8,8 @@ from typing import Any
 
 from ..errors import BsPinError
 from ..model import catalogue
-from ..model.machine import SUPPORTS, Machine, resolved_values, unit_of
+from ..model.machine import SUPPORTS, Machine, resolved_values
+from ..model.rules import unit_of
 from ..studies.checks import screw_checks
 from ..model.units import engineering
 from . import options

@@ -19,8 +19,9 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import ArgumentError, ConfigError, StrokeError, WorkpieceError
-from .machine import Machine, check_support, is_finite_number
+from .machine import Machine, check_support
 from .rigid import box_principal, circular_section, cylinder_x_principal
+from .rules import is_finite_number
 
 GROUND = "world"
 COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")

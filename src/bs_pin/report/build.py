@@ -19,7 +19,8 @@ import numpy as np
 
 from ..solvers.frf import FrequencyResponse
 from .files import atomic_write_text, save_figure, write_csv
-from ..model.machine import SUPPORTS, Machine, resolved_values, unit_of
+from ..model.machine import SUPPORTS, Machine, resolved_values
+from ..model.rules import unit_of
 from ..studies.crosscheck import TOLERANCE, Comparison
 from ..studies.findings import decide_findings
 from ..studies.paper import (
