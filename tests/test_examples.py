@@ -116,3 +116,14 @@ def test_docstring_examples(module: str) -> None:
 
     failures, tried = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
     assert tried > 0 and failures == 0
+
+
+def test_input_errors_share_one_shape() -> None:
+    """A machine file's and a measured file's errors are both FieldErrors: field, value, what
+    is allowed, where."""
+    for error in (bs_pin.ConfigError, bs_pin.MeasurementError):
+        err = error("nut.axial", 800, "must be > 0 [N/m]", "f.toml:3")
+        assert isinstance(err, bs_pin.FieldError) and isinstance(err, bs_pin.BsPinError)
+        assert (err.field, err.value, err.allowed, err.where) == ("nut.axial", 800, "must be > 0 [N/m]", "f.toml:3")
+        assert str(err) == "f.toml:3: nut.axial = 800: must be > 0 [N/m]"
+    assert not issubclass(bs_pin.MeasurementError, bs_pin.ConfigError)

@@ -33,7 +33,8 @@ from .version import VERSION as __version__
 _EXPORTS: dict[str, str] = {
     "Analysis": "solvers.analysis", "ModeInfo": "solvers.analysis", "analyse": "solvers.analysis", "analyse_urdf": "solvers.analysis",
     "SweepResult": "solvers.plan", "sweep": "solvers.sweep",
-    "ArgumentError": "errors", "BsPinError": "errors", "ConfigError": "errors", "ModelError": "errors", "StrokeError": "errors",
+    "ArgumentError": "errors", "BsPinError": "errors", "ConfigError": "errors", "FieldError": "errors",
+    "MeasurementError": "errors", "ModelError": "errors", "StrokeError": "errors",
     "UrdfError": "errors", "WorkpieceError": "errors",
     "Layout": "model.layout", "Workpiece": "model.layout", "build_layout": "model.layout", "dof_labels": "model.layout",
     "SUPPORTS": "model.machine", "Machine": "model.machine", "load_machine": "model.machine", "machine_from_toml": "model.machine",
@@ -49,6 +50,8 @@ if TYPE_CHECKING:  # what type checkers and editors see: the same names, importe
         ArgumentError,
         BsPinError,
         ConfigError,
+        FieldError,
+        MeasurementError,
         ModelError,
         StrokeError,
         UrdfError,
@@ -73,7 +76,8 @@ __all__ = [
     "Analysis", "ModeInfo", "SweepResult", "Comparison",
     "analyse", "analyse_urdf", "sweep", "crosscheck",
     # errors
-    "BsPinError", "ConfigError", "StrokeError", "WorkpieceError", "UrdfError", "ModelError", "ArgumentError",
+    "BsPinError", "FieldError", "ConfigError", "MeasurementError", "StrokeError", "WorkpieceError", "UrdfError",
+    "ModelError", "ArgumentError",
 ]
 
 

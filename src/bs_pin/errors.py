@@ -11,13 +11,15 @@ class BsPinError(Exception):
     """Base class of every error bs_pin raises on purpose."""
 
 
-class ConfigError(BsPinError):
-    """A machine description (TOML or in-memory) that is not a valid machine.
+class FieldError(BsPinError):
+    """One field of an input that is not valid: what every input error names.
 
     Attributes:
         field: Dotted name of the offending field, e.g. ``"nut.axial"``.
         value: The value that was given (or ``None`` when the field is missing).
         allowed: What would have been accepted.
+        where: ``file:line`` where the value stands, when it comes from a file.
+        shown: The value as the message shows it (default: its repr).
     """
 
     def __init__(self, field: str, value: object, allowed: str, where: str | None = None,
@@ -26,9 +28,17 @@ class ConfigError(BsPinError):
         self.value = value
         self.allowed = allowed
         self.where = where
-        self.shown = shown  # the value as the message shows it (default: its repr)
+        self.shown = shown
         prefix = f"{where}: " if where else ""
         super().__init__(f"{prefix}{field} = {shown if shown is not None else repr(value)}: {allowed}")
+
+
+class ConfigError(FieldError):
+    """A machine description (TOML or in-memory) that is not a valid machine."""
+
+
+class MeasurementError(FieldError):
+    """A measured-data file (modal table, sensors, shapes, FRFs) that cannot be read as one."""
 
 
 class StrokeError(BsPinError):

@@ -32,7 +32,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from ..errors import BsPinError
+from ..errors import MeasurementError
 from ..model.machine import SUPPORTS
 
 MODAL_HEADER = ("support", "stroke_m", "workpiece_mass_kg", "workpiece_u_m", "workpiece_v_m",
@@ -46,19 +46,6 @@ UFF_DIRECTION = {"x": 1, "y": 2, "z": 3, "-x": -1, "-y": -2, "-z": -3}  # UFF di
 FRF_FORMS = {8: "receptance", 11: "mobility", 12: "accelerance"}  # UFF 58 ordinate data types
 SHAPE_MATCH_RTOL = 1e-6  # a shape's frequency names its modal-table row to this relative tolerance
 UFF_MATCH_RTOL = 1e-4  # a UFF 55 set's frequency (6 digits in the file) within this of its row's
-
-
-class MeasurementError(BsPinError):
-    """A measured-data file (modal table, sensors, shapes, FRFs) that cannot be read as one.
-
-    Attributes: ``field``, ``value``, ``allowed`` and ``where`` (``file:line``), as
-    :class:`bs_pin.errors.ConfigError`.
-    """
-
-    def __init__(self, field: str, value: object, allowed: str, where: str | None = None):
-        self.field, self.value, self.allowed, self.where = field, value, allowed, where
-        prefix = f"{where}: " if where else ""
-        super().__init__(f"{prefix}{field} = {value!r}: {allowed}")
 
 
 # ------------------------------------------------------------------------- data types
