@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 from bs_pin.model.layout import Workpiece
-from bs_pin.model.machine import SUPPORTS, Machine, machine_from_dict, reference_machine
+from bs_pin.model.machine import Machine, machine_from_dict, reference_machine
 
 # CI runs the same examples every time (a red CI must be reproducible); locally each run explores
 # new ones. CI=true is set by the CI runner.
@@ -113,6 +113,20 @@ def _factor(lo: float = 0.3, hi: float = 3.0) -> st.SearchStrategy[float]:
 
 
 @st.composite
+def far_bearings(draw, m: Machine) -> Machine:
+    """The machine as it is (the far end carries [bearing]'s), or with its own far bearing: an
+    angular-contact set of other stiffnesses, or a radial-only one (no axial, maybe no tilt)."""
+    kind = draw(st.sampled_from(("same", "own", "radial-only")))
+    if kind == "same":
+        return m
+    b = m.bearing
+    far = dataclasses.replace(b, axial=0.0 if kind == "radial-only" else b.axial * draw(_factor(0.3, 3.0)),
+                              radial=b.radial * draw(_factor(0.1, 3.0)),
+                              tilt=draw(st.sampled_from((0.0, b.tilt * draw(_factor(0.1, 3.0))))))
+    return dataclasses.replace(m, far_bearing=far)
+
+
+@st.composite
 def configurations(draw) -> tuple[Machine, float, str, Workpiece | None]:
     """A random valid machine, a stroke inside its travel, a support and maybe a workpiece."""
     m = reference_machine()
@@ -131,8 +145,9 @@ def configurations(draw) -> tuple[Machine, float, str, Workpiece | None]:
             m.table, cog_height=m.table.cog_height * f["h"],
             nut_offset=(draw(st.floats(-0.3, 0.3)), draw(st.floats(-0.25, 0.25)))),
     )
+    m = draw(far_bearings(m))
     stroke = draw(st.floats(m.stroke.min, m.stroke.max))
-    support = draw(st.sampled_from(SUPPORTS))
+    support = draw(st.sampled_from(m.mountings))
     workpiece = None
     if draw(st.booleans()):
         side = draw(st.floats(0.05, 0.3))
@@ -241,10 +256,10 @@ def any_configuration(draw: st.DrawFn, analysable: bool = True,
     """(machine, stroke, support, workpiece, segments): a :func:`machines` machine, any stroke
     of its travel (ends included), either support, maybe a workpiece, and the paper's three
     screw bodies or a refined screw of 4..``max_segments`` bodies (odd and even N alike)."""
-    m = draw(machines(analysable))
+    m = draw(far_bearings(draw(machines(analysable))))
     stroke = draw(st.one_of(st.sampled_from((m.stroke.min, m.stroke.max)), st.floats(m.stroke.min, m.stroke.max)))
     segments = draw(st.one_of(st.just(3), st.integers(4, max_segments)) if max_segments > 3 else st.just(3))
-    return m, stroke, draw(st.sampled_from(SUPPORTS)), draw(workpieces(m)), segments
+    return m, stroke, draw(st.sampled_from(m.mountings)), draw(workpieces(m)), segments
 
 
 # module fixtures that take more than a few seconds to build (a whole report, the FE sweeps, the

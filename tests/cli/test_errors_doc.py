@@ -29,7 +29,8 @@ def patch(text: str, change: str) -> str:
         section, old, new = re.match(r"^\[(\w+)\] (.*) → (.*)$", one).groups()
         start = text.index(old) if old == f"[{section}]" else text.index(f"[{section}]")
         i = text.index(old, start)
-        text = text[:i] + ("" if new == "(deleted)" else new) + text[i + len(old):]
+        new = "" if new == "(deleted)" else new.replace("\\n", "\n")  # a cell's \n: a new line
+        text = text[:i] + new + text[i + len(old):]
     return text
 
 

@@ -307,3 +307,18 @@ def test_lead_and_diagonal_fe_differ_as_the_lumped_models_do(machine: Machine, d
                     / fe.fe_modes(diag, diagonal.screw, rigid_nut=True).feed_mode_hz)
         lumped_ratio = analyse(lead, "lumped").feed_mode_hz / analyse(diag, "lumped").feed_mode_hz
         assert fe_ratio == pytest.approx(lumped_ratio, rel=1.5e-2) and fe_ratio < 0.985
+
+
+@pytest.mark.parametrize("support, far", [("fixed-free", None), ("fixed-floating", "radial-only")])
+def test_every_mounting_and_a_far_bearing_of_its_own_in_fe(diagonal: Machine, support: str, far) -> None:
+    """The FE model reads the far end from the layout like every engine: fixed-free (no far
+    bearing) and a radial-only far bearing (fixed-supported) meet the paper's criterion for the
+    feed mode, and with a rigid nut block match the lumped model within 1 %, as the paper's two
+    mountings do."""
+    machine = diagonal if far is None else dataclasses.replace(
+        diagonal, far_bearing=dataclasses.replace(diagonal.bearing, axial=0.0, tilt=0.0, radial=2e8))
+    layout = build_layout(machine, 0.9, support)
+    lumped = analyse(layout, "lumped").feed_mode_hz
+    assert abs(fe.fe_modes(layout, machine.screw).feed_mode_hz / lumped - 1.0) < PAPER
+    assert fe.fe_modes(layout, machine.screw, rigid_nut=True).feed_mode_hz / lumped - 1.0 == pytest.approx(
+        0.0, abs=RIGID_NUT)

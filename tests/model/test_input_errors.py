@@ -322,8 +322,8 @@ def test_bad_workpiece(machine: Machine, workpiece: Workpiece, fragments: tuple[
 
 def test_bad_support(machine: Machine) -> None:
     with pytest.raises(ConfigError) as info:
-        build_layout(machine, 0.75, "fixed-free")
-    assert_message(info.value, ("support = 'fixed-free'", "'fixed-fixed', 'fixed-floating'"))
+        build_layout(machine, 0.75, "fixed-loose")
+    assert_message(info.value, ("support = 'fixed-loose'", "'fixed-fixed', 'fixed-floating', 'fixed-free'"))
 
 
 # -------------------------------------------------------------------------------- URDF

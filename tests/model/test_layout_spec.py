@@ -183,9 +183,12 @@ def spec_layout(m: Machine, s: float, support: str, wp: Workpiece | None, segmen
 
     br = m.bearing
     bearing = np.array([br.axial, br.radial, br.radial, 0.0, br.tilt, br.tilt])
-    bearing_2 = bearing.copy()
+    far = m.far_bearing if m.far_bearing is not None else br  # [far_bearing], else [bearing]
+    bearing_2 = np.array([far.axial, far.radial, far.radial, 0.0, far.tilt, far.tilt])
     if support == "fixed-floating":
         bearing_2[0] = 0.0  # bearing 2 carries no axial load
+    elif support == "fixed-free":
+        bearing_2[:] = 0.0  # no bearing 2
     n = m.nut
     if n.model == "lead":
         nut_k, lead = np.array([n.axial, n.radial, n.radial, 0.0, n.tilt, n.tilt]), m.screw.lead / (2 * math.pi)

@@ -209,9 +209,12 @@ def test_the_catalogue_critical_speed_and_buckling_load_on_a_textbook_screw() ->
 def test_machine_check_puts_the_model_beside_the_catalogue(capsys) -> None:
     assert main(["machine", "check", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
-    ff, fl = rows
+    ff, fl, free = rows
     assert ff["support"] == "fixed-fixed" and ff["permissible_speed_rpm"] == pytest.approx(0.8 * ff["critical_speed_rpm"])
     assert fl["buckling_load_n"] == pytest.approx(ff["buckling_load_n"] / 2)
+    assert (fl["catalogue_name"], free["support"]) == ("fixed-supported", "fixed-free")
+    assert free["critical_speed_rpm"] == pytest.approx(ff["critical_speed_rpm"] * (1.875 / 4.730) ** 2)
+    assert free["buckling_load_n"] == pytest.approx(ff["buckling_load_n"] / 16)
     # the screw alone in the model lies between the catalogue's supported and fixed ends
     supported = ff["critical_speed_rpm"] * (math.pi / 4.730) ** 2
     assert supported < ff["model_screw_alone_rpm"] < ff["critical_speed_rpm"] * 1.05
@@ -290,7 +293,7 @@ def test_the_yield_limit_governs_the_small_axis_fixed_fixed(capsys) -> None:
     half its fixed-fixed buckling load (71.7 kN); fixed-floating buckling still governs."""
     small = str(ROOT / "examples" / "machines" / "small-25x5.toml")
     assert main(["machine", "check", "--json", "--machine", small]) == 0
-    ff, fl = json.loads(capsys.readouterr().out)
+    ff, fl, _ = json.loads(capsys.readouterr().out)
     d_mm = machine_from_toml(Path(small).read_text()).screw.diameter * 1e3
     assert ff["yield_load_n"] == pytest.approx(116 * d_mm**2, rel=1e-12) == fl["yield_load_n"]
     assert ff["load_limit"] == "yield" and ff["permissible_load_n"] == ff["yield_load_n"] < 0.5 * ff["buckling_load_n"]
@@ -492,7 +495,7 @@ def test_the_report_carries_the_catalogue_checks(tmp_path, capsys) -> None:
 def test_the_schema_table_of_the_docs_is_the_codes() -> None:
     """docs/machine.md's schema table lists exactly the keys the machine file takes."""
     from bs_pin.model.machine import SCHEMA
-    from bs_pin.model.rules import MOTOR, OPTIONAL, STUDIES
+    from bs_pin.model.rules import FAR_BEARING, MOTOR, OPTIONAL, STUDIES
 
     doc = (ROOT / "docs" / "machine.md").read_text(encoding="utf-8")
     table = doc[doc.index("## Schema"):doc.index("## Catalogue conventions")]
@@ -500,7 +503,8 @@ def test_the_schema_table_of_the_docs_is_the_codes() -> None:
                   for key in re.findall(r"`([a-z_]+(?:\.[a-z_]+)?)`", line.split("|")[1])}
     code = ({"name"} | {f"{s}.{k}" for s, (_, rules) in SCHEMA.items() for k in rules}
             | {f"{s}.{k}" for s, rules in OPTIONAL.items() for k in rules}
-            | {f"motor.{k}" for k in MOTOR} | {f"studies.{k}" for k in STUDIES})
+            | {f"motor.{k}" for k in MOTOR} | {f"studies.{k}" for k in STUDIES}
+            | {f"far_bearing.{k}" for k in [*FAR_BEARING, *OPTIONAL["bearing"]]})
     assert documented == code
 
 

@@ -8,8 +8,8 @@ from typing import Any
 
 from ..errors import BsPinError
 from ..model import catalogue
-from ..model.machine import SUPPORTS, Machine, resolved_values
-from ..model.rules import unit_of
+from ..model.machine import MOUNTINGS, Machine, resolved_values
+from ..model.rules import CATALOGUE_NAMES, unit_of
 from ..studies.checks import screw_checks
 from ..model.units import engineering
 from . import options
@@ -28,8 +28,8 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         q.add_argument("file", nargs="?", metavar="FILE", help="machine TOML (the same as --machine FILE)")
         options.add_machine(q)
         if name == "check":
-            q.add_argument("--support", choices=SUPPORTS, action="append",
-                           help="only this mounting (repeatable; default: every one)")
+            options.add_support(q, action="append", default=None,
+                                text="only this mounting (repeatable; default: every one the machine can take)")
         q.add_argument("--json", action="store_true", help="print one JSON object and nothing else")
         q.set_defaults(func=run)
     return p
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             print(show_table(machine, values))
         return 0
-    checks = [r for r in screw_checks(machine) if not args.support or r["support"] in args.support]
+    checks = screw_checks(machine, tuple(dict.fromkeys(args.support)) if args.support else None)
     if args.json:
         print(json.dumps(checks, indent=2))
     else:
@@ -66,7 +66,30 @@ def show_table(machine: Machine, values: dict[str, float | str]) -> str:
         si = f"{value:.6g} {unit}" if isinstance(value, float) and unit != "-" else str(value)
         read = engineering(value, unit) if isinstance(value, float) and unit != "-" else ""
         lines.append(f"{key:<26}{si:>16}  {read:<16}{machine.source(_base(key))}")
-    return "\n".join(lines)
+    return "\n".join(lines + [""] + mounting_lines(machine))
+
+
+def mounting_lines(machine: Machine) -> list[str]:
+    """What each end of the screw carries under each mounting."""
+    def springs(axial: float, radial: float, tilt: float) -> str:
+        parts = [f"{what} {engineering(v, unit)}" for what, v, unit in
+                 (("axial", axial, "N/m"), ("radial", radial, "N/m"), ("tilt", tilt, "N*m/rad")) if v > 0.0]
+        return ", ".join(parts) if parts else "nothing"
+
+    b, far = machine.bearing, machine.far_end_bearing
+    which = "[far_bearing]" if machine.far_bearing is not None else "[bearing], as at the motor end"
+    lines = ["mountings: what each end carries",
+             f"  motor end (x = 0), every mounting: {springs(b.axial, b.radial, b.tilt)}",
+             f"  far end (x = {machine.screw.span:g} m), {which}:"]
+    for support in MOUNTINGS:
+        if support == "fixed-fixed" and far.axial == 0.0:
+            lines.append(f"    {support:<34} not possible (the far bearing takes no axial load)")
+            continue
+        axial = far.axial if support == "fixed-fixed" else 0.0
+        carried = "nothing (no far bearing)" if support == "fixed-free" else springs(axial, far.radial, far.tilt)
+        name = support if CATALOGUE_NAMES[support] == support else f"{support} ({CATALOGUE_NAMES[support]})"
+        lines.append(f"    {name:<34} {carried}")
+    return lines
 
 
 def check_table(machine: Machine, rows: list[dict[str, float | str]]) -> str:
@@ -77,14 +100,15 @@ def check_table(machine: Machine, rows: list[dict[str, float | str]]) -> str:
              f"{catalogue.CRITICAL_SPEED_SAFETY:g} n_c; buckling P_k = eta pi^2 E I/L^2, permissible "
              f"{catalogue.BUCKLING_SAFETY:g} P_k or the yield limit P_2 = 116 d_r^2 (d_r in mm), the lower "
              "(docs/machine.md)", "",
-             f"{'support':<16}{'n_c [1/min]':>12}{'permitted':>11}{'model alone':>13}{'with nut':>10}"
+             f"{'support':<34}{'n_c [1/min]':>12}{'permitted':>11}{'model alone':>13}{'with nut':>10}"
              f"{'P_k [kN]':>10}{'P_2 [kN]':>10}{'permitted':>11}  limit"]
     for r in rows:
-        lines.append(f"{r['support']:<16}{r['critical_speed_rpm']:>12.0f}{r['permissible_speed_rpm']:>11.0f}"
+        name = r["support"] if r["catalogue_name"] == r["support"] else f"{r['support']} ({r['catalogue_name']})"
+        lines.append(f"{name:<34}{r['critical_speed_rpm']:>12.0f}{r['permissible_speed_rpm']:>11.0f}"
                      f"{r['model_screw_alone_rpm']:>13.0f}{r['model_with_nut_rpm']:>10.0f}"
                      f"{r['buckling_load_n'] / 1e3:>10.1f}{r['yield_load_n'] / 1e3:>10.1f}"
                      f"{r['permissible_load_n'] / 1e3:>11.1f}  {r['load_limit']}")
     lines.append("model: 60 x the first bending frequency [1/min] of the refined screw (33 bodies) at "
-                 "mid-stroke, alone (the nut's radial and tilt springs released: the catalogue's case, which "
-                 "also takes the supports as rigid) and with the nut, which holds the screw in the middle")
+                 "mid-stroke: alone, a plain screw on the machine's own bearings (the catalogue's case, which "
+                 "takes them as rigid), and with the nut, which holds the screw in the middle")
     return "\n".join(lines)

@@ -17,7 +17,8 @@ from ..solvers.analysis import check_layout, check_machine, finest_refinement
 from ..errors import BsPinError, ImplausibleValue
 from ..report.files import check_file_output, check_folder_output
 from ..model.layout import Layout, Workpiece, build_layout, check_segments, check_stroke
-from ..model.machine import SUPPORTS, Machine, load_machine, reference_machine
+from ..model.machine import MOUNTINGS, Machine, load_machine, reference_machine
+from ..model.rules import SUPPORT_ALIASES
 from ..studies.paper import StudyPlan, StudyOptions, study_plan
 from ..model.units import KINDS, UnitError, parse_quantity
 
@@ -86,9 +87,17 @@ def add_segments(p: argparse.ArgumentParser, default: int | str = 3) -> None:
     p.add_argument("--segments", type=segments_value, default=default, metavar="N", help=text)
 
 
-def add_support(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--support", choices=SUPPORTS, default="fixed-fixed",
-                   help="bearing arrangement (default: fixed-fixed)")
+def support_value(text: str) -> str:
+    """A mounting as typed: the catalogues' "fixed-supported" is the paper's "fixed-floating"."""
+    return SUPPORT_ALIASES.get(text, text)
+
+
+def add_support(p: argparse.ArgumentParser, action: str | None = None, default: str | None = "fixed-fixed",
+                text: str = "bearing arrangement (default: fixed-fixed)") -> None:
+    p.add_argument("--support", type=support_value, choices=MOUNTINGS, default=default, action=action,
+                   metavar="{" + ",".join(MOUNTINGS[:2]) + "(=fixed-supported)," + MOUNTINGS[2] + "}",
+                   help=text + "; fixed-floating is the catalogues' fixed-supported (far bearing radial "
+                   "only), fixed-free has no far bearing")
 
 
 def add_configuration(p: argparse.ArgumentParser, stroke_required: bool = True,

@@ -27,8 +27,10 @@ The conventions (docs/machine.md has them with their sources):
   linear spring cannot differ up and down), the lateral one the lateral rigidity.
 - **Critical speed** (catalogue formula, Euler-Bernoulli beam between the supports):
   n_c = 60 lambda^2 / (2 pi L^2) sqrt(E I / (rho A)) [1/min], lambda = 4.730 (fixed-fixed),
-  3.927 (fixed-supported: the fixed-floating support), and a permissible speed of 0.8 n_c.
-- **Buckling load**: P_k = eta pi^2 E I / L^2 with eta = 4 (fixed-fixed), 2 (fixed-supported);
+  3.927 (fixed-supported: the fixed-floating support), 1.875 (fixed-free), and a permissible
+  speed of 0.8 n_c.
+- **Buckling load**: P_k = eta pi^2 E I / L^2 with eta = 4 (fixed-fixed), 2 (fixed-supported),
+  0.25 (fixed-free);
   the permissible load is the lower of 0.5 P_k and the yield limit P_2 = 116 d_r^2 [N], d_r in mm.
 """
 
@@ -40,9 +42,9 @@ NUT_REFERENCE_PRELOAD = 0.1  # the catalogue rigidity is listed at a preload of 
 NUT_FACTOR = 0.8  # the catalogues' allowance for the nut's own deformation
 ARRANGEMENT_ROWS = {"DB": 2, "DF": 2, "DT": 2, "DBD": 3, "DFD": 3, "DTD": 3, "DBB": 4, "DFF": 4, "DTT": 4}
 SUPPORT_BEARING_ANGLE_RAD = math.radians(60.0)
-CRITICAL_SPEED_LAMBDA = {"fixed-fixed": 4.730, "fixed-floating": 3.927}
+CRITICAL_SPEED_LAMBDA = {"fixed-fixed": 4.730, "fixed-floating": 3.927, "fixed-free": 1.875}
 CRITICAL_SPEED_SAFETY = 0.8
-BUCKLING_ETA = {"fixed-fixed": 4.0, "fixed-floating": 2.0}
+BUCKLING_ETA = {"fixed-fixed": 4.0, "fixed-floating": 2.0, "fixed-free": 0.25}
 BUCKLING_SAFETY = 0.5
 
 
@@ -86,7 +88,8 @@ def buckling_load(support: str, span: float, root_diameter: float, youngs_modulu
 
 
 def screw_limits(span: float, root_diameter: float, youngs_modulus: float, density: float,
-                 supports: tuple[str, ...] = ("fixed-fixed", "fixed-floating")) -> list[dict[str, float | str]]:
+                 supports: tuple[str, ...] = ("fixed-fixed", "fixed-floating", "fixed-free")
+                 ) -> list[dict[str, float | str]]:
     """The catalogue critical speed and buckling load for each support, with their safety
     factors applied, and the screw's yield limit: [{"support", "critical_speed_rpm",
     "permissible_speed_rpm", "buckling_load_n", "yield_load_n", "permissible_load_n",

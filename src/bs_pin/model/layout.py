@@ -390,6 +390,22 @@ class LayoutBatch:
                       LoadPoint(table.name, table.reference_world, (1.0, 0.0, 0.0)), wp, self.segments)
 
 
+def _far_end(far, support: str, own: bool) -> tuple[float, ...]:
+    """The far bearing's springs under a mounting (docs/model.md, "Springs"): fixed-fixed all of
+    them, fixed-floating (fixed-supported) its axial released, fixed-free none (no bearing).
+
+    Raises:
+        ConfigError: fixed-fixed on a far bearing of its own (``own``) with no axial stiffness
+            (a radial-only one).
+    """
+    if support == "fixed-free":
+        return (0.0,) * 6
+    if support == "fixed-fixed" and own and far.axial == 0.0:
+        raise ConfigError("support", support, "the far bearing carries no axial load (far_bearing.axial = 0, a "
+                          "radial-only bearing): mount it fixed-floating (fixed-supported)")
+    return ((far.axial if support == "fixed-fixed" else 0.0), far.radial, far.radial, 0.0, far.tilt, far.tilt)
+
+
 def _screw_part(machine: Machine, name: str, x0: np.ndarray, x1: np.ndarray, rgba) -> PartBatch:
     # the screw's mass and rotary inertia (and its drawing) use its mass diameter, its springs the
     # root diameter (rfe_stiffness, cantilever_stiffness): the two differ for a threaded screw
@@ -557,14 +573,15 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
     Args:
         machine: The machine description.
         strokes: Nut-centre x of each configuration [m], within ``[stroke.min, stroke.max]``.
-        support: ``"fixed-fixed"`` or ``"fixed-floating"`` (bearing 2 without axial stiffness).
+        support: ``"fixed-fixed"``, ``"fixed-floating"`` (``"fixed-supported"``: bearing 2 without axial
+            stiffness) or ``"fixed-free"`` (no bearing 2).
         workpieces: One per configuration (None: no workpiece); the same side for all.
         segments: Rigid screw bodies N: 3 is the paper's model, N >= 4 the refined screw.
     """
     s = np.array([check_stroke(machine, x) for x in np.atleast_1d(np.asarray(strokes, dtype=object))],
                  dtype=float)
     n = len(s)
-    check_support(support)
+    support = check_support(support)
     check_segments(segments)
     workpieces = workpieces_per_stroke(workpieces, n)
     _check_workpieces(machine, workpieces)
@@ -601,9 +618,9 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
                                _constant(n, (side, side, side))))
 
     servo = machine.coupling.motor == "servo"
-    b = machine.bearing
+    b, far = machine.bearing, machine.far_end_bearing
     bearing_1 = (b.axial, b.radial, b.radial, 0.0, b.tilt, b.tilt)
-    bearing_2 = ((b.axial if support == "fixed-fixed" else 0.0),) + bearing_1[1:]
+    bearing_2 = _far_end(far, support, machine.far_bearing is not None)
     nut = machine.nut
     if nut.model == "lead":
         nut_k, lead = (nut.axial, nut.radial, nut.radial, 0.0, nut.tilt, nut.tilt), machine.screw.lead / (2 * math.pi)

@@ -20,13 +20,17 @@ from ..errors import ConfigError
 from . import catalogue
 from .plausibility import PLAUSIBILITY_HINT, check_plausible
 from .rules import (
+    FAR_BEARING,
+    FAR_BEARING_DEFAULTS,
     FIELDS,
     MOTOR,
+    MOUNTINGS,
     NON_EMPTY_TEXT,
     NUT_CONTACTS,
     NUT_MODELS,
     OPTIONAL,
     STUDIES,
+    SUPPORT_ALIASES,
     SUPPORTS,
     Rule,
     did_you_mean,
@@ -143,18 +147,31 @@ class Machine:
     workpiece: WorkpieceSpec
     studies: StudySpec = StudySpec()
     motor: Motor = Motor()
+    far_bearing: Bearing | None = None  # the far end's own bearing; None: the same as ``bearing``
     sources: tuple[tuple[str, str], ...] = field(default=(), compare=False, hash=False, repr=False)
 
     def source(self, key: str) -> str:
         """Where the value ``section.key`` came from: "given", "default" or the formula."""
         return dict(self.sources).get(key, "given")
 
+    @property
+    def far_end_bearing(self) -> Bearing:
+        """The bearing at the far end (x = span): ``far_bearing``, else the motor end's."""
+        return self.far_bearing if self.far_bearing is not None else self.bearing
+
+    @property
+    def mountings(self) -> tuple[str, ...]:
+        """The mountings the axis can take: every one of MOUNTINGS, but fixed-fixed only where the
+        far bearing carries axial load (a radial-only far bearing is fixed-supported or free)."""
+        radial_only = self.far_bearing is not None and self.far_bearing.axial == 0.0
+        return tuple(m for m in MOUNTINGS if m != "fixed-fixed" or not radial_only)
+
 
 # --------------------------------------------------------------------------- schema
 SECTION_TYPES: dict[str, type] = {"screw": Screw, "nut": Nut, "bearing": Bearing, "coupling": Coupling,
                                   "table": Table, "guides": Guides, "stroke": Stroke, "workpiece": WorkpieceSpec}
 SCHEMA: dict[str, tuple[type, dict[str, Rule]]] = {s: (SECTION_TYPES[s], FIELDS[s]) for s in FIELDS}
-TOP_LEVEL = ("name",) + tuple(SCHEMA) + ("motor", "studies")
+TOP_LEVEL = ("name",) + tuple(SCHEMA) + ("far_bearing", "motor", "studies")
 
 
 
@@ -219,7 +236,7 @@ def _resolve_nut(r: _Resolution) -> None:
 
 def _resolve_bearing(r: _Resolution) -> None:
     if "catalogue_axial" not in r.given:
-        r.unused(("arrangement", "contact_angle", "spread"), "bearing.catalogue_axial")
+        r.unused(("arrangement", "contact_angle", "spread"), f"{r.section}.catalogue_axial")
         return
     r.need(("catalogue_axial", "arrangement"), "a catalogue bearing set needs")
     axial, arrangement = r.values.pop("catalogue_axial"), r.values.pop("arrangement")
@@ -250,7 +267,8 @@ def _resolve_guides(r: _Resolution) -> None:
 
 
 RESOLVERS: dict[str, Callable[[_Resolution], None]] = {
-    "screw": _resolve_screw, "nut": _resolve_nut, "bearing": _resolve_bearing, "guides": _resolve_guides}
+    "screw": _resolve_screw, "nut": _resolve_nut, "bearing": _resolve_bearing, "far_bearing": _resolve_bearing,
+    "guides": _resolve_guides}
 
 
 def _resolve(section: str, given: dict[str, Any], where: Callable[[str | None], str | None]
@@ -323,28 +341,10 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
         if section not in raw:
             raise ConfigError(section, None, f"missing table [{section}] with keys "
                               + ", ".join(rules), where("", None))
-        table = raw[section]
-        if not isinstance(table, dict):
-            raise ConfigError(section, table, f"must be a table [{section}]", where("", section))
-        optional = OPTIONAL.get(section, {})
-        valid = list(rules) + list(optional)
-        for key in table:
-            if key not in valid:
-                raise ConfigError(f"{section}.{key}", table[key], _suggest(key, valid),
-                                  where(section, key))
-        given = {}
-        for key, value in table.items():
-            try:
-                given[key] = {**rules, **optional}[key](f"{section}.{key}", value)
-            except ConfigError as err:
-                raise ConfigError(err.field, err.value, err.allowed, where(section, key), err.shown) from None
-        values, derived = _resolve(section, given, lambda key, s=section: where(s, key))
-        sources += derived
-        for key, rule in rules.items():
-            if key not in values:
-                raise ConfigError(f"{section}.{key}", None, f"missing key in [{section}]; "
-                                  + rule.allowed(key), where(section, None))
-        parts[section] = cls(**values)
+        parts[section] = _section(section, cls, rules, OPTIONAL.get(section, {}), {}, raw[section], where, sources)
+    if "far_bearing" in raw:
+        parts["far_bearing"] = _section("far_bearing", Bearing, FAR_BEARING, OPTIONAL["bearing"], FAR_BEARING_DEFAULTS,
+                                        raw["far_bearing"], where, sources)
     parts["studies"] = _studies(raw.get("studies"), where)
     parts["motor"] = _motor(raw.get("motor"), parts["coupling"], where)
     machine = Machine(name=name, **parts, sources=tuple(sources))
@@ -357,6 +357,35 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
     check_plausible(resolved_values(machine), plausibility, lambda section, key: where(section, key), raw,
                     hint or PLAUSIBILITY_HINT)
     return machine
+
+
+def _section(section: str, cls: type, rules: dict[str, Rule], optional: dict[str, Rule], defaults: dict[str, Any],
+             table: Any, where: Callable[[str, str | None], str | None], sources: list[tuple[str, str]]) -> Any:
+    """One table of the machine file: every key checked by its rule, catalogue values resolved,
+    defaults filled in (their source "default"), missing keys refused."""
+    if not isinstance(table, dict):
+        raise ConfigError(section, table, f"must be a table [{section}]", where("", section))
+    valid = list(rules) + list(optional)
+    for key in table:
+        if key not in valid:
+            raise ConfigError(f"{section}.{key}", table[key], _suggest(key, valid), where(section, key))
+    given = {}
+    for key, value in table.items():
+        try:
+            given[key] = {**rules, **optional}[key](f"{section}.{key}", value)
+        except ConfigError as err:
+            raise ConfigError(err.field, err.value, err.allowed, where(section, key), err.shown) from None
+    values, derived = _resolve(section, given, lambda key: where(section, key))
+    sources += derived
+    for key, value in defaults.items():
+        if key not in values:
+            values[key] = value
+            sources.append((f"{section}.{key}", "default"))
+    for key, rule in rules.items():
+        if key not in values:
+            raise ConfigError(f"{section}.{key}", None, f"missing key in [{section}]; "
+                              + rule.allowed(key), where(section, None))
+    return cls(**values)
 
 
 def _motor(table: Any, coupling: Coupling, where: Callable[[str, str | None], str | None]) -> Motor:
@@ -500,6 +529,8 @@ def machine_to_dict(m: Machine) -> dict[str, Any]:
         out[section] = {f.name: _plain(getattr(part, f.name)) for f in fields(part)
                         if getattr(part, f.name) is not None
                         and not (f.default is not MISSING and getattr(part, f.name) == f.default)}
+    if m.far_bearing is not None:
+        out["far_bearing"] = {f.name: getattr(m.far_bearing, f.name) for f in fields(m.far_bearing)}
     studies = {f.name: _plain(getattr(m.studies, f.name)) for f in fields(m.studies)
                if getattr(m.studies, f.name) is not None}
     motor = {f.name: getattr(m.motor, f.name) for f in fields(m.motor) if getattr(m.motor, f.name) is not None}
@@ -536,15 +567,22 @@ def _plain(value: Any) -> Any:
 
 
 def check_support(support: str) -> str:
-    """Validate a support name (kept apart from the machine: the paper compares both)."""
-    if support not in SUPPORTS:
-        raise ConfigError("support", support, "must be one of " + ", ".join(map(repr, SUPPORTS)))
+    """A mounting's name, checked (kept apart from the machine: the paper compares them): one of
+    MOUNTINGS, or the catalogues' "fixed-supported" for the paper's "fixed-floating", which is
+    what it returns."""
+    if support in SUPPORT_ALIASES:
+        return SUPPORT_ALIASES[support]
+    if support not in MOUNTINGS:
+        raise ConfigError("support", support, "must be one of " + ", ".join(map(repr, MOUNTINGS))
+                          + " ('fixed-supported' is 'fixed-floating')"
+                          + (did_you_mean(support, list(MOUNTINGS) + list(SUPPORT_ALIASES))
+                             if isinstance(support, str) else ""))
     return support
 
 
 __all__ = [
     "Machine", "Screw", "Nut", "Bearing", "Coupling", "Motor", "Table", "Guides", "Stroke",
-    "WorkpieceSpec", "SUPPORTS", "NUT_MODELS", "NUT_CONTACTS", "load_machine", "machine_from_toml",
+    "WorkpieceSpec", "SUPPORTS", "MOUNTINGS", "NUT_MODELS", "NUT_CONTACTS", "load_machine", "machine_from_toml",
     "machine_from_dict", "machine_to_dict", "reference_machine", "replace", "check_support",
     "is_finite_number",
 ]

@@ -12,7 +12,12 @@ from ..errors import ConfigError
 from . import catalogue
 from .units import UnitError, parse_quantity
 
-SUPPORTS = ("fixed-fixed", "fixed-floating")
+SUPPORTS = ("fixed-fixed", "fixed-floating")  # the paper's two: every study compares them
+# every mounting an axis can have, by the paper's names; the catalogues' "fixed-supported" is
+# the paper's "fixed-floating" (the far bearing radial only, its axial released)
+MOUNTINGS = ("fixed-fixed", "fixed-floating", "fixed-free")
+SUPPORT_ALIASES = {"fixed-supported": "fixed-floating"}
+CATALOGUE_NAMES = {"fixed-fixed": "fixed-fixed", "fixed-floating": "fixed-supported", "fixed-free": "fixed-free"}
 NUT_MODELS = ("lead", "diagonal")
 NUT_CONTACTS = ("rigid", "centre", "distributed")  # how the screw meets the nut (docs/model.md)
 MOTOR_MODELS = ("locked", "servo")
@@ -240,6 +245,11 @@ OPTIONAL: dict[str, dict[str, Rule]] = {
                "catalogue_lateral": _positive("N/m")},
     "coupling": {"inertia": _non_negative("kg*m^2")},
 }
+# the far end's bearing ([far_bearing], optional: without it the far end carries [bearing]'s):
+# a radial-only bearing (deep-groove, needle: no axial, no tilt) is allowed there
+FAR_BEARING: dict[str, Rule] = {"axial": _non_negative("N/m"), "radial": _positive("N/m"),
+                                "tilt": _non_negative("N*m/rad")}
+FAR_BEARING_DEFAULTS = {"axial": 0.0, "tilt": 0.0}
 MOTOR: dict[str, Rule] = {"rotor_inertia": _positive("kg*m^2"), "servo_stiffness": _positive("N*m/rad")}
 STUDIES: dict[str, Rule] = {"stroke": _real("m"), "placements": _placements, "masses": _masses, "map_grid": _grid}
 
@@ -254,6 +264,7 @@ def unit_of(key: str) -> str:
     """The SI unit of ``section.key`` (``-`` for a choice or a count)."""
     section, _, name = key.partition(".")
     name = name.split("[")[0]
-    rule = {**FIELDS.get(section, {}), **OPTIONAL.get(section, {}),
+    rule = {**FIELDS.get(section, {}), **OPTIONAL.get(section, {}), **(FAR_BEARING if section == "far_bearing" else {}),
+            **(OPTIONAL["bearing"] if section == "far_bearing" else {}),
             **(STUDIES if section == "studies" else {}), **(MOTOR if section == "motor" else {})}.get(name)
     return "-" if rule is None else rule.unit

@@ -387,7 +387,7 @@ def check_machine(machine: Machine, plausibility: str = "error", hint: str = "pl
     import warnings
 
     mid = 0.5 * (machine.stroke.min + machine.stroke.max)
-    for support in SUPPORTS:
+    for support in (s for s in SUPPORTS if s in machine.mountings):  # the paper's two, where possible
         layout = build_layout(machine, mid, support, segments=min_segments(machine))  # the nut contact's
         system, modes = _lumped_modes(layout)
         _refuse_free_bodies(layout, system, modes)

@@ -235,7 +235,7 @@ def sweep(machine: Machine, strokes: Sequence[float] | np.ndarray, support: str 
         raise ArgumentError(f"path must be one of {SWEEP_PATHS}, not {path!r}", "path", path, f"one of {SWEEP_PATHS}")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise BsPinError(f"jobs = {jobs!r}: must be a positive integer")
-    check_support(support)
+    support = check_support(support)
     check_segments(segments)
     strokes_m = [float(s) for s in np.atleast_1d(np.asarray(strokes, dtype=float))]
     workpieces = workpieces_per_stroke(workpiece, len(strokes_m))
