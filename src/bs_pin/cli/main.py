@@ -31,7 +31,7 @@ EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, as a shell reports a process ende
 EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
 
 COMMANDS = ("urdf", "modes", "crosscheck", "study", "report", "validate", "frf", "place", "view", "machine",
-            "compare", "ema", "calibrate")  # --help order
+            "compare", "ema", "calibrate", "uncertainty")  # --help order
 
 
 def command_modules() -> list[ModuleType]:

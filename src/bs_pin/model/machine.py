@@ -19,6 +19,7 @@ from typing import Any, Callable
 from ..errors import ConfigError
 from . import catalogue
 from .plausibility import PLAUSIBILITY_HINT, check_plausible
+from .uncertainty import Distribution, parse_spec
 from .rules import (
     FAR_BEARING,
     FAR_BEARING_DEFAULTS,
@@ -148,6 +149,7 @@ class Machine:
     studies: StudySpec = StudySpec()
     motor: Motor = Motor()
     far_bearing: Bearing | None = None  # the far end's own bearing; None: the same as ``bearing``
+    uncertainty: tuple[Distribution, ...] = ()  # [uncertainty]: the distributions of uncertain fields
     sources: tuple[tuple[str, str], ...] = field(default=(), compare=False, hash=False, repr=False)
 
     def source(self, key: str) -> str:
@@ -171,7 +173,7 @@ class Machine:
 SECTION_TYPES: dict[str, type] = {"screw": Screw, "nut": Nut, "bearing": Bearing, "coupling": Coupling,
                                   "table": Table, "guides": Guides, "stroke": Stroke, "workpiece": WorkpieceSpec}
 SCHEMA: dict[str, tuple[type, dict[str, Rule]]] = {s: (SECTION_TYPES[s], FIELDS[s]) for s in FIELDS}
-TOP_LEVEL = ("name",) + tuple(SCHEMA) + ("far_bearing", "motor", "studies")
+TOP_LEVEL = ("name",) + tuple(SCHEMA) + ("far_bearing", "motor", "studies", "uncertainty")
 
 
 
@@ -356,7 +358,37 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
                           where(section, key.split("[")[0] or None)) from None
     check_plausible(resolved_values(machine), plausibility, lambda section, key: where(section, key), raw,
                     hint or PLAUSIBILITY_HINT)
+    if "uncertainty" in raw:
+        machine = replace(machine, uncertainty=uncertain_inputs(machine, raw, raw["uncertainty"], where))
     return machine
+
+
+def uncertain_inputs(machine: Machine, raw: dict[str, Any], table: Any,
+                     where: Callable[[str, str | None], str | None] | None = None) -> tuple[Distribution, ...]:
+    """The distributions of ``table`` ({field: spec}, the [uncertainty] table or --uncertain):
+    each field a numeric field of the machine (a resolved value, or a catalogue input the file
+    gives), its nominal value the machine's."""
+    if not isinstance(table, dict):
+        raise ConfigError("uncertainty", table, "must be a table [uncertainty] of field = spec",
+                          where("", "uncertainty") if where else None)
+    resolved = resolved_values(machine)
+    out = []
+    for name, spec in table.items():
+        section, _, key = name.partition(".")
+        nominal = resolved.get(name)
+        given = raw.get(section, {}).get(key) if isinstance(raw.get(section), dict) else None
+        rule = OPTIONAL.get(section, {}).get(key)
+        if nominal is None and given is not None and rule is not None:
+            nominal = rule(name, given)
+        try:
+            if isinstance(nominal, bool) or not isinstance(nominal, (int, float)):
+                raise ConfigError(f"uncertainty.{name}", spec, "names no numeric field of the machine (e.g. "
+                                  "nut.axial, bearing.tilt, table.mass, or a catalogue input the file gives)")
+            out.append(parse_spec(name, spec, float(nominal), positive=float(nominal) > 0.0))
+        except ConfigError as err:
+            raise ConfigError(err.field, err.value, err.allowed, where("uncertainty", None) if where else None,
+                              err.shown) from None
+    return tuple(out)
 
 
 def _section(section: str, cls: type, rules: dict[str, Rule], optional: dict[str, Rule], defaults: dict[str, Any],
@@ -529,6 +561,8 @@ def machine_to_dict(m: Machine) -> dict[str, Any]:
         out[section] = {f.name: _plain(getattr(part, f.name)) for f in fields(part)
                         if getattr(part, f.name) is not None
                         and not (f.default is not MISSING and getattr(part, f.name) == f.default)}
+    if m.uncertainty:
+        out["uncertainty"] = {d.field: d.written for d in m.uncertainty}
     if m.far_bearing is not None:
         out["far_bearing"] = {f.name: getattr(m.far_bearing, f.name) for f in fields(m.far_bearing)}
     studies = {f.name: _plain(getattr(m.studies, f.name)) for f in fields(m.studies)

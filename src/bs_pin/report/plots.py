@@ -250,3 +250,56 @@ def compare_figure(curves: dict[str, dict[str, StrokeSweep]]) -> Figure:
     right.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
     return fig
+
+
+# ------------------------------------------------------------------ uncertainty
+def uncertainty_bands_figure(data: dict) -> Figure:
+    """Per mounting, the nominal static stiffness and feed mode over the stroke in their p5-p95
+    band (``bs-pin uncertainty``'s JSON)."""
+    supports = list(data["supports"])
+    fig, axes = subplots(2, len(supports), figsize=(5.2 * len(supports), 6.4), constrained_layout=True, squeeze=False)
+    for j, support in enumerate(supports):
+        d = data["supports"][support]
+        s = np.asarray(d["stroke_m"])
+        style = SUPPORT_STYLE.get(support, dict(color="tab:green", marker="^"))
+        for i, (key, scale, label) in enumerate((("static_axial_stiffness_n_per_m", 1.0 / MICRO, "static axial stiffness [N/µm]"),
+                                                 ("feed_mode_hz", 1.0, "feed-mode frequency [Hz]"))):
+            ax = axes[i, j]
+            band = d[key]
+            ax.fill_between(s, scale * np.asarray(band["p5"]), scale * np.asarray(band["p95"]), color=style["color"],
+                            alpha=0.25, label="p5 - p95")
+            ax.plot(s, scale * np.asarray(band["p50"]), color=style["color"], ls="--", lw=1, label="median")
+            ax.plot(s, scale * np.asarray(band["nominal"]), color=style["color"], marker=style["marker"], ms=3,
+                    lw=1.5, label="nominal")
+            ax.set_ylabel(label)
+            ax.set_xlabel("nut position s [m]")
+            ax.set_title(f"{support}", fontsize=10)
+            ax.legend(fontsize=8)
+    fig.suptitle(f"Uncertainty bands over the stroke ({data['samples']} samples)")
+    return fig
+
+
+def sobol_figure(data: dict) -> Figure:
+    """First-order and total Sobol' indices, with their 95 % intervals, of the minimum static
+    stiffness and the minimum feed mode over the stroke, per mounting."""
+    supports = list(data["supports"])
+    keys = (("min_static_axial_stiffness_n_per_m", "minimum static stiffness"), ("min_feed_mode_hz", "minimum feed mode"))
+    fig, axes = subplots(len(supports), 2, figsize=(10, 2.8 + 1.6 * len(supports)), constrained_layout=True, squeeze=False)
+    for i, support in enumerate(supports):
+        for j, (key, label) in enumerate(keys):
+            s = data["supports"][support]["sobol"][key]
+            names = list(s["S1"])
+            x = np.arange(len(names))
+            ax = axes[i, j]
+            ax.bar(x - 0.2, [s["S1"][n] for n in names], 0.4, yerr=[s["S1_conf"][n] for n in names], capsize=3,
+                   color="tab:blue", label="first order S1")
+            ax.bar(x + 0.2, [s["ST"][n] for n in names], 0.4, yerr=[s["ST_conf"][n] for n in names], capsize=3,
+                   color="tab:orange", label="total ST")
+            ax.set_xticks(x, names, rotation=20, fontsize=8)
+            top = max([s["ST"][n] + s["ST_conf"][n] for n in names] + [s["S1"][n] + s["S1_conf"][n] for n in names])
+            ax.set_ylim(0.0, max(1.05, 1.05 * top))
+            ax.set_ylabel("Sobol' index [-]")
+            ax.set_title(f"{support}: {label}", fontsize=10)
+            ax.legend(fontsize=8)
+    fig.suptitle("What matters: Sobol' indices with bootstrap 95 % intervals")
+    return fig
