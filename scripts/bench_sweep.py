@@ -236,6 +236,40 @@ def pool_rows(machine, cases: str, repeats: int) -> list[dict]:
     return rows
 
 
+def uncertainty_row(machine, base_samples: int, repeats: int) -> dict:
+    """An uncertainty run (nut.axial ±30 %, 23 stroke points, both supports; the Sobol' indices and
+    bands included) against the fast path on as many configurations of the nominal machine in
+    one sweep per support (its best case: ``uncertainty_fast_s_per_config``), and against the
+    fast path called machine by machine (what a loop over the samples would cost), side by side."""
+    from bs_pin.model.uncertainty import parse_spec, replace_fields
+    from bs_pin.studies import uncertainty as unc
+
+    strokes = tuple(np.linspace(machine.stroke.min, machine.stroke.max, 23))
+    setup = unc.Setup((parse_spec("nut.axial", "±30 %", machine.nut.axial),), base_samples, 0, tuple(SUPPORTS),
+                      strokes, 3)
+    machines = [replace_fields(machine, {"nut.axial": v}) for v in unc.design(setup)[:, 0]]
+
+    def uncertainty() -> None:
+        unc.summarize(unc.run(machine, setup))
+
+    def fast() -> None:  # the nominal machine, as many configurations in one sweep per support
+        for support in SUPPORTS:
+            sweep(machine, list(strokes) * setup.samples, support)
+
+    def one_by_one() -> None:
+        for m in machines[:64]:
+            for support in SUPPORTS:
+                sweep(m, list(strokes), support)
+
+    uncertainty(), fast()
+    configs = setup.samples * len(strokes) * len(SUPPORTS)
+    u = time_it(uncertainty, repeats) / configs
+    f = time_it(fast, repeats) / configs
+    loop = time_it(one_by_one, 1) / (64 * len(strokes) * len(SUPPORTS))
+    return {"configs": configs, "uncertainty_s_per_config": u, "uncertainty_fast_s_per_config": f,
+            "uncertainty_over_fast": u / f, "machine_by_machine_s_per_config": loop}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--strokes", type=int, default=1000)
@@ -247,6 +281,9 @@ def main() -> int:
     parser.add_argument("--refined-scan", metavar="N,N,...",
                         help="banded against dense fast path per configuration vs N (and --plot FILE.png)")
     parser.add_argument("--plot", metavar="FILE.png", help="with --refined-scan: the cost-vs-N plot")
+    parser.add_argument("--uncertainty", type=int, metavar="N",
+                        help="an uncertainty run of N base samples of nut.axial against the fast path on the "
+                             "same configurations: uncertainty_s_per_config, uncertainty_fast_s_per_config")
     parser.add_argument("--pool", metavar="N:n,N:n,...",
                         help="wall time of n-configuration sweeps of N screw bodies on jobs=1 and jobs=2")
     args = parser.parse_args()
@@ -264,6 +301,15 @@ def main() -> int:
             dense_ms = f"{1e3 * d:.3f}" if d else "-"
             ratio = f"{d / b:.2f}" if d else "-"
             print(f"{r['segments']:>5} {r['nv']:>6} {1e3 * b:>12.3f} {dense_ms:>11} {ratio:>13}")
+        return 0
+    if args.uncertainty:
+        row = uncertainty_row(machine, args.uncertainty, args.repeats)
+        if args.json:
+            print(json.dumps(row))
+        else:
+            print(f"uncertainty run: {1e6 * row['uncertainty_s_per_config']:.1f} us a configuration; the fast path on "
+                  f"the same configurations {1e6 * row['uncertainty_fast_s_per_config']:.1f} us; ratio "
+                  f"{row['uncertainty_over_fast']:.2f} ({row['configs']} configurations)")
         return 0
     if args.pool:
         rows = pool_rows(machine, args.pool, args.repeats)

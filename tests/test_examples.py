@@ -127,3 +127,19 @@ def test_input_errors_share_one_shape() -> None:
         assert (err.field, err.value, err.allowed, err.where) == ("nut.axial", 800, "must be > 0 [N/m]", "f.toml:3")
         assert str(err) == "f.toml:3: nut.axial = 800: must be > 0 [N/m]"
     assert not issubclass(bs_pin.MeasurementError, bs_pin.ConfigError)
+
+
+def test_the_uncertainty_example_bands_the_answers_and_names_what_matters(in_tmp: Path, capsys) -> None:
+    """The nut decides the stiffness minimum's spread on fixed-fixed; the nominal value lies in
+    its band; the probability is a probability."""
+    namespace = runpy.run_path(str(EXAMPLES / "uncertainty.py"))
+    data = namespace["main"](["--samples", "64"])
+    out = capsys.readouterr().out
+    for support, d in data["supports"].items():
+        k = d["min_static_axial_stiffness_n_per_m"]
+        assert k["p5"] < k["nominal"] < k["p95"]
+        assert f"{support}: min stiffness {k['nominal'] / 1e6:.1f} N/um" in out
+        assert 0.0 <= d["requirements"][0]["probability"] <= 1.0
+    st = data["supports"]["fixed-fixed"]["sobol"]["min_static_axial_stiffness_n_per_m"]["ST"]
+    assert max(st, key=st.get) == "nut.axial"
+    assert (in_tmp / "uncertainty_bands.png").stat().st_size > 10_000

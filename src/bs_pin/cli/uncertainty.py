@@ -20,6 +20,11 @@ from ..model.uncertainty import parse_assignment
 from . import options
 
 DEFAULT_SAMPLES = 256
+# Local Dask workers pay only for a long run (docs/performance.md, "Uncertainty runs"): starting
+# two workers costs ~3 s on the 2-core reference machine, so --jobs N starts them only for a run
+# estimated above DASK_MIN_SECONDS on one process, at SECONDS_PER_CONFIG a configuration.
+DASK_MIN_SECONDS = 10.0
+SECONDS_PER_CONFIG = 1.1e-4
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -103,7 +108,12 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
     bar, _ = options.progress_bar(setup.samples, "uncertainty", unit="sample")
     start = time.perf_counter()
-    with bar, _mapper(args) as mapper:
+    configurations = setup.samples * len(strokes) * len(supports) * (setup.segments / 3) ** 2
+    local = args.jobs > 1 and not args.scheduler and configurations * SECONDS_PER_CONFIG < DASK_MIN_SECONDS
+    if local and not args.json:
+        print(f"note: about {configurations * SECONDS_PER_CONFIG:.0f} s of work: solved in this process (local "
+              f"workers pay from about {DASK_MIN_SECONDS:g} s)", file=sys.stderr)
+    with bar, _mapper(args, local) as mapper:
         result = unc.run(machine, setup, table, requirements, done,
                          on_chunk=(lambda i, arrays: _keep_chunk(out, i, arrays)) if out else None,
                          mapper=mapper, progress=bar.update)
@@ -123,8 +133,8 @@ def run(args: argparse.Namespace) -> int:
 class _mapper:
     """This process (default), local Dask workers (--jobs N > 1) or a scheduler (--scheduler)."""
 
-    def __init__(self, args: argparse.Namespace) -> None:
-        self.args, self.client, self.cluster = args, None, None
+    def __init__(self, args: argparse.Namespace, local: bool = False) -> None:
+        self.args, self.local, self.client, self.cluster = args, local, None, None
 
     def __enter__(self):
         from ..studies.uncertainty import dask_mapper
@@ -137,7 +147,7 @@ class _mapper:
             except (OSError, TimeoutError) as err:
                 raise BsPinError(f"--scheduler = {self.args.scheduler!r}: no Dask scheduler answers there "
                                  f"({err})") from None
-        elif self.args.jobs > 1:
+        elif self.args.jobs > 1 and not self.local:
             from distributed import Client, LocalCluster
 
             self.cluster = LocalCluster(n_workers=self.args.jobs, threads_per_worker=1, processes=True,
