@@ -6,17 +6,19 @@ from __future__ import annotations
 import dataclasses
 import json
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from bs_pin import analyse, build_layout
 from bs_pin.cli.main import main
-from bs_pin.errors import ConfigError
+from bs_pin.errors import ConfigError, ImplausibleValue
 from bs_pin.model import catalogue
 from bs_pin.model.machine import MOUNTINGS, check_support, machine_from_toml, reference_machine
 from bs_pin.studies.checks import plain_screw, screw_checks
 
+ROOT_MACHINES = Path(__file__).resolve().parents[2] / "examples" / "machines"
 REFERENCE_TOML = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")
 DEEP_GROOVE = "\n[far_bearing]\nradial = \"200 N/um\"\n"  # radial only: no axial, no tilt
 
@@ -129,3 +131,31 @@ def test_fixed_free_on_every_engine_is_one_answer() -> None:
     # the cantilevered screw: its first bending far below the supported screw's
     supported = analyse(build_layout(m, 0.6, "fixed-floating", segments=30), "banded")
     assert banded.frequencies_hz[0] < 0.5 * supported.frequencies_hz[0]
+
+
+def test_a_dn_limit_caps_the_permitted_speed_and_says_so(capsys, tmp_path) -> None:
+    text = (ROOT_MACHINES / "small-25x5.toml").read_text(encoding="utf-8").replace("[screw]", '[screw]\ndn_limit = "70000 mm/min"')
+    m = machine_from_toml(text)
+    assert m.screw.dn_limit == pytest.approx(70.0 / 60.0) and m.screw.nominal_d == pytest.approx(0.025)
+    rows = {r["support"]: r for r in screw_checks(m)}
+    assert rows["fixed-fixed"]["dn_speed_rpm"] == pytest.approx(70000 / 25)
+    assert rows["fixed-fixed"]["permissible_speed_rpm"] == pytest.approx(2800) and rows["fixed-fixed"]["speed_limit"] == "DN"
+    free = rows["fixed-free"]
+    assert free["speed_limit"] == "critical speed" and free["permissible_speed_rpm"] == pytest.approx(0.8 * free["critical_speed_rpm"])
+    without = {r["support"]: r for r in screw_checks(machine_from_toml(text.replace('dn_limit = "70000 mm/min"\n', "")))}
+    assert "dn_speed_rpm" not in without["fixed-fixed"] and without["fixed-fixed"]["speed_limit"] == "critical speed"
+
+
+def test_a_preload_outside_its_share_of_the_rating_is_implausible_and_values_are_quoted_as_written() -> None:
+    catalogue_nut = REFERENCE_TOML.replace("axial = 8.0e8\n", 'catalogue_rigidity = "980 N/um"\npreload = "2 kN"\n'
+                                                                'dynamic_load_rating = "12 kN"\n', 1)
+    with pytest.raises(ConfigError) as info:
+        machine_from_toml(catalogue_nut, "axis.toml")
+    assert str(info.value) == ("axis.toml:23: nut.preload = 2 kN: is 16.7 % of nut.dynamic_load_rating = 12000 N; "
+                               "ball-nut preloads are 1-15 % of it (a research case: load it with plausibility='warn')")
+    with pytest.warns(ImplausibleValue, match="16.7 % of nut.dynamic_load_rating"):
+        machine_from_toml(catalogue_nut, plausibility="warn")
+    assert machine_from_toml(catalogue_nut.replace('preload = "2 kN"', 'preload = "1.2 kN"')).nut.axial > 0
+    with pytest.raises(ConfigError) as info:
+        machine_from_toml(REFERENCE_TOML.replace("length = 0.10", 'length = "2 m"', 1), "axis.toml")
+    assert str(info.value) == "axis.toml:19: nut.length = 2 m: must be shorter than screw.span = 1.5 m"

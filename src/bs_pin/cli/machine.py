@@ -99,13 +99,16 @@ def check_table(machine: Machine, rows: list[dict[str, float | str]]) -> str:
              f"critical speed n_c = 60 lambda^2/(2 pi L^2) sqrt(E I/(rho A)), permissible "
              f"{catalogue.CRITICAL_SPEED_SAFETY:g} n_c; buckling P_k = eta pi^2 E I/L^2, permissible "
              f"{catalogue.BUCKLING_SAFETY:g} P_k or the yield limit P_2 = 116 d_r^2 (d_r in mm), the lower "
-             "(docs/machine.md)", "",
-             f"{'support':<34}{'n_c [1/min]':>12}{'permitted':>11}{'model alone':>13}{'with nut':>10}"
-             f"{'P_k [kN]':>10}{'P_2 [kN]':>10}{'permitted':>11}  limit"]
+             "(docs/machine.md)"]
+    if s.dn_limit is not None:
+        lines.append(f"DN limit d0 n = {s.dn_limit * 6e4:.0f} mm/min over d0 = {s.nominal_d * 1e3:.4g} mm: "
+                     f"{rows[0]['dn_speed_rpm']:.0f} 1/min (the permitted speed is the lower of it and 0.8 n_c)")
+    lines += ["", f"{'support':<34}{'n_c [1/min]':>12}{'permitted':>11}{'limit':>16}{'model alone':>13}{'with nut':>10}"
+                  f"{'P_k [kN]':>10}{'P_2 [kN]':>10}{'permitted':>11}  limit"]
     for r in rows:
         name = r["support"] if r["catalogue_name"] == r["support"] else f"{r['support']} ({r['catalogue_name']})"
         lines.append(f"{name:<34}{r['critical_speed_rpm']:>12.0f}{r['permissible_speed_rpm']:>11.0f}"
-                     f"{r['model_screw_alone_rpm']:>13.0f}{r['model_with_nut_rpm']:>10.0f}"
+                     f"{r['speed_limit']:>16}{r['model_screw_alone_rpm']:>13.0f}{r['model_with_nut_rpm']:>10.0f}"
                      f"{r['buckling_load_n'] / 1e3:>10.1f}{r['yield_load_n'] / 1e3:>10.1f}"
                      f"{r['permissible_load_n'] / 1e3:>11.1f}  {r['load_limit']}")
     lines.append("model: 60 x the first bending frequency [1/min] of the refined screw (33 bodies) at "

@@ -87,21 +87,34 @@ def buckling_load(support: str, span: float, root_diameter: float, youngs_modulu
     return BUCKLING_ETA[support] * math.pi**2 * youngs_modulus * math.pi * root_diameter**4 / 64.0 / span**2
 
 
+def dn_speed_rpm(dn_limit: float, nominal_diameter: float) -> float:
+    """[1/min] the speed the nut's circulation allows: the catalogue's DN limit d0 n [mm/min;
+    here m/s] over the nominal diameter d0 [m]."""
+    return dn_limit * 60.0 / nominal_diameter
+
+
 def screw_limits(span: float, root_diameter: float, youngs_modulus: float, density: float,
-                 supports: tuple[str, ...] = ("fixed-fixed", "fixed-floating", "fixed-free")
-                 ) -> list[dict[str, float | str]]:
+                 supports: tuple[str, ...] = ("fixed-fixed", "fixed-floating", "fixed-free"),
+                 dn_limit: float | None = None, nominal_diameter: float | None = None) -> list[dict[str, float | str]]:
     """The catalogue critical speed and buckling load for each support, with their safety
     factors applied, and the screw's yield limit: [{"support", "critical_speed_rpm",
-    "permissible_speed_rpm", "buckling_load_n", "yield_load_n", "permissible_load_n",
-    "load_limit"}, ...]. The permissible load is the lower of 0.5 P_k and the yield load
-    (``load_limit`` names which governs)."""
+    "permissible_speed_rpm", "speed_limit", "buckling_load_n", "yield_load_n",
+    "permissible_load_n", "load_limit"}, ...] (and "dn_speed_rpm" with a DN limit [m/s] and the
+    nominal diameter [m]). The permissible load is the lower of 0.5 P_k and the yield load, the
+    permissible speed the lower of 0.8 n_c and the DN speed (``load_limit``, ``speed_limit``
+    name which governs)."""
     out: list[dict[str, float | str]] = []
     p_y = yield_load(root_diameter)
+    n_dn = dn_speed_rpm(dn_limit, nominal_diameter or root_diameter) if dn_limit is not None else None
     for support in supports:
         n_c = critical_speed_rpm(support, span, root_diameter, youngs_modulus, density)
         p_k = buckling_load(support, span, root_diameter, youngs_modulus)
-        out.append({"support": support, "critical_speed_rpm": n_c,
-                    "permissible_speed_rpm": CRITICAL_SPEED_SAFETY * n_c,
+        speed = CRITICAL_SPEED_SAFETY * n_c
+        row: dict[str, float | str] = {"support": support, "critical_speed_rpm": n_c}
+        if n_dn is not None:
+            row["dn_speed_rpm"] = n_dn
+        row["speed_limit"] = "DN" if n_dn is not None and n_dn < speed else "critical speed"
+        out.append({**row, "permissible_speed_rpm": min(speed, n_dn) if n_dn is not None else speed,
                     "buckling_load_n": p_k, "yield_load_n": p_y,
                     "permissible_load_n": min(BUCKLING_SAFETY * p_k, p_y),
                     "load_limit": "buckling" if BUCKLING_SAFETY * p_k <= p_y else "yield"})

@@ -16,7 +16,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import ConfigError
+from ..errors import ConfigError, ImplausibleValue
 from . import catalogue
 from .plausibility import PLAUSIBILITY_HINT, check_plausible
 from .uncertainty import Distribution, parse_spec
@@ -48,11 +48,18 @@ class Screw:
     shear_modulus: float  # [Pa]
     density: float  # [kg/m^3]
     mass_diameter: float | None = None  # [m] diameter of the screw's mass (None: ``diameter``)
+    dn_limit: float | None = None  # [m/s] the nut circulation's d0 n limit (catalogue: mm/min), optional
 
     @property
     def mass_d(self) -> float:
         """[m] the diameter the screw's mass and rotary inertia are computed with."""
         return self.diameter if self.mass_diameter is None else self.mass_diameter
+
+    @property
+    def nominal_d(self) -> float:
+        """[m] the nominal (ball-centre) diameter d0: 2 mass_d - root from the catalogue's two
+        diameters (their mean is the mass diameter), else the root diameter."""
+        return self.diameter if self.mass_diameter is None else 2.0 * self.mass_diameter - self.diameter
 
 
 @dataclass(frozen=True)
@@ -337,7 +344,7 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
         name = NON_EMPTY_TEXT("name", raw["name"])
     except ConfigError as err:
         raise ConfigError(err.field, err.value, err.allowed, where("", "name"), err.shown) from None
-    parts: dict[str, Any] = {}
+    parts: dict[str, Any] = {"nut_catalogue": None}
     sources: list[tuple[str, str]] = []
     for section, (cls, rules) in SCHEMA.items():
         if section not in raw:
@@ -347,6 +354,13 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
     if "far_bearing" in raw:
         parts["far_bearing"] = _section("far_bearing", Bearing, FAR_BEARING, OPTIONAL["bearing"], FAR_BEARING_DEFAULTS,
                                         raw["far_bearing"], where, sources)
+    nut = raw.get("nut") if isinstance(raw.get("nut"), dict) else {}
+    if "preload" in nut and "dynamic_load_rating" in nut:
+        rules = OPTIONAL["nut"]
+        parts["nut_catalogue"] = (rules["preload"]("nut.preload", nut["preload"]),
+                                  rules["dynamic_load_rating"]("nut.dynamic_load_rating", nut["dynamic_load_rating"]),
+                                  nut["preload"])
+    catalogue_nut = parts.pop("nut_catalogue")
     parts["studies"] = _studies(raw.get("studies"), where)
     parts["motor"] = _motor(raw.get("motor"), parts["coupling"], where)
     machine = Machine(name=name, **parts, sources=tuple(sources))
@@ -354,13 +368,38 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
         check_consistency(machine)
     except ConfigError as err:
         section, _, key = err.field.partition(".")
-        raise ConfigError(err.field, err.value, err.allowed,
-                          where(section, key.split("[")[0] or None)) from None
+        written = raw.get(section, {}).get(key) if isinstance(raw.get(section), dict) else None
+        raise ConfigError(err.field, err.value, err.allowed, where(section, key.split("[")[0] or None),
+                          written if isinstance(written, str) else err.shown) from None  # as the file writes it
+    check_preload(catalogue_nut, plausibility, where, hint or PLAUSIBILITY_HINT)
     check_plausible(resolved_values(machine), plausibility, lambda section, key: where(section, key), raw,
                     hint or PLAUSIBILITY_HINT)
     if "uncertainty" in raw:
         machine = replace(machine, uncertainty=uncertain_inputs(machine, raw, raw["uncertainty"], where))
     return machine
+
+
+PRELOAD_SHARE = (0.01, 0.15)  # ball-nut preloads, as a share of the dynamic load rating Ca
+
+
+def check_preload(nut: tuple[float, float, Any] | None, plausibility: str,
+                  where: Callable[[str, str | None], str | None], hint: str) -> None:
+    """A catalogue nut's preload outside 1-15 % of its dynamic load rating: implausible (refused,
+    or warned about with plausibility "warn"); ``nut`` (preload [N], rating [N], preload as written)."""
+    if nut is None or plausibility == "off":
+        return
+    preload, rating, written = nut
+    lo, hi = PRELOAD_SHARE
+    if lo <= preload / rating <= hi:
+        return
+    text = (f"is {100 * preload / rating:.3g} % of nut.dynamic_load_rating = {rating:g} N; ball-nut preloads are "
+            f"{100 * lo:g}-{100 * hi:g} % of it")
+    shown = written if isinstance(written, str) else f"{preload:g} N"
+    if plausibility == "error":
+        raise ConfigError("nut.preload", preload, f"{text} (a research case: {hint})", where("nut", "preload"), shown)
+    import warnings
+
+    warnings.warn(f"nut.preload = {shown}: {text}", ImplausibleValue, stacklevel=2)
 
 
 def uncertain_inputs(machine: Machine, raw: dict[str, Any], table: Any,

@@ -235,7 +235,8 @@ FIELDS: dict[str, dict[str, Rule]] = {  # each section's SI fields
 # Keys a section may have beside its SI ones: catalogue values from which SI ones are derived
 # (bs_pin.model.catalogue, docs/machine.md), and SI values with a default.
 OPTIONAL: dict[str, dict[str, Rule]] = {
-    "screw": {"nominal_diameter": _positive("m"), "root_diameter": _positive("m"), "mass_diameter": _positive("m")},
+    "screw": {"nominal_diameter": _positive("m"), "root_diameter": _positive("m"), "mass_diameter": _positive("m"),
+              "dn_limit": _positive("m/s")},
     "nut": {"screw_contact": _choice(NUT_CONTACTS),
             "catalogue_rigidity": _positive("N/m"), "preload": _positive("N"),
             "dynamic_load_rating": _positive("N"), "catalogue_factor": _fraction},

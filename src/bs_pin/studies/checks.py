@@ -29,7 +29,7 @@ def screw_checks(machine: Machine, supports: tuple[str, ...] | None = None) -> l
     in the middle (``model_with_nut_rpm``)."""
     s = machine.screw
     supports = supports if supports is not None else machine.mountings
-    rows = catalogue.screw_limits(s.span, s.diameter, s.youngs_modulus, s.density, supports)
+    rows = catalogue.screw_limits(s.span, s.diameter, s.youngs_modulus, s.density, supports, s.dn_limit, s.nominal_d)
     alone = plain_screw(machine)
     for row in rows:
         support = str(row["support"])
