@@ -244,3 +244,24 @@ def test_the_command_refuses_what_it_cannot_do(capsys) -> None:
     assert "uncertainty.nut.stiffness" in capsys.readouterr().err
     assert main(["uncertainty", "--uncertain", "nut.axial=±20 %", "--require", "x > 1"]) == 2
     assert "OBSERVABLE OP VALUE" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_report_of_a_machine_with_uncertain_inputs_has_its_uncertainty_section(tmp_path, capsys) -> None:
+    from importlib import resources
+
+    text = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")
+    path = tmp_path / "axis.toml"
+    path.write_text(text + '\n[uncertainty]\n"nut.axial" = "±20 %"\n"table.mass" = "±10 %"\n', encoding="utf-8")
+    out = tmp_path / "report"
+    assert main(["report", "--machine", str(path), "--out", str(out), "--no-fe", "--no-viewer"]) == 0
+    md = (out / "index.md").read_text(encoding="utf-8")
+    section = md.split("## Uncertainty", 1)[1].split("\n## ", 1)[0]
+    assert "nut.axial ±20 %, table.mass ±10 %" in section and "1024 samples" in section
+    assert "| fixed-fixed | min static stiffness [N/µm] | 235.8 |" in section
+    data = json.loads((out / "uncertainty.json").read_text())
+    assert data["supports"]["fixed-fixed"]["min_static_axial_stiffness_n_per_m"]["nominal"] == pytest.approx(2.358e8, rel=1e-3)
+    assert (out / "uncertainty-bands.png").stat().st_size > 10_000 and (out / "uncertainty-sobol.png").exists()
+    plain = tmp_path / "plain"
+    assert main(["report", "--out", str(plain), "--no-fe", "--no-viewer"]) == 0
+    assert "## Uncertainty" not in (plain / "index.md").read_text() and not (plain / "uncertainty.json").exists()

@@ -199,6 +199,16 @@ def refuse(args: argparse.Namespace, dests: Sequence[str], because: str) -> None
 
 
 # ------------------------------------------------------------------ library objects
+def machine_table(args: argparse.Namespace) -> dict[str, Any]:
+    """The machine file's table as read (catalogue inputs as given): what a sample edits."""
+    import tomllib
+    from importlib import resources
+
+    text = (Path(args.machine).read_text(encoding="utf-8") if args.machine
+            else resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8"))
+    return tomllib.loads(text)
+
+
 def machine_from_args(args: argparse.Namespace) -> Machine:
     """The machine of --machine (or the embedded one), refused if a body of it is left free or
     a value or result is implausible (warned about with --allow-implausible)."""

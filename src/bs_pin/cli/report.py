@@ -10,7 +10,7 @@ from typing import Any
 
 from ..engines import fe
 from ..report.files import staged_folder
-from ..model.machine import Machine
+from ..model.machine import SUPPORTS, Machine
 from ..studies import paper
 from ..studies.checks import screw_checks
 from ..studies.crosscheck import crosscheck, crosscheck_configurations
@@ -63,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
             refined = paper.refined_sweeps(machine, results.stroke, how, progress=tick)
             heads = paper.headline(machine, results.stroke, how, refined=refined)
         extra[1:1] = [build.frf_section(stage, machine, heads), build.placement_section(machine, plan)]
+        if machine.uncertainty:
+            extra.append(build.uncertainty_section(stage, _uncertainty(machine, args)))
         build.write_report(stage, machine, results, rows, extra, fe_error, heads,
                            options.provenance(args, how.segments), refined=refined)
     findings = json.loads((out / "findings.json").read_text())
@@ -70,6 +72,21 @@ def run(args: argparse.Namespace) -> int:
         print(f"finding {f['id']}: {VERDICTS[f['holds']]} - {f['statement']}")
     print(f"report: {(out / 'index.html').resolve()}")
     return 0
+
+
+UNCERTAINTY_SAMPLES = 256  # base samples of the report's uncertainty section (bs-pin uncertainty for more)
+
+
+def _uncertainty(machine: Machine, args: argparse.Namespace) -> dict:
+    """The machine file's [uncertainty] over the paper's two mountings, 23 stroke points."""
+    from ..studies import uncertainty
+
+    strokes = tuple(float(s) for s in paper.even_points(machine.stroke.min, machine.stroke.max, 23))
+    setup = uncertainty.Setup(machine.uncertainty, UNCERTAINTY_SAMPLES, 0, tuple(SUPPORTS), strokes)
+    bar, _ = options.progress_bar(setup.samples, "report: uncertainty", unit="sample")
+    with bar:
+        result = uncertainty.run(machine, setup, options.machine_table(args), progress=bar.update)
+    return uncertainty.summarize(result)
 
 
 def _validation(machine: Machine, out: Path) -> ValidationSet | None:

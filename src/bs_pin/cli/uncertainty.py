@@ -7,8 +7,6 @@ import argparse
 import json
 import sys
 import time
-import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -62,13 +60,6 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-def machine_table(args: argparse.Namespace) -> dict[str, Any]:
-    """The machine file's table as read (catalogue inputs as given): what a sample edits."""
-    text = (Path(args.machine).read_text(encoding="utf-8") if args.machine
-            else resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8"))
-    return tomllib.loads(text)
-
-
 def run(args: argparse.Namespace) -> int:
     from ..model.machine import uncertain_inputs
     from ..studies import paper
@@ -81,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     if isinstance(args.segments, str):
         raise BsPinError("--segments = auto: give a number of screw bodies for an uncertainty run (3: the paper's)")
     requirements = [unc.parse_requirement(r) for r in args.require]
-    table = machine_table(args)
+    table = options.machine_table(args)
     machine = options.machine_from_args(args)
     given = dict(parse_assignment(text) for text in args.uncertain)
     chosen = {d.field: d for d in machine.uncertainty}

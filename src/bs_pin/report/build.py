@@ -472,12 +472,40 @@ def catalogue_section(machine: Machine, rows: list[dict[str, float | str]]) -> t
     return ("Catalogue checks of the screw",
             f"Root diameter {machine.screw.diameter * 1e3:.4g} mm over {machine.screw.span:g} m between the "
             "supports. Critical speed n_c = 60 λ²/(2π L²) √(E I/(ρ A)) (λ = 4.730 fixed-fixed, 3.927 "
-            "fixed-supported), permissible 0.8 n_c; buckling load P_k = η π² E I/L² (η = 4, 2), permissible "
-            "0.5 P_k (docs/machine.md). Beside them the model's own "
-            "first bending of the refined screw × 60: alone (the nut's radial and tilt springs released, the "
-            "catalogue's case) and with the nut, which holds the screw in the middle.\n\n"
+            "fixed-supported (the paper's fixed-floating), 1.875 fixed-free), permissible 0.8 n_c; buckling load "
+            "P_k = η π² E I/L² (η = 4, 2, 0.25), permissible 0.5 P_k or the yield limit, the lower "
+            "(docs/machine.md). Beside them the model's own first bending of the refined screw × 60: alone (a "
+            "plain screw on the machine's own bearings, the catalogue's case) and with the nut, which holds the "
+            "screw in the middle.\n\n"
             + _markdown_table(["support", "n_c [1/min]", "permissible", "model, screw alone", "model, with nut",
                                "P_k [kN]", "permissible [kN]"], table))
+
+
+def uncertainty_section(out: Path, data: dict) -> tuple[str, str]:
+    """The machine file's [uncertainty]: the bands of the static stiffness and the feed mode over
+    the stroke, the Sobol' indices of their minima and how often findings 1-3 hold
+    (``uncertainty.json``, ``uncertainty-bands.png``, ``uncertainty-sobol.png``)."""
+    atomic_write_text(out / "uncertainty.json", json.dumps(data, indent=2))
+    save_figure(plots.uncertainty_bands_figure(data), out / "uncertainty-bands.png")
+    save_figure(plots.sobol_figure(data), out / "uncertainty-sobol.png")
+    inputs = ", ".join(f"{name} {d['spec']}" for name, d in data["parameters"].items())
+    rows = []
+    for support, d in data["supports"].items():
+        for key, label, scale, unit in (("min_static_axial_stiffness_n_per_m", "min static stiffness", 1e-6, "N/µm"),
+                                        ("min_feed_mode_hz", "min feed mode", 1.0, "Hz")):
+            b, s = d[key], d["sobol"][key]["ST"]
+            top = max(s, key=s.get)
+            rows.append([support, f"{label} [{unit}]", f"{scale * b['nominal']:.1f}", f"{scale * b['p5']:.1f}",
+                         f"{scale * b['p50']:.1f}", f"{scale * b['p95']:.1f}", f"{top} ({s[top]:.2f})"])
+    findings = "; ".join(f"finding {f['id']}: {100 * f['holds_fraction']:.1f} %" for f in data["findings"])
+    return ("Uncertainty",
+            f"The machine file's uncertain inputs ({inputs}): {data['samples']} samples of a Saltelli design "
+            f"({data['base_samples']} base samples, seed {data['seed']}), each swept over the stroke "
+            "(docs/uncertainty.md). Bands over the samples and the input with the largest total Sobol' index "
+            "(`uncertainty.json` has every index with its 95 % interval):\n\n"
+            + _markdown_table(["support", "output", "nominal", "p5", "p50", "p95", "matters most (S_T)"], rows)
+            + f"\n\nHow often the paper's findings hold over the samples: {findings}.\n\n"
+            "![bands](uncertainty-bands.png)\n\n![Sobol' indices](uncertainty-sobol.png)")
 
 
 def frf_section(out: Path, machine: Machine, heads: dict[str, Headline], zeta: float = 0.03) -> tuple[str, str]:
