@@ -43,6 +43,8 @@ def test_report_writes_every_file(report_dir: Path) -> None:
     pages = sorted(report_dir.glob("mode-feed-*.html"))
     assert len(pages) == 6 and all(f"href='{p.name}'" in page for p in pages)
     assert "Validation against finite elements" in page and "validation-convergence.png" in page
+    # the reference machine has no [uncertainty]: no Uncertainty section, no uncertainty files
+    assert "Uncertainty" not in page and not list(report_dir.glob("uncertainty*"))
 
 
 def test_findings_one_to_six_hold_and_seven_is_not_hard_coded(report_dir: Path) -> None:

@@ -262,6 +262,4 @@ def test_the_report_of_a_machine_with_uncertain_inputs_has_its_uncertainty_secti
     data = json.loads((out / "uncertainty.json").read_text())
     assert data["supports"]["fixed-fixed"]["min_static_axial_stiffness_n_per_m"]["nominal"] == pytest.approx(2.358e8, rel=1e-3)
     assert (out / "uncertainty-bands.png").stat().st_size > 10_000 and (out / "uncertainty-sobol.png").exists()
-    plain = tmp_path / "plain"
-    assert main(["report", "--out", str(plain), "--no-fe", "--no-viewer"]) == 0
-    assert "## Uncertainty" not in (plain / "index.md").read_text() and not (plain / "uncertainty.json").exists()
+    # (a machine without [uncertainty] has no such section: tests/report/test_report.py)
