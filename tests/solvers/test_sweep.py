@@ -160,3 +160,29 @@ def test_every_path_gives_one_result_type_with_shapes_and_kinds(machine: Machine
     assert plain.energy.shape == plain.shapes.shape == (2, 24, 24) and len(plain.labels) == 24
     np.testing.assert_allclose(plain.energy.sum(axis=1), 1.0, rtol=1e-12)
     assert plain.certified.all() and not plain.fallback.any()
+
+
+def test_a_feed_mode_switch_is_a_low_mac_not_a_new_number() -> None:
+    """feed_mode_switches reads the reduced feed shapes: a new mode number with the same shape
+    (a crossing) is none, a shape at right angles to the one before is one, on every path."""
+    from bs_pin.solvers.plan import SweepResult
+
+    y = np.array([[1.0, 0.0], [0.99, np.sqrt(1 - 0.99**2)], [0.0, 1.0]])
+    r = SweepResult(np.zeros(3), np.zeros((3, 2)), np.array([1, 0, 0]), np.array([100.0, 99.0, 50.0]),
+                    np.ones(3), feed_reduced=y)
+    assert fast.feed_mode_switches(r) == [{"index": 2, "from_number": 1, "to_number": 1, "from_hz": 99.0,
+                                           "to_hz": 50.0, "mac": pytest.approx((0.99 * 0.0 + np.sqrt(1 - 0.99**2)) ** 2)}]
+    with pytest.raises(ValueError, match="needs the shapes"):
+        fast.feed_mode_switches(dataclasses.replace(r, feed_reduced=None))
+
+
+@pytest.mark.parametrize("path", ["multibody", "lumped"])
+def test_every_path_carries_the_reduced_feed_shape(machine: Machine, path: str) -> None:
+    a = sweep(machine, [0.4, 0.41], "fixed-fixed", shapes=True)
+    b = sweep(machine, [0.4, 0.41], "fixed-fixed", shapes=True, path=path)
+    for r in (a, b):
+        np.testing.assert_allclose(np.linalg.norm(r.feed_reduced, axis=1), 1.0, rtol=1e-12)
+        assert fast.feed_mode_switches(r) == []
+    # the same mode shape from every path, up to sign (the coordinate orders differ: by label)
+    order = [b.labels.index(label) for label in a.labels]
+    np.testing.assert_allclose(np.abs(a.feed_reduced @ b.feed_reduced[:, order].T).diagonal(), 1.0, rtol=1e-9)

@@ -20,7 +20,7 @@ from bs_pin.solvers import sweep as fast
 from bs_pin.solvers.analysis import analyse
 from bs_pin.errors import ConfigError
 from bs_pin.model.layout import Workpiece, build_layout, workpiece_bounds
-from bs_pin.model.machine import SUPPORTS, Machine, StudySpec
+from bs_pin.model.machine import SUPPORTS, Machine, StudySpec, reference_machine
 from bs_pin.studies import paper
 from bs_pin.studies.paper import StudyOptions, even_points, study_plan
 
@@ -208,3 +208,45 @@ def test_the_default_map_is_25_by_19_and_the_default_curves_23_strokes_and_31_ma
     plan = study_plan(machine, placements_m=[(0.0, 0.0)], masses_kg=(30.0, 60.0), map_grid=(2, 2))
     st = paper.run_paper_studies(machine, plan=plan)
     assert len(st.stroke["fixed-fixed"].strokes_m) == 23 and len(st.mass["fixed-floating"].masses_kg) == 31
+
+
+SERVO = ('motor = "servo"\ninertia = "0.5 kg*cm^2"', '\n[motor]\nrotor_inertia = "60 kg*cm^2"\nservo_stiffness = "2e3 N*m/rad"\n')
+
+
+def servo_axis():
+    """A 20 mm-lead axis on a soft position loop with a heavy rotor: its drive-train mode lies
+    near the axial feed mode, and a heavier workpiece brings it below."""
+    from importlib import resources
+
+    from bs_pin.model.machine import machine_from_toml
+
+    text = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8")
+    text = text.replace('motor = "locked"', SERVO[0]).replace("lead = 0.010", "lead = 0.020") + SERVO[1]
+    return machine_from_toml(text, plausibility="off")
+
+
+def test_a_feed_mode_that_becomes_another_mode_is_said_where(tmp_path, capsys) -> None:
+    """Between 47.7 and 54.5 kg the servo axis's feed mode is no longer the 154 Hz axial mode but
+    the 62 Hz drive-train mode (MAC 0 between the two shapes); the reference machine's sweeps
+    have no such switch (their feed-mode numbers may change at crossings, the mode stays)."""
+    from bs_pin.report.build import feed_switch_text, write_mass_csv
+
+    m = servo_axis()
+    masses = np.linspace(0.0, 150.0, 23)
+    ms = paper.mass_sweep(m, "fixed-fixed", masses, 0.9)
+    assert len(ms.feed_switches) == 1
+    s = ms.feed_switches[0]
+    assert (masses[s["index"] - 1], masses[s["index"]]) == pytest.approx((47.727, 54.545), abs=1e-3)
+    assert (s["from_number"], s["to_number"]) == (6, 3) and s["mac"] < 0.01
+    assert s["from_hz"] == pytest.approx(154.4, abs=0.1) and s["to_hz"] == pytest.approx(62.3, abs=0.1)
+    assert feed_switch_text(ms, masses, "", "kg").startswith(
+        "fixed-fixed: between 47.73 and 54.55 kg the feed mode changes from mode 6 (154.4 Hz) to mode 3 (62.3 Hz)")
+    write_mass_csv(tmp_path / "mass.csv", [ms])
+    lines = (tmp_path / "mass.csv").read_text().splitlines()
+    assert lines[0].endswith(",feed_mode_hz,feed_mode_number") and lines[1].endswith(",6") and lines[-1].endswith(",3")
+    for support in SUPPORTS:
+        ref = paper.mass_sweep(reference_machine(), support, masses, 0.9)
+        assert ref.feed_switches == () and paper.stroke_sweep(reference_machine(), support).feed_switches == ()
+    crossing = paper.mass_sweep(dataclasses.replace(m, motor=dataclasses.replace(m.motor, servo_stiffness=2e4)),
+                                "fixed-fixed", masses, 0.9)
+    assert len(set(crossing.feed_mode_number)) > 1 and crossing.feed_switches == ()  # a crossing, not a switch

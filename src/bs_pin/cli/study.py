@@ -83,5 +83,11 @@ def run(args: argparse.Namespace) -> int:
     write_table, rows = table
     write_table(out / f"{args.study}.csv", rows)
     save_figure(fig, out / f"{args.study}.png")
+    if args.study in ("stroke", "mass"):
+        axis = (lambda d: d.strokes_m, "s =", "m") if args.study == "stroke" else (lambda d: d.masses_kg, "", "kg")
+        for d in data:
+            text = build.feed_switch_text(d, axis[0](d), axis[1], axis[2])
+            if text:
+                print(f"note: {text}")
     print(f"wrote {out / (args.study + '.csv')} and {out / (args.study + '.png')}")
     return 0

@@ -46,19 +46,33 @@ from . import plots
 # ------------------------------------------------------------------------- CSV files
 def write_stroke_csv(path: Path, sweeps: list[StrokeSweep]) -> Path:
     n_low = sweeps[0].lowest_frequencies_hz.shape[1]
-    header = (["support", "stroke_m", "static_axial_stiffness_n_per_um", "feed_mode_hz"]
+    header = (["support", "stroke_m", "static_axial_stiffness_n_per_um", "feed_mode_hz", "feed_mode_number"]
               + [f"mode{j + 1}_hz" for j in range(n_low)] + [f"mode{j + 1}_kind" for j in range(n_low)])
-    rows = [[sw.support, float(s), float(k / 1e6), float(f), *map(float, low), *kinds]
+    rows = [[sw.support, float(s), float(k / 1e6), float(f), _number(sw, i), *map(float, low), *kinds]
             for sw in sweeps
-            for s, k, f, low, kinds in zip(sw.strokes_m, sw.static_axial_stiffness_n_per_m,
-                                           sw.feed_mode_hz, sw.lowest_frequencies_hz, sw.lowest_kinds)]
+            for i, (s, k, f, low, kinds) in enumerate(zip(sw.strokes_m, sw.static_axial_stiffness_n_per_m,
+                                                          sw.feed_mode_hz, sw.lowest_frequencies_hz, sw.lowest_kinds))]
     return write_csv(path, header, rows)
 
 
+def _number(sweep: StrokeSweep | MassSweep, i: int) -> int | str:
+    """The feed mode's number at point i (empty where a sweep did not keep it)."""
+    return "" if sweep.feed_mode_number is None else int(sweep.feed_mode_number[i])
+
+
+def feed_switch_text(sweep: StrokeSweep | MassSweep, axis: np.ndarray, what: str, unit: str) -> str:
+    """Where a sweep's feed mode becomes another mode, in words (empty: nowhere)."""
+    lead = f"{what} " if what else ""
+    parts = [f"between {lead}{axis[s['index'] - 1]:.4g} and {axis[s['index']]:.4g} {unit} the feed mode changes from "
+             f"mode {s['from_number']} ({s['from_hz']:.1f} Hz) to mode {s['to_number']} ({s['to_hz']:.1f} Hz), "
+             f"MAC {s['mac']:.2f}" for s in sweep.feed_switches]
+    return (f"{sweep.support}: " + "; ".join(parts) + " (another mode, not a crossing: the curve jumps there)") if parts else ""
+
+
 def write_mass_csv(path: Path, sweeps: list[MassSweep]) -> Path:
-    rows = [[sw.support, sw.stroke_m, float(m), float(f)]
-            for sw in sweeps for m, f in zip(sw.masses_kg, sw.feed_mode_hz)]
-    return write_csv(path, ["support", "stroke_m", "workpiece_mass_kg", "feed_mode_hz"], rows)
+    rows = [[sw.support, sw.stroke_m, float(m), float(f), _number(sw, i)]
+            for sw in sweeps for i, (m, f) in enumerate(zip(sw.masses_kg, sw.feed_mode_hz))]
+    return write_csv(path, ["support", "stroke_m", "workpiece_mass_kg", "feed_mode_hz", "feed_mode_number"], rows)
 
 
 def write_position_csv(path: Path, studies: list[PositionStudy]) -> Path:
@@ -146,9 +160,13 @@ def write_study_files(out: Path, studies: PaperStudies, machine: Machine,
                 f"Feed-mode frequency over the table surface with the {machine.workpiece.mass:g} kg "
                 "cube centred at each point; black: table outline, red: nut, star: highest."),
     }
+    switches = {"stroke": [feed_switch_text(studies.stroke[s], studies.stroke[s].strokes_m, "s =", "m") for s in both],
+                "mass": [feed_switch_text(studies.mass[s], studies.mass[s].masses_kg, "", "kg") for s in both]}
     for key, (fig, caption) in figures.items():
         save_figure(fig, out / f"{key}.png")
-        files.figures[key] = (f"{key}.png", caption)
+        said = [t for t in switches.get(key, []) if t]
+        files.figures[key] = (f"{key}.png", caption + (" **The feed mode changes identity**: " + "; ".join(said) + "."
+                                                       if said else ""))
     return files
 
 

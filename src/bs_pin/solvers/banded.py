@@ -296,15 +296,16 @@ def _lowest_assembled(plan: SweepPlan, asm: Assembled, d: np.ndarray, b: np.ndar
         return _lowest_assembled(plan, asm, d, b, h, int(feed.max()) + 1, below_hz, shapes)
     lam, vec = lam[:, :k], vec[:, :, :k]
     frequencies, _ = frequencies_from_eigenvalues(lam)
-    phi = energy = None
+    phi = energy = feed_y = None
     if shapes:
         nb = len(plan.body_order)
         y = vec[:, :plan.nv].reshape(n, nb, 6, k)
         phi = (np.swapaxes(asm.l_inv, 2, 3) @ y).reshape(n, plan.nv, k)  # L^-T y, body by body
         energy = phi * (np.linalg.inv(asm.l_inv) @ y).reshape(n, plan.nv, k)  # M phi = L L^T L^-T y = L y
+        feed_y = vec[np.arange(n), :plan.nv, feed]
     result = SweepResult(asm.strokes_m, frequencies, feed, frequencies[np.arange(n), feed], static, phi, energy,
                          plan.labels if shapes else None, plan.coordinate_kinds if shapes else None,
-                         ~still, fallback)
+                         ~still, fallback, feed_y)
     return result, max(int(need.max()), int(feed.max()) + 1)
 
 

@@ -53,20 +53,22 @@ def solve_reduced(strokes_m: np.ndarray, a: np.ndarray, h: np.ndarray, l_inv: np
     except np.linalg.LinAlgError:
         raise ModelError("a stiffness matrix of the sweep is singular (a free direction)") from None
     static = 1.0 / np.einsum("ni,ni->n", h, x)
-    phi = energy = None
+    phi = energy = feed_y = None
     if shapes:
         eigenvalues, y = np.linalg.eigh(a)
         feed = np.argmax(np.abs(np.einsum("ni,nij->nj", h, y)), axis=1)
         yb = y.reshape(n, nb, 6, nv)
         phi = (np.swapaxes(l_inv, 2, 3) @ yb).reshape(n, nv, nv)  # L^-T y, body by body
         energy = phi * (np.linalg.inv(l_inv) @ yb).reshape(n, nv, nv)  # M phi = L y
+        feed_y = y[np.arange(n), :, feed]
     else:
         eigenvalues = np.linalg.eigvalsh(a)
         feed = _feed_mode_targeted(a, eigenvalues, x, h)
     frequencies, _ = frequencies_from_eigenvalues(eigenvalues)
     every = np.ones(n, dtype=bool)
     return SweepResult(np.asarray(strokes_m, dtype=float), frequencies, feed, frequencies[np.arange(n), feed],
-                       static, phi, energy, labels if shapes else None, kinds if shapes else None, every, ~every)
+                       static, phi, energy, labels if shapes else None, kinds if shapes else None, every, ~every,
+                       feed_y)
 
 
 def _feed_mode_targeted(a: np.ndarray, eigenvalues: np.ndarray, x: np.ndarray,

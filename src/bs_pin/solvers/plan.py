@@ -159,6 +159,9 @@ class SweepResult:
         certified: (n,) True where every mode below the bound is proven found (the dense
             solvers: always; the banded one: its Sturm count).
         fallback: (n,) True where the banded backend needed a second try or the dense solver.
+        feed_reduced: (n, nv) the feed mode's shape in mass-reduced coordinates y = L^T phi
+            (unit length), with the shapes: what the feed mode's identity from one configuration
+            to the next is judged by (:func:`bs_pin.solvers.sweep.feed_mode_switches`).
     """
 
     strokes_m: np.ndarray
@@ -172,6 +175,7 @@ class SweepResult:
     coordinate_kinds: tuple[str, ...] | None = None
     certified: np.ndarray | None = None
     fallback: np.ndarray | None = None
+    feed_reduced: np.ndarray | None = None
 
     def truncated(self, k: int) -> SweepResult:
         """The lowest k modes of every configuration (the feed mode must be among them)."""
@@ -180,11 +184,11 @@ class SweepResult:
         cut = (lambda a: None if a is None else a[:, :, :k])
         return SweepResult(self.strokes_m, self.frequencies_hz[:, :k], self.feed_mode, self.feed_mode_hz,
                            self.static_axial_stiffness_n_per_m, cut(self.shapes), cut(self.energy),
-                           self.labels, self.coordinate_kinds, self.certified, self.fallback)
+                           self.labels, self.coordinate_kinds, self.certified, self.fallback, self.feed_reduced)
 
 
 ARRAYS = ("strokes_m", "frequencies_hz", "feed_mode", "feed_mode_hz", "static_axial_stiffness_n_per_m",
-          "shapes", "energy", "certified", "fallback")
+          "shapes", "energy", "certified", "fallback", "feed_reduced")
 
 
 def join(results: Sequence[SweepResult]) -> SweepResult:

@@ -77,6 +77,24 @@ def sweep_mode_kinds(result: SweepResult, count: int) -> list[list[str]]:
     return mode_kinds(result.energy[:, :, :count], result.coordinate_kinds).tolist()
 
 
+FEED_MAC_MIN = 0.5  # below this MAC the feed modes of neighbouring points are two different modes
+
+
+def feed_mode_switches(result: SweepResult, threshold: float = FEED_MAC_MIN) -> list[dict[str, float | int]]:
+    """Where the feed mode of one point of a sweep is another mode than the point before: the MAC
+    of the two feed shapes (mass-reduced, ``(y_a . y_b)^2``) below ``threshold``. A change of
+    mode number alone is an ordinary crossing of two modes, not a switch. Each: the point's
+    index, the feed mode's number before and after, their frequencies [Hz] and the MAC."""
+    if result.feed_reduced is None:
+        raise ArgumentError("the feed mode's identity needs the shapes: solve with shapes=True first",
+                            "shapes", None, "a result solved with shapes=True")
+    y = result.feed_reduced
+    mac = np.einsum("ni,ni->n", y[1:], y[:-1]) ** 2
+    return [{"index": int(i + 1), "from_number": int(result.feed_mode[i]) + 1, "to_number": int(result.feed_mode[i + 1]) + 1,
+             "from_hz": float(result.feed_mode_hz[i]), "to_hz": float(result.feed_mode_hz[i + 1]), "mac": float(mac[i])}
+            for i in np.flatnonzero(mac < threshold)]
+
+
 # ----------------------------------------------------------------- sweeps, in parallel too
 def _side(workpieces: Sequence[Workpiece | None]) -> float | None:
     sides = {w.side for w in workpieces if w is not None}
@@ -183,11 +201,14 @@ def _plain(machine: Machine, support: str, strokes: list[float], workpieces: lis
         results.append(analyse(build_layout(machine, float(s), support, wp, segments), path))
         if progress is not None:
             progress()
-    energy = labels = kinds = phi = None
+    energy = labels = kinds = phi = feed_y = None
     if shapes:
         from ..modal import coordinate_kinds
 
         phi = np.array([r.modes.shapes for r in results])
+        # y = L^T phi with M = L L^T: the feed shape in mass-reduced coordinates, unit length
+        feed_y = np.array([np.linalg.cholesky(r.system.mass).T @ r.modes.shapes[:, r.feed_mode] for r in results])
+        feed_y /= np.linalg.norm(feed_y, axis=1, keepdims=True)
         energy = np.array([[energy_fractions(r.system.mass, r.modes.shapes[:, j]) for j in range(phi.shape[2])]
                            for r in results]).swapaxes(1, 2)
         labels = tuple(results[0].labels)
@@ -196,7 +217,7 @@ def _plain(machine: Machine, support: str, strokes: list[float], workpieces: lis
     return SweepResult(np.asarray(strokes, dtype=float), np.array([r.frequencies_hz for r in results]),
                        np.array([r.feed_mode for r in results]), np.array([r.feed_mode_hz for r in results]),
                        np.array([r.static_axial_stiffness_n_per_m for r in results]), phi, energy, labels, kinds,
-                       every, ~every)
+                       every, ~every, feed_y)
 
 
 def sweep(machine: Machine, strokes: Sequence[float] | np.ndarray, support: str = "fixed-fixed",

@@ -70,6 +70,8 @@ class StrokeSweep:
     lowest_frequencies_hz: np.ndarray  # (n_strokes, n_lowest)
     lowest_kinds: list[list[str]]
     segments: int = 3  # rigid screw bodies of the model swept
+    feed_mode_number: np.ndarray | None = None  # (n_strokes,) the feed mode's number (from 1)
+    feed_switches: tuple[dict, ...] = ()  # where the feed mode becomes another mode (solvers.sweep.feed_mode_switches)
 
 
 def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = None,
@@ -79,12 +81,13 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
     if strokes_m is None:
         strokes_m = even_points(machine.stroke.min, machine.stroke.max, 23)
     strokes_m = np.asarray(strokes_m, dtype=float)
-    from ..solvers.sweep import sweep, sweep_mode_kinds
+    from ..solvers.sweep import feed_mode_switches, sweep, sweep_mode_kinds
 
     result = sweep(machine, strokes_m, support, [workpiece] * len(strokes_m), how.segments, jobs=how.jobs,
                    path=how.path, progress=progress, shapes=True)
     return StrokeSweep(support, strokes_m, result.static_axial_stiffness_n_per_m, result.feed_mode_hz,
-                       result.frequencies_hz[:, :n_lowest], sweep_mode_kinds(result, n_lowest), how.segments)
+                       result.frequencies_hz[:, :n_lowest], sweep_mode_kinds(result, n_lowest), how.segments,
+                       result.feed_mode + 1, tuple(feed_mode_switches(result)))
 
 
 # ---------------------------------------------------------------------- the plan
@@ -188,6 +191,8 @@ class MassSweep:
     stroke_m: float
     masses_kg: np.ndarray
     feed_mode_hz: np.ndarray
+    feed_mode_number: np.ndarray | None = None  # (n,) the feed mode's number (from 1)
+    feed_switches: tuple[dict, ...] = ()  # where the feed mode becomes another mode
 
 
 def mass_sweep(machine: Machine, support: str, masses_kg: np.ndarray | None = None,
@@ -202,8 +207,12 @@ def mass_sweep(machine: Machine, support: str, masses_kg: np.ndarray | None = No
         stroke_m = plan.stroke_m
     side = machine.workpiece.side
     workpieces = [Workpiece(float(m), (0.0, 0.0), side) if m > 0 else None for m in masses_kg]
-    f = feed_frequencies(machine, support, [stroke_m] * len(workpieces), workpieces, how, progress)
-    return MassSweep(support, stroke_m, np.asarray(masses_kg, dtype=float), f)
+    from ..solvers.sweep import feed_mode_switches, sweep
+
+    r = sweep(machine, [stroke_m] * len(workpieces), support, workpieces, how.segments, jobs=how.jobs, path=how.path,
+              progress=progress, shapes=True)
+    return MassSweep(support, stroke_m, np.asarray(masses_kg, dtype=float), r.feed_mode_hz, r.feed_mode + 1,
+                     tuple(feed_mode_switches(r)))
 
 
 # --------------------------------------------------------------- workpiece position
