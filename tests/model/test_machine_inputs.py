@@ -481,16 +481,6 @@ def test_motor_keys_without_a_servo_are_refused() -> None:
 
 
 @pytest.mark.slow
-def test_the_report_carries_the_catalogue_checks(tmp_path, capsys) -> None:
-    from bs_pin.studies.checks import screw_checks
-
-    assert main(["report", "--out", str(tmp_path / "r"), "--no-fe", "--no-viewer"]) == 0
-    text = (tmp_path / "r" / "index.md").read_text()
-    rows = screw_checks(reference_machine())
-    assert "## Catalogue checks of the screw" in text
-    assert f"| fixed-fixed | {rows[0]['critical_speed_rpm']:.0f} | {rows[0]['permissible_speed_rpm']:.0f} |" in text
-
-
 # ------------------------------------------------------------------------ the nut contact
 def test_the_schema_table_of_the_docs_is_the_codes() -> None:
     """docs/machine.md's schema table lists exactly the keys the machine file takes."""

@@ -301,3 +301,14 @@ def test_compare_tells_two_machines_of_one_name_apart_by_their_files(tmp_path) -
     assert main(["compare", "reference", str(copy), "--out", str(tmp_path / "cmp"), "--points", "3"]) == 0
     rows = list(csv.DictReader((tmp_path / "cmp" / "compare.csv").open()))
     assert sorted({r["machine"] for r in rows}) == [f"reference-40x10 ({copy})", "reference-40x10 (reference)"]
+
+
+def test_the_report_carries_the_catalogue_checks(report_dir: Path) -> None:
+    from bs_pin.model.machine import reference_machine
+    from bs_pin.studies.checks import screw_checks
+
+    text = (report_dir / "index.md").read_text()
+    rows = screw_checks(reference_machine())
+    assert "## Catalogue checks of the screw" in text and len(rows) == 3
+    for r in rows:
+        assert f"| {r['support']} | {r['critical_speed_rpm']:.0f} | {r['permissible_speed_rpm']:.0f} |" in text
