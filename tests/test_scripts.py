@@ -60,3 +60,26 @@ def test_fe_check_runs() -> None:
     out = run(str(SCRIPTS / "fe_check.py"))
     assert out.returncode == 0, out.stderr
     assert "feed-mode frequency" in out.stdout
+
+
+def test_golden_outputs_compare_holds_text_exactly_and_long_numbers_to_their_tolerance(tmp_path) -> None:
+    """The comparison of scripts/golden_outputs.py: a date or a run time may change, a long
+    number within rtol, nothing else (a short number, a word, a missing file)."""
+    sys.path.insert(0, str(SCRIPTS))
+    try:
+        import golden_outputs as golden
+    finally:
+        sys.path.pop(0)
+    long_a, long_b = "236.07231452874711", "236.07231452874745"  # 1.4e-15 apart
+    assert golden.compare_texts(f"k = {long_a} N/m", f"k = {long_b} N/m", 1e-12)[0] == []
+    assert golden.compare_texts(f"k = {long_a} N/m", f"k = {long_b} N/m", 1e-16)[0] != []
+    assert golden.compare_texts("k = 236.1 N/um", "k = 236.2 N/um", 1e-2)[0] != []  # printed short: exact
+    assert golden.compare_texts("feed mode #3", "feed mode #4", 1.0)[0] != []
+    assert golden.compare_texts("axial", "lateral", 1.0)[0][0].startswith("text:")
+    old, new = tmp_path / "old", tmp_path / "new"
+    for folder, date, seconds in ((old, "2026-12-19T10:00:00", 1.5), (new, "2026-12-20T11:00:00", 2.5)):
+        (folder / "report").mkdir(parents=True)
+        (folder / "report" / "x.json").write_text(f'{{"date": "{date}", "seconds": {seconds}, "k": 1.0}}')
+    assert golden.compare(old, new, 1e-12) == 0
+    (new / "report" / "x.json").write_text('{"date": "x", "seconds": 1, "k": 2.0}')
+    assert golden.compare(old, new, 1e-12) == 1
