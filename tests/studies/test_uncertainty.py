@@ -263,3 +263,57 @@ def test_the_report_of_a_machine_with_uncertain_inputs_has_its_uncertainty_secti
     assert data["supports"]["fixed-fixed"]["min_static_axial_stiffness_n_per_m"]["nominal"] == pytest.approx(2.358e8, rel=1e-3)
     assert (out / "uncertainty-bands.png").stat().st_size > 10_000 and (out / "uncertainty-sobol.png").exists()
     # (a machine without [uncertainty] has no such section: tests/report/test_report.py)
+
+
+# ------------------------------------------------------------------ correlated inputs
+JOINT = {"fields": ["nut.axial", "bearing.axial"], "cov_ln": [[0.01, 0.008], [0.008, 0.02]]}
+
+
+def test_a_correlated_group_is_sampled_with_its_covariance_and_indexed_as_one() -> None:
+    from bs_pin.model.machine import machine_from_dict, machine_to_dict, uncertain_inputs
+
+    m = reference_machine()
+    inputs = uncertain_inputs(m, {}, {"correlated": JOINT, "table.mass": "±10 %"})
+    joint = inputs[0]
+    assert joint.field == "correlated(nut.axial, bearing.axial)" and joint.nominal == (m.nut.axial, m.bearing.axial)
+    setup = setup_of(*inputs, n=2048)
+    assert setup.names == ["nut.axial", "bearing.axial", "table.mass"]
+    assert setup.groups == ["correlated(nut.axial, bearing.axial)", "table.mass"] and setup.samples == 2048 * 4
+    values = unc.design(setup)
+    logs = np.log(values[:, :2])
+    np.testing.assert_allclose(np.cov(logs.T), JOINT["cov_ln"], rtol=0.05)
+    np.testing.assert_allclose(np.median(values[:, :2], axis=0), [m.nut.axial, m.bearing.axial], rtol=0.01)
+    # the machine file's table survives its round trip
+    table = machine_to_dict(dataclasses.replace(m, uncertainty=inputs))
+    assert machine_from_dict(table).uncertainty == inputs
+
+
+@pytest.mark.slow
+def test_the_indices_of_a_correlated_group_are_the_groups() -> None:
+    """The two stiffnesses as one correlated group and the table mass: the group carries the
+    whole variance of a static stiffness, the mass none."""
+    from bs_pin.model.machine import uncertain_inputs
+
+    m = reference_machine()
+    setup = setup_of(*uncertain_inputs(m, {}, {"correlated": JOINT, "table.mass": "±10 %"}), n=512, points=5)
+    s = unc.summarize(unc.run(m, setup))["supports"]["fixed-fixed"]["sobol"]["min_static_axial_stiffness_n_per_m"]
+    assert set(s["ST"]) == {"correlated(nut.axial, bearing.axial)", "table.mass"}
+    assert s["ST"]["correlated(nut.axial, bearing.axial)"] > 0.95 and s["ST"]["table.mass"] < 0.02
+
+
+@pytest.mark.parametrize("spec, message", [
+    ({"fields": ["nut.axial"], "cov_ln": [[0.01]]}, "two or more fields"),
+    ({"fields": ["nut.axial", "nut.stiffness"], "cov_ln": [[0.01, 0], [0, 0.01]]},
+     "uncertainty.correlated.fields = 'nut.stiffness': names no numeric field"),
+    ({"fields": ["nut.axial", "bearing.axial"], "cov_ln": [[0.01, 0.02], [0.02, 0.01]]}, "symmetric positive definite 2 x 2"),
+    ({"fields": ["nut.axial", "bearing.axial"], "cov_ln": [[0.01, 0.0], [0.0, 0.01]], "median": ["800 N/um"]},
+     "must be a list of 2 values"),
+])
+def test_a_bad_correlated_group_is_refused(spec, message: str) -> None:
+    from bs_pin.model.machine import uncertain_inputs
+
+    with pytest.raises(ConfigError) as info:
+        uncertain_inputs(reference_machine(), {}, {"correlated": spec})
+    assert message in str(info.value)
+    with pytest.raises(ConfigError, match="is in the correlated group too"):
+        uncertain_inputs(reference_machine(), {}, {"correlated": JOINT, "nut.axial": "±5 %"})

@@ -76,6 +76,11 @@ def run(args: argparse.Namespace) -> int:
     machine = options.machine_from_args(args)
     given = dict(parse_assignment(text) for text in args.uncertain)
     chosen = {d.field: d for d in machine.uncertainty}
+    grouped = {f for d in machine.uncertainty for f in getattr(d, "fields", ())}
+    for field in given:
+        if field in grouped:
+            raise BsPinError(f"--uncertain {field}: is in the machine file's correlated group; change the "
+                             "group there")
     chosen.update({d.field: d for d in uncertain_inputs(machine, table, given)})
     distributions = list(chosen.values())
     if not distributions:

@@ -19,7 +19,7 @@ from typing import Any, Callable
 from ..errors import ConfigError, ImplausibleValue
 from . import catalogue
 from .plausibility import PLAUSIBILITY_HINT, check_plausible
-from .uncertainty import Distribution, parse_spec
+from .uncertainty import Distribution, JointLognormal, parse_joint, parse_spec
 from .rules import (
     FAR_BEARING,
     FAR_BEARING_DEFAULTS,
@@ -156,7 +156,7 @@ class Machine:
     studies: StudySpec = StudySpec()
     motor: Motor = Motor()
     far_bearing: Bearing | None = None  # the far end's own bearing; None: the same as ``bearing``
-    uncertainty: tuple[Distribution, ...] = ()  # [uncertainty]: the distributions of uncertain fields
+    uncertainty: tuple[Distribution | JointLognormal, ...] = ()  # [uncertainty]: the uncertain inputs
     sources: tuple[tuple[str, str], ...] = field(default=(), compare=False, hash=False, repr=False)
 
     def source(self, key: str) -> str:
@@ -403,16 +403,32 @@ def check_preload(nut: tuple[float, float, Any] | None, plausibility: str,
 
 
 def uncertain_inputs(machine: Machine, raw: dict[str, Any], table: Any,
-                     where: Callable[[str, str | None], str | None] | None = None) -> tuple[Distribution, ...]:
-    """The distributions of ``table`` ({field: spec}, the [uncertainty] table or --uncertain):
+                     where: Callable[[str, str | None], str | None] | None = None
+                     ) -> tuple[Distribution | JointLognormal, ...]:
+    """The uncertain inputs of ``table`` ({field: spec}, the [uncertainty] table or --uncertain):
     each field a numeric field of the machine (a resolved value, or a catalogue input the file
-    gives), its nominal value the machine's."""
+    gives), its nominal value the machine's; ``correlated`` a joint lognormal of several fields
+    (docs/uncertainty.md), none of which may also be given on its own."""
     if not isinstance(table, dict):
         raise ConfigError("uncertainty", table, "must be a table [uncertainty] of field = spec",
                           where("", "uncertainty") if where else None)
     resolved = resolved_values(machine)
-    out = []
+    out: list[Distribution | JointLognormal] = []
+    if "correlated" in table:
+        try:
+            joint = parse_joint(table["correlated"], {k: float(v) for k, v in resolved.items()
+                                                      if isinstance(v, (int, float)) and not isinstance(v, bool)})
+        except ConfigError as err:
+            raise ConfigError(err.field, err.value, err.allowed, where("uncertainty", None) if where else None,
+                              err.shown) from None
+        twice = [f for f in joint.fields if f in table]
+        if twice:
+            raise ConfigError(f"uncertainty.{twice[0]}", table[twice[0]], "is in the correlated group too: give "
+                              "it once", where("uncertainty", None) if where else None)
+        out.append(joint)
     for name, spec in table.items():
+        if name == "correlated":
+            continue
         section, _, key = name.partition(".")
         nominal = resolved.get(name)
         given = raw.get(section, {}).get(key) if isinstance(raw.get(section), dict) else None
@@ -601,7 +617,8 @@ def machine_to_dict(m: Machine) -> dict[str, Any]:
                         if getattr(part, f.name) is not None
                         and not (f.default is not MISSING and getattr(part, f.name) == f.default)}
     if m.uncertainty:
-        out["uncertainty"] = {d.field: d.written for d in m.uncertainty}
+        out["uncertainty"] = {("correlated" if isinstance(d, JointLognormal) else d.field): d.written
+                              for d in m.uncertainty}
     if m.far_bearing is not None:
         out["far_bearing"] = {f.name: getattr(m.far_bearing, f.name) for f in fields(m.far_bearing)}
     studies = {f.name: _plain(getattr(m.studies, f.name)) for f in fields(m.studies)

@@ -201,6 +201,87 @@ def parse_spec(field: str, spec: Any, nominal: float, positive: bool = True) -> 
     return dist
 
 
+@dataclass(frozen=True)
+class JointLognormal:
+    """Correlated inputs (a calibrated machine's fitted parameters): ln x ~ N(mu, C) jointly.
+
+    Attributes:
+        fields: the inputs, in order; mu (D,) ln of their medians (SI); cov (D, D) the covariance
+            of their logarithms; nominal (D,) the machine's values; spec as written (JSON text).
+    """
+
+    fields: tuple[str, ...]
+    mu: tuple[float, ...]
+    cov: tuple[tuple[float, ...], ...]
+    nominal: tuple[float, ...]
+    spec: str
+
+    @property
+    def field(self) -> str:
+        """The group's name: what its Sobol' indices are reported under."""
+        return "correlated(" + ", ".join(self.fields) + ")"
+
+    @property
+    def written(self) -> Any:
+        import json
+
+        return json.loads(self.spec)
+
+    def transform(self, u: np.ndarray) -> np.ndarray:
+        """(M, D) values from (M, D) probabilities: correlated through the Cholesky factor of C."""
+        from scipy import stats
+
+        z = stats.norm.ppf(np.clip(np.asarray(u, dtype=float), 1e-12, 1.0 - 1e-12))
+        return np.exp(np.asarray(self.mu) + z @ np.linalg.cholesky(np.asarray(self.cov)).T)
+
+    def describe(self) -> dict[str, Any]:
+        return {"distribution": "joint lognormal", "fields": list(self.fields), "mu_ln": list(self.mu),
+                "cov_ln": [list(r) for r in self.cov], "nominal": list(self.nominal), "spec": self.spec}
+
+
+def parse_joint(spec: Any, nominal: Mapping[str, float]) -> JointLognormal:
+    """``correlated = { fields = [...], median = [...], cov_ln = [[...]] }`` of [uncertainty]:
+    medians in the fields' units (default the machine's values), the covariance of ln x.
+
+    Raises:
+        ConfigError: fields not numeric fields of the machine, a covariance that is not a
+            symmetric positive definite D x D matrix, a median <= 0.
+    """
+    import json
+
+    name = "uncertainty.correlated"
+    if not isinstance(spec, Mapping) or not isinstance(spec.get("fields"), list) or len(spec["fields"]) < 2:
+        raise ConfigError(name, spec, "must be a table { fields = [two or more fields], median = [...], "
+                          "cov_ln = [[...]] } (the covariance of their logarithms)")
+    fields = tuple(str(f) for f in spec["fields"])
+    for f in fields:
+        if f not in nominal:
+            raise ConfigError(f"{name}.fields", f, "names no numeric field of the machine")
+    d = len(fields)
+    medians = spec.get("median", [nominal[f] for f in fields])
+    if not isinstance(medians, list) or len(medians) != d:
+        raise ConfigError(f"{name}.median", medians, f"must be a list of {d} values, one per field")
+    mu = []
+    for f, m in zip(fields, medians):
+        value = _quantity(f, m, unit_of(f.split("[")[0]), "the median")
+        if value <= 0.0:
+            raise ConfigError(f"{name}.median", m, "must be > 0 (a lognormal's median)")
+        mu.append(math.log(value))
+    cov = spec.get("cov_ln")
+    try:
+        c = np.array(cov, dtype=float)
+        ok = c.shape == (d, d) and np.all(np.isfinite(c)) and np.allclose(c, c.T, rtol=1e-12, atol=0.0)
+        if ok:
+            np.linalg.cholesky(c)
+    except (TypeError, ValueError, np.linalg.LinAlgError):
+        ok = False
+    if not ok:
+        raise ConfigError(f"{name}.cov_ln", cov, f"must be a symmetric positive definite {d} x {d} matrix "
+                          "(the covariance of the fields' logarithms)")
+    return JointLognormal(fields, tuple(mu), tuple(tuple(map(float, r)) for r in c), tuple(nominal[f] for f in fields),
+                          json.dumps(dict(spec), sort_keys=True))
+
+
 def parse_assignment(text: str) -> tuple[str, str]:
     """``FIELD=SPEC`` of ``--uncertain``: (field, spec)."""
     field, sep, spec = text.partition("=")
@@ -226,6 +307,20 @@ def replace_fields(machine, values: Mapping[str, float]):
     return replace(machine, **{s: replace(getattr(machine, s), **kv) for s, kv in sections.items()})
 
 
-def sample_values(distributions: Sequence[Distribution], unit: np.ndarray) -> np.ndarray:
-    """(M, D) SI values of M samples from (M, D) probabilities (a quasi-random design)."""
-    return np.column_stack([d.ppf(unit[:, j]) for j, d in enumerate(distributions)])
+def columns(inputs: Sequence[Distribution | JointLognormal]) -> list[str]:
+    """The fields of the inputs, one column each (a joint group's fields in its order)."""
+    return [f for d in inputs for f in (d.fields if isinstance(d, JointLognormal) else (d.field,))]
+
+
+def sample_values(inputs: Sequence[Distribution | JointLognormal], unit: np.ndarray) -> np.ndarray:
+    """(M, columns) SI values of M samples from (M, columns) probabilities (a quasi-random design):
+    each independent input through its inverse distribution function, a joint group jointly."""
+    out, j = [], 0
+    for d in inputs:
+        if isinstance(d, JointLognormal):
+            out.append(d.transform(unit[:, j:j + len(d.fields)]))
+            j += len(d.fields)
+        else:
+            out.append(d.ppf(unit[:, j])[:, None])
+            j += 1
+    return np.hstack(out)

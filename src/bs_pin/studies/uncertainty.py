@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import ArgumentError, ConfigError
 from ..model.layout import stack_batches
 from ..model.machine import Machine, check_consistency, machine_from_dict, resolved_values
-from ..model.uncertainty import Distribution, replace_fields, sample_values
+from ..model.uncertainty import Distribution, JointLognormal, columns, replace_fields, sample_values
 from ..model.units import UnitError, parse_quantity
 from ..studies.findings import everywhere_greater, has_interior_minimum, strictly_decreasing
 
@@ -40,7 +40,7 @@ class Setup:
     """What a run computes: the uncertain inputs, the design (``base_samples`` N, ``seed``),
     the mountings and stroke points of every evaluation, the screw bodies."""
 
-    distributions: tuple[Distribution, ...]
+    distributions: tuple[Distribution | JointLognormal, ...]
     base_samples: int
     seed: int
     supports: tuple[str, ...]
@@ -50,11 +50,17 @@ class Setup:
 
     @property
     def names(self) -> list[str]:
+        """The sampled fields, one column of the design each."""
+        return columns(self.distributions)
+
+    @property
+    def groups(self) -> list[str]:
+        """What the indices are reported for: each independent input, each correlated group."""
         return [d.field for d in self.distributions]
 
     @property
     def samples(self) -> int:
-        """N (D + 2): the Saltelli design of first and total indices."""
+        """N (G + 2): the Saltelli design of first and total indices of G inputs or groups."""
         return self.base_samples * (len(self.distributions) + 2)
 
     @property
@@ -70,13 +76,21 @@ class Setup:
 
 
 def problem(setup: Setup) -> dict[str, Any]:
-    """SALib's problem on the unit cube (each input mapped through its own distribution)."""
-    return {"num_vars": len(setup.distributions), "names": setup.names, "bounds": [[0.0, 1.0]] * len(setup.distributions)}
+    """SALib's problem on the unit cube (each input mapped through its own distribution); a
+    correlated group's columns move together in the design (SALib's groups), so its indices
+    are the group's."""
+    names = setup.names
+    out: dict[str, Any] = {"num_vars": len(names), "names": names, "bounds": [[0.0, 1.0]] * len(names)}
+    if len(names) != len(setup.distributions):
+        out["groups"] = [d.field for d in setup.distributions
+                         for _ in (d.fields if isinstance(d, JointLognormal) else (d.field,))]
+    return out
 
 
 def design(setup: Setup) -> np.ndarray:
-    """(N (D + 2), D) SI values of the Saltelli design: scrambled Sobol' points (SALib), each
-    column through its input's inverse distribution function."""
+    """(N (G + 2), columns) SI values of the Saltelli design: scrambled Sobol' points (SALib),
+    each column through its input's inverse distribution function, a correlated group's
+    columns jointly (the Cholesky factor of its covariance)."""
     import warnings
 
     from SALib.sample import sobol
@@ -238,12 +252,12 @@ def sobol_indices(setup: Setup, y: np.ndarray) -> dict[str, dict[str, float]]:
     from SALib.analyze import sobol
 
     if np.ptp(y) == 0.0:  # an output no input moves: every index is 0
-        zero = {n: 0.0 for n in setup.names}
+        zero = {n: 0.0 for n in setup.groups}
         return {"S1": zero, "ST": dict(zero), "S1_conf": dict(zero), "ST_conf": dict(zero)}
     out = sobol.analyze(problem(setup), np.asarray(y, dtype=float), calc_second_order=False, conf_level=0.95,
                         num_resamples=200, print_to_console=False,
                         seed=setup.seed + 1)  # SALib reads a seed of 0 as "none" (the global RNG)
-    return {key: {n: float(v) for n, v in zip(setup.names, out[key])} for key in ("S1", "ST", "S1_conf", "ST_conf")}
+    return {key: {n: float(v) for n, v in zip(setup.groups, out[key])} for key in ("S1", "ST", "S1_conf", "ST_conf")}
 
 
 def findings_robustness(result: Result) -> list[dict[str, Any]]:
