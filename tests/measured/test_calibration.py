@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 
 import numpy as np
 import pytest
@@ -365,6 +366,21 @@ def test_cli_calibrate_writes_the_updated_machine_json_and_report(measured, tmp_
     for name in ("index.html", "residuals.png", "correlation.png", "mac.png", "calibration.json", "updated.toml"):
         assert (tmp_path / "report" / name).exists(), name
     assert "Identified values against the catalogue values" in (tmp_path / "report" / "index.html").read_text()
+    # what the fit leaves uncertain, as the fitted machine's [uncertainty]: the joint lognormal of
+    # the fitted parameters, medians the fitted values, its log covariance the fit's (so the nut's
+    # 95 % interval is ~ exp(+-1.96 sd)); a prediction with it carries the calibration's uncertainty
+    (joint,) = updated.uncertainty
+    assert joint.fields == ("nut.axial", "bearing.axial", "guides.normal", "guides.lateral")
+    np.testing.assert_allclose(np.exp(joint.mu), [data["parameters"][f]["value"] for f in joint.fields], rtol=1e-12)
+    cov = np.array(joint.cov)
+    assert np.all(np.linalg.eigvalsh(cov) > 0)
+    lo, hi = nut["ci95"]
+    assert math.log(hi / lo) == pytest.approx(2 * 1.96 * math.sqrt(cov[0, 0]), rel=0.1)
+    assert main(["uncertainty", "--machine", str(tmp_path / "updated.toml"), "--samples", "8", "--points", "3",
+                 "--support", "fixed-fixed", "--json"]) == 0
+    run = json.loads(capsys.readouterr().out)
+    assert set(run["supports"]["fixed-fixed"]["sobol"]["min_feed_mode_hz"]["ST"]) == {
+        "correlated(nut.axial, bearing.axial, guides.normal, guides.lateral)"}
 
 
 def test_cli_calibrate_text_output_names_verdicts(measured, capsys) -> None:

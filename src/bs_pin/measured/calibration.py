@@ -614,6 +614,14 @@ class Calibration:
     correlated_pairs: tuple[tuple[str, str, float], ...]
     mac: tuple[tuple[Configuration, np.ndarray, np.ndarray, np.ndarray], ...]  # (config, measured Hz, model Hz, MAC)
     bounds: tuple[float, float]
+    covariance_ln: np.ndarray | None = None  # (p, p) of ln p: the fitted parameters' joint lognormal
+
+    def joint_distribution(self) -> dict:
+        """The fitted parameters' joint lognormal, as a machine file's ``correlated`` entry of
+        [uncertainty] (docs/uncertainty.md): medians the fitted values, ``cov_ln`` the covariance
+        of their logarithms."""
+        return {"fields": [p.name for p in self.parameters], "median": [p.value for p in self.parameters],
+                "cov_ln": [[float(x) for x in row] for row in self.covariance_ln]}
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -776,7 +784,27 @@ def calibrate(machine: Machine, rows: Sequence[MeasuredMode], fit: Sequence[str]
     return Calibration(
         machine, updated_machine(machine, dict(zip(problem.names, values))), tuple(parameters), corr, sv, vt.T,
         residual_rows, rms_pct(initial_ev.residuals), rms_pct(ev.residuals), 100.0 * math.sqrt(s2), dof, runs,
-        tuple(combos), pairs, mac_tables(problem, best.theta, ev), (lo_f, hi_f))
+        tuple(combos), pairs, mac_tables(problem, best.theta, ev), (lo_f, hi_f), joint_covariance(cov, lo_f, hi_f))
+
+
+PRIOR_FLOOR = 1e-12  # eigenvalues of the joint covariance below this share of the largest are raised to it
+
+
+def joint_covariance(cov: np.ndarray, lo_f: float, hi_f: float) -> np.ndarray:
+    """The covariance of ln p a prediction after calibration should carry: the fit's, but a
+    parameter no measured mode determines (an infinite variance) keeps its prior, ln p uniform
+    over the bounds (variance ln(hi/lo)^2 / 12) and uncorrelated; the result symmetric positive
+    definite (eigenvalues floored at PRIOR_FLOOR of the largest)."""
+    c = np.array(cov, dtype=float)
+    free = ~np.isfinite(np.diag(c))
+    c[free, :] = 0.0
+    c[:, free] = 0.0
+    c[free, free] = math.log(hi_f / lo_f) ** 2 / 12.0
+    c = np.where(np.isfinite(c), c, 0.0)
+    c = 0.5 * (c + c.T)
+    w, v = np.linalg.eigh(c)
+    w = np.maximum(w, PRIOR_FLOOR * max(float(w.max()), 1e-300))
+    return (v * w) @ v.T
 
 
 def rms_pct(residuals: np.ndarray) -> float:
@@ -840,6 +868,8 @@ def _toml_value(value: object) -> str:
         return repr(value)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
     return str(value)
 
 
@@ -847,6 +877,17 @@ def updated_machine_toml(result: Calibration, measured_from: str) -> str:
     """The updated machine as TOML, with comments saying what was fitted, from which file."""
     raw = machine_to_dict(result.updated)
     fitted = {p.name: p for p in result.parameters}
+    # what a prediction with the fitted machine should carry: the fit's joint distribution
+    # (replacing the original's entries of the fitted fields)
+    kept = {k: v for k, v in raw.pop("uncertainty", {}).items()
+            if k not in fitted and not (k == "correlated" and set(v["fields"]) & set(fitted))}
+    if len(result.parameters) == 1:
+        p = result.parameters[0]
+        kept[p.name] = {"distribution": "lognormal", "median": p.value,
+                        "sd_factor": math.exp(math.sqrt(float(result.covariance_ln[0, 0])))}
+    else:
+        kept["correlated"] = result.joint_distribution()
+    raw["uncertainty"] = kept
     lines = [f"# {result.machine.name} calibrated by bs-pin calibrate to the measured modes of {measured_from}",
              f"# fitted: {', '.join(fitted)}; rms frequency error {result.rms_before_pct:.3g} % -> "
              f"{result.rms_after_pct:.3g} %", "", f"name = {_toml_value(raw['name'])}"]
@@ -854,8 +895,11 @@ def updated_machine_toml(result: Calibration, measured_from: str) -> str:
         if section == "name":
             continue
         lines += ["", f"[{section}]"]
+        if section == "uncertainty":
+            lines.append("# the fitted parameters' joint lognormal (cov_ln: of their logarithms; a parameter the "
+                         "data do not determine keeps its prior, uniform in ln over the fit's bounds)")
         for key, value in table.items():
-            line = f"{key} = {_toml_value(value)}"
+            line = f"{_toml_value(key) if '.' in key else key} = {_toml_value(value)}"
             p = fitted.get(f"{section}.{key}")
             if p is not None:
                 lo, hi = p.ci95
