@@ -45,6 +45,11 @@ def test_an_unwritable_output_is_one_line_before_any_work(argv, needle, capsys, 
     output checked only after the work shows (no stopwatch: a busy machine is no evidence). The
     missing folder is made under tmp_path: a fixed /nonexistent/... may exist on some machine."""
     import bs_pin.model.layout
+    from bs_pin.cli.main import command_modules
+
+    # every command module imported first: one imported under the patch (the first test of a
+    # worker) would keep the patched check_stroke for the rest of the session
+    command_modules()
 
     def no_work(*args, **kwargs):
         raise AssertionError("a layout was built before the output was checked")
@@ -184,6 +189,8 @@ def test_csv_cells_are_the_shortest_text_of_their_float(tmp_path: Path, capsys) 
     assert "0.3" in strokes and not any("0000000000" in c for c in strokes), strokes
     for row in cells:
         for cell in row[1:]:
+            if cell.isdigit():
+                continue  # an integer: the feed mode's number
             try:
                 value = float(cell)
             except ValueError:
