@@ -317,3 +317,27 @@ def test_a_bad_correlated_group_is_refused(spec, message: str) -> None:
     assert message in str(info.value)
     with pytest.raises(ConfigError, match="is in the correlated group too"):
         uncertain_inputs(reference_machine(), {}, {"correlated": JOINT, "nut.axial": "±5 %"})
+
+
+def test_a_catalogue_input_is_sampled_before_its_resolution() -> None:
+    """nut.preload uncertain: each sample's nut stiffness is the catalogue formula at the sampled
+    preload (0.8 K (F / 0.1 Ca)^(1/3)), the file's [uncertainty] left out of the sample."""
+    import tomllib
+    from importlib import resources
+
+    from bs_pin.model.catalogue import nut_axial_stiffness
+    from bs_pin.model.machine import machine_from_toml
+
+    text = resources.files("bs_pin").joinpath("data/reference-machine.toml").read_text("utf-8").replace(
+        "axial = 8.0e8\n", 'catalogue_rigidity = "980 N/um"\npreload = "1.2 kN"\ndynamic_load_rating = "12 kN"\n', 1)
+    text += '\n[uncertainty]\n"nut.preload" = "±20 %"\n'
+    m = machine_from_toml(text)
+    (d,) = m.uncertainty
+    assert (d.field, d.nominal, d.params) == ("nut.preload", 1200.0, pytest.approx((960.0, 1440.0)))
+    rebuild = unc.machine_sampler(m, ["nut.preload"], tomllib.loads(text))
+    for preload in (960.0, 1200.0, 1440.0):
+        sample = rebuild({"nut.preload": preload})
+        assert sample.nut.axial == pytest.approx(nut_axial_stiffness(980e6, preload, 12e3), rel=1e-12)
+        assert sample.uncertainty == ()
+    with pytest.raises(ConfigError, match="a catalogue input needs the machine file"):
+        unc.machine_sampler(m, ["nut.preload"], None)

@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     if local and not args.json:
         print(f"note: about {configurations * SECONDS_PER_CONFIG:.0f} s of work: solved in this process (local "
               f"workers pay from about {DASK_MIN_SECONDS:g} s)", file=sys.stderr)
-    with bar, _mapper(args, local) as mapper:
+    with bar, _Workers(args, local) as mapper:
         result = unc.run(machine, setup, table, requirements, done,
                          on_chunk=(lambda i, arrays: _keep_chunk(out, i, arrays)) if out else None,
                          mapper=mapper, progress=bar.update)
@@ -126,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-class _mapper:
+class _Workers:
     """This process (default), local Dask workers (--jobs N > 1) or a scheduler (--scheduler)."""
 
     def __init__(self, args: argparse.Namespace, local: bool = False) -> None:

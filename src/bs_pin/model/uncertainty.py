@@ -20,6 +20,7 @@ changes no physics.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from dataclasses import dataclass, replace
@@ -58,8 +59,6 @@ class Distribution:
     @property
     def written(self) -> Any:
         """The spec as the machine file writes it (a string, or a table)."""
-        import json
-
         return json.loads(self.spec) if self.spec.startswith("{") else self.spec
 
     def ppf(self, u: np.ndarray) -> np.ndarray:
@@ -116,8 +115,6 @@ def parse_spec(field: str, spec: Any, nominal: float, positive: bool = True) -> 
     """
     unit = unit_of(field.split("[")[0])
     name = f"uncertainty.{field}"
-    import json
-
     shown = spec if isinstance(spec, str) else (json.dumps(dict(spec), sort_keys=True)
                                                 if isinstance(spec, Mapping) else str(spec))
     if isinstance(spec, str):
@@ -223,8 +220,7 @@ class JointLognormal:
 
     @property
     def written(self) -> Any:
-        import json
-
+        """The group as the machine file writes it."""
         return json.loads(self.spec)
 
     def transform(self, u: np.ndarray) -> np.ndarray:
@@ -247,8 +243,6 @@ def parse_joint(spec: Any, nominal: Mapping[str, float]) -> JointLognormal:
         ConfigError: fields not numeric fields of the machine, a covariance that is not a
             symmetric positive definite D x D matrix, a median <= 0.
     """
-    import json
-
     name = "uncertainty.correlated"
     if not isinstance(spec, Mapping) or not isinstance(spec.get("fields"), list) or len(spec["fields"]) < 2:
         raise ConfigError(name, spec, "must be a table { fields = [two or more fields], median = [...], "

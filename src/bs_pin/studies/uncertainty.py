@@ -127,7 +127,8 @@ def machine_sampler(machine: Machine, fields: Sequence[str],
                                   "(e.g. nut.axial, table.mass, bearing.tilt, nut.preload where the file gives it)")
 
         def rebuild(values: Mapping[str, float]) -> Machine:
-            table = {s: (dict(v) if isinstance(v, Mapping) else v) for s, v in raw.items()}
+            # the sample's own file, without the [uncertainty] it was drawn from
+            table = {s: (dict(v) if isinstance(v, Mapping) else v) for s, v in raw.items() if s != "uncertainty"}
             for f, value in values.items():
                 section, _, key = f.partition(".")
                 table[section][key] = float(value)
