@@ -16,9 +16,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import ConfigError, ImplausibleValue
+from ..errors import ConfigError
 from . import catalogue
-from .plausibility import PLAUSIBILITY_HINT, check_plausible
+from .plausibility import PLAUSIBILITY_HINT, Finding, check_plausible
 from .uncertainty import Distribution, JointLognormal, parse_joint, parse_spec
 from .rules import (
     FAR_BEARING,
@@ -194,6 +194,7 @@ class _Resolution:
     where: Callable[[str | None], str | None]
     values: dict[str, Any] = field(default_factory=dict)
     sources: list[tuple[str, str]] = field(default_factory=list)
+    findings: list[Finding] = field(default_factory=list)  # implausible by a cross-field rule
 
     def derive(self, key: str, value: float, how: str, inputs: tuple[str, ...]) -> None:
         if key in self.given:
@@ -239,6 +240,11 @@ def _resolve_nut(r: _Resolution) -> None:
     if preload >= rating:  # the nut would be loaded beyond its rating before any work
         raise ConfigError("nut.preload", preload, f"must be below nut.dynamic_load_rating = {rating:g} N "
                           "(preloads are 1-15 % of it)", r.where("preload"), shown=f"{preload:g} N")
+    lo, hi = PRELOAD_SHARE
+    if not lo <= preload / rating <= hi:
+        r.findings.append(Finding("nut.preload", preload, f"is {100 * preload / rating:.3g} % of "
+                                  f"nut.dynamic_load_rating = {rating:g} N; ball-nut preloads are "
+                                  f"{100 * lo:g}-{100 * hi:g} % of it"))
     r.derive("axial", catalogue.nut_axial_stiffness(k_cat, preload, rating, factor),
              f"{factor:g} x catalogue_rigidity x (preload / (0.1 x dynamic_load_rating))^(1/3)", keys)
 
@@ -275,18 +281,18 @@ def _resolve_guides(r: _Resolution) -> None:
         r.derive("lateral", r.values.pop("catalogue_lateral"), "catalogue_lateral", ("catalogue_lateral",))
 
 
+PRELOAD_SHARE = (0.01, 0.15)  # ball-nut preloads, as a share of the dynamic load rating Ca
 RESOLVERS: dict[str, Callable[[_Resolution], None]] = {
     "screw": _resolve_screw, "nut": _resolve_nut, "bearing": _resolve_bearing, "far_bearing": _resolve_bearing,
     "guides": _resolve_guides}
 
 
-def _resolve(section: str, given: dict[str, Any], where: Callable[[str | None], str | None]
-             ) -> tuple[dict[str, Any], list[tuple[str, str]]]:
+def _resolve(section: str, given: dict[str, Any], where: Callable[[str | None], str | None]) -> _Resolution:
     """The section's SI values from what was given: catalogue values -> SI ones (never both)."""
     r = _Resolution(section, given, where, dict(given))
     if section in RESOLVERS:
         RESOLVERS[section](r)
-    return r.values, r.sources
+    return r
 
 
 def _suggest(key: str, valid: tuple[str, ...] | list[str]) -> str:
@@ -344,23 +350,18 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
         name = NON_EMPTY_TEXT("name", raw["name"])
     except ConfigError as err:
         raise ConfigError(err.field, err.value, err.allowed, where("", "name"), err.shown) from None
-    parts: dict[str, Any] = {"nut_catalogue": None}
+    parts: dict[str, Any] = {}
     sources: list[tuple[str, str]] = []
+    findings: list[Finding] = []
     for section, (cls, rules) in SCHEMA.items():
         if section not in raw:
             raise ConfigError(section, None, f"missing table [{section}] with keys "
                               + ", ".join(rules), where("", None))
-        parts[section] = _section(section, cls, rules, OPTIONAL.get(section, {}), {}, raw[section], where, sources)
+        parts[section] = _section(section, cls, rules, OPTIONAL.get(section, {}), {}, raw[section], where, sources,
+                                  findings)
     if "far_bearing" in raw:
         parts["far_bearing"] = _section("far_bearing", Bearing, FAR_BEARING, OPTIONAL["bearing"], FAR_BEARING_DEFAULTS,
-                                        raw["far_bearing"], where, sources)
-    nut = raw.get("nut") if isinstance(raw.get("nut"), dict) else {}
-    if "preload" in nut and "dynamic_load_rating" in nut:
-        rules = OPTIONAL["nut"]
-        parts["nut_catalogue"] = (rules["preload"]("nut.preload", nut["preload"]),
-                                  rules["dynamic_load_rating"]("nut.dynamic_load_rating", nut["dynamic_load_rating"]),
-                                  nut["preload"])
-    catalogue_nut = parts.pop("nut_catalogue")
+                                        raw["far_bearing"], where, sources, findings)
     parts["studies"] = _studies(raw.get("studies"), where)
     parts["motor"] = _motor(raw.get("motor"), parts["coupling"], where)
     machine = Machine(name=name, **parts, sources=tuple(sources))
@@ -371,35 +372,11 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
         written = raw.get(section, {}).get(key) if isinstance(raw.get(section), dict) else None
         raise ConfigError(err.field, err.value, err.allowed, where(section, key.split("[")[0] or None),
                           written if isinstance(written, str) else err.shown) from None  # as the file writes it
-    check_preload(catalogue_nut, plausibility, where, hint or PLAUSIBILITY_HINT)
     check_plausible(resolved_values(machine), plausibility, lambda section, key: where(section, key), raw,
-                    hint or PLAUSIBILITY_HINT)
+                    hint or PLAUSIBILITY_HINT, findings)
     if "uncertainty" in raw:
         machine = replace(machine, uncertainty=uncertain_inputs(machine, raw, raw["uncertainty"], where))
     return machine
-
-
-PRELOAD_SHARE = (0.01, 0.15)  # ball-nut preloads, as a share of the dynamic load rating Ca
-
-
-def check_preload(nut: tuple[float, float, Any] | None, plausibility: str,
-                  where: Callable[[str, str | None], str | None], hint: str) -> None:
-    """A catalogue nut's preload outside 1-15 % of its dynamic load rating: implausible (refused,
-    or warned about with plausibility "warn"); ``nut`` (preload [N], rating [N], preload as written)."""
-    if nut is None or plausibility == "off":
-        return
-    preload, rating, written = nut
-    lo, hi = PRELOAD_SHARE
-    if lo <= preload / rating <= hi:
-        return
-    text = (f"is {100 * preload / rating:.3g} % of nut.dynamic_load_rating = {rating:g} N; ball-nut preloads are "
-            f"{100 * lo:g}-{100 * hi:g} % of it")
-    shown = written if isinstance(written, str) else f"{preload:g} N"
-    if plausibility == "error":
-        raise ConfigError("nut.preload", preload, f"{text} (a research case: {hint})", where("nut", "preload"), shown)
-    import warnings
-
-    warnings.warn(f"nut.preload = {shown}: {text}", ImplausibleValue, stacklevel=2)
 
 
 def uncertain_inputs(machine: Machine, raw: dict[str, Any], table: Any,
@@ -447,9 +424,11 @@ def uncertain_inputs(machine: Machine, raw: dict[str, Any], table: Any,
 
 
 def _section(section: str, cls: type, rules: dict[str, Rule], optional: dict[str, Rule], defaults: dict[str, Any],
-             table: Any, where: Callable[[str, str | None], str | None], sources: list[tuple[str, str]]) -> Any:
+             table: Any, where: Callable[[str, str | None], str | None], sources: list[tuple[str, str]],
+             findings: list[Finding]) -> Any:
     """One table of the machine file: every key checked by its rule, catalogue values resolved,
-    defaults filled in (their source "default"), missing keys refused."""
+    defaults filled in (their source "default"), missing keys refused; the sources of derived
+    values and the cross-field plausibility findings added to ``sources`` and ``findings``."""
     if not isinstance(table, dict):
         raise ConfigError(section, table, f"must be a table [{section}]", where("", section))
     valid = list(rules) + list(optional)
@@ -462,8 +441,10 @@ def _section(section: str, cls: type, rules: dict[str, Rule], optional: dict[str
             given[key] = {**rules, **optional}[key](f"{section}.{key}", value)
         except ConfigError as err:
             raise ConfigError(err.field, err.value, err.allowed, where(section, key), err.shown) from None
-    values, derived = _resolve(section, given, lambda key: where(section, key))
-    sources += derived
+    resolution = _resolve(section, given, lambda key: where(section, key))
+    values = resolution.values
+    sources += resolution.sources
+    findings += resolution.findings
     for key, value in defaults.items():
         if key not in values:
             values[key] = value

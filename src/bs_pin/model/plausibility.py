@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 from ..errors import ArgumentError, ConfigError, ImplausibleValue
 from .rules import unit_of
@@ -61,16 +61,44 @@ SLIPS: dict[str, tuple[str, ...]] = {  # the units a value is most likely typed 
 }
 
 
+@dataclass(frozen=True)
+class Finding:
+    """A value implausible by a rule across fields (a preload against its nut's rating): its
+    ``section.key``, SI value and what is implausible about it, judged as the ranges are."""
+
+    key: str
+    value: float
+    text: str
+
+
 def check_plausible(values: dict[str, float | str], plausibility: str = "error",
                     where: Callable[[str, str | None], str | None] | None = None,
-                    raw: dict[str, Any] | None = None, hint: str = PLAUSIBILITY_HINT) -> list[str]:
-    """Values (a machine's ``resolved_values``) 100x or more outside their plausible range (:data:`PLAUSIBLE`): refused
-    (``"error"``), warned about (``"warn"``: an ImplausibleValue warning each) or let be
-    (``"off"``). ``hint`` says how to let a research case through. Returns the messages."""
+                    raw: dict[str, Any] | None = None, hint: str = PLAUSIBILITY_HINT,
+                    findings: Sequence[Finding] = ()) -> list[str]:
+    """``findings`` and values (a machine's ``resolved_values``) 100x or more outside their
+    plausible range (:data:`PLAUSIBLE`): refused (``"error"``), warned about (``"warn"``: an
+    ImplausibleValue warning each) or let be (``"off"``). A value is shown as the file writes
+    it (``raw``). ``hint`` says how to let a research case through. Returns the messages."""
     if plausibility not in ("error", "warn", "off"):
         raise ArgumentError(f"plausibility = {plausibility!r}: must be 'error', 'warn' or 'off'",
                             "plausibility", plausibility, "'error', 'warn' or 'off'")
     messages = []
+
+    def judge(key: str, value: float, text: str, typed: Any) -> None:
+        section, _, name = key.partition(".")
+        unit = unit_of(re.sub(r"\[\d+\]", "", key))
+        shown = typed if isinstance(typed, str) else f"{value:g} {unit}"
+        if plausibility == "error":
+            raise ConfigError(key, value, f"{text} (a research case: {hint})",
+                              where(section, name.split("[")[0]) if where else None, shown)
+        messages.append(f"{key} = {shown}: {text}")
+
+    def written(key: str) -> Any:
+        section, _, name = re.sub(r"\[\d+\]", "", key).partition(".")
+        return (raw or {}).get(section, {}).get(name) if isinstance((raw or {}).get(section), dict) else None
+
+    for f in findings:
+        judge(f.key, f.value, f.text, written(f.key))
     for key, value in values.items():
         base = re.sub(r"\[\d+\]", "", key)
         rule = PLAUSIBLE.get(base)
@@ -80,15 +108,9 @@ def check_plausible(values: dict[str, float | str], plausibility: str = "error",
         if rule.lo / IMPLAUSIBLE_FACTOR < x < rule.hi * IMPLAUSIBLE_FACTOR:
             continue
         unit = unit_of(base)
-        section, _, name = base.partition(".")
-        typed = (raw or {}).get(section, {}).get(name.split("[")[0]) if isinstance((raw or {}).get(section), dict) else None
-        shown = typed if isinstance(typed, str) else f"{value:g} {unit}"
-        text = (f"{rule.what} is typically {engineering(rule.lo, unit)} to {engineering(rule.hi, unit)}"
-                + _slip(x, rule, unit, typed))
-        if plausibility == "error":
-            raise ConfigError(key, value, f"{text} (a research case: {hint})",
-                              where(section, name.split("[")[0]) if where else None, shown)
-        messages.append(f"{key} = {shown}: {text}")
+        typed = written(key)
+        judge(key, value, f"{rule.what} is typically {engineering(rule.lo, unit)} to {engineering(rule.hi, unit)}"
+              + _slip(x, rule, unit, typed), typed)
     if plausibility == "warn":
         import warnings
 
