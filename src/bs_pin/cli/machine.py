@@ -8,6 +8,7 @@ from typing import Any
 
 from ..errors import BsPinError
 from ..model import catalogue
+from ..model.layout import far_end_springs
 from ..model.machine import MOUNTINGS, Machine, resolved_values
 from ..model.rules import CATALOGUE_NAMES, unit_of
 from ..studies.checks import screw_checks
@@ -76,17 +77,17 @@ def mounting_lines(machine: Machine) -> list[str]:
                  (("axial", axial, "N/m"), ("radial", radial, "N/m"), ("tilt", tilt, "N*m/rad")) if v > 0.0]
         return ", ".join(parts) if parts else "nothing"
 
-    b, far = machine.bearing, machine.far_end_bearing
+    b = machine.bearing
     which = "[far_bearing]" if machine.far_bearing is not None else "[bearing], as at the motor end"
     lines = ["mountings: what each end carries",
              f"  motor end (x = 0), every mounting: {springs(b.axial, b.radial, b.tilt)}",
              f"  far end (x = {machine.screw.span:g} m), {which}:"]
     for support in MOUNTINGS:
-        if support == "fixed-fixed" and far.axial == 0.0:
+        if support not in machine.mountings:
             lines.append(f"    {support:<34} not possible (the far bearing takes no axial load)")
             continue
-        axial = far.axial if support == "fixed-fixed" else 0.0
-        carried = "nothing (no far bearing)" if support == "fixed-free" else springs(axial, far.radial, far.tilt)
+        k = far_end_springs(machine, support)  # (x, y, z, rx, ry, rz), as the layout's bearing 2
+        carried = "nothing (no far bearing)" if support == "fixed-free" else springs(k[0], k[1], k[4])
         name = support if CATALOGUE_NAMES[support] == support else f"{support} ({CATALOGUE_NAMES[support]})"
         lines.append(f"    {name:<34} {carried}")
     return lines

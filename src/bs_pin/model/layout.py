@@ -390,19 +390,22 @@ class LayoutBatch:
                       LoadPoint(table.name, table.reference_world, (1.0, 0.0, 0.0)), wp, self.segments)
 
 
-def _far_end(far, support: str, own: bool) -> tuple[float, ...]:
-    """The far bearing's springs under a mounting (docs/model.md, "Springs"): fixed-fixed all of
-    them, fixed-floating (fixed-supported) its axial released, fixed-free none (no bearing).
+def far_end_springs(machine: Machine, support: str) -> tuple[float, ...]:
+    """The six stiffnesses of bearing 2 under a mounting (docs/model.md, "Springs"): the far
+    bearing's, all of them fixed-fixed, its axial released fixed-floating (fixed-supported), none
+    fixed-free (no bearing).
 
     Raises:
-        ConfigError: fixed-fixed on a far bearing of its own (``own``) with no axial stiffness
-            (a radial-only one).
+        ConfigError: a mounting the machine cannot take (:attr:`Machine.mountings`: fixed-fixed
+            on a radial-only far bearing).
     """
-    if support == "fixed-free":
-        return (0.0,) * 6
-    if support == "fixed-fixed" and own and far.axial == 0.0:
+    support = check_support(support)
+    if support not in machine.mountings:
         raise ConfigError("support", support, "the far bearing carries no axial load (far_bearing.axial = 0, a "
                           "radial-only bearing): mount it fixed-floating (fixed-supported)")
+    if support == "fixed-free":
+        return (0.0,) * 6
+    far = machine.far_end_bearing
     return ((far.axial if support == "fixed-fixed" else 0.0), far.radial, far.radial, 0.0, far.tilt, far.tilt)
 
 
@@ -618,9 +621,9 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
                                _constant(n, (side, side, side))))
 
     servo = machine.coupling.motor == "servo"
-    b, far = machine.bearing, machine.far_end_bearing
+    b = machine.bearing
     bearing_1 = (b.axial, b.radial, b.radial, 0.0, b.tilt, b.tilt)
-    bearing_2 = _far_end(far, support, machine.far_bearing is not None)
+    bearing_2 = far_end_springs(machine, support)
     nut = machine.nut
     if nut.model == "lead":
         nut_k, lead = (nut.axial, nut.radial, nut.radial, 0.0, nut.tilt, nut.tilt), machine.screw.lead / (2 * math.pi)
