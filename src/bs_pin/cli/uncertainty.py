@@ -99,15 +99,15 @@ def run(args: argparse.Namespace) -> int:
     if not args.json:
         print(f"{len(distributions)} uncertain input(s), {args.samples} base samples: {setup.samples} evaluations "
               f"x {len(strokes)} points x {len(supports)} mountings = "
-              f"{setup.samples * len(strokes) * len(supports)} configurations"
+              f"{setup.configurations} configurations"
               + (f" ({sum(len(c['static']) for c in done.values())} done before)" if done else ""),
               file=sys.stderr)
     bar, _ = options.progress_bar(setup.samples, "uncertainty", unit="sample")
     start = time.perf_counter()
-    configurations = setup.samples * len(strokes) * len(supports) * (setup.segments / 3) ** 2
-    local = args.jobs > 1 and not args.scheduler and configurations * SECONDS_PER_CONFIG < DASK_MIN_SECONDS
+    seconds = setup.configurations * (setup.segments / 3) ** 2 * SECONDS_PER_CONFIG  # a refined screw costs more
+    local = args.jobs > 1 and not args.scheduler and seconds < DASK_MIN_SECONDS
     if local and not args.json:
-        print(f"note: about {configurations * SECONDS_PER_CONFIG:.0f} s of work: solved in this process (local "
+        print(f"note: about {seconds:.0f} s of work: solved in this process (local "
               f"workers pay from about {DASK_MIN_SECONDS:g} s)", file=sys.stderr)
     with bar, _Workers(args, local) as mapper:
         result = unc.run(machine, setup, table, requirements, done,

@@ -64,6 +64,11 @@ class Setup:
         return self.base_samples * (len(self.distributions) + 2)
 
     @property
+    def configurations(self) -> int:
+        """Evaluations x stroke points x mountings: the configurations a run solves."""
+        return self.samples * len(self.strokes_m) * len(self.supports)
+
+    @property
     def chunks(self) -> int:
         return -(-self.samples // self.chunk)
 
@@ -304,7 +309,7 @@ def summarize(result: Result) -> dict[str, Any]:
         np.all([r.holds(result.samples[r.observable][:, j]) for j in range(len(setup.supports))], axis=0)))}
         for r in result.requirements]
     return {"samples": setup.samples, "base_samples": setup.base_samples, "seed": setup.seed,
-            "configurations": setup.samples * len(setup.supports) * len(setup.strokes_m),
+            "configurations": setup.configurations,
             "segments": setup.segments,
             "parameters": {d.field: d.describe() for d in setup.distributions},
             "supports": supports, "findings": findings_robustness(result), "requirements": requirements}
@@ -343,12 +348,11 @@ def run(machine: Machine, setup: Setup, raw: Mapping[str, Any] | None = None,
     (index, arrays) as chunks finish in any order), ``on_chunk`` called with each as it
     finishes (a face writes it), ``progress`` with its number of samples; then the summary's
     inputs, chunks in index order whatever order they came in."""
-    values = design(setup)
-    todo = [t for t in tasks(machine, raw, setup, values) if not done or t.index not in done]
+    every = tasks(machine, raw, setup, design(setup))
     chunks: dict[int, dict[str, np.ndarray]] = dict(done or {})
-    for t in tasks(machine, raw, setup, values):
-        if t.index in chunks and progress is not None:
-            progress(len(t.values))
+    todo = [t for t in every if t.index not in chunks]
+    if progress is not None:
+        progress(sum(len(t.values) for t in every if t.index in chunks))
     if mapper is None:
         def mapper(fn, items):  # noqa: E306 - one process: in order
             return ((item.index, fn(item)) for item in items)
