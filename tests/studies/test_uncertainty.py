@@ -262,6 +262,8 @@ def test_the_report_of_a_machine_with_uncertain_inputs_has_its_uncertainty_secti
     data = json.loads((out / "uncertainty.json").read_text())
     assert data["supports"]["fixed-fixed"]["min_static_axial_stiffness_n_per_m"]["nominal"] == pytest.approx(2.358e8, rel=1e-3)
     assert (out / "uncertainty-bands.png").stat().st_size > 10_000 and (out / "uncertainty-sobol.png").exists()
+    page = (out / "index.html").read_text(encoding="utf-8")
+    assert "<img src='uncertainty-sobol.png' alt='Sobol&#x27; indices'>" in page  # the quote escaped, not closing alt
     # (a machine without [uncertainty] has no such section: tests/report/test_report.py)
 
 

@@ -339,7 +339,8 @@ def _markdown_to_html(body: str) -> str:
         elif all(line.startswith("- ") for line in lines):
             out.append("<ul>" + "".join(f"<li>{_inline(line[2:])}</li>" for line in lines) + "</ul>")
         elif (image := re.fullmatch(r"!\[([^\]]*)\]\(([^)]+)\)", lines[0])):
-            out.append(f"<figure><img src='{image.group(2)}' alt='{image.group(1)}'></figure>")
+            src, alt = (html.escape(x, quote=True) for x in (image.group(2), image.group(1)))
+            out.append(f"<figure><img src='{src}' alt='{alt}'></figure>")
         else:
             out.append("<p>" + _inline(" ".join(lines)) + "</p>")
     return "\n".join(out)
