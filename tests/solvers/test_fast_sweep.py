@@ -343,9 +343,9 @@ def test_a_progress_bar_sees_the_sweep_in_about_twenty_pieces(machine: Machine, 
     sizes: list = []
     real = fast.solve
 
-    def solve_and_count(plan, batch, shapes=False, backend=None, count=10):
+    def solve_and_count(plan, batch, shapes=False, backend=None, count=10, modes=True):
         sizes.append(len(batch.strokes))
-        return real(plan, batch, shapes, backend, count)
+        return real(plan, batch, shapes, backend, count, modes)
 
     monkeypatch.setattr(fast, "solve", solve_and_count)
     strokes = np.linspace(0.3, 1.2, n)

@@ -145,7 +145,7 @@ def test_an_unknown_path_or_backend_is_refused_word_for_word(machine: Machine) -
     plan = plan_for(machine)
     with pytest.raises(ValueError) as info:
         solve(plan, layout_batch(plan, [0.9]), backend="sparse")
-    assert str(info.value) == "backend = 'sparse': must be one of dense, banded"
+    assert str(info.value) == "backend = 'sparse': must be one of dense, banded, feed"
 
 
 @pytest.mark.parametrize("path", ["multibody", "lumped"])

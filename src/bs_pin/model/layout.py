@@ -360,11 +360,16 @@ class LayoutBatch:
         """Configurations i..j-1 of the batch."""
         if i == 0 and j == len(self.strokes):
             return self
-        parts = tuple(replace(p, mass=p.mass[i:j], centre=p.centre[i:j], inertia=p.inertia[i:j], dims=p.dims[i:j])
+        return self.select(np.arange(i, j))
+
+    def select(self, which: np.ndarray) -> LayoutBatch:
+        """The configurations ``which`` (an integer index array) of the batch, in that order."""
+        k = np.asarray(which, dtype=int)
+        parts = tuple(replace(p, mass=p.mass[k], centre=p.centre[k], inertia=p.inertia[k], dims=p.dims[k])
                       for p in self.parts)
-        springs = tuple(replace(b, point=b.point[i:j], stiffness=b.stiffness[i:j]) for b in self.bushings)
-        return replace(self, strokes=self.strokes[i:j], parts=parts, bushings=springs,
-                       workpieces=self.workpieces[i:j])
+        springs = tuple(replace(b, point=b.point[k], stiffness=b.stiffness[k]) for b in self.bushings)
+        return replace(self, strokes=self.strokes[k], parts=parts, bushings=springs,
+                       workpieces=tuple(self.workpieces[int(i)] for i in k))
 
     def at(self, i: int) -> Layout:
         """Configuration i as a plain :class:`Layout`."""

@@ -148,9 +148,11 @@ class SweepResult:
         strokes_m: (n,) [m] nut-centre positions.
         frequencies_hz: (n, k) [Hz] ascending (rigid modes 0 Hz): all nv of them from the
             dense backend and the plain paths, the lowest from the banded one (at least 10,
-            every one below 1 kHz and the first above, and the feed mode).
-        feed_mode: (n,) 0-based index of the feed mode into each row of ``frequencies_hz``
-            (the feed mode's *number*, as ``bs-pin`` prints it, is index + 1).
+            every one below 1 kHz and the first above, and the feed mode), none (k = 0) from
+            the study backend (:mod:`bs_pin.solvers.feed`).
+        feed_mode: (n,) 0-based position of the feed mode in each configuration's spectrum:
+            the index into each row of ``frequencies_hz`` where that has it (the feed mode's
+            *number*, as ``bs-pin`` prints it, is index + 1).
         feed_mode_hz: (n,) [Hz] the feed mode's frequency.
         static_axial_stiffness_n_per_m: (n,) [N/m] static stiffness along the load at the table.
         shapes: (n, nv, k) mass-normalised shapes phi (phi^T M phi = E), when asked for;
@@ -475,16 +477,30 @@ def mass_factors(plan: SweepPlan, batch: LayoutBatch) -> tuple[np.ndarray, np.nd
         raise ModelError(f"body {plan.body_order[massless[0]]!r} has no mass: its mass matrix is not positive definite")
     l_inv = np.zeros((n, len(plan.body_order), 6, 6))
     l_inv[:, :, [0, 1, 2], [0, 1, 2]] = 1.0 / np.sqrt(mass)[:, :, None]
-    try:  # every body at once: one LAPACK call, not one per body (N = 1000: 8 ms a configuration)
-        l_inv[:, :, 3:, 3:] = np.linalg.inv(np.linalg.cholesky(inertia))
-    except np.linalg.LinAlgError:
-        for i, b in enumerate(plan.body_order):  # which one: Cholesky body by body, as above
-            try:
-                np.linalg.cholesky(inertia[:, i])
-            except np.linalg.LinAlgError:
-                raise ModelError(f"body {b!r}: its rotary inertia is not positive definite") from None
-        raise
+    rotary = inverse_cholesky3(inertia)
+    bad = np.flatnonzero(np.any(~np.isfinite(rotary), axis=(0, 2, 3)))
+    if len(bad):
+        raise ModelError(f"body {plan.body_order[bad[0]]!r}: its rotary inertia is not positive definite")
+    l_inv[:, :, 3:, 3:] = rotary
     return centres, l_inv
+
+
+def inverse_cholesky3(a: np.ndarray) -> np.ndarray:
+    """``L^-1`` of ``a = L L^T`` for symmetric 3 x 3 matrices (..., 3, 3), in closed form: the
+    stacked LAPACK calls cost ~1 us a matrix, 60 % of a refined screw's assembly. Not
+    positive definite: NaN (the square root of a non-positive pivot) or inf."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        l11 = np.sqrt(a[..., 0, 0])
+        l21, l31 = a[..., 1, 0] / l11, a[..., 2, 0] / l11
+        l22 = np.sqrt(a[..., 1, 1] - l21 * l21)
+        l32 = (a[..., 2, 1] - l31 * l21) / l22
+        l33 = np.sqrt(a[..., 2, 2] - l31 * l31 - l32 * l32)
+        out = np.zeros(a.shape)
+        out[..., 0, 0], out[..., 1, 1], out[..., 2, 2] = 1.0 / l11, 1.0 / l22, 1.0 / l33
+        out[..., 1, 0] = -l21 / (l11 * l22)
+        out[..., 2, 1] = -l32 / (l22 * l33)
+        out[..., 2, 0] = (l21 * l32 - l22 * l31) / (l11 * l22 * l33)
+    return out
 
 
 def assemble(plan: SweepPlan, batch: LayoutBatch, load_point: np.ndarray | None = None) -> Assembled:
@@ -515,7 +531,9 @@ def assemble(plan: SweepPlan, batch: LayoutBatch, load_point: np.ndarray | None 
     jac[:, :, :3, 3:] -= skew_batch(shift)
     jac[:, :, 0, :] += plan.end_lead[:, None] * jac[:, :, 3, :]  # the nut's thread
     jac *= plan.end_sign[:, None, None]
-    jac = jac @ np.swapaxes(l_inv[:, plan.end_body], 2, 3)  # J L^-T: straight into A's coordinates
+    # J L^-T, straight into A's coordinates: L^-T = diag(E3 / sqrt(m), R^T), R = L_I^-1
+    jac[:, :, :, :3] *= l_inv[:, plan.end_body, 0, 0][:, :, None, None]
+    jac[:, :, :, 3:] = jac[:, :, :, 3:] @ np.swapaxes(l_inv[:, plan.end_body, 3:, 3:], 2, 3)
     # g: the load piece moved to the load point like a bushing piece, d^T [[0, [s]x]] removed
     c = centres[:, plan.load_body]
     p = c + plan.load_lever if load_point is None else np.broadcast_to(np.asarray(load_point, dtype=float), c.shape)

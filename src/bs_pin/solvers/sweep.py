@@ -1,7 +1,9 @@
 """Sweeps: many configurations of one machine, on the backend that suits the model, in parallel.
 
 :func:`solve` runs one batch through a backend, :func:`backend_for` picks it (the dense stacked
-LAPACK one up to BANDED_MIN_SEGMENTS screw bodies, the banded O(N) one from there), and
+LAPACK one up to BANDED_MIN_SEGMENTS screw bodies, the banded O(N) one from there, and for a
+sweep that reads only the static stiffness and the feed mode the study backend
+:mod:`bs_pin.solvers.feed` there), and
 :func:`sweep` is the public entry: nut positions and workpieces of a machine on the fast path
 (one plan, batched; on a process pool when it pays) or, for cross-checks, configuration by
 configuration on the plain multibody or lumped path; one :class:`SweepResult` from every path.
@@ -24,13 +26,13 @@ from ..model.layout import (
     workpieces_per_stroke,
 )
 from ..model.machine import Machine, check_support
-from . import banded, dense
+from . import banded, dense, feed
 from .plan import SweepPlan, SweepResult, assemble, join, layout_batch, plan_for
 
 if TYPE_CHECKING:
     from multiprocessing.pool import Pool
 
-BACKENDS = ("dense", "banded")
+BACKENDS = ("dense", "banded", "feed")
 BANDED_MIN_SEGMENTS = 24  # from here a sweep takes the banded backend: it is the faster one (docs/performance.md)
 SWEEP_PATHS = ("fast", "multibody", "lumped")
 CHUNK = 512  # configurations per stacked LAPACK call of the dense backend (bounds memory, keeps the cache warm)
@@ -41,28 +43,36 @@ CHUNK = 512  # configurations per stacked LAPACK call of the dense backend (boun
 # thread: 48 us for nv = 24, 5.1 ms for nv = 204).
 SECONDS_PER_CONFIG = (40e-6, 6e-10)
 BANDED_SECONDS_PER_CONFIG = (5e-4, 8e-6)  # the banded backend, a + b nv [s] (docs/performance.md)
+FEED_SECONDS_PER_CONFIG = (2e-5, 8e-7)  # the study backend (numba kernel), a + b nv [s]
 POOL_MIN_SECONDS = 2.0
 TASKS_PER_JOB = 8  # tasks per worker: the workers finish together although they start apart
 TASK_SECONDS = 0.1  # but no task longer than this: a long last task leaves a worker idle
 
 
-def backend_for(plan: SweepPlan) -> str:
-    """The backend of a plan's sweeps: "dense" below BANDED_MIN_SEGMENTS screw bodies, else "banded"."""
-    return "banded" if plan.segments >= BANDED_MIN_SEGMENTS else "dense"
+def backend_for(plan: SweepPlan, modes: bool = True) -> str:
+    """The backend of a plan's sweeps: "dense" below BANDED_MIN_SEGMENTS screw bodies, else
+    "banded", or "feed" when the sweep reads only the static stiffness and the feed mode
+    (``modes`` False)."""
+    if plan.segments < BANDED_MIN_SEGMENTS:
+        return "dense"
+    return "banded" if modes else "feed"
 
 
 def solve(plan: SweepPlan, batch: LayoutBatch, shapes: bool = False, backend: str | None = None,
-          count: int = banded.DEFAULT_COUNT) -> SweepResult:
+          count: int = banded.DEFAULT_COUNT, modes: bool = True) -> SweepResult:
     """Every configuration of ``batch`` (any batch with the plan's bodies and springs) on
-    ``backend`` (default :func:`backend_for`): the dense one CHUNK configurations at a time (bounds
-    the memory of the stacked arrays), the banded one in chunks of its own memory bound, its
-    lowest modes (at least ``count``)."""
-    backend = backend or backend_for(plan)
+    ``backend`` (default :func:`backend_for` of ``modes``): the dense one CHUNK configurations at
+    a time (bounds the memory of the stacked arrays), the banded one in chunks of its own memory
+    bound, its lowest modes (at least ``count``), the feed one only the static stiffness and the
+    feed mode (no ``frequencies_hz`` columns; with ``shapes`` its shape ``feed_reduced`` alone)."""
+    backend = backend or backend_for(plan, modes)
     if backend not in BACKENDS:
         raise ArgumentError(f"backend = {backend!r}: must be one of {', '.join(BACKENDS)}",
                             "backend", backend, ", ".join(BACKENDS))
     if backend == "banded":
         return banded.lowest_modes(plan, batch, count=count, shapes=shapes)
+    if backend == "feed":
+        return feed.feed_modes(plan, batch, shapes=shapes)
     n = len(batch.strokes)
     chunks = [batch] if n <= CHUNK else [batch.configurations(i, min(i + CHUNK, n)) for i in range(0, n, CHUNK)]
     return join([dense.solve_dense(plan, assemble(plan, chunk), shapes) for chunk in chunks])
@@ -106,12 +116,12 @@ def _side(workpieces: Sequence[Workpiece | None]) -> float | None:
 
 def _solve_part(args: tuple) -> SweepResult:
     """One task of a sweep; in a pool worker the plan comes from that process's own cache."""
-    machine, support, segments, side, strokes, workpieces, shapes, count = args
+    machine, support, segments, side, strokes, workpieces, shapes, modes, count = args
     plan = plan_for(machine, support, segments, side)
-    return solve(plan, layout_batch(plan, strokes, workpieces), shapes, count=count)
+    return solve(plan, layout_batch(plan, strokes, workpieces), shapes, count=count, modes=modes)
 
 
-def task_size(n: int, nv: int, jobs: int) -> int | None:
+def task_size(n: int, nv: int, jobs: int, modes: bool = True) -> int | None:
     """Configurations per pool task of an n-configuration sweep of nv coordinates on ``jobs``
     processes, or None: solve it in this process (one job, or a sweep whose estimated time
     on one process, ``n c(nv)``, is below POOL_MIN_SECONDS, when the pool's start-up would cost
@@ -120,8 +130,9 @@ def task_size(n: int, nv: int, jobs: int) -> int | None:
     Tasks: n / (TASKS_PER_JOB jobs) configurations, but none of more than TASK_SECONDS.
     """
     seconds = SECONDS_PER_CONFIG[0] + SECONDS_PER_CONFIG[1] * nv**3
-    if nv >= 6 * (BANDED_MIN_SEGMENTS + 1):  # the banded backend: O(nv)
-        seconds = BANDED_SECONDS_PER_CONFIG[0] + BANDED_SECONDS_PER_CONFIG[1] * nv
+    if nv >= 6 * (BANDED_MIN_SEGMENTS + 1):  # the banded or the study backend: O(nv)
+        a, b = BANDED_SECONDS_PER_CONFIG if modes else FEED_SECONDS_PER_CONFIG
+        seconds = a + b * nv
     if jobs == 1 or n * seconds < POOL_MIN_SECONDS:
         return None
     return max(1, min(-(-n // (TASKS_PER_JOB * jobs)), math.ceil(TASK_SECONDS / seconds)))
@@ -150,15 +161,15 @@ def _spawn_pool(processes: int) -> Pool:
 
 
 def _fast(machine: Machine, support: str, strokes: list[float], workpieces: list[Workpiece | None],
-          segments: int, shapes: bool, jobs: int, progress: Callable[[], None] | None) -> SweepResult:
+          segments: int, shapes: bool, modes: bool, jobs: int, progress: Callable[[], None] | None) -> SweepResult:
     """The fast path over tasks of configurations, on this process or a pool (:func:`task_size`)."""
     side = _side(workpieces)
-    step = task_size(len(strokes), 6 * (segments + 1), jobs)  # nv: N screw bodies and the table
+    step = task_size(len(strokes), 6 * (segments + 1), jobs, modes)  # nv: N screw bodies and the table
     # with a progress bar, one process still works in pieces (about 20) so that the bar moves;
     # the batched solve gives every configuration the same numbers whatever the piece size
     size = step or (min(CHUNK, max(8, -(-len(strokes) // 20))) if progress is not None else CHUNK)
     count = banded.DEFAULT_COUNT
-    tasks = [(machine, support, segments, side, strokes[i:i + size], workpieces[i:i + size], shapes, count)
+    tasks = [(machine, support, segments, side, strokes[i:i + size], workpieces[i:i + size], shapes, modes, count)
              for i in range(0, len(strokes), size)]
     pool = None
     if step is None or len(tasks) == 1:
@@ -223,7 +234,7 @@ def _plain(machine: Machine, support: str, strokes: list[float], workpieces: lis
 def sweep(machine: Machine, strokes: Sequence[float] | np.ndarray, support: str = "fixed-fixed",
           workpiece: Workpiece | Sequence[Workpiece | None] | None = None, segments: int = 3,
           jobs: int = 1, path: str = "fast", progress: Callable[[], None] | None = None,
-          shapes: bool = False) -> SweepResult:
+          shapes: bool = False, modes: bool = True) -> SweepResult:
     """Modes, feed mode and static stiffness at many nut positions.
 
     Args:
@@ -238,7 +249,12 @@ def sweep(machine: Machine, strokes: Sequence[float] | np.ndarray, support: str 
             Pinocchio per configuration) or ``"lumped"`` (the hand-derived model). They agree
             to ~1e-9.
         progress: Called once per configuration as results come in.
-        shapes: Keep the mode shapes and their kinetic energies (:func:`sweep_mode_kinds`).
+        shapes: Keep the mode shapes and their kinetic energies (:func:`sweep_mode_kinds`);
+            with ``modes`` False, the feed mode's shape alone (``feed_reduced``).
+        modes: False: the sweep reads only the static stiffness and the feed mode. A refined
+            screw then takes the study backend (:mod:`bs_pin.solvers.feed`: no other mode is
+            computed, ``frequencies_hz`` has no columns, ``feed_mode`` is the feed mode's
+            position in the spectrum); the other paths compute the modes anyway.
 
     The pool's workers are spawned and each builds its plan once; the results are bit-identical
     to one process when BLAS runs one thread in every process (always for the paper's
@@ -261,5 +277,5 @@ def sweep(machine: Machine, strokes: Sequence[float] | np.ndarray, support: str 
     strokes_m = [float(s) for s in np.atleast_1d(np.asarray(strokes, dtype=float))]
     workpieces = workpieces_per_stroke(workpiece, len(strokes_m))
     if path == "fast":
-        return _fast(machine, support, strokes_m, workpieces, segments, shapes, jobs, progress)
+        return _fast(machine, support, strokes_m, workpieces, segments, shapes, modes, jobs, progress)
     return _plain(machine, support, strokes_m, workpieces, segments, path, shapes, progress)

@@ -56,7 +56,7 @@ def feed_frequencies(machine: Machine, support: str, strokes, workpieces, how: S
     from ..solvers.sweep import sweep
 
     return sweep(machine, strokes, support, list(workpieces), how.segments, jobs=how.jobs, path=how.path,
-                 progress=progress).feed_mode_hz
+                 progress=progress, modes=False).feed_mode_hz
 
 
 @dataclass(frozen=True)
@@ -210,7 +210,7 @@ def mass_sweep(machine: Machine, support: str, masses_kg: np.ndarray | None = No
     from ..solvers.sweep import feed_mode_switches, sweep
 
     r = sweep(machine, [stroke_m] * len(workpieces), support, workpieces, how.segments, jobs=how.jobs, path=how.path,
-              progress=progress, shapes=True)
+              progress=progress, shapes=True, modes=False)
     return MassSweep(support, stroke_m, np.asarray(masses_kg, dtype=float), r.feed_mode_hz, r.feed_mode + 1,
                      tuple(feed_mode_switches(r)))
 

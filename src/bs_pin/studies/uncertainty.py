@@ -177,13 +177,13 @@ def evaluate_chunk(task: ChunkTask) -> dict[str, np.ndarray]:
         plan = plan_for(task.machine, support, setup.segments, None)
         batches = [layout_batch(plan, setup.strokes_m, machine=one) for one in machines]
         try:
-            result = solve(plan, stack_batches(batches))
+            result = solve(plan, stack_batches(batches), modes=False)
             static[:, j] = result.static_axial_stiffness_n_per_m.reshape(m, p)
             feed[:, j] = result.feed_mode_hz.reshape(m, p)
         except ArgumentError:  # other leads: one plan per sample
             for i, one in enumerate(machines):
                 own = plan_for(one, support, setup.segments, None)
-                r = solve(own, layout_batch(own, setup.strokes_m))
+                r = solve(own, layout_batch(own, setup.strokes_m), modes=False)
                 static[i, j], feed[i, j] = r.static_axial_stiffness_n_per_m, r.feed_mode_hz
     return {"static": static, "feed": feed}
 
@@ -334,7 +334,7 @@ def nominal_curves(machine: Machine, setup: Setup) -> dict[str, np.ndarray]:
 
     static, feed = [], []
     for support in setup.supports:
-        r = sweep(machine, list(setup.strokes_m), support, segments=setup.segments)
+        r = sweep(machine, list(setup.strokes_m), support, segments=setup.segments, modes=False)
         static.append(r.static_axial_stiffness_n_per_m), feed.append(r.feed_mode_hz)
     return {"static": np.array(static), "feed": np.array(feed)}
 
