@@ -11,6 +11,9 @@
 - refined: the refined screw on the banded path (N = 33, 100, 1000) and the dense fast path (N = 33);
 - floor_*: what LAPACK takes for the refined target's 16 lowest modes on the banded path's own
           matrices at N = 33 (floor_n100_*: N = 100), and a Krylov method's Rayleigh-Ritz alone.
+- study:  the refined screw on the study backend (bs_pin.solvers.feed: static stiffness and the
+          feed mode only, what the studies read) on the fast path's very configurations, N = 33
+          and 100: study_refined_s_per_config, study_n100_s_per_config, and their ratios to fast.
 
 Configurations: a stroke sweep of ``--strokes`` points and a ``--grid`` x ``--grid`` placement
 map of the machine's workpiece at s = 0.9 m, both supports. naive is timed on a subsample (it
@@ -29,6 +32,7 @@ import time
 import numpy as np
 import scipy.linalg
 
+from bs_pin.solvers import feed
 from bs_pin.solvers.analysis import analyse
 from bs_pin.solvers.plan import assemble, layout_batch, plan_for
 from bs_pin.solvers.sweep import solve, sweep, task_size
@@ -58,12 +62,12 @@ def time_it(fn, repeats: int) -> float:
     return statistics.median(runs)
 
 
-def run_fast(machine, configs, segments: int = 3) -> None:
+def run_fast(machine, configs, segments: int = 3, modes: bool = True) -> None:
     for support in SUPPORTS:
         for with_wp in (False, True):
             group = [(s, w) for sup, s, w in configs if sup == support and (w is not None) == with_wp]
             if group:
-                sweep(machine, [s for s, _ in group], support, [w for _, w in group], segments)
+                sweep(machine, [s for s, _ in group], support, [w for _, w in group], segments, modes=modes)
 
 
 def run_naive(machine, configs, segments: int = 3) -> None:
@@ -96,6 +100,18 @@ def measure(machine, configs, repeats: int, segments: int = 3, naive_sample: int
 
 
 REFINED_N = 33
+
+
+def study_rows(machine, configs, repeats: int) -> dict:
+    """The study backend on the fast path's configurations (what a study sweeps: the stroke
+    sweep and the placement maps), N = 33 and 100, and the fast path again beside them."""
+    run_fast(machine, configs[:50], REFINED_N, modes=False), run_fast(machine, configs[:50], 100, modes=False)
+    fast = time_it(lambda: run_fast(machine, configs), repeats) / len(configs)
+    study = time_it(lambda: run_fast(machine, configs, REFINED_N, modes=False), repeats) / len(configs)
+    study100 = time_it(lambda: run_fast(machine, configs, 100, modes=False), repeats) / len(configs)
+    return {"study_kernel": feed.kernel_name(), "study_fast_s_per_config": fast,
+            "study_refined_s_per_config": study, "study_n100_s_per_config": study100,
+            "study_refined_over_fast": study / fast, "study_n100_over_fast": study100 / fast}
 
 
 def refined_rows(machine, strokes: int, repeats: int, n1000_strokes: int = 8) -> dict:
@@ -184,9 +200,15 @@ def refined_scan(machine, ns: list[int], repeats: int, dense_max: int = 64) -> l
                 plan = plan_for(machine, support, n, None)
                 solve(plan, layout_batch(plan, strokes), backend="dense")
 
-        banded_run()
+        def study_run() -> None:
+            for support in SUPPORTS:
+                plan = plan_for(machine, support, n, None)
+                solve(plan, layout_batch(plan, strokes), backend="feed")
+
+        banded_run(), study_run()
         row = {"segments": n, "nv": 6 * (n + 1), "configs": 2 * points,
-               "banded_s_per_config": time_it(banded_run, repeats) / (2 * points)}
+               "banded_s_per_config": time_it(banded_run, repeats) / (2 * points),
+               "study_s_per_config": time_it(study_run, repeats) / (2 * points)}
         if n <= dense_max:
             dense_run()
             row["dense_s_per_config"] = time_it(dense_run, repeats) / (2 * points)
@@ -201,12 +223,14 @@ def plot_scan(rows: list[dict], path: str) -> None:
     fig = Figure(figsize=(6.4, 4.2))
     ax = fig.subplots()
     n = [r["segments"] for r in rows]
-    ax.loglog(n, [1e3 * r["banded_s_per_config"] for r in rows], "o-", label="banded (block Lanczos, O(N))")
+    ax.loglog(n, [1e3 * r["banded_s_per_config"] for r in rows], "o-", label="banded: 16 modes (block Lanczos, O(N))")
+    ax.loglog(n, [1e3 * r["study_s_per_config"] for r in rows], "^-",
+              label="study backend: static stiffness + feed mode (O(N))")
     dense = [r for r in rows if "dense_s_per_config" in r]
     ax.loglog([r["segments"] for r in dense], [1e3 * r["dense_s_per_config"] for r in dense], "s--",
               label="dense fast path (stacked eigh, O(N^3))")
     ax.set(xlabel="screw bodies N", ylabel="ms per configuration",
-           title="Refined screw: cost of one configuration (modes < 1 kHz + feed mode)")
+           title="Refined screw: cost of one configuration")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
@@ -295,12 +319,13 @@ def main() -> int:
         if args.json:
             print(json.dumps(rows))
             return 0
-        print(f"{'N':>5} {'nv':>6} {'banded [ms]':>12} {'dense [ms]':>11} {'dense/banded':>13}")
+        print(f"{'N':>5} {'nv':>6} {'study [ms]':>11} {'banded [ms]':>12} {'dense [ms]':>11} {'dense/banded':>13}")
         for r in rows:
             d, b = r.get("dense_s_per_config"), r["banded_s_per_config"]
             dense_ms = f"{1e3 * d:.3f}" if d else "-"
             ratio = f"{d / b:.2f}" if d else "-"
-            print(f"{r['segments']:>5} {r['nv']:>6} {1e3 * b:>12.3f} {dense_ms:>11} {ratio:>13}")
+            print(f"{r['segments']:>5} {r['nv']:>6} {1e3 * r['study_s_per_config']:>11.3f} {1e3 * b:>12.3f} "
+                  f"{dense_ms:>11} {ratio:>13}")
         return 0
     if args.uncertainty:
         row = uncertainty_row(machine, args.uncertainty, args.repeats)
@@ -337,7 +362,9 @@ def main() -> int:
                       f"{r['naive_s_per_config'] / r['fast_s_per_config']:>11.1f} "
                       f"{r['fast_s_per_config'] / r['lapack_s_per_config']:>12.2f}")
         return 0
-    result = measure(machine, configurations(machine, args.strokes, args.grid), args.repeats)
+    configs = configurations(machine, args.strokes, args.grid)
+    result = measure(machine, configs, args.repeats)
+    result.update(study_rows(machine, configs, args.repeats))
     result.update(refined_rows(machine, max(8, args.strokes // 4), args.repeats))
     result.update(floor_rows(machine, max(8, args.strokes // 4), args.repeats))
     result.update(floor_rows(machine, 8, args.repeats, n=100, prefix="floor_n100"))
@@ -364,6 +391,12 @@ def main() -> int:
     print(f"  N = 100   {1e6 * result['n100_s_per_config']:10.1f} us (n100/fast = {result['n100_over_fast']:.1f}; "
           "target <= 10)")
     print(f"  N = 1000  {1e3 * result['n1000_s_per_config']:10.1f} ms per configuration (target < 50 ms)")
+    print(f"refined screw on the study backend ({result['study_kernel']} kernel; static stiffness and feed mode, "
+          f"the same configurations; fast {1e6 * result['study_fast_s_per_config']:.1f} us beside them):")
+    print(f"  N = 33    {1e6 * result['study_refined_s_per_config']:10.1f} us per configuration "
+          f"(/ fast = {result['study_refined_over_fast']:.2f}; target <= 5)")
+    print(f"  N = 100   {1e6 * result['study_n100_s_per_config']:10.1f} us per configuration "
+          f"(/ fast = {result['study_n100_over_fast']:.2f}; target <= 10)")
     print(f"floors at N = 33 (the lowest {result['floor_wanted_modes']} eigenpairs of the same matrices), / fast:")
     for key, what in (("floor_banded_lapack", "LAPACK banded (eig_banded)"),
                       ("floor_dense_subset", "LAPACK dense subset (dsyevr)"),

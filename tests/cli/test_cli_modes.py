@@ -176,3 +176,45 @@ def test_a_value_in_the_wrong_unit_is_one_line_naming_it(capsys, argv: list[str]
     assert main(["modes", "--segments", "3", *argv]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"bs-pin: error: {message}") and err.count("\n") == 1, err
+
+
+def _csv_rows(path) -> list[dict[str, str]]:
+    import csv
+
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.mark.slow
+def test_a_refined_stroke_study_equals_modes_at_every_stroke(capsys, tmp_path) -> None:
+    """`bs-pin study stroke --segments 33` equals `bs-pin modes --segments 33` at every stroke:
+    the feed mode and the static stiffness within 1e-9, the feed mode's number the same."""
+    assert main(["study", "stroke", "--segments", "33", "--points", "5", "--out", str(tmp_path)]) == 0
+    rows = _csv_rows(tmp_path / "stroke.csv")
+    assert len(rows) == 10
+    for row in rows:
+        capsys.readouterr()
+        assert main(["modes", "--segments", "33", "--stroke", row["stroke_m"], "--support", row["support"], "--json"]) == 0
+        one = json.loads(capsys.readouterr().out)
+        assert float(row["feed_mode_hz"]) == pytest.approx(one["feed_mode_hz"], rel=1e-9)
+        assert float(row["static_axial_stiffness_n_per_um"]) * 1e6 == pytest.approx(one["static_axial_stiffness_n_per_m"],
+                                                                                    rel=1e-9)
+        assert int(row["feed_mode_number"]) == one["feed_mode_number"]
+
+
+@pytest.mark.slow
+def test_a_refined_mass_study_on_the_study_backend_equals_modes(capsys, tmp_path) -> None:
+    """The mass study of a refined screw takes the study backend (feed mode and static stiffness
+    only): each mass as `bs-pin modes` finds it, and `--segments auto` says which N."""
+    assert main(["study", "mass", "--segments", "auto", "--points", "4", "--out", str(tmp_path)]) == 0
+    said = capsys.readouterr().out
+    n = int(said.split("screw: ")[1].split(" bodies")[0])
+    assert n >= 8 and "the finest of both mountings" in said
+    for row in _csv_rows(tmp_path / "mass.csv"):
+        mass = float(row["workpiece_mass_kg"])
+        extra = ["--workpiece-mass", row["workpiece_mass_kg"]] if mass > 0 else []
+        assert main(["modes", "--segments", str(n), "--stroke", row["stroke_m"], "--support", row["support"],
+                     "--json", *extra]) == 0
+        one = json.loads(capsys.readouterr().out)
+        assert float(row["feed_mode_hz"]) == pytest.approx(one["feed_mode_hz"], rel=1e-9)
+        assert int(row["feed_mode_number"]) == one["feed_mode_number"]

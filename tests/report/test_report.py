@@ -312,3 +312,39 @@ def test_the_report_carries_the_catalogue_checks(report_dir: Path) -> None:
     assert "## Catalogue checks of the screw" in text and len(rows) == 3
     for r in rows:
         assert f"| {r['support']} | {r['critical_speed_rpm']:.0f} | {r['permissible_speed_rpm']:.0f} |" in text
+
+
+@pytest.mark.slow
+def test_the_report_shows_the_refined_studies_beside_the_three_block_ones(report_dir: Path) -> None:
+    """Every study again on the refined screw of the summary: the largest difference per study,
+    support and quantity, recomputed here from the refined studies themselves; the refined
+    value printed only where it differs by more than 1 %."""
+    from bs_pin.model.machine import reference_machine
+    from bs_pin.studies import paper
+
+    rows = read_csv(report_dir / "refined.csv")
+    prov = json.loads((report_dir / "provenance.json").read_text())
+    n = int(prov["refined_segments"])
+    assert prov["segments"] == "3" and n > 3 and "refined_segments_rule" in prov
+    assert {(r["study"], r["support"], r["quantity"]) for r in rows} == {
+        (study, support, quantity) for support in ("fixed-fixed", "fixed-floating")
+        for study, quantity in (("stroke", "static stiffness"), ("stroke", "feed mode"), ("mass", "feed mode"),
+                                ("position", "feed mode"), ("map", "feed mode"))}
+    m = reference_machine()
+    plan = study_plan(m)
+    three = run_paper_studies(m, plan=plan)
+    expected = {(d.study, d.support, d.quantity): d for d in paper.differences(three, paper.refined_studies(m, plan, n))}
+    for r in rows:
+        d = expected[(r["study"], r["support"], r["quantity"])]
+        assert float(r["largest_relative_difference"]) == pytest.approx(d.largest, rel=1e-6, abs=1e-12)
+        assert r["at"] == d.at
+    # on the reference axis the static stiffness barely moves with N (1.4e-7 measured), the
+    # feed mode by up to 0.9 % (the screw's mass distributed along it)
+    assert all(float(r["largest_relative_difference"]) < 1e-5 for r in rows if r["quantity"] == "static stiffness")
+    assert any(float(r["largest_relative_difference"]) > 1e-3 for r in rows if r["quantity"] == "feed mode")
+    page = (report_dir / "index.md").read_text()
+    section = page.split("## The refined screw beside the three-block studies")[1].split("\n## ")[0]
+    assert f"(N = {n})" in page and "refined.png" in section
+    wide = [r for r in rows if float(r["largest_relative_difference"]) > 0.01]
+    assert section.count("**") == 2 * len(wide)
+    assert ("None differs by more than 1 %" in section) == (not wide)

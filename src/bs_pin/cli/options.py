@@ -19,7 +19,7 @@ from ..report.files import check_file_output, check_folder_output
 from ..model.layout import Layout, Workpiece, build_layout, check_segments, check_stroke
 from ..model.machine import MOUNTINGS, Machine, load_machine, reference_machine
 from ..model.rules import SUPPORT_ALIASES
-from ..studies.paper import StudyPlan, StudyOptions, study_plan
+from ..studies.paper import StudyPlan, StudyOptions, refinement, study_plan
 from ..model.units import KINDS, UnitError, parse_quantity
 
 SWEEP_PATHS = ("fast", "multibody", "lumped")
@@ -116,14 +116,15 @@ def add_configuration(p: argparse.ArgumentParser, stroke_required: bool = True,
     add_segments(p, segments)
 
 
-def add_sweep_options(p: argparse.ArgumentParser) -> None:
-    """--path, --jobs and --segments of the commands that sweep many configurations."""
+def add_sweep_options(p: argparse.ArgumentParser, segments: bool = True) -> None:
+    """--path, --jobs and (``segments``) --segments of the commands that sweep many configurations."""
     p.add_argument("--path", choices=SWEEP_PATHS, default="fast",
                    help="fast: one Pinocchio model, batched solves (default); multibody: URDF + "
                         "Pinocchio per configuration; lumped: the hand-derived model")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="processes for the fast path (same results, same order as 1)")
-    add_segments(p)
+    if segments:
+        add_segments(p)
 
 
 def add_study_plan(p: argparse.ArgumentParser, grid: bool = True) -> None:
@@ -268,13 +269,25 @@ def resolve_segments(args: argparse.Namespace, machine: Machine, stroke: float |
     return check_segments(args.segments)
 
 
-def study_options_from_args(args: argparse.Namespace) -> StudyOptions:
-    """How a study sweeps (--path, --jobs, --segments)."""
+def study_options_from_args(args: argparse.Namespace, machine: Machine | None = None) -> StudyOptions:
+    """How a study sweeps (--path, --jobs, --segments; ``auto`` by convergence on ``machine``,
+    the finest N of both mountings at the ends and the middle of the stroke)."""
     if args.path != "fast":
         refuse(args, ["jobs"], f"with --path {args.path}: only the fast path runs in processes")
     if args.jobs < 1:
         raise BsPinError(f"--jobs = {args.jobs}: must be a positive integer")
-    return StudyOptions(path=args.path, jobs=args.jobs, segments=check_segments(args.segments))
+    segments = getattr(args, "segments", 3)
+    if segments == AUTO:
+        if machine is None:  # checking the options alone: N comes with the machine
+            return StudyOptions(path=args.path, jobs=args.jobs)
+        segments = refined_segments(args, machine)
+    return StudyOptions(path=args.path, jobs=args.jobs, segments=check_segments(segments))
+
+
+def refined_segments(args: argparse.Namespace, machine: Machine) -> int:
+    """N of :func:`bs_pin.studies.paper.refinement` (kept in ``args.refinement`` for the outputs)."""
+    args.refinement = refinement(machine)
+    return args.refinement.segments
 
 
 def check_option_count(value: int, flag: str, minimum: int, what: str = "") -> int:

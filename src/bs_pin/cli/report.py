@@ -9,6 +9,8 @@ from pathlib import Path
 from typing import Any
 
 from ..engines import fe
+from ..errors import BsPinError
+from ..model.layout import check_segments
 from ..report.files import staged_folder
 from ..model.machine import SUPPORTS, Machine
 from ..studies import paper
@@ -28,7 +30,11 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--no-fe", action="store_true", help="skip the FE validation (finding 7 not evaluated)")
     p.add_argument("--no-viewer", action="store_true", help="skip the animated mode pages")
     options.add_study_plan(p)
-    options.add_sweep_options(p)
+    options.add_sweep_options(p, segments=False)
+    p.add_argument("--segments", type=options.segments_value, default=options.AUTO, metavar="N",
+                   help="the refined screw of the summary and of every study again beside the paper's "
+                        "three-block ones: auto = refined until the first ten frequencies move less than "
+                        "0.5 %% from N to 2N (default), or N >= 4 bodies")
     p.set_defaults(func=run)
     return p
 
@@ -37,8 +43,14 @@ def run(args: argparse.Namespace) -> int:
     from ..report import build  # matplotlib and the viewer: only when a report is made
 
     out = options.out_folder(args)
+    if args.segments not in (options.AUTO,) and args.segments < 4:
+        raise BsPinError(f"--segments = {args.segments}: the report's refined screw needs N >= 4 or auto (the "
+                         "paper's three-block studies are in the report whatever N)")
+    segments = args.segments
+    args.segments = 3  # the paper's studies and findings: the three-block screw
     machine, how = options.machine_from_args(args), options.study_options_from_args(args)
     plan = options.plan_from_args(args, machine)
+    segments = options.refined_segments(args, machine) if segments == options.AUTO else check_segments(segments)
     # the report is written into a fresh sibling folder and swapped in at the end: the folder
     # is the complete old report or the complete new one, never a mix
     with staged_folder(out) as stage:
@@ -60,13 +72,21 @@ def run(args: argparse.Namespace) -> int:
             fe_error = validation.max_feed_error_lumped_vs_fe
         bar, tick = options.progress_bar(2 * len(results.stroke["fixed-fixed"].strokes_m), "report: summary")
         with bar:
-            refined = paper.refined_sweeps(machine, results.stroke, how, progress=tick)
+            refined = paper.refined_sweeps(machine, results.stroke, how, segments, progress=tick)
             heads = paper.headline(machine, results.stroke, how, refined=refined)
-        extra[1:1] = [build.frf_section(stage, machine, heads), build.placement_section(machine, plan)]
+        bar, tick = options.progress_bar(total, f"report: studies, N = {segments}")
+        with bar:
+            beside = paper.refined_studies(machine, plan, segments, how, progress=tick)
+        extra[1:1] = [build.frf_section(stage, machine, heads), build.placement_section(machine, plan),
+                      build.refined_section(stage, results, beside, paper.differences(results, beside), segments)]
         if machine.uncertainty:
             extra.append(build.uncertainty_section(stage, _uncertainty(machine, args)))
-        build.write_report(stage, machine, results, rows, extra, fe_error, heads,
-                           options.provenance(args, how.segments), refined=refined)
+        made = options.provenance(args, how.segments)  # the paper's studies: three blocks
+        rule = made.pop("segments_rule", None)
+        made["refined_segments"] = str(segments)  # the summary's and the studies beside them
+        if rule:
+            made["refined_segments_rule"] = rule
+        build.write_report(stage, machine, results, rows, extra, fe_error, heads, made, refined=refined)
     findings = json.loads((out / "findings.json").read_text())
     for f in findings:
         print(f"finding {f['id']}: {VERDICTS[f['holds']]} - {f['statement']}")

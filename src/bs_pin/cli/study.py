@@ -26,7 +26,12 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     options.add_study_plan(p)
     # the spelling of release 0.1 for --study-stroke, kept for one release
     p.add_argument("--stroke", type=options.LENGTH, dest="study_stroke", help=argparse.SUPPRESS)
-    options.add_sweep_options(p)
+    options.add_sweep_options(p, segments=False)
+    p.add_argument("--segments", type=options.segments_value, default=3, metavar="N",
+                   help="rigid screw bodies: 3 = the paper's three-block screw (default); N >= 4 = a refined "
+                        "screw (the stroke study finds its lowest modes, the others only the feed mode and the "
+                        "static stiffness, proven per point); auto = refined until the first ten frequencies "
+                        "move less than 0.5 %% from N to 2N")
     p.set_defaults(func=run)
     return p
 
@@ -44,11 +49,15 @@ def run(args: argparse.Namespace) -> int:
     if args.study != "position":
         options.refuse(args, ["placements"], f"on the {args.study} study: --placements sets the position study")
     out = options.out_dir(args)
-    how = options.study_options_from_args(args)
+    options.study_options_from_args(args)  # the options' own errors before the machine is read
     if args.grid is not None and (args.grid[0] < 2 or args.grid[1] < 2):
         raise BsPinError(f"--grid = {args.grid}: needs at least 2 x 2 points")
     options.check_option_count(args.points, "--points", 3)
     machine = options.machine_from_args(args)
+    how = options.study_options_from_args(args, machine)
+    if args.segments == options.AUTO:
+        print(f"screw: {how.segments} bodies ({args.refinement.rule}; the finest of both mountings at the ends and "
+              "the middle of the stroke)")
     plan = options.plan_from_args(args, machine)
     nu, nv = plan.map_grid
     totals = {"stroke": args.points, "mass": args.points, "position": len(plan.placements_m),

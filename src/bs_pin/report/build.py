@@ -24,6 +24,8 @@ from ..model.rules import unit_of
 from ..studies.crosscheck import TOLERANCE, Comparison
 from ..studies.findings import decide_findings
 from ..studies.paper import (
+    REFINED_BESIDE,
+    Difference,
     Headline,
     MassSweep,
     PaperStudies,
@@ -41,6 +43,7 @@ from ..studies.validation import (
 )
 from ..model.units import engineering
 from . import plots
+from .text import MICRO
 
 
 # ------------------------------------------------------------------------- CSV files
@@ -557,6 +560,38 @@ def frf_section(out: Path, machine: Machine, heads: dict[str, Headline], zeta: f
                                "min / static"], rows)
             + "\n\n" + "\n\n".join(f"![{n}]({n})" for n in names))
     return "Dynamic stiffness at the table", text
+
+
+def refined_section(out: Path, three: PaperStudies, refined: PaperStudies, rows: list[Difference],
+                    segments: int) -> tuple[str, str]:
+    """Every study again on the refined screw of ``segments`` bodies beside the paper's
+    three-block one: the largest difference per study, support and quantity, the refined
+    values where they differ by more than REFINED_BESIDE, and the figure (``refined.png``,
+    ``refined.csv``)."""
+    write_csv(out / "refined.csv", ["study", "support", "quantity", "largest_relative_difference", "at",
+                                    "three_block", "refined"],
+              [[r.study, r.support, r.quantity, r.largest, r.at, r.three_block, r.refined] for r in rows])
+    save_figure(plots.refined_figure(three, refined, segments), out / "refined.png")
+    unit = {"feed mode": (1.0, "Hz"), "static stiffness": (MICRO, "N/µm")}
+    table = []
+    for r in rows:
+        scale, name = unit[r.quantity]
+        mark = "**" if r.beside else ""
+        table.append([r.study, r.support, r.quantity, f"{mark}{100 * r.largest:.3g} %{mark}", r.at,
+                      f"{r.three_block / scale:.4g} {name}", f"{r.refined / scale:.4g} {name}" if r.beside else "—"])
+    wide = [r for r in rows if r.beside]
+    verdict = (f"{len(wide)} of {len(rows)} differ by more than {100 * REFINED_BESIDE:g} %: the refined value is shown "
+               "beside them (bold), and the figure draws both." if wide else
+               f"None differs by more than {100 * REFINED_BESIDE:g} %: the three-block studies hold for this axis.")
+    text = (f"The paper's studies decide the findings on its three-block screw. Here every study again on the refined "
+            f"screw of {segments} bodies (the mass, placement and map studies on the study backend, which proves each "
+            f"point's feed mode: docs/performance.md), at the same points; the largest relative difference of each. "
+            f"{verdict}\n\n"
+            + _markdown_table(["study", "support", "quantity", "largest difference", "where", "three blocks",
+                               f"N = {segments}"], table)
+            + "\n\n![the studies on the three-block and the refined screw](refined.png)\n\n"
+            "Solid: three blocks; dashed: the refined screw. Table: [refined.csv](refined.csv).")
+    return (f"The refined screw beside the three-block studies (N = {segments})", text)
 
 
 def placement_section(machine: Machine, plan: StudyPlan) -> tuple[str, str]:

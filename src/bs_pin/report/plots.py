@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
-from matplotlib.ticker import FuncFormatter, ScalarFormatter
+from matplotlib.ticker import FuncFormatter, MaxNLocator, ScalarFormatter
 
 from ..solvers.analysis import AUTO_TOL, Analysis
 from ..solvers.frf import FrequencyResponse
@@ -248,6 +248,33 @@ def compare_figure(curves: dict[str, dict[str, StrokeSweep]]) -> Figure:
     left.set(xlabel="nut position s [m]", ylabel="static axial stiffness at the table [N/um]", ylim=(0, None))
     right.set(xlabel="nut position s [m]", ylabel="feed-mode frequency [Hz]", ylim=(0, None))
     right.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    return fig
+
+
+def refined_figure(three, refined, segments: int) -> Figure:
+    """The paper's studies on the three-block screw (solid) and on the refined screw of
+    ``segments`` bodies (dashed), both supports (colour): static stiffness and feed mode over
+    the stroke, the feed mode against workpiece mass and at the placements (two PaperStudies)."""
+    fig, axes = subplots(2, 2, figsize=(13, 8.4))
+    for support, style in SUPPORT_STYLE.items():
+        colour = style["color"]
+        for studies, line, label in ((three, "-", f"{support}, three blocks"),
+                                     (refined, "--", f"{support}, N = {segments}")):
+            sw, ms = studies.stroke[support], studies.mass[support]
+            axes[0, 0].plot(sw.strokes_m, sw.static_axial_stiffness_n_per_m / MICRO, line, color=colour, label=label)
+            axes[0, 1].plot(sw.strokes_m, sw.feed_mode_hz, line, color=colour, label=label)
+            axes[1, 0].plot(ms.masses_kg, ms.feed_mode_hz, line, color=colour, label=label)
+            ps = studies.position[support]
+            axes[1, 1].plot(np.arange(1, len(ps.feed_mode_hz) + 1), ps.feed_mode_hz, line, color=colour,
+                            marker=style["marker"], mfc="none" if line == "--" else colour, label=label)
+    axes[0, 0].set(xlabel="nut position s [m]", ylabel="static axial stiffness [N/µm]", title="Stroke: static stiffness")
+    axes[0, 1].set(xlabel="nut position s [m]", ylabel="feed-mode frequency [Hz]", title="Stroke: feed mode")
+    axes[1, 0].set(xlabel="workpiece mass [kg]", ylabel="feed-mode frequency [Hz]", title="Workpiece mass")
+    axes[1, 1].set(xlabel="placement (1: the table centre)", ylabel="feed-mode frequency [Hz]",
+                   title="Workpiece placements")
+    axes[1, 1].xaxis.set_major_locator(MaxNLocator(integer=True))
+    axes[0, 1].legend(fontsize=8)
     fig.tight_layout()
     return fig
 

@@ -375,6 +375,73 @@ def _counted_sensitivity(machine: Machine, plan: StudyPlan, how: StudyOptions, p
     return result
 
 
+# ------------------------------------------------------- the refined screw beside the paper's
+REFINED_BESIDE = 0.01  # a refined study is shown beside the three-block one where they differ more
+
+
+@dataclass(frozen=True)
+class Difference:
+    """How far a study on the refined screw lies from the paper's three-block one: the largest
+    relative difference ``|refined / three-block - 1|`` of a quantity over the study's points.
+
+    Attributes:
+        study: "stroke", "mass", "position" or "map"; support; quantity: "feed mode" [Hz] or
+            "static stiffness" [N/m].
+        largest: the relative difference; at: where, in words; three_block, refined: the two
+            values there.
+    """
+
+    study: str
+    support: str
+    quantity: str
+    largest: float
+    at: str
+    three_block: float
+    refined: float
+
+    @property
+    def beside(self) -> bool:
+        """More than REFINED_BESIDE apart: the report shows the refined study beside."""
+        return self.largest > REFINED_BESIDE
+
+
+def refined_studies(machine: Machine, plan: StudyPlan, segments: int, how: StudyOptions = DEFAULT,
+                    progress: Progress = None) -> PaperStudies:
+    """Every study of :func:`run_paper_studies` again on a refined screw of ``segments`` bodies
+    (the mass, position, map and sensitivity studies on the study backend, which computes only
+    the feed mode and the static stiffness)."""
+    return run_paper_studies(machine, plan=plan, how=StudyOptions(how.path, how.jobs, segments), progress=progress)
+
+
+def differences(three: PaperStudies, refined: PaperStudies) -> list[Difference]:
+    """Per study, support and quantity, the largest difference of the refined studies from the
+    three-block ones (the same points)."""
+
+    def largest(study: str, support: str, quantity: str, a: np.ndarray, b: np.ndarray, where: list[str]) -> Difference:
+        a, b = np.ravel(a), np.ravel(b)
+        rel = np.abs(b / a - 1.0)
+        i = int(np.argmax(rel))
+        return Difference(study, support, quantity, float(rel[i]), where[i], float(a[i]), float(b[i]))
+
+    out = []
+    for support in SUPPORTS:
+        st3, stn = three.stroke[support], refined.stroke[support]
+        at_s = [f"s = {x:.3g} m" for x in st3.strokes_m]
+        out.append(largest("stroke", support, "static stiffness", st3.static_axial_stiffness_n_per_m,
+                           stn.static_axial_stiffness_n_per_m, at_s))
+        out.append(largest("stroke", support, "feed mode", st3.feed_mode_hz, stn.feed_mode_hz, at_s))
+        m3, mn = three.mass[support], refined.mass[support]
+        out.append(largest("mass", support, "feed mode", m3.feed_mode_hz, mn.feed_mode_hz,
+                           [f"{x:.3g} kg" for x in m3.masses_kg]))
+        p3, pn = three.position[support], refined.position[support]
+        out.append(largest("position", support, "feed mode", p3.feed_mode_hz, pn.feed_mode_hz,
+                           [f"(u, v) = ({u:.3g}, {v:.3g}) m" for u, v in p3.positions_m]))
+        s3, sn = three.surface[support], refined.surface[support]
+        out.append(largest("map", support, "feed mode", s3.feed_mode_hz, sn.feed_mode_hz,
+                           [f"(u, v) = ({u:.3g}, {v:.3g}) m" for v in s3.v_m for u in s3.u_m]))
+    return out
+
+
 # ---------------------------------------------------------------------- the headline
 
 
@@ -393,14 +460,20 @@ class Headline:
     segments: int
 
 
-def refined_segments(machine: Machine) -> int:
-    """The refined screw of the summary: N chosen by convergence (:func:`bs_pin.solvers.analysis.auto_segments`)
-    at both ends and the middle of the stroke, the finest of the two supports' (an N converged
-    with the nut at mid-span need not be with the nut at an end)."""
+def refinement(machine: Machine):
+    """The refined screw of the summary and of ``--segments auto`` over the stroke: N chosen by
+    convergence (:func:`bs_pin.solvers.analysis.auto_segments`) at both ends and the middle of
+    the stroke, the finest of the two supports' (an N converged with the nut at mid-span need
+    not be with the nut at an end); a :class:`bs_pin.solvers.analysis.Refinement`."""
     from ..solvers.analysis import ends_and_middle, finest_refinement
 
     strokes = ends_and_middle(machine.stroke.min, machine.stroke.max)
-    return max(finest_refinement(machine, strokes, support).segments for support in SUPPORTS)
+    return max((finest_refinement(machine, strokes, support) for support in SUPPORTS), key=lambda r: r.segments)
+
+
+def refined_segments(machine: Machine) -> int:
+    """N of :func:`refinement`."""
+    return refinement(machine).segments
 
 
 def refined_sweeps(machine: Machine, sweeps: dict[str, StrokeSweep], how: StudyOptions = DEFAULT,
