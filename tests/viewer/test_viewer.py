@@ -100,7 +100,7 @@ def test_page_animation_moves_each_body_by_its_mode_shape(vm, feed_page):
     animations = [c for c in page_commands(page) if c["type"] == "set_animation"]
     assert len(animations) == 1
     clips = {a["path"]: a["clip"] for a in animations[0]["animations"]}
-    model, labels = vm.multibody.model, vm.analysis.system.labels
+    model, labels = vm.model, vm.analysis.system.labels
     # an independent geometry model from the same URDF text: the placements of visuals on bodies
     geometry = pin.buildGeomFromUrdfString(model, vm.urdf_text, pin.GeometryType.VISUAL)
     checked = set()
@@ -212,7 +212,7 @@ def page_objects(page: str) -> dict[str, dict]:
 
 def body_kinds(vm) -> dict[str, str]:
     """Pinocchio geometry name -> the kind of the body it is drawn on."""
-    model, labels = vm.multibody.model, vm.analysis.system.labels
+    model, labels = vm.model, vm.analysis.system.labels
     kinds = {b.name: b.kind for b in vm.layout.bodies}
     return {obj.name: kinds[labels[model.joints[obj.parentJoint].idx_v][0]]
             for obj in vm.visual_model.geometryObjects}

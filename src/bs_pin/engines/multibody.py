@@ -57,7 +57,7 @@ def _link_frame(model: pin.Model, link: str, where: str) -> int:
     return model.getFrameId(link, pin.FrameType.BODY)
 
 
-def _rest_placements(model: pin.Model) -> list[pin.SE3]:
+def rest_placements(model: pin.Model) -> list[pin.SE3]:
     """oMi of every joint at the neutral configuration, without building a Data.
 
     At q0 = neutral every joint's own motion is the identity (zero angle, zero travel, unit
@@ -153,7 +153,7 @@ def check_data_memory(nv: int, limit_bytes: int | None = None) -> int:
     return need
 
 
-def _build_model(urdf_text: str) -> tuple[UrdfSprings, pin.Model]:
+def build_model(urdf_text: str) -> tuple[UrdfSprings, pin.Model]:
     """The springs and the Pinocchio Model (no Data: cheap) of a URDF text, every field checked."""
     springs = read_springs(urdf_text)
     try:
@@ -168,7 +168,7 @@ def _build_model(urdf_text: str) -> tuple[UrdfSprings, pin.Model]:
 def degrees_of_freedom(urdf_text: str) -> int:
     """nv, the number of velocity coordinates of a URDF's model, without building a Data (the
     URDF and its bs_pin elements are checked as :func:`load_multibody` checks them)."""
-    return int(_build_model(urdf_text)[1].nv)
+    return int(build_model(urdf_text)[1].nv)
 
 
 def load_multibody(urdf_text: str, memory_limit_bytes: int | None = None) -> MultibodyModel:
@@ -177,10 +177,10 @@ def load_multibody(urdf_text: str, memory_limit_bytes: int | None = None) -> Mul
     Before Pinocchio's Data is built, its memory is checked (:func:`check_data_memory`): a model too
     large for ``memory_limit_bytes`` (default: what the machine has available) is refused.
     """
-    springs, model = _build_model(urdf_text)
+    springs, model = build_model(urdf_text)
     check_data_memory(model.nv, memory_limit_bytes)
     q0 = pin.neutral(model)
-    rest = _rest_placements(model)
+    rest = rest_placements(model)
     frames: list[tuple[int | None, int | None]] = []
     for b in springs.bushings:
         ends = []

@@ -1,12 +1,13 @@
 """See the modes: a meshcat animation of one mode shape of the feed axis at a time.
 
-The picture is built from the same URDF text the multibody path analyses, and from one
-Pinocchio model of it: layout -> ``urdf.layout_to_urdf`` -> ``multibody.load_multibody`` ->
-the modes (``analysis.analyse_system``) and the visuals (``pin.buildGeomFromUrdfString``,
-VISUAL). What moves on screen is the model whose modes are reported. Mode j is shown as the
-looping motion
+The picture is built from the same URDF text the multibody path analyses, through its
+Pinocchio model (without a Data: ~66 nv^3 bytes would rule out a refined screw): layout ->
+``urdf.layout_to_urdf`` -> ``multibody.build_model`` -> the visuals
+(``pin.buildGeomFromUrdfString``, VISUAL); the modes are those ``bs-pin modes`` reports (the
+three-block screw through that URDF and Pinocchio, a refined one by the banded path, any N up
+to 1000). Mode j is shown as the looping motion
 
-    q(t) = pin.integrate(model, q0, a sin(2 pi t / T) phi_j),
+    q(t) = q0 (+) a sin(2 pi t / T) phi_j   (each body: oMi(q0) exp6(a sin(2 pi t / T) phi_body)),
 
 the exponential map of the twist a sin(2 pi t / T) phi_j on each body's free-flyer (not
 q0 + v), with phi_j mass-normalised (phi^T M phi = 1, so a is in kg^0.5 m) and T the *display*
@@ -25,7 +26,7 @@ Modules, in dependency order (each imports only those before it):
   No Pinocchio, no meshcat.
 - ``info``: :func:`info_box`, the HTML box over a page (title, scaling, colour legend, spring
   shares), the same for a static page and the live one. Pure text.
-- ``model``: :class:`ViewModel` and :func:`build_view_model` (the Pinocchio model built once),
+- ``model``: :class:`ViewModel` and :func:`build_view_model` (the Pinocchio model, the modes),
   :func:`mode_view` (one mode scaled, with its spring shares).
 - ``scene``: the meshcat side: :func:`load_scene`, :func:`show_mode`, the animation clip, the
   colour-scale panel, camera and floor.

@@ -24,6 +24,8 @@ from .shapes import (
 
 BOX_ID = "bs-pin-info"  # the element id of the box, which a live page replaces as modes change
 
+OPEN_SHARES_MAX = 24  # more springs (a refined screw's segments): the list starts folded, the scene visible
+
 
 def page_title(view: ModeView) -> str:
     """The browser's title of a mode's page (the tab, the window)."""
@@ -80,7 +82,7 @@ def info_box(layout: Layout, view: ModeView, period_s: float = DEFAULT_PERIOD_S,
 <div>{html.escape(timing_text(view, period_s))}</div>
 <div>springs, coloured by their share of the mode's strain energy:</div>
 {legend_html(view)}
-<details open><summary>spring shares</summary><table>{rows}</table></details>
+<details{" open" if len(view.shares) <= OPEN_SHARES_MAX else ""}><summary>spring shares ({len(view.shares)})</summary><table>{rows}</table></details>
 <div>{links}</div>
 </div>
 """

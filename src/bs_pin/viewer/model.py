@@ -1,10 +1,15 @@
-"""The view model: one configuration's URDF, its Pinocchio model (built once), the visuals
-drawn and the modes analysed on that same model; and the scaled view of one mode.
+"""The view model: one configuration's URDF, its Pinocchio model (without a Data), the visuals
+drawn, the modes reported for it, and the scaled view of one mode.
 
-The chain is layout -> ``urdf.layout_to_urdf`` -> ``multibody.load_multibody`` (one Pinocchio
-model) -> ``analysis.system_of_multibody`` -> ``analysis.analyse_system``: what moves on screen
-is the model whose modes are reported, and the mode shapes index its velocity vector.
-Units: m, kg, s, Hz.
+The chain is layout -> ``urdf.layout_to_urdf`` -> ``multibody.build_model`` (the Pinocchio
+model: joints, rest placements, visuals). The modes are what ``bs-pin modes`` reports: for the
+three-block screw through that URDF and Pinocchio (``analysis.analyse_system``), for a refined
+screw by the banded path (:func:`bs_pin.solvers.analysis.analyse_banded`, O(N)), whose
+coordinates are the same free-flyer velocities (each body's centre of gravity, world axes),
+named by the same labels. Nothing here builds a Pinocchio Data (~66 nv^3 bytes: 115 GB at
+N = 200): the animation moves each body by the exponential map in closed form
+(:func:`bs_pin.viewer.shapes.exp6`), and the springs' strain energies come from the sweep plan's
+rigid transfers. Units: m, kg, s, Hz.
 """
 
 from __future__ import annotations
@@ -14,13 +19,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+import scipy.sparse
 
-from ..solvers.analysis import Analysis, analyse_system, check_memory, system_of_multibody
-from ..engines.multibody import MultibodyModel, load_multibody, relative_jacobians
-from ..model.layout import Layout
-from ..engines.memory import dense_memory_bytes
-from ..modal import energy_shares, spring_energies
+from ..engines.multibody import build_model, load_multibody, rest_placements
+from ..model.layout import COMPONENTS, Layout, as_batch
 from ..model.urdf import layout_to_urdf
+from ..modal import energy_shares, spring_energies
+from ..solvers.analysis import Analysis, analyse_banded, analyse_system, system_of_multibody
+from ..solvers.plan import assemble, plan_of
 from .shapes import (
     DEFAULT_FRACTION,
     ModeView,
@@ -39,20 +45,26 @@ class ViewModel:
 
     Attributes:
         layout: the configuration (positions [m], masses [kg], stiffnesses).
-        urdf_text: its URDF, the text both the model and the visuals are read from.
-        multibody: the Pinocchio model with its bushing frames, q0 = neutral.
+        urdf_text: its URDF, the text the model and the visuals are read from.
+        model: its Pinocchio model (no Data); q0 = neutral.
+        rest: oMi of every joint at q0 (world-aligned at its body's centre of gravity).
+        joint_body: joint id -> the body (link) it moves.
         visual_model: the URDF's solids (spring markers left out: they are drawn by share), in
             the colours they are drawn in (the table and workpiece see-through).
-        analysis: the modes of ``multibody`` (mass-normalised shapes, feed mode).
-        j_rels: per bushing, J_rel (6 x nv) at q0: spring deflection per velocity coordinate.
+        analysis: the modes (mass-normalised shapes over ``analysis.system.labels``, feed mode).
+        deflections: per bushing, its deflection rows (6 x nv, sparse) over those labels:
+            the spring's deflection per velocity coordinate, lead coupling applied.
     """
 
     layout: Layout
     urdf_text: str
-    multibody: MultibodyModel
+    model: pin.Model
+    q0: np.ndarray
+    rest: list[pin.SE3]
+    joint_body: dict[int, str]
     visual_model: pin.GeometryModel
     analysis: Analysis
-    j_rels: list[np.ndarray]
+    deflections: list[scipy.sparse.csr_matrix]
 
 
 def _visual_names(urdf_text: str) -> dict[str, str]:
@@ -64,38 +76,72 @@ def _visual_names(urdf_text: str) -> dict[str, str]:
     return out
 
 
-def _solid_visuals(mb: MultibodyModel, urdf_text: str, kinds: dict[str, str]) -> pin.GeometryModel:
+def _solid_visuals(model: pin.Model, urdf_text: str, joint_body: dict[int, str],
+                   kinds: dict[str, str]) -> pin.GeometryModel:
     """The URDF's visuals without its fixed-colour spring markers (drawn here by energy share),
     each in the colour ``shapes.drawn_rgba`` gives its body's kind (the table see-through).
 
-    ``kinds``: body name -> its kind. A visual's body is the one its joint moves (the joint's
-    first velocity coordinate is labelled with it); Pinocchio's meshcat visualiser reads the
-    alpha of ``meshColor`` as the material's opacity.
+    ``kinds``: body name -> its kind; a visual's body is the one its joint moves. Pinocchio's
+    meshcat visualiser reads the alpha of ``meshColor`` as the material's opacity.
     """
-    full = pin.buildGeomFromUrdfString(mb.model, urdf_text, pin.GeometryType.VISUAL)
+    full = pin.buildGeomFromUrdfString(model, urdf_text, pin.GeometryType.VISUAL)
     names = _visual_names(urdf_text)
     solids = pin.GeometryModel()
     for obj in full.geometryObjects:
         if names.get(obj.name, "").startswith("marker_"):
             continue
-        body = mb.dof_labels[mb.model.joints[obj.parentJoint].idx_v][0]
-        obj.meshColor = np.array(drawn_rgba(obj.meshColor, kinds[body]))
+        obj.meshColor = np.array(drawn_rgba(obj.meshColor, kinds[joint_body[obj.parentJoint]]))
         solids.addGeometryObject(obj)
     return solids
 
 
+def _joint_bodies(model: pin.Model, bodies: set[str]) -> dict[int, str]:
+    """Joint id -> the layout body it moves (each is one free-flyer link; links fixed to it, as
+    the workpiece to the table, move with it)."""
+    return {f.parentJoint: f.name for f in model.frames
+            if f.type == pin.FrameType.BODY and f.parentJoint > 0 and f.name in bodies}
+
+
+def _deflections(layout: Layout, labels: list[tuple[str, str]]) -> list[scipy.sparse.csr_matrix]:
+    """Each bushing's deflection rows D (6 x nv, sparse) over ``labels``: the sweep plan's pieces
+    of its ends (the rigid transfers, lead row and sign applied: :func:`bs_pin.solvers.plan.assemble`),
+    taken back from the mass-reduced coordinates, ``J = (J L^-T) L^T``."""
+    batch = as_batch(layout)
+    plan = plan_of(batch, load=layout.load)
+    asm = assemble(plan, batch)
+    index = {label: i for i, label in enumerate(labels)}
+    nv = len(labels)
+    rows: list[list[tuple[np.ndarray, np.ndarray]]] = [[] for _ in range(plan.n_springs)]
+    l_t = np.swapaxes(np.linalg.inv(asm.l_inv[0]), 1, 2)  # L^T body by body
+    for e, (spring, body) in enumerate(zip(plan.end_spring, plan.end_body)):
+        name = plan.body_order[body]
+        rows[spring].append((np.array([index[(name, c)] for c in COMPONENTS]), asm.ends[0, e] @ l_t[body]))
+    out = []
+    for ends in rows:
+        d = scipy.sparse.lil_matrix((6, nv))
+        for cols, piece in ends:
+            for i in range(6):
+                for j, col in enumerate(cols):
+                    d[i, col] += piece[i, j]
+        out.append(d.tocsr())
+    return out
+
+
 def build_view_model(layout: Layout) -> ViewModel:
-    """Everything drawn about one configuration, from its URDF text through one Pinocchio model."""
-    nv = 6 * len(layout.bodies)
-    check_memory(dense_memory_bytes(nv), "the viewer (one Pinocchio model, every mode)", nv,
-                 "use fewer screw segments (the viewer needs every mode of one Pinocchio model)")
+    """Everything drawn about one configuration, from its URDF text, without a Pinocchio Data
+    (the three-block screw's modes through one, memory-checked; a refined screw's by the
+    banded path)."""
     text = layout_to_urdf(layout)
-    mb = load_multibody(text)
-    # the modes come from this very model (not a second one built from the same text), so the
-    # shapes index the velocity vector the animation integrates
     kinds = {b.name: b.kind for b in layout.bodies}
-    result = analyse_system(system_of_multibody(mb), kinds)
-    return ViewModel(layout, text, mb, _solid_visuals(mb, text, kinds), result, relative_jacobians(mb))
+    if layout.segments == 3:  # as bs-pin modes: the paper's model through the URDF and Pinocchio
+        mb = load_multibody(text)
+        model, analysis = mb.model, analyse_system(system_of_multibody(mb), kinds)
+    else:
+        model, analysis = build_model(text)[1], analyse_banded(layout)
+    joint_body = _joint_bodies(model, set(kinds))
+    return ViewModel(layout, text, model, pin.neutral(model), rest_placements(model), joint_body,
+                     _solid_visuals(model, text, joint_body, kinds), analysis,
+                     _deflections(layout, list(analysis.system.labels)))
 
 
 def mode_view(vm: ViewModel, index: int, amplitude: float | None = None,
@@ -107,8 +153,8 @@ def mode_view(vm: ViewModel, index: int, amplitude: float | None = None,
     """
     labels, shape = vm.analysis.system.labels, vm.analysis.modes.shapes[:, index]
     a = auto_amplitude(vm.layout, labels, shape, fraction) if amplitude is None else float(amplitude)
-    bushings = vm.multibody.springs.bushings
-    energies = spring_energies(vm.j_rels, [b.stiffness for b in bushings], shape)
+    bushings = vm.layout.bushings
+    energies = spring_energies(vm.deflections, [b.stiffness for b in bushings], shape)
     fractions = energy_shares(energies)
     top = float(fractions.max()) or 1.0
     shares = tuple(SpringShare(b.name, b.kind, tuple(b.point_world), float(e), float(s), share_rgb(s, top))

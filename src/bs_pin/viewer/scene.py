@@ -3,7 +3,9 @@
 :func:`load_scene` draws the machine at rest (Pinocchio's MeshcatVisualizer on the view model's
 visuals), a floor, the background and the camera; :func:`show_mode` colours the spring markers
 by strain-energy share, adds the colour-scale panel and starts the looping clip of
-:func:`mode_animation`, whose key k is q_k = pin.integrate(model, q0, a sin(2 pi k / n) phi).
+:func:`mode_animation`, whose key k is q_k = q0 (+) a sin(2 pi k / n) phi: each free-flyer body at
+``oMi(q0) exp6(a sin(2 pi k / n) phi_body)``, as ``pin.integrate`` moves it, in closed form (no
+Pinocchio Data, whose ~66 nv^3 bytes rule out a refined screw).
 ``vis`` is any ``meshcat.Visualizer``: of a live server or one whose scene becomes a static page.
 Units: m, s; colours r, g, b in [0, 1].
 """
@@ -36,7 +38,7 @@ from meshcat.transformations import rotation_matrix, translation_matrix
 from PIL import Image, ImageDraw, ImageFont
 from pinocchio.visualize import MeshcatVisualizer
 
-from ..model.layout import Layout, marker_radius
+from ..model.layout import COMPONENTS, Layout, marker_radius
 from .model import ViewModel
 from .shapes import (
     CAMERA_FOV_DEG,
@@ -46,6 +48,7 @@ from .shapes import (
     ZERO_RGB,
     ModeView,
     camera_framing,
+    exp6,
     frames_per_period,
     marker_offsets,
     phase,
@@ -73,10 +76,22 @@ class _MarkerMesh(Mesh):
         return data
 
 
-def configuration(model: pin.Model, q0: np.ndarray, shape: np.ndarray, amplitude: float,
-                  s: float) -> np.ndarray:
-    """q = pin.integrate(model, q0, amplitude * s * shape): the exponential map, not q0 + v."""
-    return pin.integrate(model, q0, amplitude * s * shape)
+def body_poses(vm: ViewModel, columns: dict[str, np.ndarray], shape: np.ndarray, amplitude: float,
+               s: float) -> dict[int, pin.SE3]:
+    """oMi of every moving joint at phase ``s``: ``oMi(q0) exp6(s a phi_body)``, phi_body the
+    body's six coordinates (``columns``: body -> their indices in ``shape``)."""
+    out = {}
+    for joint, body in vm.joint_body.items():
+        phi = shape[columns[body]]
+        rotation, translation = exp6(s * amplitude * phi[:3], s * amplitude * phi[3:])
+        out[joint] = vm.rest[joint] * pin.SE3(rotation, translation)
+    return out
+
+
+def body_columns(vm: ViewModel) -> dict[str, np.ndarray]:
+    """Body -> the indices of its (x, y, z, rx, ry, rz) in the analysis' coordinates."""
+    index = {label: i for i, label in enumerate(vm.analysis.system.labels)}
+    return {body: np.array([index[(body, c)] for c in COMPONENTS]) for body in vm.joint_body.values()}
 
 
 def _root_path() -> SimpleNamespace:
@@ -84,13 +99,18 @@ def _root_path() -> SimpleNamespace:
     return SimpleNamespace(path=MeshcatPath(("meshcat",)))
 
 
-def _spring_positions(vm: ViewModel, data: pin.Data, offsets: dict[str, np.ndarray]
+def _spring_positions(vm: ViewModel, poses: dict[int, pin.SE3], offsets: dict[str, np.ndarray]
                       ) -> dict[str, np.ndarray]:
     """Marker centres [m]: the midpoint of the two ends of each spring (a grounded end stays)."""
+    joint_of = {body: joint for joint, body in vm.joint_body.items()}
     out = {}
-    for b, ends in zip(vm.multibody.springs.bushings, vm.multibody.bushing_frames):
-        points = [np.asarray(b.point_world) if f is None else data.oMf[f].translation.copy() for f in ends]
-        out[b.name] = (points[0] + points[1]) / 2.0 + offsets[b.name]
+    for b in vm.layout.bushings:
+        point = np.asarray(b.point_world, dtype=float)
+        ends = []
+        for body in (b.body_a, b.body_b):
+            joint = joint_of.get(body)
+            ends.append(point if joint is None else poses[joint].act(vm.rest[joint].actInv(point)))
+        out[b.name] = (ends[0] + ends[1]) / 2.0 + offsets[b.name]
     return out
 
 
@@ -100,20 +120,16 @@ def mode_animation(vm: ViewModel, view: ModeView, node_names: dict[str, str],
 
     ``node_names``: Pinocchio geometry name -> its meshcat node (below /meshcat).
     """
-    model, data = vm.multibody.model, vm.multibody.model.createData()
     offsets = marker_offsets(vm.layout, marker_radius(vm.layout))
-    gdata = pin.GeometryData(vm.visual_model)
+    columns = body_columns(vm)
     n = frames_per_period(period_s, fps)
     animation, root = Animation(default_framerate=n / period_s), _root_path()
     for k in range(n + 1):
-        q = configuration(model, vm.multibody.q0, view.shape, view.amplitude, phase(k, n))
-        pin.forwardKinematics(model, data, q)
-        pin.updateFramePlacements(model, data)
-        pin.updateGeometryPlacements(model, data, vm.visual_model, gdata)
+        poses = body_poses(vm, columns, view.shape, view.amplitude, phase(k, n))
         frame = animation.at_frame(root, k)
-        for gid, obj in enumerate(vm.visual_model.geometryObjects):
-            frame[node_names[obj.name]].set_transform(gdata.oMg[gid].homogeneous)
-        for name, centre in _spring_positions(vm, data, offsets).items():
+        for obj in vm.visual_model.geometryObjects:
+            frame[node_names[obj.name]].set_transform((poses[obj.parentJoint] * obj.placement).homogeneous)
+        for name, centre in _spring_positions(vm, poses, offsets).items():
             frame[f"{SPRINGS}/{name}"].set_transform(translation_matrix(centre))
     return animation
 
@@ -158,13 +174,26 @@ def _set_camera(vis: meshcat.Visualizer, target: np.ndarray, offset: np.ndarray)
     camera.set_property("position", [float(offset[0]), float(offset[2]), float(-offset[1])])
 
 
+class _RestVisualizer(MeshcatVisualizer):
+    """Pinocchio's meshcat visualiser with the visuals placed at rest without a Pinocchio Data:
+    the stock one builds a Data (~66 nv^3 bytes: 115 GB at N = 200) only to place them."""
+
+    def __init__(self, vm: ViewModel) -> None:
+        super().__init__(vm.model, None, vm.visual_model, data=False)  # not None: no Data built
+        self._rest = vm.rest
+
+    def updatePlacements(self, geometry_type) -> None:  # noqa: N802 (Pinocchio's name)
+        for obj in self.visual_model.geometryObjects:
+            self.viewer[self.getViewerNodeName(obj, geometry_type)].set_transform(
+                (self._rest[obj.parentJoint] * obj.placement).homogeneous)
+
+
 def load_scene(vis: meshcat.Visualizer, vm: ViewModel) -> dict[str, str]:
     """Draw the machine at rest, floor, background and camera; return Pinocchio geometry
     name -> meshcat node."""
-    viz = MeshcatVisualizer(vm.multibody.model, None, vm.visual_model)
+    viz = _RestVisualizer(vm)
     viz.initViewer(viewer=vis)
     viz.loadViewerModel(rootNodeName=ROOT)
-    viz.display(vm.multibody.q0)
     names = {obj.name: viz.getViewerNodeName(obj, pin.GeometryType.VISUAL)
              for obj in vm.visual_model.geometryObjects}
     top, bottom = BACKGROUND
