@@ -343,3 +343,38 @@ def test_a_catalogue_input_is_sampled_before_its_resolution() -> None:
         assert sample.uncertainty == ()
     with pytest.raises(ConfigError, match="a catalogue input needs the machine file"):
         unc.machine_sampler(m, ["nut.preload"], None)
+
+
+@pytest.mark.slow
+def test_findings_four_to_six_per_sample_are_the_reports_rules_on_each_sampled_machine(tmp_path, capsys) -> None:
+    """--findings all: findings 4-6 decided for every sample as the report decides them, on that
+    sample's own paper studies (recomputed here from the design), kept in the chunks (a resumed
+    run gives the same), and their cost printed."""
+    from bs_pin.studies.findings import decide_findings
+    from bs_pin.studies.paper import count_configurations, run_paper_studies, study_plan
+
+    m = reference_machine()
+    # a table from 120 to 480 kg: the sensitivity and placement findings are put to the test
+    args = ["uncertainty", "--uncertain", "table.mass=±60 %",
+            "--samples", "4", "--points", "5", "--findings", "all", "--out", str(tmp_path / "u")]
+    assert main(args) == 0
+    said = capsys.readouterr()
+    per_sample = count_configurations(23, 31, study_plan(m))
+    assert f"findings 4-6: {per_sample} configurations of the paper's studies per sample" in said.err
+    data = json.loads((tmp_path / "u" / "uncertainty.json").read_text())
+    assert [f["id"] for f in data["findings"]] == [1, 2, 3, 4, 5, 6]
+    assert data["configurations"] == data["samples"] * (5 * 2 + per_sample)
+    setup = unc.Setup((parse_spec("table.mass", "±60 %", m.table.mass),), 4, 0, ("fixed-fixed", "fixed-floating"), (0.2, 0.475, 0.75, 1.025, 1.3),
+                      findings_per_sample=per_sample)
+    rebuild = unc.machine_sampler(m, setup.names, None)
+    held = []
+    for row in unc.design(setup):
+        one = rebuild(dict(zip(setup.names, row)))
+        decided = decide_findings(run_paper_studies(one), one.table.nut_offset)
+        held.append([f["holds"] for f in decided if f["id"] in (4, 5, 6)])
+    expected = np.mean(held, axis=0)
+    assert [f["holds_fraction"] for f in data["findings"][3:]] == pytest.approx(expected.tolist())
+    # resumed from its chunks: the same fractions
+    assert main(args + ["--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["findings"] == data["findings"]

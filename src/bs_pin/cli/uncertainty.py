@@ -15,6 +15,7 @@ import numpy as np
 from ..errors import BsPinError
 from ..model.machine import SUPPORTS
 from ..model.uncertainty import parse_assignment
+from ..solvers.sweep import estimated_seconds
 from . import options
 
 DEFAULT_SAMPLES = 256
@@ -48,6 +49,10 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--require", action="append", default=[], metavar="EXPR",
                    help='a requirement over the whole stroke, e.g. "static_axial_stiffness >= 200 N/um", '
                         '"feed_mode >= 120 Hz": its probability is given (repeatable)')
+    p.add_argument("--findings", choices=("1-3", "all"), default="1-3",
+                   help="which of the paper's findings are sampled: 1-3 (default, from the stroke sweeps) or "
+                        "all (4-6 too: the paper's mass, placement and map studies run for every sample, "
+                        "about 20 x the configurations; the count is printed)")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="write uncertainty.json, the bands (CSV) and figures there; finished chunks are kept "
                         "as they finish, and the same command again resumes")
@@ -88,7 +93,12 @@ def run(args: argparse.Namespace) -> int:
                          "[uncertainty] table in the machine file")
     supports = tuple(dict.fromkeys(args.support)) if args.support else SUPPORTS
     strokes = tuple(float(s) for s in paper.even_points(machine.stroke.min, machine.stroke.max, args.points))
-    setup = unc.Setup(tuple(distributions), args.samples, args.seed, supports, strokes, int(args.segments))
+    studies = paper.count_configurations(23, 31, paper.study_plan(machine)) if args.findings == "all" else 0
+    if studies and not {"fixed-fixed", "fixed-floating"} <= set(supports):
+        raise BsPinError("--findings all: the findings compare the paper's two mountings; give both --support "
+                         "fixed-fixed and --support fixed-floating, or none")
+    setup = unc.Setup(tuple(distributions), args.samples, args.seed, supports, strokes, int(args.segments),
+                      findings_per_sample=studies)
     if args.samples & (args.samples - 1):
         print(f"note: --samples {args.samples} is not a power of two: the Sobol' points lose their balance "
               "(use 256, 512, 1024, ...)", file=sys.stderr)
@@ -99,12 +109,16 @@ def run(args: argparse.Namespace) -> int:
     if not args.json:
         print(f"{len(distributions)} uncertain input(s), {args.samples} base samples: {setup.samples} evaluations "
               f"x {len(strokes)} points x {len(supports)} mountings = "
-              f"{setup.configurations} configurations"
+              f"{setup.samples * len(strokes) * len(supports)} configurations"
+              + (f", and findings 4-6: {studies} configurations of the paper's studies per sample, "
+                 f"{setup.samples * studies} in all" if studies else "")
               + (f" ({sum(len(c['static']) for c in done.values())} done before)" if done else ""),
               file=sys.stderr)
     bar, _ = options.progress_bar(setup.samples, "uncertainty", unit="sample")
     start = time.perf_counter()
-    seconds = setup.configurations * (setup.segments / 3) ** 2 * SECONDS_PER_CONFIG  # a refined screw costs more
+    # a refined screw on the study backend: its cost a + b nv against the three-block screw's
+    seconds = setup.configurations * SECONDS_PER_CONFIG * (estimated_seconds(6 * (setup.segments + 1), modes=False)
+                                                           / estimated_seconds(24, modes=False))
     local = args.jobs > 1 and not args.scheduler and seconds < DASK_MIN_SECONDS
     if local and not args.json:
         print(f"note: about {seconds:.0f} s of work: solved in this process (local "
@@ -174,7 +188,7 @@ def _resume(out: Path, setup, machine) -> dict[int, dict[str, np.ndarray]]:
     done = {}
     for path in sorted((out / "chunks").glob("chunk-*.npz")):
         with np.load(path) as data:
-            done[int(path.stem.split("-")[1])] = {"static": data["static"], "feed": data["feed"]}
+            done[int(path.stem.split("-")[1])] = {key: data[key] for key in data.files}
     return done
 
 

@@ -6,9 +6,11 @@ stacked blocks is the reference; the tests hold the two within 1e-12."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
-from .plan import Assembled, SweepPlan
+from .plan import PLAN_CACHE_SIZE, Assembled, SweepPlan
 
 try:
     import numba
@@ -172,6 +174,7 @@ def _kernel(ends, stiff, h, end_spring, end_body, first, second, last, w, attemp
     return static, rho_out, residual, sigma, sigma_hi, below, below_hi, done, singular, shapes
 
 
+@functools.lru_cache(maxsize=PLAN_CACHE_SIZE)  # per plan (equality is identity): 10 ms at N = 1000
 def envelope(plan: SweepPlan) -> np.ndarray:
     """The last row of column j of A's lower triangle that can be non-zero (nv,): from the
     pairs of ends, the envelope of every row's first non-zero column (the LDL^T factor of a
@@ -185,7 +188,9 @@ def envelope(plan: SweepPlan) -> np.ndarray:
     # last[j] = max {r : first_col[r] <= j}: the running maximum over rows sorted by first column
     last = np.full(nv, -1)
     np.maximum.at(last, first_col, np.arange(nv))
-    return np.maximum.accumulate(np.maximum(last, np.arange(nv))).astype(np.int64)
+    out = np.maximum.accumulate(np.maximum(last, np.arange(nv))).astype(np.int64)
+    out.setflags(write=False)
+    return out
 
 
 def run(plan: SweepPlan, asm: Assembled, attempts: tuple, residual: float, solves: int, share_min: float) -> tuple:

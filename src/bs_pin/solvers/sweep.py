@@ -121,6 +121,16 @@ def _solve_part(args: tuple) -> SweepResult:
     return solve(plan, layout_batch(plan, strokes, workpieces), shapes, count=count, modes=modes)
 
 
+def estimated_seconds(nv: int, modes: bool = True) -> float:
+    """Estimated time [s] of one configuration of nv coordinates on one BLAS thread: the dense
+    backend's a + b nv^3, from BANDED_MIN_SEGMENTS bodies the banded or (``modes`` False) the
+    study backend's a + b nv (measured: docs/performance.md)."""
+    if nv >= 6 * (BANDED_MIN_SEGMENTS + 1):
+        a, b = BANDED_SECONDS_PER_CONFIG if modes else FEED_SECONDS_PER_CONFIG
+        return a + b * nv
+    return SECONDS_PER_CONFIG[0] + SECONDS_PER_CONFIG[1] * nv**3
+
+
 def task_size(n: int, nv: int, jobs: int, modes: bool = True) -> int | None:
     """Configurations per pool task of an n-configuration sweep of nv coordinates on ``jobs``
     processes, or None: solve it in this process (one job, or a sweep whose estimated time
@@ -129,10 +139,7 @@ def task_size(n: int, nv: int, jobs: int, modes: bool = True) -> int | None:
 
     Tasks: n / (TASKS_PER_JOB jobs) configurations, but none of more than TASK_SECONDS.
     """
-    seconds = SECONDS_PER_CONFIG[0] + SECONDS_PER_CONFIG[1] * nv**3
-    if nv >= 6 * (BANDED_MIN_SEGMENTS + 1):  # the banded or the study backend: O(nv)
-        a, b = BANDED_SECONDS_PER_CONFIG if modes else FEED_SECONDS_PER_CONFIG
-        seconds = a + b * nv
+    seconds = estimated_seconds(nv, modes)
     if jobs == 1 or n * seconds < POOL_MIN_SECONDS:
         return None
     return max(1, min(-(-n // (TASKS_PER_JOB * jobs)), math.ceil(TASK_SECONDS / seconds)))

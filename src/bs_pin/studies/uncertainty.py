@@ -47,6 +47,9 @@ class Setup:
     strokes_m: tuple[float, ...]
     segments: int = 3
     chunk: int = CHUNK_SAMPLES  # samples per chunk
+    # configurations of one sample's paper studies for findings 4-6 (paper.count_configurations of
+    # the machine's study plan; 0: findings 1-3 only, decided on the stroke sweeps)
+    findings_per_sample: int = 0
 
     @property
     def names(self) -> list[str]:
@@ -65,8 +68,14 @@ class Setup:
 
     @property
     def configurations(self) -> int:
-        """Evaluations x stroke points x mountings: the configurations a run solves."""
-        return self.samples * len(self.strokes_m) * len(self.supports)
+        """Evaluations x stroke points x mountings: the configurations a run solves (and, with
+        findings 4-6, the paper's studies of every sample: ``findings_per_sample`` each)."""
+        return self.samples * (len(self.strokes_m) * len(self.supports) + self.findings_per_sample)
+
+    @property
+    def all_findings(self) -> bool:
+        """Findings 4-6 too: the paper's studies of every sample."""
+        return self.findings_per_sample > 0
 
     @property
     def chunks(self) -> int:
@@ -77,7 +86,8 @@ class Setup:
         return {"machine": {k: v for k, v in sorted(resolved_values(machine).items())},
                 "parameters": {d.field: d.describe() for d in self.distributions},
                 "seed": self.seed, "base_samples": self.base_samples, "supports": list(self.supports),
-                "strokes_m": list(self.strokes_m), "segments": self.segments, "chunk": self.chunk}
+                "strokes_m": list(self.strokes_m), "segments": self.segments, "chunk": self.chunk,
+                "findings_per_sample": self.findings_per_sample}
 
 
 def problem(setup: Setup) -> dict[str, Any]:
@@ -185,7 +195,23 @@ def evaluate_chunk(task: ChunkTask) -> dict[str, np.ndarray]:
                 own = plan_for(one, support, setup.segments, None)
                 r = solve(own, layout_batch(own, setup.strokes_m), modes=False)
                 static[i, j], feed[i, j] = r.static_axial_stiffness_n_per_m, r.feed_mode_hz
-    return {"static": static, "feed": feed}
+    out = {"static": static, "feed": feed}
+    if setup.all_findings:
+        out["findings"] = np.array([paper_findings(one, setup.segments) for one in machines], dtype=float)
+    return out
+
+
+FINDINGS_STUDIED = (4, 5, 6)  # the findings --findings all adds: decided on every sample's paper studies
+
+
+def paper_findings(machine: Machine, segments: int = 3) -> list[bool]:
+    """Findings 4-6 of ``machine`` decided as the report decides them (studies.findings), on the
+    paper's studies of that machine (its own study plan)."""
+    from .findings import decide_findings
+    from .paper import StudyOptions, run_paper_studies
+
+    decided = decide_findings(run_paper_studies(machine, how=StudyOptions(segments=segments)), machine.table.nut_offset)
+    return [bool(f["holds"]) for f in decided if f["id"] in FINDINGS_STUDIED]
 
 
 def tasks(machine: Machine, raw: Mapping[str, Any] | None, setup: Setup, values: np.ndarray) -> list[ChunkTask]:
@@ -282,8 +308,13 @@ def findings_robustness(result: Result) -> list[dict[str, Any]]:
 
     held = np.array([rules(k[i], f[i]) for i in range(len(k))])
     nominal = rules(result.nominal["static"], result.nominal["feed"])
-    return [{"id": i + 1, "holds_fraction": float(held[:, i].mean()), "holds_nominal": bool(nominal[i])}
-            for i in range(3)]
+    out = [{"id": i + 1, "holds_fraction": float(held[:, i].mean()), "holds_nominal": bool(nominal[i])}
+           for i in range(3)]
+    if "findings" in result.samples:  # --findings all: 4-6 from every sample's paper studies
+        more = result.samples["findings"]
+        out += [{"id": fid, "holds_fraction": float(more[:, i].mean()), "holds_nominal": bool(result.nominal["findings"][i])}
+                for i, fid in enumerate(FINDINGS_STUDIED)]
+    return out
 
 
 def summarize(result: Result) -> dict[str, Any]:
@@ -336,7 +367,10 @@ def nominal_curves(machine: Machine, setup: Setup) -> dict[str, np.ndarray]:
     for support in setup.supports:
         r = sweep(machine, list(setup.strokes_m), support, segments=setup.segments, modes=False)
         static.append(r.static_axial_stiffness_n_per_m), feed.append(r.feed_mode_hz)
-    return {"static": np.array(static), "feed": np.array(feed)}
+    out = {"static": np.array(static), "feed": np.array(feed)}
+    if setup.all_findings:
+        out["findings"] = np.array(paper_findings(machine, setup.segments), dtype=float)
+    return out
 
 
 def run(machine: Machine, setup: Setup, raw: Mapping[str, Any] | None = None,
@@ -363,5 +397,5 @@ def run(machine: Machine, setup: Setup, raw: Mapping[str, Any] | None = None,
         if progress is not None:
             progress(len(arrays["static"]))
     ordered = [chunks[i] for i in range(setup.chunks)]
-    samples = {k: np.concatenate([c[k] for c in ordered]) for k in ("static", "feed")}
+    samples = {k: np.concatenate([c[k] for c in ordered]) for k in ordered[0]}
     return Result(setup, nominal_curves(machine, setup), samples, tuple(requirements))
