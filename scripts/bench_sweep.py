@@ -189,6 +189,9 @@ def refined_scan(machine, ns: list[int], repeats: int, dense_max: int = 64) -> l
     for n in ns:
         points = max(4, min(100, 4000 // n))
         strokes = np.linspace(machine.stroke.min, machine.stroke.max, points)
+        # the study backend is cheap enough for more strokes: a batch's fixed costs (the layout of
+        # 1,000 bodies, ~20 ms) would otherwise be a third of its time at N = 1000
+        many = np.linspace(machine.stroke.min, machine.stroke.max, max(32, min(200, 16000 // n)))
 
         def banded_run() -> None:
             for support in SUPPORTS:
@@ -203,12 +206,12 @@ def refined_scan(machine, ns: list[int], repeats: int, dense_max: int = 64) -> l
         def study_run() -> None:
             for support in SUPPORTS:
                 plan = plan_for(machine, support, n, None)
-                solve(plan, layout_batch(plan, strokes), backend="feed")
+                solve(plan, layout_batch(plan, many), backend="feed")
 
         banded_run(), study_run()
         row = {"segments": n, "nv": 6 * (n + 1), "configs": 2 * points,
                "banded_s_per_config": time_it(banded_run, repeats) / (2 * points),
-               "study_s_per_config": time_it(study_run, repeats) / (2 * points)}
+               "study_configs": 2 * len(many), "study_s_per_config": time_it(study_run, repeats) / (2 * len(many))}
         if n <= dense_max:
             dense_run()
             row["dense_s_per_config"] = time_it(dense_run, repeats) / (2 * points)
