@@ -183,21 +183,19 @@ def test_frf_cli_bad_direction_exits_2(capsys) -> None:
     assert code == 2 and "--direction" in capsys.readouterr().err
 
 
-def test_a_dense_frf_or_view_that_would_not_fit_says_what_to_do(capsys, monkeypatch, tmp_path) -> None:
+def test_a_dense_frf_that_would_not_fit_says_what_to_do_and_the_viewer_needs_no_dense_model(
+        capsys, monkeypatch, tmp_path) -> None:
     """A screw too fine for the memory on a dense path is refused naming the need and the way out
-    (frf: its banded path; the viewer: fewer bodies), before any model is built."""
+    (frf: its banded path), before any model is built; the viewer of that screw builds no dense
+    model (the banded path's modes, no Pinocchio Data) and writes its page within the limit."""
     monkeypatch.setenv("BS_PIN_MEMORY_LIMIT", "500 MB")
     assert run_cli(["frf", "--stroke", "0.5", "--segments", "100", "--path", "multibody"]) == 2
     assert capsys.readouterr().err == (
         "bs-pin: error: frf on the multibody path at 606 coordinates needs about 14.7 GB, more than the 500 MB "
         "allowed (BS_PIN_MEMORY_LIMIT): use --path banded (O(N) memory) or fewer screw segments\n")
     page = tmp_path / "view.html"
-    assert run_cli(["view", "--stroke", "0.5", "--segments", "100", "--no-browser", "--html", str(page)]) == 2
-    assert capsys.readouterr().err == (
-        "bs-pin: error: the viewer (one Pinocchio model, every mode) at 606 coordinates needs about 14.7 GB, more "
-        "than the 500 MB allowed (BS_PIN_MEMORY_LIMIT): use fewer screw segments (the viewer needs every mode of "
-        "one Pinocchio model)\n")
-    assert not page.exists()
+    assert run_cli(["view", "--stroke", "0.5", "--segments", "100", "--no-browser", "--html", str(page)]) == 0
+    assert "feed mode" in capsys.readouterr().out and page.stat().st_size > 1e5
 
 
 # ------------------------------------------------------------- the lowest modes only (banded)

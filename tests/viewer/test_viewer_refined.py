@@ -94,9 +94,11 @@ def test_a_page_of_two_hundred_segments_in_well_under_two_gigabytes(tmp_path) ->
     """`bs-pin view --segments 200 --html F`: the page, its peak memory (the child's VmHWM)
     measured at ~0.22 GB; the test holds 2 GB."""
     page = tmp_path / "v.html"
-    # the command in a fresh interpreter that reports its own peak (RUSAGE_SELF: this child only)
-    code = ("import resource, sys; from bs_pin.cli.main import main; rc = main(sys.argv[1:]); "
-            "print('peak_kb', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss); sys.exit(rc)")
+    # the command in a fresh interpreter that reports its own peak, VmHWM (getrusage's maxrss would
+    # keep the forking test worker's resident set across the exec: ~2 GB measured under xdist)
+    code = ("import re, sys; from bs_pin.cli.main import main; rc = main(sys.argv[1:]); "
+            "print('peak_kb', re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1)); "
+            "sys.exit(rc)")
     done = subprocess.run([sys.executable, "-c", code, "view", "--stroke", "0.9", "--segments", "200",
                            "--html", str(page), "--no-browser"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr

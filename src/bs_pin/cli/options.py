@@ -280,11 +280,11 @@ def study_options_from_args(args: argparse.Namespace, machine: Machine | None = 
     if segments == AUTO:
         if machine is None:  # checking the options alone: N comes with the machine
             return StudyOptions(path=args.path, jobs=args.jobs)
-        segments = refined_segments(args, machine)
+        segments = stroke_refinement(args, machine)
     return StudyOptions(path=args.path, jobs=args.jobs, segments=check_segments(segments))
 
 
-def refined_segments(args: argparse.Namespace, machine: Machine) -> int:
+def stroke_refinement(args: argparse.Namespace, machine: Machine) -> int:
     """N of :func:`bs_pin.studies.paper.refinement` (kept in ``args.refinement`` for the outputs)."""
     args.refinement = refinement(machine)
     return args.refinement.segments

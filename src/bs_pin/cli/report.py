@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     args.segments = 3  # the paper's studies and findings: the three-block screw
     machine, how = options.machine_from_args(args), options.study_options_from_args(args)
     plan = options.plan_from_args(args, machine)
-    segments = options.refined_segments(args, machine) if segments == options.AUTO else check_segments(segments)
+    segments = options.stroke_refinement(args, machine) if segments == options.AUTO else check_segments(segments)
     # the report is written into a fresh sibling folder and swapped in at the end: the folder
     # is the complete old report or the complete new one, never a mix
     with staged_folder(out) as stage:
