@@ -192,6 +192,36 @@ def test_two_dask_workers_give_the_one_process_numbers() -> None:
         np.testing.assert_allclose(two.samples[key], one.samples[key], rtol=1e-12, atol=0.0)
 
 
+@pytest.mark.slow
+def test_a_worker_killed_during_a_run_costs_time_not_numbers() -> None:
+    """One of two Dask worker processes killed (SIGKILL) once the first chunk is in: the
+    scheduler runs its chunks on the other (retries), the run finishes with every chunk, and the
+    numbers are the one-process numbers."""
+    import os
+    import signal
+
+    from distributed import Client, LocalCluster
+
+    m = reference_machine()
+    setup = setup_of(parse_spec("nut.axial", "±20 %", m.nut.axial), n=32, points=5, chunk=8)
+    one = unc.run(m, setup)
+    killed: list[int] = []
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      env={"OPENBLAS_NUM_THREADS": "1"}) as cluster, Client(cluster) as client:
+        pids = sorted(client.run(os.getpid).values())
+
+        def kill_one(index: int, arrays) -> None:
+            if not killed:
+                os.kill(pids[0], signal.SIGKILL)
+                killed.append(pids[0])
+
+        two = unc.run(m, setup, mapper=unc.dask_mapper(client), on_chunk=kill_one)
+        assert pids[0] not in client.run(os.getpid).values()  # that worker is gone (its nanny started another)
+    assert killed and setup.chunks == 12
+    for key in ("static", "feed"):
+        np.testing.assert_allclose(two.samples[key], one.samples[key], rtol=1e-12, atol=0.0)
+
+
 def test_a_run_resumed_from_its_chunks_gives_the_numbers_of_one_run() -> None:
     m = reference_machine()
     setup = setup_of(parse_spec("nut.axial", "±20 %", m.nut.axial), n=16, points=5, chunk=8)
