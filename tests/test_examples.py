@@ -143,3 +143,26 @@ def test_the_uncertainty_example_bands_the_answers_and_names_what_matters(in_tmp
     st = data["supports"]["fixed-fixed"]["sobol"]["min_static_axial_stiffness_n_per_m"]["ST"]
     assert max(st, key=st.get) == "nut.axial"
     assert (in_tmp / "uncertainty_bands.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_the_refined_map_is_the_study_backends_and_near_the_three_block_one(in_tmp: Path, capsys) -> None:
+    """examples/refined_map.py: a refined placement map through sweep(..., modes=False), each
+    placement as the full banded path finds it, within a percent of the paper's map here."""
+    from bs_pin.model.layout import build_layout_batch
+    from bs_pin.solvers import banded
+    from bs_pin.solvers.plan import plan_of
+
+    namespace = runpy.run_path(str(EXAMPLES / "refined_map.py"))
+    maps = namespace["main"](["--segments", "26", "--grid", "5", "3"])
+    refined, three = maps["N = 26"], maps["three blocks"]
+    assert refined.shape == (3, 5) and np.max(np.abs(refined / three - 1)) < 0.01
+    m = bs_pin.reference_machine()
+    stroke = 0.6 * m.stroke.min + 0.4 * m.stroke.max
+    half_u, half_v = m.table.size[0] / 2 - m.workpiece.side / 2, m.table.size[1] / 2 - m.workpiece.side / 2
+    corner = bs_pin.Workpiece(m.workpiece.mass, (half_u, -half_v), m.workpiece.side)
+    batch = build_layout_batch(m, [stroke], "fixed-fixed", [corner], 26)
+    full = banded.lowest_modes(plan_of(batch, m, m.workpiece.side), batch)
+    assert refined[0, -1] == pytest.approx(full.feed_mode_hz[0], rel=1e-9)
+    out = capsys.readouterr().out
+    assert "placements needed the banded path" in out and (in_tmp / "refined_map.png").exists()
