@@ -160,6 +160,60 @@ def ball_by_ball(axial: float, rows: int, alpha: float, spread: float, balls: in
     return k * axial / k[0, 0]
 
 
+def rows_of_balls(axial: float, arrangement: str, alpha: float, width: float, pitch_radius: float,
+                  balls: int = 13) -> np.ndarray:
+    """The 6 x 6 stiffness about the set's middle (x along the axis) of its rows side by side,
+    ``width`` apart, each a ring of balls on ``pitch_radius``, each ball a spring along its
+    contact line through the ball centre, leaning towards or away from the motor as the row
+    faces (catalogue.ROW_FACING); scaled to the set's axial rigidity."""
+    from bs_pin.model.catalogue import ROW_FACING
+
+    facing = ROW_FACING[arrangement]
+    k = np.zeros((6, 6))
+    for i, f in enumerate(facing):
+        x = (i - (len(facing) - 1) / 2) * width
+        for j in range(balls):
+            psi = 2 * math.pi * (j + 0.17) / balls
+            ball = np.array([x, pitch_radius * math.cos(psi), pitch_radius * math.sin(psi)])
+            n = np.array([f * math.sin(alpha), -math.cos(alpha) * math.cos(psi), -math.cos(alpha) * math.sin(psi)])
+            w = np.concatenate([n, np.cross(ball, n)])
+            k += np.outer(w, w)
+    return k * axial / k[0, 0]
+
+
+@pytest.mark.parametrize("arrangement", sorted(ARRANGEMENT_ROWS))
+@pytest.mark.parametrize("degrees", [15.0, 40.0, 60.0, 75.0])
+def test_a_bearing_set_from_its_rows_width_and_pitch_radius_is_its_balls(arrangement: str, degrees: float) -> None:
+    """The load centres from the rows' width and pitch radius: radial, the elastic centre (where
+    the ball sum's radial-tilt coupling vanishes) and the tilt about it, against the balls."""
+    alpha, axial, width, radius = math.radians(degrees), 900e6, 0.015, 0.032
+    radial, tilt, centre = bearing_set(axial, arrangement, alpha, row_width=width, pitch_radius=radius)
+    k = rows_of_balls(axial, arrangement, alpha, width, radius)
+    assert radial == pytest.approx(k[1, 1], rel=1e-12) and radial == pytest.approx(k[2, 2], rel=1e-12)
+    # a force along y at x_c turns about z: K[1, 5] = k x_c; about the elastic centre it vanishes
+    assert centre == pytest.approx(k[1, 5] / k[1, 1], abs=1e-12 * width)
+    assert tilt == pytest.approx(k[5, 5] - k[1, 5] ** 2 / k[1, 1], rel=1e-9)
+    assert tilt == pytest.approx(k[4, 4] - k[2, 4] ** 2 / k[2, 2], rel=1e-9)
+    # the mean of the rows' leans: none for a set facing both ways alike, a third of a row's for
+    # DBD and DFD, a whole row's for a tandem set
+    lean = {"DB": 0, "DF": 0, "DBB": 0, "DFF": 0, "DBD": -1 / 3, "DFD": 1 / 3, "DT": 1, "DTD": 1, "DTT": 1}
+    assert centre == pytest.approx(lean[arrangement] * radius * math.tan(alpha), abs=1e-15)
+
+
+def test_a_back_to_back_pair_is_wider_than_face_to_face() -> None:
+    """DB spreads its load centres outward (w + 2 R tan alpha), DF inward (|w - 2 R tan alpha|),
+    DT keeps the rows' own distance w: the O arrangement tilts stiffest."""
+    from bs_pin.model.catalogue import load_centres
+
+    alpha, w, r = math.radians(60.0), 0.015, 0.032
+    lever = r * math.tan(alpha)
+    for arrangement, spread in (("DB", w + 2 * lever), ("DF", abs(w - 2 * lever)), ("DT", w)):
+        a, b = load_centres(arrangement, alpha, row_width=w, pitch_radius=r)
+        assert abs(b - a) == pytest.approx(spread, rel=1e-12), arrangement
+    tilts = {a: bearing_set(900e6, a, alpha, row_width=w, pitch_radius=r)[1] for a in ("DB", "DF", "DT")}
+    assert tilts["DB"] > tilts["DF"] and tilts["DB"] > tilts["DT"]
+
+
 @pytest.mark.parametrize("arrangement", sorted(ARRANGEMENT_ROWS))
 @pytest.mark.parametrize("degrees", [15.0, 30.0, 45.0, 60.0, 75.0])
 def test_a_bearing_set_is_its_rings_of_balls(arrangement: str, degrees: float) -> None:
@@ -167,7 +221,8 @@ def test_a_bearing_set_is_its_rings_of_balls(arrangement: str, degrees: float) -
     axial rigidity matched): K_r = K_a cot^2(alpha) / 2, tilt sum_i k_r x_i^2."""
     alpha, spread, axial = math.radians(degrees), 0.04, 900e6
     rows = ARRANGEMENT_ROWS[arrangement]
-    radial, tilt = bearing_set(axial, arrangement, alpha, spread)
+    radial, tilt, centre = bearing_set(axial, arrangement, alpha, spread)
+    assert centre == pytest.approx(0.0, abs=1e-15)
     k = ball_by_ball(axial, rows, alpha, spread, same_way=arrangement.startswith("DT"))
     assert radial == pytest.approx(k[1, 1], rel=1e-12) and radial == pytest.approx(k[2, 2], rel=1e-12)
     assert tilt == pytest.approx(k[4, 4], rel=1e-12) and tilt == pytest.approx(k[5, 5], rel=1e-12)

@@ -65,7 +65,7 @@ def test_a_radial_only_far_bearing_is_read_and_shown_and_refuses_fixed_fixed(cap
 def test_a_far_bearing_from_catalogue_values() -> None:
     m = machine_from_toml(REFERENCE_TOML + '\n[far_bearing]\ncatalogue_axial = "600 N/um"\narrangement = "db"\n'
                                            'spread = "40 mm"\n')
-    radial, tilt = catalogue.bearing_set(600e6, "DB", catalogue.SUPPORT_BEARING_ANGLE_RAD, 0.04)
+    radial, tilt, _ = catalogue.bearing_set(600e6, "DB", catalogue.SUPPORT_BEARING_ANGLE_RAD, 0.04)
     assert (m.far_bearing.axial, m.far_bearing.radial, m.far_bearing.tilt) == pytest.approx((600e6, radial, tilt))
     assert m.far_bearing.radial == pytest.approx(100e6)
     assert m.source("far_bearing.radial").startswith("catalogue_axial x cot^2")

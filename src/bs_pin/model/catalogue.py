@@ -55,18 +55,45 @@ def nut_axial_stiffness(rigidity: float, preload: float, dynamic_load_rating: fl
     return factor * rigidity * (preload / (NUT_REFERENCE_PRELOAD * dynamic_load_rating)) ** (1.0 / 3.0)
 
 
+# Which way each row's contact lines meet the axis, row by row from the motor end: -1 towards
+# it, +1 away. Back-to-back (B, "O") rows lean outward, face-to-face (F, "X") inward, tandem (T)
+# the same way; a 3- or 4-row set is a tandem group set against another as its letters say
+# (DBD: a tandem pair back-to-back with one row).
+ROW_FACING = {"DB": (-1, 1), "DF": (1, -1), "DT": (1, 1), "DBD": (-1, -1, 1), "DFD": (1, 1, -1),
+              "DTD": (1, 1, 1), "DBB": (-1, -1, 1, 1), "DFF": (1, 1, -1, -1), "DTT": (1, 1, 1, 1)}
+
+
+def load_centres(arrangement: str, contact_angle: float, spread: float | None = None,
+                 row_width: float | None = None, pitch_radius: float | None = None) -> list[float] | None:
+    """[m] each row's load centre on the axis, from the set's middle: from the rows' width w and
+    the balls' pitch radius R, row i at ``x_i = (i - (n - 1)/2) w`` and its centre at
+    ``x_i + f_i R tan(alpha)`` (f_i its :data:`ROW_FACING`); else evenly over ``spread``; None
+    without either."""
+    rows = ARRANGEMENT_ROWS[arrangement]
+    if row_width is not None and pitch_radius is not None:
+        lever = pitch_radius * math.tan(contact_angle)
+        return [(i - (rows - 1) / 2.0) * row_width + f * lever for i, f in enumerate(ROW_FACING[arrangement])]
+    if spread is not None:
+        return [spread * (i / (rows - 1) - 0.5) for i in range(rows)]
+    return None
+
+
 def bearing_set(axial: float, arrangement: str, contact_angle: float = SUPPORT_BEARING_ANGLE_RAD,
-                spread: float | None = None) -> tuple[float, float | None]:
-    """(radial [N/m], tilt [N*m/rad] or None without ``spread``) of a bearing set from its
-    catalogue axial rigidity [N/m], arrangement, contact angle [rad] and load-centre spread [m]."""
+                spread: float | None = None, row_width: float | None = None,
+                pitch_radius: float | None = None) -> tuple[float, float | None, float]:
+    """(radial [N/m], tilt [N*m/rad] about the elastic centre or None without the rows'
+    geometry, the elastic centre [m] from the set's middle) of a bearing set from its catalogue
+    axial rigidity [N/m], arrangement, contact angle [rad], and its load-centre spread [m] or
+    its rows' width and pitch radius [m] (:func:`load_centres`)."""
     rows = ARRANGEMENT_ROWS[arrangement]
     # a ring of balls: each ball's radial share is cot^2(alpha) times its axial one, along cos psi
     per_row_radial = axial / rows / math.tan(contact_angle) ** 2 / 2.0
     radial = rows * per_row_radial
-    if spread is None:
-        return radial, None
-    positions = [spread * (i / (rows - 1) - 0.5) for i in range(rows)]
-    return radial, per_row_radial * sum(x * x for x in positions)
+    centres = load_centres(arrangement, contact_angle, spread, row_width, pitch_radius)
+    if centres is None:
+        return radial, None, 0.0
+    middle = sum(centres) / rows  # the rows' radial springs are equal: their mean is the elastic centre
+    return radial, per_row_radial * sum((x - middle) ** 2 for x in centres), middle
 
 
 def guide_normal(radial: float, reverse_radial: float) -> float:

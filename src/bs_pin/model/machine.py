@@ -251,13 +251,19 @@ def _resolve_nut(r: _Resolution) -> None:
 
 def _resolve_bearing(r: _Resolution) -> None:
     if "catalogue_axial" not in r.given:
-        r.unused(("arrangement", "contact_angle", "spread"), f"{r.section}.catalogue_axial")
+        r.unused(("arrangement", "contact_angle", "spread", "row_width", "pitch_radius"), f"{r.section}.catalogue_axial")
         return
     r.need(("catalogue_axial", "arrangement"), "a catalogue bearing set needs")
     axial, arrangement = r.values.pop("catalogue_axial"), r.values.pop("arrangement")
     angle = r.values.pop("contact_angle", catalogue.SUPPORT_BEARING_ANGLE_RAD)
     spread = r.values.pop("spread", None)
-    radial, tilt = catalogue.bearing_set(axial, arrangement, angle, spread)
+    width, pitch = r.values.pop("row_width", None), r.values.pop("pitch_radius", None)
+    if (width is None) != (pitch is None):
+        r.need(("row_width", "pitch_radius"), "the rows' geometry needs both of")
+    if width is not None and spread is not None:
+        raise ConfigError(f"{r.section}.spread", r.given["spread"], "give the load-centre spread or the rows' "
+                          "row_width and pitch_radius, not both", r.where("spread"))
+    radial, tilt, centre = catalogue.bearing_set(axial, arrangement, angle, spread, width, pitch)
     r.derive("axial", axial, f"catalogue_axial of the {arrangement} set", ("catalogue_axial",))
     if "radial" not in r.given:
         r.derive("radial", radial, f"catalogue_axial x cot^2(contact angle {math.degrees(angle):g} deg)",
@@ -266,9 +272,17 @@ def _resolve_bearing(r: _Resolution) -> None:
         if tilt is None:
             raise ConfigError("bearing.tilt", None, "missing key in [bearing]: a catalogue bearing set "
                               "needs its tilt rigidity, or bearing.spread (the rows' load-centre "
-                              "spread) to derive it from", r.where(None))
-        r.derive("tilt", float(tilt), f"rows of the {arrangement} set over spread {spread:g} m",
-                 ("catalogue_axial", "arrangement", "spread"))
+                              "spread) or bearing.row_width and bearing.pitch_radius to derive it from",
+                              r.where(None))
+        if width is not None:
+            centres = ", ".join(f"{1e3 * x:+.1f}" for x in catalogue.load_centres(arrangement, angle, None, width, pitch))
+            r.derive("tilt", float(tilt), f"rows of the {arrangement} set, {width:g} m wide, pitch radius {pitch:g} m: "
+                     f"load centres {centres} mm, tilt about their elastic centre at {1e3 * centre:+.2f} mm "
+                     "(the spring acts at the set's middle)",
+                     ("catalogue_axial", "arrangement", "row_width", "pitch_radius"))
+        else:
+            r.derive("tilt", float(tilt), f"rows of the {arrangement} set over spread {spread:g} m",
+                     ("catalogue_axial", "arrangement", "spread"))
 
 
 def _resolve_guides(r: _Resolution) -> None:
