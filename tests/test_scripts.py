@@ -29,6 +29,26 @@ def test_bench_json_has_the_contract_keys_and_sane_ratios() -> None:
     assert all(data[key] > 0 for key in refined)
     floors = {f"{p}_{k}_s_per_config" for p in ("floor", "floor_n100") for k in ("banded_lapack", "dense_subset", "ritz")}
     assert set(data) >= floors and all(data[key] > 0 for key in floors)
+    study = {"study_refined_s_per_config", "study_n100_s_per_config", "study_fast_s_per_config"}
+    assert set(data) >= study | {"study_refined_over_fast", "study_n100_over_fast", "study_kernel"}
+    assert all(data[key] > 0 for key in study)
+    assert data["study_refined_over_fast"] == pytest.approx(data["study_refined_s_per_config"] / data["study_fast_s_per_config"])
+
+
+@pytest.mark.slow
+def test_the_sobol_indices_converge_on_the_quadrature_as_n_grows() -> None:
+    """scripts/sobol_convergence.py: the bootstrap intervals narrow from N = 64 to 256, and the
+    first-order indices lie within them (and 0.05) of the 10 x 10 quadrature of the same model."""
+    out = run(str(SCRIPTS / "sobol_convergence.py"), "--max", "256", "--json")
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    rows, reference = data["rows"], data["quadrature_S1"]
+    assert [r["base_samples"] for r in rows] == [64, 128, 256]
+    for field in ("nut.axial", "table.mass"):
+        conf = [r["S1_conf"][field] for r in rows]
+        assert conf[2] < conf[1] < conf[0]
+        last = rows[-1]
+        assert abs(last["S1"][field] - reference[field]) < last["S1_conf"][field] + 0.05
 
 
 def test_committed_urdf_models_are_current() -> None:
