@@ -63,6 +63,13 @@ def test_an_assignment_and_a_replaced_machine() -> None:
     assert parse_assignment("nut.axial=±20 %") == ("nut.axial", "±20 %")
     with pytest.raises(ConfigError):
         parse_assignment("nut.axial")
+    # the machine file's table, inline on the command line, is the same distribution
+    field, spec = parse_assignment('table.mass={ distribution = "lognormal", sd_factor = 1.3 }')
+    assert (field, spec) == ("table.mass", {"distribution": "lognormal", "sd_factor": 1.3})
+    assert parse_spec(field, spec, 300.0).describe() == parse_spec(field, {"distribution": "lognormal",
+                                                                           "sd_factor": 1.3}, 300.0).describe()
+    with pytest.raises(ConfigError, match="not a TOML inline table"):
+        parse_assignment("table.mass={ distribution = lognormal }")
     m = reference_machine()
     other = replace_fields(m, {"nut.axial": 5e8, "table.size[1]": 0.7})
     assert other.nut.axial == 5e8 and other.table.size == (m.table.size[0], 0.7, m.table.size[2])

@@ -276,12 +276,22 @@ def parse_joint(spec: Any, nominal: Mapping[str, float]) -> JointLognormal:
                           json.dumps(dict(spec), sort_keys=True))
 
 
-def parse_assignment(text: str) -> tuple[str, str]:
-    """``FIELD=SPEC`` of ``--uncertain``: (field, spec)."""
+def parse_assignment(text: str) -> tuple[str, str | dict[str, Any]]:
+    """``FIELD=SPEC`` of ``--uncertain``: (field, spec), the spec as the machine file writes it
+    (``±X %``, ``±X <unit>``, or an inline table ``{ distribution = "lognormal", sd_factor = 1.3 }``,
+    read as TOML)."""
     field, sep, spec = text.partition("=")
     if not sep or not field.strip() or not spec.strip():
         raise ConfigError("uncertain", text, "must be FIELD=SPEC, e.g. \"nut.axial=±20 %\"")
-    return field.strip(), spec.strip()
+    spec = spec.strip()
+    if spec.startswith("{"):
+        import tomllib
+
+        try:
+            return field.strip(), dict(tomllib.loads(f"spec = {spec}")["spec"])
+        except tomllib.TOMLDecodeError as err:
+            raise ConfigError(f"uncertainty.{field.strip()}", spec, f"is not a TOML inline table ({err})") from None
+    return field.strip(), spec
 
 
 def replace_fields(machine, values: Mapping[str, float]):
