@@ -42,11 +42,11 @@ run: system-deps $(PYTHON)
 # The whole suite, in parallel over the machine's cores (pytest-xdist); every test has the
 # time limit of pyproject.toml, so a hang fails naming the test.
 test: install-all
-	$(PYTHON) -m pytest -q -n auto
+	$(PYTHON) -m pytest -q -n auto --dist loadgroup
 
 # The edit loop: every test not marked slow (each of those needs more than a few seconds).
 test-fast: install-all
-	$(PYTHON) -m pytest -q -n auto -m "not slow"
+	$(PYTHON) -m pytest -q -n auto --dist loadgroup -m "not slow"
 
 # The suite under other CPUs' kernels (docs/testing.md): numpy's OpenBLAS picks its kernels by
 # CPU, OPENBLAS_CORETYPE forces another CPU's (SkylakeX only where this CPU has AVX-512), and
@@ -62,7 +62,7 @@ test-portability: install-all
 	    *) set -- env OPENBLAS_CORETYPE=$$lane;; \
 	  esac; \
 	  echo "== $$lane"; \
-	  "$$@" $(PYTHON) -m pytest -q -n auto -p no:cacheprovider > .portability-$$lane.log 2>&1 || status=1; \
+	  "$$@" $(PYTHON) -m pytest -q -n auto --dist loadgroup -p no:cacheprovider > .portability-$$lane.log 2>&1 || status=1; \
 	  summary="$$summary$$lane: $$(tail -n 1 .portability-$$lane.log)\n"; \
 	  tail -n 1 .portability-$$lane.log; \
 	done; \

@@ -272,3 +272,6 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if SLOW_FIXTURES & set(getattr(item, "fixturenames", ())) and item.path.name in {
                 "test_report.py", "test_validation.py", "test_calibration.py", "test_fe.py"}:
             item.add_marker(pytest.mark.slow)
+            # one xdist worker per such module (make test: --dist loadgroup): spread over two,
+            # each would build the fixture (a whole report: 50 s) for itself
+            item.add_marker(pytest.mark.xdist_group(item.path.name))

@@ -5,7 +5,8 @@ contact and the servo rotor; its numba kernel held to its numpy version to 1e-12
 
 Measured on the reference machine (N = 33, 100): the feed frequency agrees with the banded
 backend to 9e-13 relative at most, the static stiffness to 3e-12; the kernel with the numpy
-version to 3e-14 and 6e-14 (on ill-conditioned random machines 1.1e-12).
+version to 3e-14 and 6e-14 (the static stiffness on ill-conditioned random machines up to
+kappa(A) eps, 1.1e-11 measured).
 """
 
 from __future__ import annotations
@@ -49,7 +50,12 @@ def _check(m, support, strokes, workpiece, segments, kernels=KERNELS, between=1e
         a, b = results["numpy"], results["numba"]
         np.testing.assert_array_equal(a.feed_mode, b.feed_mode)
         np.testing.assert_allclose(a.feed_mode_hz, b.feed_mode_hz, rtol=between)
-        np.testing.assert_allclose(a.static_axial_stiffness_n_per_m, b.static_axial_stiffness_n_per_m, rtol=between)
+        # two orders of one solve of K x = g differ by up to kappa(A) eps
+        d, b_, _ = banded.band_blocks(plan, plans.assemble(plan, batch))
+        lam = np.linalg.eigvalsh(banded.band_to_dense(d, b_)[:, :plan.nv, :plan.nv])
+        kappa = float(np.max(lam[:, -1] / lam[:, 0]))
+        np.testing.assert_allclose(a.static_axial_stiffness_n_per_m, b.static_axial_stiffness_n_per_m,
+                                   rtol=max(between, kappa * np.finfo(float).eps))
         np.testing.assert_array_equal(a.fallback, b.fallback)
     return results
 
@@ -62,8 +68,8 @@ def test_the_study_backend_equals_the_banded_one_on_random_machines(data) -> Non
     support = data.draw(st.sampled_from(m.mountings))
     strokes = np.linspace(m.stroke.min, m.stroke.max, data.draw(st.integers(2, 9)))
     # the two kernels solve K x = g in other orders: on an ill-conditioned random machine (a
-    # thin screw, stiffnesses spread x100) their static stiffnesses differ by kappa eps, 1.1e-12
-    # measured; on the reference machine and its variants below, 1e-12 holds (6e-14 measured)
+    # thin screw, stiffnesses spread x100) their static stiffnesses differ by up to kappa eps
+    # (1.1e-11 measured); on the reference machine and its variants below, 1e-12 holds (6e-14)
     _check(m, support, strokes, data.draw(workpieces(m)), data.draw(st.integers(24, 60)), between=1e-11)
 
 
