@@ -180,7 +180,7 @@ OUTPUT_COMMANDS = [
     ["frf", "--stroke", "0.9", "--points", "10", "--png"],
     ["view", "--stroke", "0.9", "--no-browser", "--html"],
     ["study", "position", "--out"],
-    ["report", "--no-fe", "--no-viewer", "--out"],
+    ["report", "--no-fe", "--no-viewer", "--segments", "8", "--out"],
 ]
 
 

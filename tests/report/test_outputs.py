@@ -82,10 +82,10 @@ def test_a_failed_run_leaves_no_folder(argv, tmp_path: Path, capsys) -> None:
 @pytest.mark.slow
 def test_a_report_replaces_an_earlier_report_whole(tmp_path: Path, capsys) -> None:
     out = tmp_path / "report"
-    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer"]) == 0
+    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer", "--segments", "8"]) == 0
     assert (out / FOLDER_MARKER).exists() and (out / "index.html").exists()
     (out / "from-the-first-run.txt").write_text("old")
-    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer"]) == 0
+    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer", "--segments", "8"]) == 0
     assert not (out / "from-the-first-run.txt").exists()  # nothing of the old run is mixed in
     assert "replaced whole" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]  # no staging folder left
@@ -107,9 +107,14 @@ def test_an_existing_output_file_is_replaced_with_a_note(tmp_path: Path, capsys)
     assert main(["urdf", "--stroke", "0.9", "-o", str(target), "--force"]) == 0  # the old flag: accepted
 
 
+# the refined screw of these reports: what is tested is the folder, not the refinement rule (the
+# report's auto N is its fixture's business, tests/report/test_report.py)
+FAST_REFINED = ("--segments", "8")
+
+
 def _interrupted_report(out: Path, delay_s: float, sig: int) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen([*BS_PIN, "report", "--out", str(out), "--no-fe"], stdout=subprocess.PIPE,
+    proc = subprocess.Popen([*BS_PIN, "report", "--out", str(out), "--no-fe", *FAST_REFINED], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(delay_s)  # the moment of the interrupt is what is drawn at random: not a readiness wait
@@ -123,7 +128,7 @@ def test_an_interrupt_at_any_moment_leaves_the_old_report_or_the_new_one(tmp_pat
     """Ctrl-C (and SIGTERM) at random moments of a report run into a folder holding an earlier
     report: exit 130 (143) and one line, or a finished run; the folder is always one whole run."""
     out = tmp_path / "report"
-    assert main(["report", "--out", str(out), "--no-fe"]) == 0  # as the interrupted runs below
+    assert main(["report", "--out", str(out), "--no-fe", *FAST_REFINED]) == 0  # as the interrupted runs below
     old = {p.name: p.read_bytes() for p in out.iterdir()}
     rng = random.Random(20261215)
     for trial in range(5):
