@@ -198,7 +198,8 @@ def feed_numpy(plan: SweepPlan, asm: Assembled):
             y = solve_shifted(s_inv[:, a], g[:, a], zt[a])
             yy = np.einsum("ni,ni->n", y, y)
             rn = sig[a] + np.einsum("ni,ni->n", y, zt[a]) / yy
-            step = np.sqrt(np.einsum("ni,ni->n", *(2 * (zt[a] - (rn - sig[a])[:, None] * y,))) / yy)
+            left = zt[a] - (rn - sig[a])[:, None] * y  # (A - rho E) w
+            step = np.sqrt(np.einsum("ni,ni->n", left, left) / yy)
             zt[a] = y / np.sqrt(yy)[:, None]
             active[a] = ~(step < RESIDUAL * rn)
         az = band_matvec(d[todo], b[todo], zt)  # the residual the proof uses, from A itself
