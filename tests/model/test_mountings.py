@@ -62,6 +62,20 @@ def test_a_radial_only_far_bearing_is_read_and_shown_and_refuses_fixed_fixed(cap
     assert capsys.readouterr().err.count("\n") == 1
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("study", ["stroke", "mass", "position", "map"])
+def test_a_study_of_an_axis_with_a_radial_only_far_bearing_takes_the_mounting_it_can(study: str, capsys,
+                                                                                     tmp_path) -> None:
+    """`bs-pin study` on a deep-groove far bearing: the fixed-floating rows alone, and a note
+    that fixed-fixed is not studied (it was a refusal)."""
+    path = tmp_path / "axis.toml"
+    path.write_text(REFERENCE_TOML + DEEP_GROOVE, encoding="utf-8")
+    assert main(["study", study, "--machine", str(path), "--out", str(tmp_path / "s")]) == 0
+    assert "note: fixed-fixed not studied: the far bearing carries no axial load" in capsys.readouterr().err
+    rows = (tmp_path / "s" / f"{study}.csv").read_text().splitlines()[1:]
+    assert rows and all(r.startswith("fixed-floating,") for r in rows)
+
+
 def test_a_far_bearing_from_catalogue_values() -> None:
     m = machine_from_toml(REFERENCE_TOML + '\n[far_bearing]\ncatalogue_axial = "600 N/um"\narrangement = "db"\n'
                                            'spread = "40 mm"\n')

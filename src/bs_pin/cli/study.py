@@ -62,26 +62,31 @@ def run(args: argparse.Namespace) -> int:
     nu, nv = plan.map_grid
     totals = {"stroke": args.points, "mass": args.points, "position": len(plan.placements_m),
               "map": nu * nv}
-    bar, tick = options.progress_bar(len(SUPPORTS) * totals[args.study], f"study {args.study}")
+    # the paper's two mountings, as far as the axis takes them (a radial-only far bearing: no fixed-fixed)
+    supports = [s for s in SUPPORTS if s in machine.mountings]
+    if len(supports) < len(SUPPORTS):
+        print(f"note: {', '.join(s for s in SUPPORTS if s not in supports)} not studied: the far bearing carries "
+              "no axial load (far_bearing.axial = 0)", file=sys.stderr)
+    bar, tick = options.progress_bar(len(supports) * totals[args.study], f"study {args.study}")
     with bar:
         if args.study == "stroke":
             strokes = paper.even_points(machine.stroke.min, machine.stroke.max, args.points)
-            data = [paper.stroke_sweep(machine, s, strokes, how=how, progress=tick) for s in SUPPORTS]
+            data = [paper.stroke_sweep(machine, s, strokes, how=how, progress=tick) for s in supports]
             table = (build.write_stroke_csv, data)
             fig = plots.stroke_figure(data)
         elif args.study == "mass":
             data = [paper.mass_sweep(machine, s, paper.even_points(0.0, max(plan.masses_kg), args.points),
-                                     stroke_m=plan.stroke_m, how=how, progress=tick) for s in SUPPORTS]
+                                     stroke_m=plan.stroke_m, how=how, progress=tick) for s in supports]
             table = (build.write_mass_csv, data)
             fig = plots.mass_figure(data, plan.masses_kg)
         elif args.study == "position":
             data = [paper.position_study(machine, s, plan.placements_m, plan.stroke_m, how=how, progress=tick)
-                    for s in SUPPORTS]
+                    for s in supports]
             table = (build.write_position_csv, data)
             fig = plots.position_figure(data)
         else:
             data = [paper.surface_map(machine, s, nu, nv, stroke_m=plan.stroke_m, how=how, progress=tick)
-                    for s in SUPPORTS]
+                    for s in supports]
             table = (build.write_map_csv, data)
             fig = plots.map_figure(data, machine)
     # the folder is made only now, when there is something to put in it
