@@ -68,10 +68,12 @@ def test_the_study_backend_equals_the_banded_one_on_random_machines(data) -> Non
     m = data.draw(machines())
     support = data.draw(st.sampled_from(m.mountings))
     strokes = np.linspace(m.stroke.min, m.stroke.max, data.draw(st.integers(2, 9)))
-    # the two kernels solve K x = g in other orders: on an ill-conditioned random machine (a
-    # thin screw, stiffnesses spread x100) their static stiffnesses differ by up to kappa eps
-    # (1.1e-11 measured); on the reference machine and its variants below, 1e-12 holds (6e-14)
-    _check(m, support, strokes, data.draw(workpieces(m)), data.draw(st.integers(24, 60)), between=1e-11)
+    # the two kernels solve in other orders: on an ill-conditioned random machine (a thin screw,
+    # stiffnesses spread x100) their static stiffnesses differ by up to kappa eps (1.1e-11
+    # measured) and their feed modes by up to 2.8e-11 (under OPENBLAS_CORETYPE=Prescott: the
+    # residual of a Rayleigh quotient is computed to eps |A|, large beside rho there); on the
+    # reference machine and its variants below, 1e-12 holds (6e-14 measured)
+    _check(m, support, strokes, data.draw(workpieces(m)), data.draw(st.integers(24, 60)), between=1e-10)
 
 
 @pytest.mark.slow
