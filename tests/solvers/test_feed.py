@@ -138,13 +138,13 @@ def test_the_shifted_factor_solves_and_counts_like_lapack() -> None:
     a = banded.band_to_dense(d, b)
     lam = np.linalg.eigvalsh(a)
     sigma = np.array([lam[0, 0] - 1.0, 0.5 * (lam[1, 7] + lam[1, 8]), 0.5 * (lam[2, 20] + lam[2, 21]), lam[3, -1] + 1])
-    s_inv, g, negative = feed.factor_shifted(d, b, sigma)
+    s_inv, g, negative = banded.factor_shifted(d, b, sigma)
     assert negative.tolist() == [0, 8, 21, 30]
     r = rng.standard_normal((4, 30))
-    x = feed.solve_shifted(s_inv, g, r)
+    x = banded.solve_shifted(s_inv, g, r)
     expected = np.linalg.solve(a - sigma[:, None, None] * np.eye(30), r[:, :, None])[:, :, 0]
     np.testing.assert_allclose(x, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
-    np.testing.assert_allclose(feed.band_matvec(d, b, r), (a @ r[:, :, None])[:, :, 0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(banded.band_matvec(d, b, r), (a @ r[:, :, None])[:, :, 0], rtol=1e-12, atol=1e-12)
 
 
 @pytest.mark.skipif(not _feed_kernel.AVAILABLE, reason="numba is not installed")

@@ -137,17 +137,54 @@ def solve_factored(f: Factor, r: np.ndarray) -> np.ndarray:
 
 def negative_count(d: np.ndarray, b: np.ndarray, sigma: np.ndarray) -> np.ndarray:
     """The number of eigenvalues of A below sigma (n,), by Sylvester's law of inertia: the
-    negative eigenvalues of the Schur complements S_0 = D_0 - sigma E,
-    S_(i+1) = D_(i+1) - sigma E - B_i S_i^-1 B_i^T of the block LDL^T factorisation."""
+    negative eigenvalues of the Schur complements of the block LDL^T factor of A - sigma E
+    (:func:`factor_shifted`)."""
+    return factor_shifted(d, b, sigma)[2]
+
+
+def factor_shifted(d: np.ndarray, b: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The block LDL^T factor of ``A - sigma E`` (block tridiagonal, D (n, blocks, s, s),
+    B (n, blocks - 1, s, s); sigma (n,)), symmetric indefinite: the inverses of the Schur
+    complements S_i (blocks, n, s, s), G_i = B_i S_i^-1 (blocks - 1, n, s, s), and the number
+    of negative eigenvalues of A - sigma E (n,) (Sylvester: the inertia of the S_i)."""
     n, blocks, s, _ = d.shape
     eye = np.eye(s) * sigma[:, None, None]
-    schur = np.empty((blocks, n, s, s))
-    schur[0] = d[:, 0] - eye
-    for i in range(blocks - 1):
-        nxt = d[:, i + 1] - eye - b[:, i] @ np.linalg.solve(schur[i], np.swapaxes(b[:, i], 1, 2))
-        schur[i + 1] = 0.5 * (nxt + np.swapaxes(nxt, 1, 2))
-    # the inertia of every Schur complement in one call (the recurrence itself is sequential)
-    return np.sum(np.linalg.eigvalsh(schur) < 0.0, axis=(0, 2))
+    s_inv = np.empty((blocks, n, s, s))
+    g = np.empty((max(blocks - 1, 0), n, s, s))
+    negative = np.zeros(n, dtype=int)
+    schur = d[:, 0] - eye
+    for i in range(blocks):
+        schur = 0.5 * (schur + np.swapaxes(schur, 1, 2))
+        negative += np.sum(np.linalg.eigvalsh(schur) < 0.0, axis=1)
+        s_inv[i] = np.linalg.inv(schur)
+        if i + 1 < blocks:
+            g[i] = b[:, i] @ s_inv[i]
+            schur = d[:, i + 1] - eye - g[i] @ np.swapaxes(b[:, i], 1, 2)
+    return s_inv, g, negative
+
+
+def solve_shifted(s_inv: np.ndarray, g: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``(A - sigma E)^-1 r`` for r (n, padded) from :func:`factor_shifted`'s factor:
+    forward ``y_(i+1) = r_(i+1) - G_i y_i``, backward ``x_i = S_i^-1 y_i - G_i^T x_(i+1)``."""
+    blocks, n, s, _ = s_inv.shape
+    y = np.ascontiguousarray(np.moveaxis(r.reshape(n, blocks, s), 1, 0))[..., None]  # (blocks, n, s, 1)
+    for i in range(1, blocks):
+        y[i] -= g[i - 1] @ y[i - 1]
+    x = np.empty_like(y)
+    x[-1] = s_inv[-1] @ y[-1]
+    for i in range(blocks - 2, -1, -1):
+        x[i] = s_inv[i] @ y[i] - np.swapaxes(g[i], 1, 2) @ x[i + 1]
+    return np.moveaxis(x[..., 0], 0, 1).reshape(n, blocks * s)
+
+
+def band_matvec(d: np.ndarray, b: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``A z`` for block-tridiagonal A and z (n, padded)."""
+    n, blocks, s, _ = d.shape
+    zb = z.reshape(n, blocks, s, 1)
+    out = d @ zb
+    out[:, 1:] += b @ zb[:, :-1]
+    out[:, :-1] += np.swapaxes(b, 2, 3) @ zb[:, 1:]
+    return out.reshape(n, blocks * s)
 
 
 def band_to_dense(d: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -105,51 +105,6 @@ def _chunk(plan: SweepPlan, batch: LayoutBatch, shapes: bool, kernel: str) -> Sw
 
 
 # ------------------------------------------------------------------------------ numpy
-def factor_shifted(d: np.ndarray, b: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The block LDL^T factor of ``A - sigma E`` (block tridiagonal, D (n, blocks, s, s),
-    B (n, blocks - 1, s, s); sigma (n,)), symmetric indefinite: the inverses of the Schur
-    complements S_i (blocks, n, s, s), G_i = B_i S_i^-1 (blocks - 1, n, s, s), and the number
-    of negative eigenvalues of A - sigma E (n,) (Sylvester: the inertia of the S_i)."""
-    n, blocks, s, _ = d.shape
-    eye = np.eye(s) * sigma[:, None, None]
-    s_inv = np.empty((blocks, n, s, s))
-    g = np.empty((max(blocks - 1, 0), n, s, s))
-    negative = np.zeros(n, dtype=int)
-    schur = d[:, 0] - eye
-    for i in range(blocks):
-        schur = 0.5 * (schur + np.swapaxes(schur, 1, 2))
-        negative += np.sum(np.linalg.eigvalsh(schur) < 0.0, axis=1)
-        s_inv[i] = np.linalg.inv(schur)
-        if i + 1 < blocks:
-            g[i] = b[:, i] @ s_inv[i]
-            schur = d[:, i + 1] - eye - g[i] @ np.swapaxes(b[:, i], 1, 2)
-    return s_inv, g, negative
-
-
-def solve_shifted(s_inv: np.ndarray, g: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """``(A - sigma E)^-1 r`` for r (n, padded) from :func:`factor_shifted`'s factor:
-    forward ``y_(i+1) = r_(i+1) - G_i y_i``, backward ``x_i = S_i^-1 y_i - G_i^T x_(i+1)``."""
-    blocks, n, s, _ = s_inv.shape
-    y = np.ascontiguousarray(np.moveaxis(r.reshape(n, blocks, s), 1, 0))[..., None]  # (blocks, n, s, 1)
-    for i in range(1, blocks):
-        y[i] -= g[i - 1] @ y[i - 1]
-    x = np.empty_like(y)
-    x[-1] = s_inv[-1] @ y[-1]
-    for i in range(blocks - 2, -1, -1):
-        x[i] = s_inv[i] @ y[i] - np.swapaxes(g[i], 1, 2) @ x[i + 1]
-    return np.moveaxis(x[..., 0], 0, 1).reshape(n, blocks * s)
-
-
-def band_matvec(d: np.ndarray, b: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """``A z`` for block-tridiagonal A and z (n, padded)."""
-    n, blocks, s, _ = d.shape
-    zb = z.reshape(n, blocks, s, 1)
-    out = d @ zb
-    out[:, 1:] += b @ zb[:, :-1]
-    out[:, :-1] += np.swapaxes(b, 2, 3) @ zb[:, 1:]
-    return out.reshape(n, blocks * s)
-
-
 def proof(rho: np.ndarray, residual: np.ndarray, sigma: np.ndarray, sigma_hi: np.ndarray, below: np.ndarray,
           below_hi: np.ndarray, share: np.ndarray) -> np.ndarray:
     """Step 3 of the module's docstring, per configuration: is z's eigenvalue alone in
@@ -172,7 +127,7 @@ def feed_numpy(plan: SweepPlan, asm: Assembled):
     x = banded.solve_factored(f, h[:, :, None])[:, :, 0]
     static = 1.0 / np.einsum("ni,ni->n", h, x)
     z0 = x / np.linalg.norm(x, axis=1, keepdims=True)
-    rho0 = np.einsum("ni,ni->n", z0, band_matvec(d, b, z0))
+    rho0 = np.einsum("ni,ni->n", z0, banded.band_matvec(d, b, z0))
     h_unit = h / np.linalg.norm(h, axis=1, keepdims=True)
     z, rho = z0.copy(), rho0.copy()
     sigma, sigma_hi = np.zeros(n), np.zeros(n)
@@ -187,7 +142,7 @@ def feed_numpy(plan: SweepPlan, asm: Assembled):
             again = todo[np.abs(np.einsum("ni,ni->n", h_unit[todo], z[todo])) < SHARE_MIN]
             z[again], rho[again] = z0[again], rho0[again]
         sig = (1.0 - low) * rho[todo]
-        s_inv, g, neg = factor_shifted(d[todo], b[todo], sig)
+        s_inv, g, neg = banded.factor_shifted(d[todo], b[todo], sig)
         zt = z[todo]
         active = np.ones(len(todo), dtype=bool)
         for _ in range(SOLVES_PER_FACTOR):  # each configuration until its own step is small
@@ -195,14 +150,14 @@ def feed_numpy(plan: SweepPlan, asm: Assembled):
             if not len(a):
                 break
             # w = (A - sig E)^-1 z: rho(w) = sig + w.z / w.w, (A - rho E) w = z - (rho - sig) w
-            y = solve_shifted(s_inv[:, a], g[:, a], zt[a])
+            y = banded.solve_shifted(s_inv[:, a], g[:, a], zt[a])
             yy = np.einsum("ni,ni->n", y, y)
             rn = sig[a] + np.einsum("ni,ni->n", y, zt[a]) / yy
             left = zt[a] - (rn - sig[a])[:, None] * y  # (A - rho E) w
             step = np.sqrt(np.einsum("ni,ni->n", left, left) / yy)
             zt[a] = y / np.sqrt(yy)[:, None]
             active[a] = ~(step < RESIDUAL * rn)
-        az = band_matvec(d[todo], b[todo], zt)  # the residual the proof uses, from A itself
+        az = banded.band_matvec(d[todo], b[todo], zt)  # the residual the proof uses, from A itself
         rt = np.einsum("ni,ni->n", zt, az)
         res = np.linalg.norm(az - rt[:, None] * zt, axis=1)
         z[todo], rho[todo], residual[todo] = zt, rt, res
