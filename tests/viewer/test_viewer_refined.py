@@ -16,7 +16,7 @@ from bs_pin.model.layout import COMPONENTS, Workpiece, build_layout
 from bs_pin.model.machine import reference_machine
 from bs_pin.modal import energy_shares, spring_energies
 from bs_pin.solvers.analysis import analyse_banded
-from bs_pin.viewer import scene
+from bs_pin.viewer import scene, shapes
 
 
 @pytest.fixture(scope="module")
@@ -42,11 +42,11 @@ def test_the_drawn_motion_is_pinocchios_integrate_and_forward_kinematics(refined
     """Every visual and every spring end where Pinocchio puts it for q = integrate(q0, a s phi)."""
     layout, vm, mb = refined
     view = viewer.mode_view(vm, vm.analysis.feed_mode)
-    columns = scene.body_columns(vm)
+    index = shapes.label_index(vm.analysis.system.labels)
     data, gdata = mb.model.createData(), pin.GeometryData(vm.visual_model)
     phi = _in_pinocchio_order(vm, mb, view.shape)
     for s in (1.0, -0.6, 0.3):
-        poses = scene.body_poses(vm, columns, view.shape, view.amplitude, s)
+        poses = scene.body_poses(vm, index, view.shape, view.amplitude, s)
         q = pin.integrate(mb.model, mb.q0, view.amplitude * s * phi)
         pin.forwardKinematics(mb.model, data, q)
         pin.updateFramePlacements(mb.model, data)

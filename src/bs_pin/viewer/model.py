@@ -33,6 +33,7 @@ from .shapes import (
     SpringShare,
     auto_amplitude,
     drawn_rgba,
+    label_index,
     peak_displacement,
     share_rgb,
     span_of,
@@ -46,7 +47,7 @@ class ViewModel:
     Attributes:
         layout: the configuration (positions [m], masses [kg], stiffnesses).
         urdf_text: its URDF, the text the model and the visuals are read from.
-        model: its Pinocchio model (no Data); q0 = neutral.
+        model: its Pinocchio model (no Data).
         rest: oMi of every joint at q0 (world-aligned at its body's centre of gravity).
         joint_body: joint id -> the body (link) it moves.
         visual_model: the URDF's solids (spring markers left out: they are drawn by share), in
@@ -59,7 +60,6 @@ class ViewModel:
     layout: Layout
     urdf_text: str
     model: pin.Model
-    q0: np.ndarray
     rest: list[pin.SE3]
     joint_body: dict[int, str]
     visual_model: pin.GeometryModel
@@ -109,21 +109,19 @@ def _deflections(layout: Layout, labels: list[tuple[str, str]]) -> list[scipy.sp
     batch = as_batch(layout)
     plan = plan_of(batch, load=layout.load)
     asm = assemble(plan, batch)
-    index = {label: i for i, label in enumerate(labels)}
+    index = label_index(labels)
     nv = len(labels)
     rows: list[list[tuple[np.ndarray, np.ndarray]]] = [[] for _ in range(plan.n_springs)]
     l_t = np.swapaxes(np.linalg.inv(asm.l_inv[0]), 1, 2)  # L^T body by body
     for e, (spring, body) in enumerate(zip(plan.end_spring, plan.end_body)):
         name = plan.body_order[body]
         rows[spring].append((np.array([index[(name, c)] for c in COMPONENTS]), asm.ends[0, e] @ l_t[body]))
+    six = np.repeat(np.arange(6), 6)  # row i of a piece's 36 entries, row-major
     out = []
-    for ends in rows:
-        d = scipy.sparse.lil_matrix((6, nv))
-        for cols, piece in ends:
-            for i in range(6):
-                for j, col in enumerate(cols):
-                    d[i, col] += piece[i, j]
-        out.append(d.tocsr())
+    for ends in rows:  # a spring's ends: its 6 x 6 pieces at their bodies' columns, summed
+        data = np.concatenate([piece.ravel() for _, piece in ends])
+        cols = np.concatenate([np.tile(columns, 6) for columns, _ in ends])
+        out.append(scipy.sparse.csr_matrix((data, (np.tile(six, len(ends)), cols)), shape=(6, nv)))
     return out
 
 
@@ -139,7 +137,7 @@ def build_view_model(layout: Layout) -> ViewModel:
     else:
         model, analysis = build_model(text)[1], analyse_banded(layout)
     joint_body = _joint_bodies(model, set(kinds))
-    return ViewModel(layout, text, model, pin.neutral(model), rest_placements(model), joint_body,
+    return ViewModel(layout, text, model, rest_placements(model), joint_body,
                      _solid_visuals(model, text, joint_body, kinds), analysis,
                      _deflections(layout, list(analysis.system.labels)))
 

@@ -38,7 +38,7 @@ from meshcat.transformations import rotation_matrix, translation_matrix
 from PIL import Image, ImageDraw, ImageFont
 from pinocchio.visualize import MeshcatVisualizer
 
-from ..model.layout import COMPONENTS, Layout, marker_radius
+from ..model.layout import Layout, marker_radius
 from .model import ViewModel
 from .shapes import (
     CAMERA_FOV_DEG,
@@ -47,9 +47,11 @@ from .shapes import (
     VIEW_DIRECTION,
     ZERO_RGB,
     ModeView,
+    body_motion,
     camera_framing,
     exp6,
     frames_per_period,
+    label_index,
     marker_offsets,
     phase,
     rgb_int,
@@ -76,22 +78,17 @@ class _MarkerMesh(Mesh):
         return data
 
 
-def body_poses(vm: ViewModel, columns: dict[str, np.ndarray], shape: np.ndarray, amplitude: float,
+def body_poses(vm: ViewModel, index: dict[tuple[str, str], int], shape: np.ndarray, amplitude: float,
                s: float) -> dict[int, pin.SE3]:
     """oMi of every moving joint at phase ``s``: ``oMi(q0) exp6(s a phi_body)``, phi_body the
-    body's six coordinates (``columns``: body -> their indices in ``shape``)."""
+    body's six coordinates in ``shape`` (``index``: label -> position, :func:`shapes.label_index`)."""
+    labels = vm.analysis.system.labels
     out = {}
     for joint, body in vm.joint_body.items():
-        phi = shape[columns[body]]
-        rotation, translation = exp6(s * amplitude * phi[:3], s * amplitude * phi[3:])
+        u, theta = body_motion(labels, shape, body, index)
+        rotation, translation = exp6(s * amplitude * u, s * amplitude * theta)
         out[joint] = vm.rest[joint] * pin.SE3(rotation, translation)
     return out
-
-
-def body_columns(vm: ViewModel) -> dict[str, np.ndarray]:
-    """Body -> the indices of its (x, y, z, rx, ry, rz) in the analysis' coordinates."""
-    index = {label: i for i, label in enumerate(vm.analysis.system.labels)}
-    return {body: np.array([index[(body, c)] for c in COMPONENTS]) for body in vm.joint_body.values()}
 
 
 def _root_path() -> SimpleNamespace:
@@ -121,11 +118,11 @@ def mode_animation(vm: ViewModel, view: ModeView, node_names: dict[str, str],
     ``node_names``: Pinocchio geometry name -> its meshcat node (below /meshcat).
     """
     offsets = marker_offsets(vm.layout, marker_radius(vm.layout))
-    columns = body_columns(vm)
+    index = label_index(vm.analysis.system.labels)
     n = frames_per_period(period_s, fps)
     animation, root = Animation(default_framerate=n / period_s), _root_path()
     for k in range(n + 1):
-        poses = body_poses(vm, columns, view.shape, view.amplitude, phase(k, n))
+        poses = body_poses(vm, index, view.shape, view.amplitude, phase(k, n))
         frame = animation.at_frame(root, k)
         for obj in vm.visual_model.geometryObjects:
             frame[node_names[obj.name]].set_transform((poses[obj.parentJoint] * obj.placement).homogeneous)

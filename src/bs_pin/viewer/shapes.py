@@ -159,11 +159,17 @@ def probe_points(layout: Layout) -> dict[str, np.ndarray]:
     return out
 
 
+def label_index(labels: Sequence[tuple[str, str]]) -> dict[tuple[str, str], int]:
+    """Label -> its position in a coordinate vector ordered by ``labels``."""
+    return {label: i for i, label in enumerate(labels)}
+
+
 def body_motion(labels: Sequence[tuple[str, str]], shape: np.ndarray, body: str,
                 index: dict[tuple[str, str], int] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(u, theta) of ``body`` in a coordinate vector ordered by ``labels`` (world axes);
-    ``index``: label -> position, when the caller has it (a refined screw: one per call is O(N))."""
-    index = index if index is not None else {label: i for i, label in enumerate(labels)}
+    ``index``: :func:`label_index` of the labels, when the caller has it (a refined screw:
+    building it per call is O(N))."""
+    index = index if index is not None else label_index(labels)
     u = np.array([shape[index[(body, c)]] for c in ("x", "y", "z")])
     theta = np.array([shape[index[(body, c)]] for c in ("rx", "ry", "rz")])
     return u, theta
@@ -178,7 +184,7 @@ def peak_displacement(layout: Layout, labels: Sequence[tuple[str, str]], shape: 
     c + R r + t.
     """
     peak, points = 0.0, probe_points(layout)
-    index = {label: i for i, label in enumerate(labels)}
+    index = label_index(labels)
     for body in layout.bodies:
         u, theta = body_motion(labels, shape, body.name, index)
         arms = points[body.name] - np.asarray(body.reference_world)
