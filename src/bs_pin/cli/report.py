@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     from ..report import build  # matplotlib and the viewer: only when a report is made
 
     out = options.out_folder(args)
-    if args.segments not in (options.AUTO,) and args.segments < 4:
+    if args.segments != options.AUTO and args.segments < 4:
         raise BsPinError(f"--segments = {args.segments}: the report's refined screw needs N >= 4 or auto (the "
                          "paper's three-block studies are in the report whatever N)")
     segments = args.segments
@@ -74,9 +74,10 @@ def run(args: argparse.Namespace) -> int:
         with bar:
             refined = paper.refined_sweeps(machine, results.stroke, how, segments, progress=tick)
             heads = paper.headline(machine, results.stroke, how, refined=refined)
-        bar, tick = options.progress_bar(total, f"report: studies, N = {segments}")
+        # the refined stroke sweeps are the summary's: the other studies again beside the paper's
+        bar, tick = options.progress_bar(paper.count_configurations(0, 31, plan), f"report: studies, N = {segments}")
         with bar:
-            beside = paper.refined_studies(machine, plan, segments, how, progress=tick)
+            beside = paper.refined_studies(machine, plan, segments, how, progress=tick, stroke=refined)
         extra[1:1] = [build.frf_section(stage, machine, heads), build.placement_section(machine, plan),
                       build.refined_section(stage, results, beside, paper.differences(results, beside), segments)]
         if machine.uncertainty:

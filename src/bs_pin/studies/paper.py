@@ -349,15 +349,18 @@ def count_configurations(stroke_points: int, mass_points: int, plan: StudyPlan) 
 
 def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: int = 31,
                       plan: StudyPlan | None = None, how: StudyOptions = DEFAULT,
-                      progress: Progress = None) -> PaperStudies:
+                      progress: Progress = None, stroke: dict[str, StrokeSweep] | None = None) -> PaperStudies:
     """Stroke sweeps, mass sweeps, the placements, the surface maps and the sensitivity, as
-    ``plan`` (default: :func:`study_plan` of the machine) says."""
+    ``plan`` (default: :func:`study_plan` of the machine) says; ``stroke``: the stroke sweeps
+    when they are computed already (they are not counted by ``progress`` then)."""
     plan = study_plan(machine) if plan is None else plan
     strokes = even_points(machine.stroke.min, machine.stroke.max, stroke_points)
     masses = even_points(0.0, max(plan.masses_kg), mass_points)
     at = plan.stroke_m
+    if stroke is None:
+        stroke = {s: stroke_sweep(machine, s, strokes, how=how, progress=progress) for s in SUPPORTS}
     return PaperStudies(
-        stroke={s: stroke_sweep(machine, s, strokes, how=how, progress=progress) for s in SUPPORTS},
+        stroke=stroke,
         mass={s: mass_sweep(machine, s, masses, at, how=how, progress=progress) for s in SUPPORTS},
         position={s: position_study(machine, s, plan.placements_m, at, how=how, progress=progress)
                   for s in SUPPORTS},
@@ -406,11 +409,13 @@ class Difference:
 
 
 def refined_studies(machine: Machine, plan: StudyPlan, segments: int, how: StudyOptions = DEFAULT,
-                    progress: Progress = None) -> PaperStudies:
+                    progress: Progress = None, stroke: dict[str, StrokeSweep] | None = None) -> PaperStudies:
     """Every study of :func:`run_paper_studies` again on a refined screw of ``segments`` bodies
     (the mass, position, map and sensitivity studies on the study backend, which computes only
-    the feed mode and the static stiffness)."""
-    return run_paper_studies(machine, plan=plan, how=StudyOptions(how.path, how.jobs, segments), progress=progress)
+    the feed mode and the static stiffness); ``stroke``: the refined stroke sweeps when they are
+    computed already (:func:`refined_sweeps`)."""
+    return run_paper_studies(machine, plan=plan, how=StudyOptions(how.path, how.jobs, segments), progress=progress,
+                             stroke=stroke)
 
 
 def differences(three: PaperStudies, refined: PaperStudies) -> list[Difference]:
