@@ -193,28 +193,22 @@ def refined_scan(machine, ns: list[int], repeats: int, dense_max: int = 64) -> l
         # 1,000 bodies, ~20 ms) would otherwise be a third of its time at N = 1000
         many = np.linspace(machine.stroke.min, machine.stroke.max, max(32, min(200, 16000 // n)))
 
-        def banded_run() -> None:
-            for support in SUPPORTS:
-                plan = plan_for(machine, support, n, None)
-                solve(plan, layout_batch(plan, strokes), backend="banded")
+        def run(backend: str, at: np.ndarray) -> float:
+            """Seconds per configuration of stroke sweeps of both supports on ``backend``."""
 
-        def dense_run() -> None:
-            for support in SUPPORTS:
-                plan = plan_for(machine, support, n, None)
-                solve(plan, layout_batch(plan, strokes), backend="dense")
+            def both() -> None:
+                for support in SUPPORTS:
+                    plan = plan_for(machine, support, n, None)
+                    solve(plan, layout_batch(plan, at), backend=backend)
 
-        def study_run() -> None:
-            for support in SUPPORTS:
-                plan = plan_for(machine, support, n, None)
-                solve(plan, layout_batch(plan, many), backend="feed")
+            both()  # warm-up: the plan, and the study kernel's compilation
+            return time_it(both, repeats) / (2 * len(at))
 
-        banded_run(), study_run()
         row = {"segments": n, "nv": 6 * (n + 1), "configs": 2 * points,
-               "banded_s_per_config": time_it(banded_run, repeats) / (2 * points),
-               "study_configs": 2 * len(many), "study_s_per_config": time_it(study_run, repeats) / (2 * len(many))}
+               "banded_s_per_config": run("banded", strokes),
+               "study_configs": 2 * len(many), "study_s_per_config": run("feed", many)}
         if n <= dense_max:
-            dense_run()
-            row["dense_s_per_config"] = time_it(dense_run, repeats) / (2 * points)
+            row["dense_s_per_config"] = run("dense", strokes)
         rows.append(row)
     return rows
 
