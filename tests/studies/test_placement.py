@@ -116,8 +116,10 @@ def test_place_refines_the_screw_by_default(capsys, machine: Machine) -> None:
 
 @pytest.mark.slow
 def test_place_cli_whole_stroke_prints_the_margin(capsys) -> None:
+    # the three-block screw: the subject is the worst case and its margin, not the refinement
+    # (tested below); on the default refined screw this one command took half a minute
     assert run_cli(["place", "--mass", "15.6", "--whole-stroke", "--stroke-points", "3", "--grid", "3",
-                    "--objective", "dynamic-stiffness"]) == 0
+                    "--objective", "dynamic-stiffness", "--segments", "3"]) == 0
     out = capsys.readouterr().out
     assert "worst case over 3 strokes" in out and "margin over the centre" in out and "N/um" in out
 
