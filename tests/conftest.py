@@ -112,6 +112,13 @@ def _factor(lo: float = 0.3, hi: float = 3.0) -> st.SearchStrategy[float]:
     return st.floats(math.log(lo), math.log(hi)).map(math.exp)
 
 
+def _elastic_centre(room: float) -> st.SearchStrategy[float]:
+    """A bearing's elastic centre [m] from its end: at the end (the common case: a symmetric set),
+    or anywhere within half the ``room`` to the nut's travel, short of 5 cm, beyond the end too."""
+    reach = min(0.05, room / 2)
+    return st.one_of(st.just(0.0), st.floats(-reach, reach).map(lambda v: 0.0 if abs(v) < 1e-9 else v))
+
+
 @st.composite
 def far_bearings(draw, m: Machine) -> Machine:
     """The machine as it is (the far end carries [bearing]'s), or with its own far bearing: an
@@ -120,9 +127,11 @@ def far_bearings(draw, m: Machine) -> Machine:
     if kind == "same":
         return m
     b = m.bearing
+    room = m.screw.span - m.stroke.max - m.nut.length / 2  # the elastic centre stays short of the nut
     far = dataclasses.replace(b, axial=0.0 if kind == "radial-only" else b.axial * draw(_factor(0.3, 3.0)),
                               radial=b.radial * draw(_factor(0.1, 3.0)),
-                              tilt=draw(st.sampled_from((0.0, b.tilt * draw(_factor(0.1, 3.0))))))
+                              tilt=draw(st.sampled_from((0.0, b.tilt * draw(_factor(0.1, 3.0))))),
+                              centre=draw(_elastic_centre(room)))
     return dataclasses.replace(m, far_bearing=far)
 
 
@@ -137,7 +146,8 @@ def configurations(draw) -> tuple[Machine, float, str, Workpiece | None]:
         m,
         nut=dataclasses.replace(m.nut, axial=m.nut.axial * f["nut"], model=draw(st.sampled_from(("lead", "diagonal"))),
                                 torsion=draw(st.sampled_from((0.0, 1e3)))),
-        bearing=dataclasses.replace(m.bearing, tilt=m.bearing.tilt * f["bearing"]),
+        bearing=dataclasses.replace(m.bearing, tilt=m.bearing.tilt * f["bearing"],
+                                    centre=draw(_elastic_centre(m.stroke.min - m.nut.length / 2))),
         guides=dataclasses.replace(m.guides, normal=m.guides.normal * f["guides"]),
         coupling=dataclasses.replace(m.coupling, torsion=m.coupling.torsion * f["coupling"]),
         screw=dataclasses.replace(m.screw, diameter=m.screw.diameter * f["d"], lead=m.screw.lead * f["lead"]),
@@ -222,7 +232,8 @@ def machines(draw: st.DrawFn, analysable: bool = True) -> Machine:
                 "radial": stiffness(ref.nut.radial, True), "tilt": stiffness(ref.nut.tilt, True),
                 "torsion": stiffness(1e3, True)},
         "bearing": {"axial": draw(_around(ref.bearing.axial, spread)),
-                    "radial": stiffness(ref.bearing.radial, True), "tilt": stiffness(ref.bearing.tilt, True)},
+                    "radial": stiffness(ref.bearing.radial, True), "tilt": stiffness(ref.bearing.tilt, True),
+                    "centre": draw(_elastic_centre(min(stroke_min, span - stroke_max) - nut_length / 2))},
         "coupling": {"torsion": draw(_around(ref.coupling.torsion, spread)), "motor": "locked"},
         "table": {"mass": draw(_log(20.0, 2000.0)), "size": list(size),
                   "cog_height": draw(_signed(-0.1, 0.4)),

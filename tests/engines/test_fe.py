@@ -322,3 +322,21 @@ def test_every_mounting_and_a_far_bearing_of_its_own_in_fe(diagonal: Machine, su
     assert abs(fe.fe_modes(layout, machine.screw).feed_mode_hz / lumped - 1.0) < PAPER
     assert fe.fe_modes(layout, machine.screw, rigid_nut=True).feed_mode_hz / lumped - 1.0 == pytest.approx(
         0.0, abs=RIGID_NUT)
+
+
+def test_a_bearing_at_its_elastic_centre_moves_the_fe_beam_as_the_refined_model(diagonal: Machine) -> None:
+    """``bearing.centre`` reaches the FE model (a rigid arm from the screw's end): the lateral
+    modes move 5-8 % for a centre 3 cm inward or beyond the end, and in the same ratio as the
+    refined lumped model's (within 0.3 % measured, 0.6 % allowed); the feed mode does not move."""
+    def modes(centre: float) -> tuple[np.ndarray, np.ndarray]:
+        m = dataclasses.replace(diagonal, bearing=dataclasses.replace(diagonal.bearing, centre=centre))
+        layout = build_layout(m, 0.9, "fixed-floating", None, 33)
+        return analyse(layout, "lumped").modes.frequencies_hz[:5], fe.fe_modes(layout, m.screw).frequencies_hz[:5]
+
+    lumped_0, fe_0 = modes(0.0)
+    for centre in (0.03, -0.03):
+        lumped, fem = modes(centre)
+        assert fem[0] == pytest.approx(fe_0[0], rel=1e-6) and lumped[0] == pytest.approx(lumped_0[0], rel=1e-6)
+        moved = fem[[1, 3]] / fe_0[[1, 3]]
+        assert np.all(np.abs(moved - 1.0) > 0.04) and np.all(np.sign(moved - 1.0) == np.sign(centre))
+        assert moved == pytest.approx(lumped[[1, 3]] / lumped_0[[1, 3]], rel=6e-3)

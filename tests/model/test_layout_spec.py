@@ -196,10 +196,12 @@ def spec_layout(m: Machine, s: float, support: str, wp: Workpiece | None, segmen
         nut_k, lead = np.array([n.axial, n.radial, n.radial, n.torsion, n.tilt, n.tilt]), 0.0
     origin = np.zeros(3)
     springs = {
-        "bearing_1": SpecSpring("bearing", "world", names[0], origin, bearing, 0.0),
+        # each set's springs at its elastic centre, from its end towards the nut
+        "bearing_1": SpecSpring("bearing", "world", names[0], np.array([br.centre, 0.0, 0.0]), bearing, 0.0),
         "coupling": SpecSpring("coupling", "world", names[0], origin,
                                np.array([0, 0, 0, m.coupling.torsion, 0, 0], dtype=float), 0.0),
-        "bearing_2": SpecSpring("bearing", "world", names[-1], np.array([span, 0.0, 0.0]), bearing_2, 0.0),
+        "bearing_2": SpecSpring("bearing", "world", names[-1], np.array([span - far.centre, 0.0, 0.0]), bearing_2,
+                                0.0),
     }
     if m.nut.screw_contact == "distributed":  # MODEL.md: axial and radial split equally, no tilt
         share = np.array([nut_k[0], nut_k[1], nut_k[2], nut_k[3], 0.0, 0.0]) / 5

@@ -200,6 +200,48 @@ def test_a_bearing_set_from_its_rows_width_and_pitch_radius_is_its_balls(arrange
     assert centre == pytest.approx(lean[arrangement] * radius * math.tan(alpha), abs=1e-15)
 
 
+def _rows_given(arrangement: str) -> str:
+    return REFERENCE_TOML.replace("axial = 7.5e8\nradial = 3.0e8\ntilt = 5.0e4\n",
+                                  f'catalogue_axial = "900 N/um"\narrangement = "{arrangement}"\n'
+                                  'row_width = "15 mm"\npitch_radius = "32 mm"\n')
+
+
+@pytest.mark.parametrize("arrangement", ["DTD", "DBD", "DB"])
+def test_the_axis_carries_each_set_at_its_elastic_centre_as_its_balls_do(arrangement: str) -> None:
+    """The rows' geometry puts the set's springs at its elastic centre, from each end towards
+    the nut (the far end's set mirrored): on the screw's rigid end they are the balls' lateral
+    stiffness about the set's middle, radial-tilt coupling included."""
+    from bs_pin.model.machine import machine_to_dict, machine_from_dict
+
+    m = machine_from_toml(_rows_given(arrangement))
+    alpha = math.radians(60.0)
+    centre = bearing_set(900e6, arrangement, alpha, row_width=0.015, pitch_radius=0.032)[2]
+    assert m.bearing.centre == pytest.approx(centre, abs=1e-15)
+    assert m.source("bearing.centre") == f"elastic centre of the {arrangement} set's load centres"
+    assert (arrangement == "DB") == (abs(m.bearing.centre) < 1e-15)  # DB leans both ways alike
+    springs = {b.name: b for b in build_layout(m, 0.9, "fixed-fixed").bushings}
+    c = springs["bearing_1"].point_world[0]
+    assert c == m.bearing.centre and springs["bearing_2"].point_world[0] == m.screw.span - c
+    k_r, k_t = springs["bearing_1"].stiffness[1], springs["bearing_1"].stiffness[5]
+    # a spring at x = c on the rigid end: dy = u_y + c r_z, so about x = 0 [[k_r, k_r c], [k_r c, k_t + k_r c^2]]
+    on_end = np.array([[k_r, k_r * c], [k_r * c, k_t + k_r * c * c]])
+    balls = rows_of_balls(900e6, arrangement, alpha, 0.015, 0.032)[np.ix_([1, 5], [1, 5])]
+    assert on_end == pytest.approx(balls, rel=1e-9, abs=1e-9 * balls[1, 1])
+    again = machine_from_dict(machine_to_dict(m))
+    assert again.bearing == m.bearing and again.source("bearing.centre") == "given"
+
+
+def test_an_elastic_centre_past_the_nut_is_refused_naming_the_field() -> None:
+    text = REFERENCE_TOML.replace("tilt = 5.0e4\n", "tilt = 5.0e4\ncentre = 18\n", 1)
+    with pytest.raises(ConfigError) as info:
+        machine_from_toml(text, source="axis.toml")
+    assert str(info.value) == ("axis.toml:31: bearing.centre = 18: the elastic centre must lie within 0.15 m of its "
+                               "end of the screw, short of the nut's travel (in mm? lengths are in metres, or say "
+                               "'12 mm')")
+    ok = machine_from_toml(text.replace("centre = 18", 'centre = "18 mm"'))
+    assert ok.bearing.centre == pytest.approx(0.018) and ok.far_end_bearing.centre == ok.bearing.centre
+
+
 def test_a_back_to_back_pair_is_wider_than_face_to_face() -> None:
     """DB spreads its load centres outward (w + 2 R tan alpha), DF inward (|w - 2 R tan alpha|),
     DT keeps the rows' own distance w: the O arrangement tilts stiffest."""

@@ -77,11 +77,16 @@ def mounting_lines(machine: Machine) -> list[str]:
                  (("axial", axial, "N/m"), ("radial", radial, "N/m"), ("tilt", tilt, "N*m/rad")) if v > 0.0]
         return ", ".join(parts) if parts else "nothing"
 
-    b = machine.bearing
+    def acting(x: float) -> str:  # where the springs act: the set's elastic centre, if off its end
+        return f", acting at x = {x:.4g} m (its elastic centre)"
+
+    b, span = machine.bearing, machine.screw.span
     which = "[far_bearing]" if machine.far_bearing is not None else "[bearing], as at the motor end"
+    far_centre = machine.far_end_bearing.centre
     lines = ["mountings: what each end carries",
-             f"  motor end (x = 0), every mounting: {springs(b.axial, b.radial, b.tilt)}",
-             f"  far end (x = {machine.screw.span:g} m), {which}:"]
+             f"  motor end (x = 0), every mounting: {springs(b.axial, b.radial, b.tilt)}"
+             + (acting(b.centre) if b.centre else ""),
+             f"  far end (x = {span:g} m), {which}" + (acting(span - far_centre) if far_centre else "") + ":"]
     for support in MOUNTINGS:
         if support not in machine.mountings:
             lines.append(f"    {support:<34} not possible (the far bearing takes no axial load)")

@@ -11,7 +11,8 @@ and everything else is taken from the same :class:`~bs_pin.model.layout.Layout`:
   s + ln/2, L and every screw body's centre, refined in between. The ``segment`` bushings of the layout are NOT used:
   the beam itself is the screw, which is the point of the comparison.
 - bearings, coupling, guides: ``zeroLength`` springs from fixed ground nodes, world axes,
-  with the layout's stiffness vectors (zero entries omitted).
+  with the layout's stiffness vectors (zero entries omitted); a bearing whose elastic centre is
+  off the screw's end acts there on a rigid arm (``rigidLink beam``) from the end's node.
 - nut, diagonal (``nut.model = "diagonal"``): a ``zeroLength`` spring between the screw node at
   the nut point and a table node there, with the diagonal k = (kx, ky, kz, krx, kry, krz).
 - nut, lead-coupled (``nut.model = "lead"``): a zeroLength element has a diagonal stiffness, so
@@ -457,11 +458,27 @@ def _end_node(ops, m: _Model, body: str, point) -> int:
     return _screw_node(m, point)
 
 
+def _bearing_arm(ops, m: _Model, point) -> int:
+    """The node of a bearing's elastic centre off the screw's end (``Bearing.centre``): on a rigid
+    arm from the end's node, the middle of the set that the inner rings clamp."""
+    end = min((min(m.screw_nodes), max(m.screw_nodes)), key=lambda x: abs(x - point[0]))
+    if abs(end - point[0]) <= POINT_TOL:
+        return m.screw_nodes[end]
+    tag = _node(ops, m, point)
+    ops.rigidLink("beam", m.screw_nodes[end], tag)
+    m.slaves.add(tag)
+    return tag
+
+
 def _add_spring(ops, m: _Model, bushing: Bushing, radius: float) -> None:
     """A zeroLength element (world axes) with the bushing's non-zero stiffnesses; a lead-coupled
-    bushing (the nut) as thread springs (:func:`_add_lead_nut`, ``radius`` [m] the ball circle)."""
+    bushing (the nut) as thread springs (:func:`_add_lead_nut`, ``radius`` [m] the ball circle);
+    a bearing of the screw at its elastic centre (:func:`_bearing_arm`)."""
     a = _end_node(ops, m, bushing.body_a, bushing.point_world)
-    b = _end_node(ops, m, bushing.body_b, bushing.point_world)
+    if bushing.kind == "bearing" and bushing.body_b not in m.masters:
+        b = _bearing_arm(ops, m, bushing.point_world)
+    else:
+        b = _end_node(ops, m, bushing.body_b, bushing.point_world)
     if bushing.lead:
         _add_lead_nut(ops, m, a, b, bushing.point_world, bushing.stiffness, bushing.lead, radius)
     else:

@@ -55,8 +55,9 @@ def nut_axial_stiffness(rigidity: float, preload: float, dynamic_load_rating: fl
     return factor * rigidity * (preload / (NUT_REFERENCE_PRELOAD * dynamic_load_rating)) ** (1.0 / 3.0)
 
 
-# Which way each row's contact lines meet the axis, row by row from the motor end: -1 towards
-# it, +1 away. Back-to-back (B, "O") rows lean outward, face-to-face (F, "X") inward, tandem (T)
+# Which way each row's contact lines meet the axis, row by row from the screw's end inward (the
+# letters read from the set's end of the screw towards the nut; the far end's set is mounted
+# mirrored): -1 towards the end, +1 away. Back-to-back (B, "O") rows lean outward, face-to-face (F, "X") inward, tandem (T)
 # the same way; a 3- or 4-row set is a tandem group set against another as its letters say
 # (DBD: a tandem pair back-to-back with one row).
 ROW_FACING = {"DB": (-1, 1), "DF": (1, -1), "DT": (1, 1), "DBD": (-1, -1, 1), "DFD": (1, 1, -1),
@@ -65,7 +66,7 @@ ROW_FACING = {"DB": (-1, 1), "DF": (1, -1), "DT": (1, 1), "DBD": (-1, -1, 1), "D
 
 def load_centres(arrangement: str, contact_angle: float, spread: float | None = None,
                  row_width: float | None = None, pitch_radius: float | None = None) -> list[float] | None:
-    """[m] each row's load centre on the axis, from the set's middle: from the rows' width w and
+    """[m] each row's load centre on the axis, from the set's middle towards the nut: from the rows' width w and
     the balls' pitch radius R, row i at ``x_i = (i - (n - 1)/2) w`` and its centre at
     ``x_i + f_i R tan(alpha)`` (f_i its :data:`ROW_FACING`); else evenly over ``spread``; None
     without either."""

@@ -4,8 +4,9 @@ This is the one place that knows where every body and every spring of the feed a
 (docs/model.md, "Bodies" and "Springs"). The URDF writer, the lumped model, the FE model and the
 viewer all read a :class:`Layout`; none of them re-derives a position or a stiffness.
 
-Conventions: world frame x along the screw from bearing 1 (x = 0) to bearing 2 (x = span),
-z up, y = z x x. Every moving body has 6 small-motion coordinates (ux, uy, uz, rx, ry, rz)
+Conventions: world frame x along the screw from its motor end (x = 0, the middle of bearing
+set 1) to its far end (x = span, bearing 2's), z up, y = z x x; each bearing's springs act at its
+elastic centre, x = c_1 and span - c_2 (``Bearing.centre``, 0 unless the rows' geometry is given). Every moving body has 6 small-motion coordinates (ux, uy, uz, rx, ry, rz)
 about its reference point (its centre of gravity, parts fixed to it included), world axes.
 Stiffness vectors are (k_x, k_y, k_z, k_rx, k_ry, k_rz) in [N/m] and [N*m/rad].
 """
@@ -634,12 +635,15 @@ def build_layout_batch(machine: Machine, strokes, support: str = "fixed-fixed",
         nut_k, lead = (nut.axial, nut.radial, nut.radial, 0.0, nut.tilt, nut.tilt), machine.screw.lead / (2 * math.pi)
     else:
         nut_k, lead = (nut.axial, nut.radial, nut.radial, nut.torsion, nut.tilt, nut.tilt), 0.0
-    origin, far_end = _constant(n, (0.0, 0.0, 0.0)), _constant(n, (span, 0.0, 0.0))
+    origin = _constant(n, (0.0, 0.0, 0.0))
+    # each set's springs at its elastic centre, measured from its end of the screw towards the nut
+    near_centre = _constant(n, (b.centre, 0.0, 0.0))
+    far_centre = _constant(n, (span - machine.far_end_bearing.centre, 0.0, 0.0))
     bushings = [
-        BushingBatch("bearing_1", "bearing", GROUND, first, origin, _constant(n, bearing_1)),
+        BushingBatch("bearing_1", "bearing", GROUND, first, near_centre, _constant(n, bearing_1)),
         BushingBatch("coupling", "coupling", ROTOR if servo else GROUND, first, origin,
                      _constant(n, (0.0, 0.0, 0.0, machine.coupling.torsion, 0.0, 0.0))),
-        BushingBatch("bearing_2", "bearing", GROUND, last, far_end, _constant(n, bearing_2)),
+        BushingBatch("bearing_2", "bearing", GROUND, last, far_centre, _constant(n, bearing_2)),
         *screw_springs,
         *_nut_springs(machine, s, contacts, nut_k, lead),
     ]

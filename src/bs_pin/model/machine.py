@@ -75,9 +75,14 @@ class Nut:
 
 @dataclass(frozen=True)
 class Bearing:
+    """A support bearing (set) at one end of the screw: its stiffnesses act at its elastic centre,
+    ``centre`` [m] from the set's middle (the screw's end) towards the nut (negative: beyond the
+    end), carried on a rigid arm from the end (docs/machine.md, "Bearing sets")."""
+
     axial: float  # [N/m]
     radial: float  # [N/m]
     tilt: float  # [N*m/rad]
+    centre: float = 0.0  # [m]
 
 
 @dataclass(frozen=True)
@@ -264,6 +269,9 @@ def _resolve_bearing(r: _Resolution) -> None:
         raise ConfigError(f"{r.section}.spread", r.given["spread"], "give the load-centre spread or the rows' "
                           "row_width and pitch_radius, not both", r.where("spread"))
     radial, tilt, centre = catalogue.bearing_set(axial, arrangement, angle, spread, width, pitch)
+    if width is not None:  # the rows' geometry places the elastic centre (a 2-row spread: the middle)
+        r.derive("centre", centre, f"elastic centre of the {arrangement} set's load centres",
+                 ("catalogue_axial", "arrangement", "row_width", "pitch_radius"))
     r.derive("axial", axial, f"catalogue_axial of the {arrangement} set", ("catalogue_axial",))
     if "radial" not in r.given:
         r.derive("radial", radial, f"catalogue_axial x cot^2(contact angle {math.degrees(angle):g} deg)",
@@ -277,8 +285,8 @@ def _resolve_bearing(r: _Resolution) -> None:
         if width is not None:
             centres = ", ".join(f"{1e3 * x:+.1f}" for x in catalogue.load_centres(arrangement, angle, None, width, pitch))
             r.derive("tilt", float(tilt), f"rows of the {arrangement} set, {width:g} m wide, pitch radius {pitch:g} m: "
-                     f"load centres {centres} mm, tilt about their elastic centre at {1e3 * centre:+.2f} mm "
-                     "(the spring acts at the set's middle)",
+                     f"load centres {centres} mm, tilt about their elastic centre at {1e3 * centre:+.2f} mm, "
+                     "where the spring acts",
                      ("catalogue_axial", "arrangement", "row_width", "pitch_radius"))
         else:
             r.derive("tilt", float(tilt), f"rows of the {arrangement} set over spread {spread:g} m",
@@ -384,6 +392,8 @@ def machine_from_dict(raw: dict[str, Any], source: str | None = None,
     except ConfigError as err:
         section, _, key = err.field.partition(".")
         written = raw.get(section, {}).get(key) if isinstance(raw.get(section), dict) else None
+        if isinstance(written, (int, float)) and not isinstance(written, bool):
+            written = repr(written)  # 18, not the 18.0 it was read as
         raise ConfigError(err.field, err.value, err.allowed, where(section, key.split("[")[0] or None),
                           written if isinstance(written, str) else err.shown) from None  # as the file writes it
     check_plausible(resolved_values(machine), plausibility, lambda section, key: where(section, key), raw,
@@ -554,6 +564,14 @@ def check_consistency(m: Machine) -> None:
         raise ConfigError("guides.blocks", [list(b) for b in m.guides.blocks],
                           "blocks must span the table in both x and y (at least two distinct x "
                           "and two distinct y), or the table is free to rock")
+    # a bearing's elastic centre lies between its end and the nut's travel (beyond the end too)
+    near, far = m.stroke.min - ln / 2.0, span - m.stroke.max - ln / 2.0
+    for section, bearing, room in (("bearing", m.bearing, near if m.far_bearing else min(near, far)),
+                                   ("far_bearing", m.far_bearing, far)):
+        if bearing is not None and not abs(bearing.centre) < room:
+            raise ConfigError(f"{section}.centre", bearing.centre, "the elastic centre must lie within "
+                              f"{room:.4g} m of its end of the screw, short of the nut's travel"
+                              + (" (in mm? lengths are in metres, or say '12 mm')" if abs(bearing.centre) >= 1.0 else ""))
     side = m.workpiece.side
     if side > min(m.table.size[0], m.table.size[1]):
         raise ConfigError("workpiece.side", side, "the cube must fit on the table top: side <= "

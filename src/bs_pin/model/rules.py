@@ -242,7 +242,7 @@ OPTIONAL: dict[str, dict[str, Rule]] = {
             "dynamic_load_rating": _positive("N"), "catalogue_factor": _fraction},
     "bearing": {"catalogue_axial": _positive("N/m"), "arrangement": _arrangement,
                 "contact_angle": _contact_angle, "spread": _positive("m"), "row_width": _positive("m"),
-                "pitch_radius": _positive("m")},
+                "pitch_radius": _positive("m"), "centre": _real("m")},
     "guides": {"catalogue_radial": _positive("N/m"), "catalogue_reverse_radial": _positive("N/m"),
                "catalogue_lateral": _positive("N/m")},
     "coupling": {"inertia": _non_negative("kg*m^2")},
