@@ -15,8 +15,8 @@ import numpy as np
 
 from ..solvers.analysis import analyse_system, build_system
 from ..model.layout import Layout, Workpiece, build_layout, workpiece_bounds
-from ..model.machine import SUPPORTS, Machine
-from .paper import even_points
+from ..model.machine import Machine
+from .paper import even_points, paper_supports
 
 TOLERANCE = 1e-9
 
@@ -86,12 +86,12 @@ def compare_layout(layout: Layout) -> Comparison:
 
 
 def crosscheck_configurations(machine: Machine, points: int = 7) -> list[tuple[float, str, Workpiece | None]]:
-    """Strokes over the whole travel, both supports, without and with workpieces."""
+    """Strokes over the whole travel, the paper's supports the machine can take, without and with workpieces."""
     strokes = even_points(machine.stroke.min, machine.stroke.max, points)
     half_l, half_w = workpiece_bounds(machine, machine.workpiece.side)
     workpieces = [None, Workpiece(machine.workpiece.mass, (0.0, 0.0), machine.workpiece.side),
                   Workpiece(machine.workpiece.mass, (0.6 * half_l, -0.6 * half_w), machine.workpiece.side)]
-    return [(float(s), support, wp) for support in SUPPORTS for wp in workpieces for s in strokes]
+    return [(float(s), support, wp) for support in paper_supports(machine) for wp in workpieces for s in strokes]
 
 
 def crosscheck(machine: Machine, points: int = 7, segments: int = 3,

@@ -90,6 +90,17 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
                        result.feed_mode + 1, tuple(feed_mode_switches(result)))
 
 
+# ------------------------------------------------------------------ the mountings
+# why a paper mounting is missing: a radial-only far bearing is the one thing that removes one
+NOT_FIXED_FIXED = "the far bearing is radial-only: the axis cannot be mounted fixed-fixed"
+
+
+def paper_supports(machine: Machine) -> tuple[str, ...]:
+    """The paper's mountings (SUPPORTS) the machine can take (:attr:`Machine.mountings`): both,
+    or fixed-floating alone where the far bearing is radial-only (NOT_FIXED_FIXED)."""
+    return tuple(s for s in SUPPORTS if s in machine.mountings)
+
+
 # ---------------------------------------------------------------------- the plan
 # The paper's studies in proportion to the machine, so that they run on any axis: on the
 # paper's (and the reference) machine these give its numbers exactly.
@@ -281,22 +292,23 @@ class MassSensitivity:
 
     Delta m_i = m_i / m_table, Delta f_i = (f_i - f_0) / f_0, H_i = Delta f_i / Delta m_i.
     t-test: paired, one-tailed, alternative mean(H_a - H_b) < 0 (fixed-fixed more sensitive).
+    On an axis that cannot be mounted fixed-fixed, h_a, t, df and p are None (no test without a pair).
     """
 
     masses_kg: np.ndarray
-    h_a: np.ndarray
-    h_b: np.ndarray
-    t: float
-    df: int
-    p: float
+    h_a: np.ndarray | None
+    h_b: np.ndarray | None
+    t: float | None
+    df: int | None
+    p: float | None
 
     @property
-    def mean_h_a(self) -> float:
-        return float(self.h_a.mean())
+    def mean_h_a(self) -> float | None:
+        return None if self.h_a is None else float(self.h_a.mean())
 
     @property
-    def mean_h_b(self) -> float:
-        return float(self.h_b.mean())
+    def mean_h_b(self) -> float | None:
+        return None if self.h_b is None else float(self.h_b.mean())
 
 
 def sensitivity(masses_kg: np.ndarray, f0_hz: float, f_hz: np.ndarray, table_mass_kg: float) -> np.ndarray:
@@ -308,7 +320,7 @@ def mass_sensitivity(machine: Machine, stroke_m: float | None = None,
                      masses_kg: tuple[float, ...] | None = None,
                      how: StudyOptions = DEFAULT) -> MassSensitivity:
     """H_a (fixed-fixed), H_b (fixed-floating) at the given masses (default: the plan's) and
-    their paired t-test."""
+    their paired t-test; of the paper's mountings the machine can take (:func:`paper_supports`)."""
     import scipy.stats
 
     if stroke_m is None or masses_kg is None:
@@ -318,10 +330,12 @@ def mass_sensitivity(machine: Machine, stroke_m: float | None = None,
 
     masses = np.array((0.0,) + tuple(masses_kg))
     h = {}
-    for support in SUPPORTS:
+    for support in paper_supports(machine):
         sweep = mass_sweep(machine, support, masses, stroke_m, how)
         h[support] = sensitivity(masses[1:], sweep.feed_mode_hz[0], sweep.feed_mode_hz[1:],
                                  machine.table.mass)
+    if len(h) < len(SUPPORTS):
+        return MassSensitivity(masses[1:], h.get("fixed-fixed"), h.get("fixed-floating"), None, None, None)
     test = scipy.stats.ttest_rel(h["fixed-fixed"], h["fixed-floating"], alternative="less")
     return MassSensitivity(masses[1:], h["fixed-fixed"], h["fixed-floating"], float(test.statistic),
                            int(len(masses_kg) - 1), float(test.pvalue))
@@ -330,7 +344,8 @@ def mass_sensitivity(machine: Machine, stroke_m: float | None = None,
 # ------------------------------------------------------------------- all of them
 @dataclass(frozen=True)
 class PaperStudies:
-    """Every study of the paper, both supports (keys of each dict: the support)."""
+    """Every study of the paper, on the paper's supports the machine can take (keys of each
+    dict: the support; both, or fixed-floating alone: :func:`paper_supports`)."""
 
     stroke: dict[str, StrokeSweep]
     mass: dict[str, MassSweep]
@@ -340,32 +355,34 @@ class PaperStudies:
     plan: StudyPlan | None = None
 
 
-def count_configurations(stroke_points: int, mass_points: int, plan: StudyPlan) -> int:
-    """How many configurations :func:`run_paper_studies` analyses (for a progress bar)."""
+def count_configurations(stroke_points: int, mass_points: int, plan: StudyPlan, supports: int = len(SUPPORTS)) -> int:
+    """How many configurations :func:`run_paper_studies` analyses on ``supports`` mountings (for a progress bar)."""
     per_support = (stroke_points + mass_points + len(plan.placements_m) + plan.map_grid[0] * plan.map_grid[1]
                    + 1 + len(plan.masses_kg))
-    return len(SUPPORTS) * per_support
+    return supports * per_support
 
 
 def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: int = 31,
                       plan: StudyPlan | None = None, how: StudyOptions = DEFAULT,
                       progress: Progress = None, stroke: dict[str, StrokeSweep] | None = None) -> PaperStudies:
     """Stroke sweeps, mass sweeps, the placements, the surface maps and the sensitivity, as
-    ``plan`` (default: :func:`study_plan` of the machine) says; ``stroke``: the stroke sweeps
-    when they are computed already (they are not counted by ``progress`` then)."""
+    ``plan`` (default: :func:`study_plan` of the machine) says, on the paper's mountings the
+    machine can take (:func:`paper_supports`); ``stroke``: the stroke sweeps when they are
+    computed already (they are not counted by ``progress`` then)."""
     plan = study_plan(machine) if plan is None else plan
     strokes = even_points(machine.stroke.min, machine.stroke.max, stroke_points)
     masses = even_points(0.0, max(plan.masses_kg), mass_points)
     at = plan.stroke_m
+    supports = paper_supports(machine)
     if stroke is None:
-        stroke = {s: stroke_sweep(machine, s, strokes, how=how, progress=progress) for s in SUPPORTS}
+        stroke = {s: stroke_sweep(machine, s, strokes, how=how, progress=progress) for s in supports}
     return PaperStudies(
         stroke=stroke,
-        mass={s: mass_sweep(machine, s, masses, at, how=how, progress=progress) for s in SUPPORTS},
+        mass={s: mass_sweep(machine, s, masses, at, how=how, progress=progress) for s in supports},
         position={s: position_study(machine, s, plan.placements_m, at, how=how, progress=progress)
-                  for s in SUPPORTS},
+                  for s in supports},
         surface={s: surface_map(machine, s, *plan.map_grid, stroke_m=at, how=how, progress=progress)
-                 for s in SUPPORTS},
+                 for s in supports},
         mass_sensitivity=_counted_sensitivity(machine, plan, how, progress),
         plan=plan,
     )
@@ -373,7 +390,7 @@ def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: in
 
 def _counted_sensitivity(machine: Machine, plan: StudyPlan, how: StudyOptions, progress: Progress) -> MassSensitivity:
     result = mass_sensitivity(machine, plan.stroke_m, plan.masses_kg, how=how)
-    for _ in range(len(SUPPORTS) * (1 + len(plan.masses_kg))):
+    for _ in range(len(paper_supports(machine)) * (1 + len(plan.masses_kg))):
         _tick(progress)
     return result
 
@@ -429,7 +446,7 @@ def differences(three: PaperStudies, refined: PaperStudies) -> list[Difference]:
         return Difference(study, support, quantity, float(rel[i]), where[i], float(a[i]), float(b[i]))
 
     out = []
-    for support in SUPPORTS:
+    for support in three.stroke:
         st3, stn = three.stroke[support], refined.stroke[support]
         at_s = [f"s = {x:.3g} m" for x in st3.strokes_m]
         out.append(largest("stroke", support, "static stiffness", st3.static_axial_stiffness_n_per_m,
@@ -473,7 +490,8 @@ def refinement(machine: Machine):
     from ..solvers.analysis import ends_and_middle, finest_refinement
 
     strokes = ends_and_middle(machine.stroke.min, machine.stroke.max)
-    return max((finest_refinement(machine, strokes, support) for support in SUPPORTS), key=lambda r: r.segments)
+    return max((finest_refinement(machine, strokes, support) for support in paper_supports(machine)),
+               key=lambda r: r.segments)
 
 
 def refined_segments(machine: Machine) -> int:

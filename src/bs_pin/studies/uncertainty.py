@@ -293,23 +293,25 @@ def sobol_indices(setup: Setup, y: np.ndarray) -> dict[str, dict[str, float]]:
 
 
 def findings_robustness(result: Result) -> list[dict[str, Any]]:
-    """Findings 1-3 (decided on the stroke sweeps of both paper mountings) per sample: the
-    fraction of samples in which each holds, and at the nominal machine."""
+    """Findings 1-3 (decided on the stroke sweeps of the paper mountings) per sample: the
+    fraction of samples in which each holds, and at the nominal machine; each of them only where
+    the run has its mountings (1: fixed-fixed, 2: fixed-floating, 3: both)."""
     s = result.setup.supports
-    if "fixed-fixed" not in s or "fixed-floating" not in s:
-        return []
-    ff, fl = s.index("fixed-fixed"), s.index("fixed-floating")
+    ff = s.index("fixed-fixed") if "fixed-fixed" in s else None
+    fl = s.index("fixed-floating") if "fixed-floating" in s else None
+    decided = [i for i, needs in ((1, (ff,)), (2, (fl,)), (3, (ff, fl))) if None not in needs]
     k, f = result.samples["static"], result.samples["feed"]
 
     def rules(static: np.ndarray, feed: np.ndarray) -> list[bool]:
-        return [has_interior_minimum(static[ff]) and has_interior_minimum(feed[ff]),
-                strictly_decreasing(static[fl]) and strictly_decreasing(feed[fl]),
-                everywhere_greater(static[ff], static[fl]) and everywhere_greater(feed[ff], feed[fl])]
+        rule = {1: lambda: has_interior_minimum(static[ff]) and has_interior_minimum(feed[ff]),
+                2: lambda: strictly_decreasing(static[fl]) and strictly_decreasing(feed[fl]),
+                3: lambda: everywhere_greater(static[ff], static[fl]) and everywhere_greater(feed[ff], feed[fl])}
+        return [rule[i]() for i in decided]
 
-    held = np.array([rules(k[i], f[i]) for i in range(len(k))])
+    held = np.array([rules(k[i], f[i]) for i in range(len(k))]).reshape(len(k), len(decided))
     nominal = rules(result.nominal["static"], result.nominal["feed"])
-    out = [{"id": i + 1, "holds_fraction": float(held[:, i].mean()), "holds_nominal": bool(nominal[i])}
-           for i in range(3)]
+    out = [{"id": fid, "holds_fraction": float(held[:, i].mean()), "holds_nominal": bool(nominal[i])}
+           for i, fid in enumerate(decided)]
     if "findings" in result.samples:  # --findings all: 4-6 from every sample's paper studies
         more = result.samples["findings"]
         out += [{"id": fid, "holds_fraction": float(more[:, i].mean()), "holds_nominal": bool(result.nominal["findings"][i])}

@@ -35,9 +35,9 @@ from ..solvers.analysis import Analysis, analyse, auto_segments
 from ..engines import fe
 from ..engines.lumped import merged_mass_properties
 from ..model.layout import COMPONENTS, Layout, Workpiece, build_layout
-from ..model.machine import SUPPORTS, Machine
+from ..model.machine import Machine
 from ..model.rigid import point_transfer
-from .paper import even_points
+from .paper import even_points, paper_supports
 
 COMPARED_MODES = 10
 FEED_CRITERION = 0.10  # the paper's: lumped feed mode within 10 % of FE
@@ -221,7 +221,8 @@ def validate_configuration(machine: Machine, stroke: float, support: str, workpi
 @dataclass(frozen=True)
 class Validation:
     """The validation of one nut model: a row per configuration, the refined screw's N and its
-    convergence history at the middle stroke (fixed-fixed, no workpiece: every N tried by
+    convergence history at the middle stroke (``convergence_support``: fixed-fixed, or fixed-floating
+    on an axis that cannot be mounted fixed-fixed; no workpiece: every N tried by
     :func:`~bs_pin.solvers.analysis.auto_segments`, the last one 2N), where the FE frequencies of the
     convergence plot are that row's FE frequencies."""
 
@@ -232,6 +233,7 @@ class Validation:
     lumped_reference_hz: np.ndarray  # the paper's 3-block model there (the convergence plot's N = 3)
     nut_model: str
     segments_rule: str  # how N was chosen (Refinement.rule), as printed
+    convergence_support: str = "fixed-fixed"  # the mounting of the convergence configuration
 
     @property
     def max_feed_error_lumped_vs_fe(self) -> float:
@@ -249,27 +251,29 @@ class Validation:
 def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None,
              nut_model: str = "lead") -> Validation:
     """The whole validation of one nut model (``"lead"``, the studies' nut, or ``"diagonal"``)
-    over the stroke, both supports, without and with the workpiece; the screw rigid over the
-    nut (``nut.screw_contact = "rigid"``) on every model."""
+    over the stroke, the paper's supports the machine can take, without and with the workpiece;
+    the screw rigid over the nut (``nut.screw_contact = "rigid"``) on every model."""
     m = contact_machine(nut_model_machine(machine, nut_model), "rigid")
     if strokes is None:
         strokes = even_points(m.stroke.min, m.stroke.max, 5)
     mid = float(strokes[len(strokes) // 2])
-    refinement = auto_segments(m, mid, "fixed-fixed")
+    supports = paper_supports(m)
+    first = supports[0]  # the convergence's mounting: fixed-fixed where the axis takes it
+    refinement = auto_segments(m, mid, first)
     segments = refinement.segments
     history = [(n, np.array(f)) for n, f in refinement.history]
     wp = Workpiece(m.workpiece.mass, (0.0, 0.0), m.workpiece.side)
     rows = []
-    for support in SUPPORTS:
+    for support in supports:
         for workpiece in (None, wp):
             refined = refined_analyses(m, strokes, support, workpiece, segments)
             for s, one in zip(strokes, refined):
                 rows.append(validate_configuration(m, float(s), support, workpiece, one))
                 if progress is not None:
                     progress()
-    middle = next(r for r in rows if r.stroke_m == mid and r.support == "fixed-fixed" and r.workpiece_kg == 0.0)
-    lumped = analyse(build_layout(m, mid, "fixed-fixed"), "lumped").modes.frequencies_hz
-    return Validation(rows, segments, history, middle.fe_hz, lumped, nut_model, refinement.rule)
+    middle = next(r for r in rows if r.stroke_m == mid and r.support == first and r.workpiece_kg == 0.0)
+    lumped = analyse(build_layout(m, mid, first), "lumped").modes.frequencies_hz
+    return Validation(rows, segments, history, middle.fe_hz, lumped, nut_model, refinement.rule, first)
 
 
 @dataclass(frozen=True)
@@ -327,7 +331,7 @@ def contact_spread(machine: Machine, strokes, segments: int, progress=None) -> C
     FE feed mode of the rigid and the centre contact (the FE screw is rigid over the nut, or a
     beam through it with the nut spring at its centre) and of the distributed one."""
     rows = []
-    for support in SUPPORTS:
+    for support in paper_supports(machine):
         per_contact = {c: refined_analyses(contact_machine(machine, c), strokes, support, None, segments)
                        for c in CONTACTS}
         for i, s in enumerate(strokes):
@@ -363,9 +367,9 @@ class ValidationSet:
         return self.lead.max_feed_error_lumped_vs_fe
 
 
-def validation_steps(points: int) -> int:
-    """Progress steps of :func:`validate_all` over ``points`` strokes."""
-    return 2 * 4 * points + 2 * points
+def validation_steps(points: int, supports: int = 2) -> int:
+    """Progress steps of :func:`validate_all` over ``points`` strokes on ``supports`` mountings."""
+    return 2 * 2 * supports * points + supports * points
 
 
 def validate_all(machine: Machine, strokes: np.ndarray | None = None, progress=None) -> ValidationSet:
