@@ -12,7 +12,7 @@ from ..engines import fe
 from ..errors import BsPinError
 from ..model.layout import check_segments
 from ..report.files import staged_folder
-from ..model.machine import SUPPORTS, Machine
+from ..model.machine import Machine
 from ..studies import paper
 from ..studies.checks import screw_checks
 from ..studies.crosscheck import crosscheck, crosscheck_configurations
@@ -53,8 +53,9 @@ def run(args: argparse.Namespace) -> int:
     segments = options.stroke_refinement(args, machine) if segments == options.AUTO else check_segments(segments)
     # the report is written into a fresh sibling folder and swapped in at the end: the folder
     # is the complete old report or the complete new one, never a mix
+    supports = paper.paper_supports(machine)  # both, or fixed-floating alone (a radial-only far bearing)
     with staged_folder(out) as stage:
-        total = paper.count_configurations(23, 31, plan)
+        total = paper.count_configurations(23, 31, plan, len(supports))
         bar, tick = options.progress_bar(total, "report: studies")
         with bar:
             results = paper.run_paper_studies(machine, plan=plan, how=how, progress=tick)
@@ -63,19 +64,20 @@ def run(args: argparse.Namespace) -> int:
             rows = crosscheck(machine, progress=tick)
         extra, fe_error = [build.catalogue_section(machine, screw_checks(machine))], None
         if not args.no_viewer:
-            bar, tick = options.progress_bar(2 * 3, "report: mode pages", unit="page")
+            bar, tick = options.progress_bar(len(supports) * 3, "report: mode pages", unit="page")
             with bar:
                 extra.append(build.mode_pages_section(build.write_mode_pages(stage, machine, progress=tick)))
         validation = _validation(machine, stage) if not args.no_fe else None
         if validation is not None:
             extra.append(build.validation_section(validation, CONVERGENCE_PNG))
             fe_error = validation.max_feed_error_lumped_vs_fe
-        bar, tick = options.progress_bar(2 * len(results.stroke["fixed-fixed"].strokes_m), "report: summary")
+        bar, tick = options.progress_bar(sum(len(sw.strokes_m) for sw in results.stroke.values()), "report: summary")
         with bar:
             refined = paper.refined_sweeps(machine, results.stroke, how, segments, progress=tick)
             heads = paper.headline(machine, results.stroke, how, refined=refined)
         # the refined stroke sweeps are the summary's: the other studies again beside the paper's
-        bar, tick = options.progress_bar(paper.count_configurations(0, 31, plan), f"report: studies, N = {segments}")
+        bar, tick = options.progress_bar(paper.count_configurations(0, 31, plan, len(supports)),
+                                         f"report: studies, N = {segments}")
         with bar:
             beside = paper.refined_studies(machine, plan, segments, how, progress=tick, stroke=refined)
         extra[1:1] = [build.frf_section(stage, machine, heads), build.placement_section(machine, plan),
@@ -99,11 +101,11 @@ UNCERTAINTY_SAMPLES = 256  # base samples of the report's uncertainty section (b
 
 
 def _uncertainty(machine: Machine, args: argparse.Namespace) -> dict:
-    """The machine file's [uncertainty] over the paper's two mountings, 23 stroke points."""
+    """The machine file's [uncertainty] over the paper's mountings the machine can take, 23 stroke points."""
     from ..studies import uncertainty
 
     strokes = tuple(float(s) for s in paper.even_points(machine.stroke.min, machine.stroke.max, 23))
-    setup = uncertainty.Setup(machine.uncertainty, UNCERTAINTY_SAMPLES, 0, tuple(SUPPORTS), strokes)
+    setup = uncertainty.Setup(machine.uncertainty, UNCERTAINTY_SAMPLES, 0, paper.paper_supports(machine), strokes)
     bar, _ = options.progress_bar(setup.samples, "report: uncertainty", unit="sample")
     with bar:
         result = uncertainty.run(machine, setup, options.machine_table(args), progress=bar.update)
@@ -119,7 +121,8 @@ def _validation(machine: Machine, out: Path) -> ValidationSet | None:
               "finding 7 stays not evaluated", file=sys.stderr)
         return None
     strokes = paper.even_points(machine.stroke.min, machine.stroke.max, 5)
-    bar, tick = options.progress_bar(validation_steps(len(strokes)), "report: FE validation")
+    bar, tick = options.progress_bar(validation_steps(len(strokes), len(paper.paper_supports(machine))),
+                                     "report: FE validation")
     with bar:
         result = validate_all(machine, strokes, progress=tick)
     from ..report import build

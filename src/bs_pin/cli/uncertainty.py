@@ -43,7 +43,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                         "for D uncertain inputs")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the scrambled Sobol' points (default 0)")
     options.add_support(p, action="append", default=None,
-                        text="a mounting to evaluate_chunk (repeatable; default fixed-fixed and fixed-floating)")
+                        text="a mounting to evaluate (repeatable; default fixed-fixed and fixed-floating, those the axis takes)")
     p.add_argument("--points", type=int, default=23, metavar="K", help="stroke points of each sweep (default 23)")
     options.add_segments(p)
     p.add_argument("--require", action="append", default=[], metavar="EXPR",
@@ -91,9 +91,12 @@ def run(args: argparse.Namespace) -> int:
     if not distributions:
         raise BsPinError("no uncertain input: give --uncertain FIELD=SPEC (e.g. \"nut.axial=±20 %\") or an "
                          "[uncertainty] table in the machine file")
-    supports = tuple(dict.fromkeys(args.support)) if args.support else SUPPORTS
+    # default: the paper's mountings the machine can take (fixed-floating alone on a radial-only far bearing)
+    supports = tuple(dict.fromkeys(args.support)) if args.support else paper.paper_supports(machine)
     strokes = tuple(float(s) for s in paper.even_points(machine.stroke.min, machine.stroke.max, args.points))
     studies = paper.count_configurations(23, 31, paper.study_plan(machine)) if args.findings == "all" else 0
+    if studies and len(paper.paper_supports(machine)) < len(SUPPORTS):
+        raise BsPinError(f"--findings all: the findings compare the paper's two mountings, and {paper.NOT_FIXED_FIXED}")
     if studies and not {"fixed-fixed", "fixed-floating"} <= set(supports):
         raise BsPinError("--findings all: the findings compare the paper's two mountings; give both --support "
                          "fixed-fixed and --support fixed-floating, or none")

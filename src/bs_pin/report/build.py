@@ -24,6 +24,7 @@ from ..model.rules import unit_of
 from ..studies.crosscheck import TOLERANCE, Comparison
 from ..studies.findings import decide_findings
 from ..studies.paper import (
+    NOT_FIXED_FIXED,
     REFINED_BESIDE,
     Difference,
     Headline,
@@ -33,6 +34,7 @@ from ..studies.paper import (
     StrokeSweep,
     StudyPlan,
     SurfaceMap,
+    paper_supports,
 )
 from ..studies.validation import (
     FEED_CRITERION,
@@ -115,16 +117,24 @@ def write_frf_csv(path: Path, responses: list[FrequencyResponse]) -> Path:
 def sensitivity_json(studies: PaperStudies) -> dict:
     """The contents of ``sensitivity.json`` (paper Tables 8-11)."""
     ms = studies.mass_sensitivity
-    pa, pb = studies.position["fixed-fixed"], studies.position["fixed-floating"]
-    return {
-        "mass": {"stroke_m": studies.mass["fixed-fixed"].stroke_m,
-                 "masses_kg": ms.masses_kg.tolist(), "H_a": ms.h_a.tolist(), "H_b": ms.h_b.tolist(),
+    # without fixed-fixed (a radial-only far bearing) its values and the test are null, and say why
+    pa, pb = studies.position.get("fixed-fixed"), studies.position["fixed-floating"]
+    out = {
+        "mass": {"stroke_m": next(iter(studies.mass.values())).stroke_m,
+                 "masses_kg": ms.masses_kg.tolist(), "H_a": _listed(ms.h_a), "H_b": _listed(ms.h_b),
                  "mean_H_a": ms.mean_h_a, "mean_H_b": ms.mean_h_b, "t": ms.t, "df": ms.df, "p": ms.p,
                  "test": "paired t-test, one-tailed, alternative mean(H_a - H_b) < 0"},
-        "position": {"stroke_m": pa.stroke_m, "positions_m": [list(p) for p in pa.positions_m],
-                     "f_a_hz": pa.feed_mode_hz.tolist(), "f_b_hz": pb.feed_mode_hz.tolist(),
-                     "L_a": pa.spread_hz, "L_b": pb.spread_hz, "unit_L": "Hz"},
+        "position": {"stroke_m": pb.stroke_m, "positions_m": [list(p) for p in pb.positions_m],
+                     "f_a_hz": None if pa is None else pa.feed_mode_hz.tolist(), "f_b_hz": pb.feed_mode_hz.tolist(),
+                     "L_a": None if pa is None else pa.spread_hz, "L_b": pb.spread_hz, "unit_L": "Hz"},
     }
+    if pa is None:
+        out["not_evaluated"] = {"fixed-fixed": NOT_FIXED_FIXED}
+    return out
+
+
+def _listed(values: np.ndarray | None) -> list[float] | None:
+    return None if values is None else values.tolist()
 
 
 # ---------------------------------------------------------------------- the report
@@ -142,7 +152,8 @@ def write_study_files(out: Path, studies: PaperStudies, machine: Machine,
     """CSV and PNG of every study; the stroke figure's mode-kind panel from ``refined`` (the
     refined screw's stroke sweeps) when given."""
     files = ReportFiles(out)
-    both = SUPPORTS
+    both = tuple(s for s in SUPPORTS if s in studies.stroke)  # both, or fixed-floating alone
+    which = "both supports" if len(both) == len(SUPPORTS) else f"{both[0]} only"
     write_stroke_csv(out / "stroke.csv", [studies.stroke[s] for s in both])
     write_mass_csv(out / "mass.csv", [studies.mass[s] for s in both])
     write_position_csv(out / "position.csv", [studies.position[s] for s in both])
@@ -152,7 +163,7 @@ def write_study_files(out: Path, studies: PaperStudies, machine: Machine,
         "stroke": (plots.stroke_figure([studies.stroke[s] for s in both],
                                        [refined[s] for s in both] if refined else None),
                    "Static axial stiffness at the table, feed-mode frequency and the lowest modes "
-                   "(by kind) as the nut travels, both supports."),
+                   f"(by kind) as the nut travels, {which}."),
         "mass": (plots.mass_figure([studies.mass[s] for s in both], tuple(studies.mass_sensitivity.masses_kg)),
                  "Feed-mode frequency against workpiece mass, cube at the table centre; dotted "
                  "lines: the masses of the sensitivity table."),
@@ -256,32 +267,41 @@ def report_sections(machine: Machine, studies: PaperStudies, findings: list[dict
     if heads:
         sections.append(headline_section(heads, findings))
     sections.append(machine_section(machine))
+    supports = tuple(s for s in SUPPORTS if s in studies.stroke)
     if studies.plan is not None:
+        # said once, here: the one mounting an axis with a radial-only far bearing takes
+        mounted = ([] if len(supports) == len(SUPPORTS) else
+                   [f"mountings: {supports[0]} (fixed-supported) only, not the paper's two: {NOT_FIXED_FIXED}"])
         sections.append(("What the studies use", "The paper's studies on this machine, each value from the "
                          "machine's `[studies]` table, the command line or the paper's proportions:\n\n"
-                         + "\n".join(f"- {note}" for note in studies.plan.notes)))
+                         + "\n".join(f"- {note}" for note in mounted + list(studies.plan.notes))))
     body = []
     for key, (png, caption) in files.figures.items():
         body.append(f"![{key}]({png})\n\n*{caption}* Data: [{files.tables[key]}]({files.tables[key]})")
     sections.append(("Figures", "\n\n".join(body)))
     ms = studies.mass_sensitivity
     f0 = {s: studies.mass[s].feed_mode_hz[0] for s in studies.mass}
-    sens_rows = [[f"{m:g}", f"{m / machine.table.mass:.3f}", _fmt(a), _fmt(b)]
-                 for m, a, b in zip(ms.masses_kg, ms.h_a, ms.h_b)]
-    sens_rows.append(["mean", "", _fmt(ms.mean_h_a), _fmt(ms.mean_h_b)])
+    # the tables' columns of the mountings computed: H_a / f_a are fixed-fixed's, H_b / f_b fixed-floating's
+    h = {s: v for s, v in (("fixed-fixed", ms.h_a), ("fixed-floating", ms.h_b)) if v is not None}
+    mean = {s: float(v.mean()) for s, v in h.items()}
+    sens_rows = [[f"{m:g}", f"{m / machine.table.mass:.3f}", *(_fmt(float(h[s][i])) for s in h)]
+                 for i, m in enumerate(ms.masses_kg)]
+    sens_rows.append(["mean", "", *(_fmt(mean[s]) for s in h)])
+    letter = {"fixed-fixed": "a", "fixed-floating": "b"}
+    test = (f"Paired t-test, one-tailed, alternative mean(H_a − H_b) < 0: t = {ms.t:.4f}, df = {ms.df}, "
+            f"p = {ms.p:.3e}." if ms.p is not None else f"No paired t-test of H_a against H_b: {NOT_FIXED_FIXED}.")
     sections.append(("Sensitivity to workpiece mass (paper Tables 8–10)",
-                     f"Nut at s = {studies.mass['fixed-fixed'].stroke_m:g} m, cube at the table centre; "
-                     f"f₀ = {f0['fixed-fixed']:.3f} Hz (fixed-fixed), {f0['fixed-floating']:.3f} Hz "
-                     "(fixed-floating). Δm = m/m_table, H = ((f − f₀)/f₀)/Δm.\n\n"
-                     + _markdown_table(["m_w [kg]", "Δm", "H_a (fixed-fixed)", "H_b (fixed-floating)"], sens_rows)
-                     + f"\n\nPaired t-test, one-tailed, alternative mean(H_a − H_b) < 0: t = {ms.t:.4f}, "
-                     f"df = {ms.df}, p = {ms.p:.3e}."))
-    pa, pb = studies.position["fixed-fixed"], studies.position["fixed-floating"]
-    pos_rows = [[f"({u:+.2f}, {v:+.2f})", f"{fa:.4f}", f"{fb:.4f}"]
-                for (u, v), fa, fb in zip(pa.positions_m, pa.feed_mode_hz, pb.feed_mode_hz)]
-    pos_rows.append(["L = f_max − f_min", f"{pa.spread_hz:.4f}", f"{pb.spread_hz:.4f}"])
+                     f"Nut at s = {next(iter(studies.mass.values())).stroke_m:g} m, cube at the table centre; "
+                     "f₀ = " + ", ".join(f"{f0[s]:.3f} Hz ({s})" for s in supports)
+                     + ". Δm = m/m_table, H = ((f − f₀)/f₀)/Δm.\n\n"
+                     + _markdown_table(["m_w [kg]", "Δm", *(f"H_{letter[s]} ({s})" for s in h)], sens_rows)
+                     + f"\n\n{test}"))
+    placed = [studies.position[s] for s in supports]
+    pos_rows = [[f"({u:+.2f}, {v:+.2f})", *(f"{st.feed_mode_hz[i]:.4f}" for st in placed)]
+                for i, (u, v) in enumerate(placed[0].positions_m)]
+    pos_rows.append(["L = f_max − f_min", *(f"{st.spread_hz:.4f}" for st in placed)])
     sections.append(("Sensitivity to workpiece position (paper Table 11)",
-                     _markdown_table(["(u, v) [m]", "f_a [Hz] fixed-fixed", "f_b [Hz] fixed-floating"], pos_rows)))
+                     _markdown_table(["(u, v) [m]", *(f"f_{letter[s]} [Hz] {s}" for s in supports)], pos_rows)))
     for title, text in extra_sections:
         sections.append((title, text))
     worst = max(r.worst for r in crosscheck_rows)
@@ -384,7 +404,7 @@ def write_report(out: Path, machine: Machine, studies: PaperStudies, crosscheck_
 def write_convergence_png(v: Validation | ValidationSet, path: str | Path) -> Path:
     """The convergence plot of a validation (error vs N, the paper's N = 3 marked), as PNG: of
     the primary (lead-nut) validation for a set, against the FE frequencies of its table's row at
-    the middle stroke (fixed-fixed, no workpiece)."""
+    the middle stroke (its ``convergence_support``, no workpiece)."""
     if isinstance(v, ValidationSet):
         v = v.primary
     return save_figure(plots.convergence_figure(v.convergence, v.fe_reference_hz, v.lumped_reference_hz,
@@ -437,7 +457,7 @@ def validation_section(v: Validation | ValidationSet, png: str | None) -> tuple[
     if png:
         text += f"\n\n![convergence]({png})\n\n*Refined multibody vs FE ({NUT_TITLES[primary.nut_model]}): " \
                 "error of the first ten frequencies against the number of screw bodies N, at the table's middle " \
-                "stroke (fixed-fixed, no workpiece).*"
+                f"stroke ({primary.convergence_support}, no workpiece).*"
     if isinstance(v, ValidationSet):
         d = v.diagonal
         text += (f"\n\n**Secondary: the {NUT_TITLES['diagonal']}**, k_rx = k_ax (p/2π)² and no coupling, on all "
@@ -461,7 +481,8 @@ MODE_PAGE_STROKES = ("min", "mid", "max")
 
 def write_mode_pages(out: Path, machine: Machine,
                      progress: Callable[[], None] | None = None) -> list[tuple[str, float, str, float]]:
-    """Self-contained meshcat pages of the feed mode at three strokes, both supports.
+    """Self-contained meshcat pages of the feed mode at three strokes, on each of the paper's
+    supports the machine can take.
 
     Returns (support, stroke [m], page file, feed frequency [Hz]) of each page written;
     ``progress`` is called after each page.
@@ -472,7 +493,7 @@ def write_mode_pages(out: Path, machine: Machine,
     strokes = (machine.stroke.min, 0.5 * (machine.stroke.min + machine.stroke.max), machine.stroke.max)
     written = []
     with viewer.meshcat_server() as vis:  # one server for every page
-        for support in SUPPORTS:
+        for support in paper_supports(machine):
             for stroke in strokes:
                 vm = viewer.build_view_model(build_layout(machine, stroke, support))
                 view = viewer.mode_view(vm, vm.analysis.feed_mode)
@@ -520,13 +541,17 @@ def uncertainty_section(out: Path, data: dict) -> tuple[str, str]:
             rows.append([support, f"{label} [{unit}]", f"{scale * b['nominal']:.1f}", f"{scale * b['p5']:.1f}",
                          f"{scale * b['p50']:.1f}", f"{scale * b['p95']:.1f}", f"{top} ({s[top]:.2f})"])
     findings = "; ".join(f"finding {f['id']}: {100 * f['holds_fraction']:.1f} %" for f in data["findings"])
+    # an axis without fixed-fixed: findings 1 and 3 need it
+    left = [str(i) for i in (1, 2, 3) if i not in {f["id"] for f in data["findings"]}]
+    robust = f"How often the paper's findings hold over the samples: {findings}." + (
+        f" Findings {' and '.join(left)} are not evaluated: {NOT_FIXED_FIXED}." if left else "")
     return ("Uncertainty",
             f"The machine file's uncertain inputs ({inputs}): {data['samples']} samples of a Saltelli design "
             f"({data['base_samples']} base samples, seed {data['seed']}), each swept over the stroke "
             "(docs/uncertainty.md). Bands over the samples and the input with the largest total Sobol' index "
             "(`uncertainty.json` has every index with its 95 % interval):\n\n"
             + _markdown_table(["support", "output", "nominal", "p5", "p50", "p95", "matters most (S_T)"], rows)
-            + f"\n\nHow often the paper's findings hold over the samples: {findings}.\n\n"
+            + f"\n\n{robust}\n\n"
             "![bands](uncertainty-bands.png)\n\n![Sobol' indices](uncertainty-sobol.png)")
 
 
@@ -601,7 +626,7 @@ def placement_section(machine: Machine, plan: StudyPlan) -> tuple[str, str]:
     from ..studies.placement import best_placement
 
     rows = []
-    for support in SUPPORTS:
+    for support in paper_supports(machine):
         for mass in plan.masses_kg:
             r = best_placement(machine, mass, (plan.stroke_m,), support=support, grid=7)
             rows.append([support, f"{mass:g}", f"({r.best_at_m[0]:+.3f}, {r.best_at_m[1]:+.3f})",

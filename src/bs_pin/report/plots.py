@@ -254,10 +254,12 @@ def compare_figure(curves: dict[str, dict[str, StrokeSweep]]) -> Figure:
 
 def refined_figure(three, refined, segments: int) -> Figure:
     """The paper's studies on the three-block screw (solid) and on the refined screw of
-    ``segments`` bodies (dashed), both supports (colour): static stiffness and feed mode over
-    the stroke, the feed mode against workpiece mass and at the placements (two PaperStudies)."""
+    ``segments`` bodies (dashed), each support computed (colour): static stiffness and feed mode
+    over the stroke, the feed mode against workpiece mass and at the placements (two PaperStudies)."""
     fig, axes = subplots(2, 2, figsize=(13, 8.4))
     for support, style in SUPPORT_STYLE.items():
+        if support not in three.stroke:  # an axis without fixed-fixed: no curve, no legend entry
+            continue
         colour = style["color"]
         for studies, line, label in ((three, "-", f"{support}, three blocks"),
                                      (refined, "--", f"{support}, N = {segments}")):
