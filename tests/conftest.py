@@ -270,7 +270,7 @@ SLOW_FIXTURES = {"report_dir", "everything", "result", "fits", "measured", "swee
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
         if SLOW_FIXTURES & set(getattr(item, "fixturenames", ())) and item.path.name in {
-                "test_report.py", "test_validation.py", "test_calibration.py", "test_fe.py"}:
+                "test_report.py", "test_one_mounting.py", "test_validation.py", "test_calibration.py", "test_fe.py"}:
             item.add_marker(pytest.mark.slow)
             # one xdist worker per such module (make test: --dist loadgroup): spread over two,
             # each would build the fixture (a whole report: 50 s) for itself
