@@ -86,7 +86,8 @@ def run(args: argparse.Namespace) -> int:
         save_figure(plots.compare_figure(curves), stage / "compare.png")
         provenance = options.provenance(args)
         provenance["machine"] = ", ".join(args.machines)
-        body = ("Each machine over its whole stroke, both supports; in brackets the difference from "
+        body = (f"Each machine over its whole stroke, {'the supports it takes' if unmounted else 'both supports'}; "
+                "in brackets the difference from "
                 f"`{first}`, absolute and relative. Stiffness along x at the table, frequencies of the "
                 f"three-block screw except the lateral and torsional modes (refined screw, N chosen by "
                 f"convergence: {', '.join(f'{n} {next(iter(h.values())).segments}' for n, h in heads.items())} "
