@@ -485,8 +485,8 @@ class Headline:
 def refinement(machine: Machine):
     """The refined screw of the summary and of ``--segments auto`` over the stroke: N chosen by
     convergence (:func:`bs_pin.solvers.analysis.auto_segments`) at both ends and the middle of
-    the stroke, the finest of the paper's supports the machine takes (an N converged with the nut at mid-span need
-    not be with the nut at an end); a :class:`bs_pin.solvers.analysis.Refinement`."""
+    the stroke, the finest of the paper's supports the machine takes (an N converged with the nut
+    at mid-span need not be with the nut at an end); a :class:`bs_pin.solvers.analysis.Refinement`."""
     from ..solvers.analysis import ends_and_middle, finest_refinement
 
     strokes = ends_and_middle(machine.stroke.min, machine.stroke.max)
