@@ -87,6 +87,16 @@ def test_cmass_includes_torsional_rotary_inertia(machine: Machine) -> None:
     assert f[0] == pytest.approx(k["shaft"] / (4 * k["L"]), rel=BAR)
 
 
+def test_a_screw_turns_with_the_inertia_of_its_metal_not_of_its_root(machine: Machine) -> None:
+    """A threaded screw's section is its root diameter d, its mass the metal of d_m > d: the
+    shaft's f1 = sqrt(G / rho) / (4 L) (d / d_m)^2 (polar inertia rho pi d_m^4 / 32 per length,
+    as the layout's screw bodies have it), not -cMass's section-based rho J alone (d_m / d higher)."""
+    k = beam_constants(machine)
+    screw = dataclasses.replace(machine.screw, mass_diameter=1.2 * machine.screw.diameter)
+    f = fe.beam_frequencies(screw, k["L"], 20, CLAMPED, FREE, (0, 0, 0, 1, 0, 0), 3)
+    assert f[0] == pytest.approx(k["shaft"] / (4 * k["L"]) / 1.2**2, rel=BAR)
+
+
 def test_full_beam_contains_the_torsion_mode(machine: Machine) -> None:
     """With all 6 motions free the torsion frequency is still in the spectrum (no spurious
     massless rotation pushes it away)."""

@@ -634,3 +634,10 @@ def test_every_rule_carries_the_unit_its_words_name() -> None:
         assert unit_of(field) == rule.unit
     assert (unit_of("bearing.contact_angle"), unit_of("table.size[1]"), unit_of("nut.model"),
             unit_of("guides.blocks"), unit_of("no.such")) == ("rad", "m", "-", "m", "-")
+
+
+def test_a_mass_diameter_below_the_root_is_refused() -> None:
+    text = REFERENCE_TOML.replace("[screw]\n", '[screw]\nmass_diameter = "30 mm"\n', 1)
+    with pytest.raises(ConfigError, match=r"^<machine>:11: screw.mass_diameter = 30 mm: the screw's metal cannot be thinner than "
+                                          r"its root: at least screw.diameter = 0.034 m"):
+        machine_from_toml(text)

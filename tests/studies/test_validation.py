@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -176,3 +177,23 @@ def test_validate_command_json_is_alone_on_stdout(capsys, tmp_path) -> None:
     data = json.loads(capsys.readouterr().out)
     assert data["max_feed_error_lumped_vs_fe"] < 0.015 and png.stat().st_size > 1000  # lead: measured 0.93 %
     assert data["nut_model"].startswith("lead") and "diagonal" in data and "screw_contact" in data
+
+
+EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples" / "machines").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_the_refined_screw_meets_two_percent_on_every_example_machine(path: Path) -> None:
+    """The example axes give their screws' root and mass diameters apart (the reference machine
+    does not): the FE beam then turns with the metal's inertia too, and the refined model's
+    first ten modes meet the 2 % criterion (0.4-0.7 % measured; 6.5-8.8 % when the FE's
+    torsional inertia was its root section's)."""
+    from bs_pin.model.machine import load_machine
+    from bs_pin.studies.validation import refined_analyses, validate_configuration
+
+    machine = diagonal_nut_machine(load_machine(path))
+    stroke = 0.5 * (machine.stroke.min + machine.stroke.max)
+    support = "fixed-floating"  # every example can take it (one has a radial-only far bearing)
+    refined = refined_analyses(machine, [stroke], support, None, 32)[0]
+    row = validate_configuration(machine, stroke, support, None, refined)
+    assert row.refined_errors.max() < REFINED_CRITERION and row.refined_mac.min() > 0.9

@@ -390,6 +390,10 @@ def _add_screw(ops, m: _Model, sections: list[ScrewSection], stations: np.ndarra
 
     The polar constant J = 2I (solid circle); -cMass gives the consistent mass matrix, its
     torsional part rho J = rho A (J/A) per length included (checked in tests/engines/test_fe.py).
+    That is the section's d^2/8 per unit mass, while the screw's metal (its mass diameter d_m,
+    above the root diameter of the section) turns with d_m^2/8: the difference,
+    rho A (d_m^2 - d^2)/8 per length, goes onto the nodes as rotary mass about x, half of each
+    element's to either end (8.8 % on the torsion mode of a 32 x 10 screw without it).
     """
     ops.geomTransf("Linear", 1, *VECXZ)
     for x in stations:
@@ -401,6 +405,16 @@ def _add_screw(ops, m: _Model, sections: list[ScrewSection], stations: np.ndarra
                     m.screw_nodes[float(b)], sec.area, screw.youngs_modulus, screw.shear_modulus,
                     2.0 * i_, i_, i_, 1, "-mass", sec.mass_per_length, "-cMass")
         m.n_elements += 1
+    extra = screw.mass_d**2 - screw.diameter**2  # >= 0: the machine refuses a mass diameter below the root
+    if extra > 0.0:
+        rotary = dict.fromkeys(m.screw_nodes.values(), 0.0)
+        for a, b in zip(stations[:-1], stations[1:]):
+            sec = next(s for s in sections if s.x0 - POINT_TOL <= (a + b) / 2.0 <= s.x1 + POINT_TOL)
+            half = 0.5 * (b - a) * sec.mass_per_length * extra / 8.0
+            rotary[m.screw_nodes[float(a)]] += half
+            rotary[m.screw_nodes[float(b)]] += half
+        for tag, inertia in rotary.items():
+            ops.mass(tag, 0.0, 0.0, 0.0, inertia, 0.0, 0.0)
 
 
 def _add_table(ops, m: _Model, table: Body) -> None:
@@ -715,7 +729,7 @@ def beam_frequencies(screw: Screw, length: float, n_elements: int,
 
     area = math.pi * screw.diameter**2 / 4.0
     section = ScrewSection("beam", 0.0, length, area, math.pi * screw.diameter**4 / 64.0,
-                           screw.density * area)
+                           screw.density * math.pi * screw.mass_d**2 / 4.0)  # the metal's, as the layout's parts
     stations = np.linspace(0.0, length, n_elements + 1)
     ops.wipe()
     try:
