@@ -247,9 +247,11 @@ def paper_studies_fit(m: Machine) -> bool:
 def test_report_on_random_machines(m: Machine, tmp_path_factory, capsys) -> None:
     folder = tmp_path_factory.mktemp("r")
     path = write_machine(m, folder / "machine.toml")
-    # N = 8 for the refined screw: the default (auto) on random machines is the main job's test
-    # (tests/model/test_machine_inputs.py); the subject here is the findings and the stroke table
-    code, out, err = run(["report", "--machine", str(path), "--no-fe", "--no-viewer", "--segments", "8", "--out",
+    # N = 8 for the refined screw and a coarse map: the defaults on random machines are the main
+    # job's test (tests/model/test_machine_inputs.py); the subject here is the findings and the
+    # stroke table
+    code, out, err = run(["report", "--machine", str(path), "--no-fe", "--no-viewer", "--segments", "8", "--grid", "5", "4",
+                          "--out",
                           str(folder / "report")], capsys)
     assert code == 0, err
     findings = json.loads((folder / "report" / "findings.json").read_text())

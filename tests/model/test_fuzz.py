@@ -173,23 +173,26 @@ def test_the_mutator_does_mutate() -> None:
     assert refused > 5
 
 
-OUTPUT_CASES = 60
 OUTPUT_COMMANDS = [
     ["urdf", "--stroke", "0.9", "-o"],
     ["frf", "--stroke", "0.9", "--points", "10", "--csv"],
     ["frf", "--stroke", "0.9", "--points", "10", "--png"],
     ["view", "--stroke", "0.9", "--no-browser", "--html"],
     ["study", "position", "--out"],
-    ["report", "--no-fe", "--no-viewer", "--segments", "8", "--out"],
+    # every section of the report, on the smallest studies: what is tested is where it writes
+    ["report", "--no-fe", "--no-viewer", "--segments", "4", "--grid", "2", "2", "--masses", "20", "40", "--out"],
 ]
 
 
+OUTPUT_PLACES = ["new", "nested/new", "a-file/below", "a-folder", "existing-file", "/proc/x", "no-such-dir/deeper/x", "",
+                 "other-files"]
+
+
+# every command at every kind of place (54 cases: drawn at random they repeated, and left some out)
 @pytest.mark.slow
-@fuzz(OUTPUT_CASES)
-@given(command=st.sampled_from(OUTPUT_COMMANDS),
-       where=st.sampled_from(["new", "nested/new", "a-file/below", "a-folder", "existing-file", "/proc/x",
-                              "no-such-dir/deeper/x", "", "other-files"]))
-def test_random_output_paths_give_a_result_or_one_line_and_leave_no_trace(command, where, capsys, tmp_path_factory) -> None:
+@pytest.mark.parametrize("where", OUTPUT_PLACES)
+@pytest.mark.parametrize("command", OUTPUT_COMMANDS, ids=[f"{c[0]}-{c[-1].lstrip('-')}" for c in OUTPUT_COMMANDS])
+def test_every_output_path_gives_a_result_or_one_line_and_leaves_no_trace(command, where, capsys, tmp_path_factory) -> None:
     """Any output path: exit 0 with the output written, or exit 2 with one line and the folder
     exactly as it was (no empty folders, no temporary files, nothing replaced)."""
     root = tmp_path_factory.mktemp("out")

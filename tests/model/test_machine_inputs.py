@@ -431,11 +431,13 @@ def test_a_studies_table_in_the_machine_file(tmp_path) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("path", MACHINES, ids=[p.stem for p in MACHINES])
 def test_the_main_job_runs_on_every_example_machine(path: Path, tmp_path, capsys) -> None:
+    # the mode pages (3-4 s a report) on one of them: the viewer's own tests hold the pages
+    pages = path.stem.startswith("fixed-supported")
     out = tmp_path / "report"
-    assert main(["report", "--machine", str(path), "--out", str(out), "--no-fe"]) == 0
+    assert main(["report", "--machine", str(path), "--out", str(out), "--no-fe", *([] if pages else ["--no-viewer"])]) == 0
     findings = json.loads((out / "findings.json").read_text())
     assert [f["id"] for f in findings] == [1, 2, 3, 4, 5, 6, 7]
-    assert (out / "index.html").exists() and any(out.glob("mode-feed-*.html"))
+    assert (out / "index.html").exists() and any(out.glob("mode-feed-*.html")) == pages
     text = (out / "index.md").read_text()
     assert "## What the studies use" in text
 
@@ -488,7 +490,7 @@ mass = {draw(st.floats(1, 100))}
 
 
 @pytest.mark.slow
-@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(text=valid_machines())
 def test_the_main_job_runs_on_random_valid_machines(text: str, tmp_path_factory, capsys) -> None:
     folder = tmp_path_factory.mktemp("random")

@@ -79,13 +79,19 @@ def test_a_failed_run_leaves_no_folder(argv, tmp_path: Path, capsys) -> None:
     assert list(tmp_path.iterdir()) == [], list(tmp_path.rglob("*"))
 
 
+# every section of the report on the smallest studies (the refined screw, the map, the masses):
+# what these tests hold is the folder, not the numbers (the report's own are its fixture's,
+# tests/report/test_report.py)
+SMALL_STUDIES = ("--segments", "4", "--grid", "2", "2", "--masses", "20", "40")
+
+
 @pytest.mark.slow
 def test_a_report_replaces_an_earlier_report_whole(tmp_path: Path, capsys) -> None:
     out = tmp_path / "report"
-    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer", "--segments", "8"]) == 0
+    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer", *SMALL_STUDIES]) == 0
     assert (out / FOLDER_MARKER).exists() and (out / "index.html").exists()
     (out / "from-the-first-run.txt").write_text("old")
-    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer", "--segments", "8"]) == 0
+    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer", *SMALL_STUDIES]) == 0
     assert not (out / "from-the-first-run.txt").exists()  # nothing of the old run is mixed in
     assert "replaced whole" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]  # no staging folder left
@@ -107,14 +113,9 @@ def test_an_existing_output_file_is_replaced_with_a_note(tmp_path: Path, capsys)
     assert main(["urdf", "--stroke", "0.9", "-o", str(target), "--force"]) == 0  # the old flag: accepted
 
 
-# the refined screw of these reports: what is tested is the folder, not the refinement rule (the
-# report's auto N is its fixture's business, tests/report/test_report.py)
-FAST_REFINED = ("--segments", "8")
-
-
 def _interrupted_report(out: Path, delay_s: float, sig: int) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen([*BS_PIN, "report", "--out", str(out), "--no-fe", *FAST_REFINED], stdout=subprocess.PIPE,
+    proc = subprocess.Popen([*BS_PIN, "report", "--out", str(out), "--no-fe", *SMALL_STUDIES], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(delay_s)  # the moment of the interrupt is what is drawn at random: not a readiness wait
@@ -128,12 +129,12 @@ def test_an_interrupt_at_any_moment_leaves_the_old_report_or_the_new_one(tmp_pat
     """Ctrl-C (and SIGTERM) at random moments of a report run into a folder holding an earlier
     report: exit 130 (143) and one line, or a finished run; the folder is always one whole run."""
     out = tmp_path / "report"
-    assert main(["report", "--out", str(out), "--no-fe", *FAST_REFINED]) == 0  # as the interrupted runs below
+    assert main(["report", "--out", str(out), "--no-fe", *SMALL_STUDIES]) == 0  # as the interrupted runs below
     old = {p.name: p.read_bytes() for p in out.iterdir()}
     rng = random.Random(20261215)
     for trial in range(5):
         sig = signal.SIGINT if trial % 2 == 0 else signal.SIGTERM
-        run = _interrupted_report(out, rng.uniform(0.3, 6.0), sig)
+        run = _interrupted_report(out, rng.uniform(0.3, 5.0), sig)  # the run takes ~6 s
         names = sorted(p.name for p in out.iterdir())
         if run.returncode == 0 or "report: " in run.stdout:
             # finished before the signal (or the signal came as the process was exiting): the new
@@ -205,20 +206,18 @@ def test_csv_cells_are_the_shortest_text_of_their_float(tmp_path: Path, capsys) 
 
 @pytest.mark.slow
 @pytest.mark.skipif(not __import__("importlib.util").util.find_spec("openseespy"), reason="OpenSeesPy not installed")
-def test_opensees_says_nothing_after_the_output() -> None:
-    run = subprocess.run([*BS_PIN, "validate", "--points", "2", "--json"], capture_output=True, text=True,
-                         timeout=600)
+def test_validate_json_is_alone_on_stdout_and_writes_only_what_it_was_asked_for(tmp_path: Path) -> None:
+    """In a process of its own (OpenSees prints from C, past Python's streams): stdout is the JSON
+    object and nothing else, OpenSees says nothing after it, and the folder holds the PNG asked
+    for and no other file."""
+    run = subprocess.run([*BS_PIN, "validate", "--points", "2", "--json", "--png", "conv.png"], capture_output=True,
+                         text=True, timeout=600, cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     assert "Terminating" not in run.stdout + run.stderr
-    json.loads(run.stdout)  # stdout is the JSON object and nothing else
-
-
-@pytest.mark.slow
-def test_validate_writes_no_file_it_was_not_asked_for(tmp_path: Path, monkeypatch) -> None:
-    pytest.importorskip("openseespy.opensees")
-    monkeypatch.chdir(tmp_path)
-    assert main(["validate", "--points", "2", "--json"]) == 0
-    assert list(tmp_path.iterdir()) == []
+    data = json.loads(run.stdout)
+    assert data["max_feed_error_lumped_vs_fe"] < 0.015  # lead: measured 0.93 % over the stroke
+    assert data["nut_model"].startswith("lead") and "diagonal" in data and "screw_contact" in data
+    assert [p.name for p in tmp_path.iterdir()] == ["conv.png"] and (tmp_path / "conv.png").stat().st_size > 1000
 
 
 # A signal to the process itself the moment numpy starts to load: the command's heavy imports

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from bs_pin.solvers.analysis import AUTO_TOL, analyse
-from bs_pin.cli.main import main
 from bs_pin.model.layout import build_layout
 from bs_pin.model.machine import Machine
 from bs_pin.studies.validation import (
@@ -168,15 +166,6 @@ def test_the_secondary_validation_uses_the_diagonal_nut_and_says_so(machine: Mac
     data = validation_json(result)
     assert "diagonal" in data["nut_model"] and data["feed_holds"] and data["refined_holds"]
     assert {"rows", "max_feed_error_lumped_vs_fe", "max_error_refined_vs_fe_first10"} <= set(data)
-
-
-@pytest.mark.slow
-def test_validate_command_json_is_alone_on_stdout(capsys, tmp_path) -> None:
-    png = tmp_path / "conv.png"
-    assert main(["validate", "--points", "3", "--json", "--png", str(png)]) == 0
-    data = json.loads(capsys.readouterr().out)
-    assert data["max_feed_error_lumped_vs_fe"] < 0.015 and png.stat().st_size > 1000  # lead: measured 0.93 %
-    assert data["nut_model"].startswith("lead") and "diagonal" in data and "screw_contact" in data
 
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples" / "machines").glob("*.toml"))
