@@ -179,6 +179,29 @@ def test_the_kernels_band_factor_counts_and_solves_like_lapack() -> None:
     np.testing.assert_allclose(_feed_kernel._matvec(ab, last, r), a @ r, rtol=0, atol=1e-12 * np.abs(a @ r).max())
 
 
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_the_residual_the_proof_reads_bounds_its_own_rounding(kernel: str) -> None:
+    """Each kernel returns |A z - rho z| plus gamma_k (| |A| |z| | + |rho|), k a row's terms and
+    two: what the proof reads is a bound of the true residual, not the computed one (which can be
+    smaller than the truth by about that much on an ill-conditioned machine)."""
+    m = reference_machine()
+    plan = plans.plan_for(m, "fixed-floating", 30, None)
+    asm = plans.assemble(plan, plans.layout_batch(plan, [0.3, 0.7, 1.2]))
+    if kernel == "numba":
+        raw = _feed_kernel.run(plan, asm, feed.ATTEMPTS, feed.RESIDUAL, feed.SOLVES_PER_FACTOR, feed.SHARE_MIN, feed.EPS)
+        k = 2 * (6 * plan.width + 5) + 3
+    else:
+        raw = feed.feed_numpy(plan, asm)
+        k = 3 * plan.size + 2
+    rho, residual, z = raw[1], raw[2], raw[8]
+    d, b, _ = banded.band_blocks(plan, asm)
+    a = banded.band_to_dense(d, b)[:, :plan.nv, :plan.nv]
+    plain = np.linalg.norm(np.einsum("nij,nj->ni", a, z) - rho[:, None] * z, axis=1)
+    rounding = feed.gamma(k) * (np.linalg.norm(np.einsum("nij,nj->ni", np.abs(a), np.abs(z)), axis=1) + np.abs(rho))
+    assert feed.gamma(k) == pytest.approx(k * np.finfo(float).eps, rel=1e-12)
+    np.testing.assert_allclose(residual - plain, rounding, rtol=1e-3, atol=1e-3 * plain.max())
+
+
 def test_the_kernel_can_be_forced_to_numpy(monkeypatch) -> None:
     monkeypatch.setenv("BS_PIN_KERNEL", "numpy")
     assert feed.kernel_name() == "numpy"

@@ -14,7 +14,8 @@ backend finds. So, on the banded backend's mass-reduced ``A = L^-1 K L^-T`` and 
    Sylvester's law of inertia gives the number of eigenvalues below a shift as the number of
    negative pivots of the LDL^T factor of ``A - shift E``; those of the iteration's own shift
    and of one on the other side of rho, ``sigma < rho < sigma_hi``, must differ by exactly one
-   (else the next attempt closes in). There is an eigenvalue within r of rho
+   (else the next attempt closes in). With r the computed residual plus a bound of its rounding
+   (:func:`gamma`), there is an eigenvalue within r of rho
    (``r < delta = min(rho - sigma, sigma_hi - rho)``), so it is that one, every
    other eigenvalue is at least delta from rho, and ``|lambda - rho| <= r^2 / delta``,
    ``sin angle(z, y) <= r / delta`` (Davis-Kahan) for its unit eigenvector y. With
@@ -82,7 +83,7 @@ def _chunk(plan: SweepPlan, batch: LayoutBatch, shapes: bool, kernel: str) -> Sw
     if kernel == "numba":
         from . import _feed_kernel
 
-        raw = _feed_kernel.run(plan, asm, ATTEMPTS, RESIDUAL, SOLVES_PER_FACTOR, SHARE_MIN)
+        raw = _feed_kernel.run(plan, asm, ATTEMPTS, RESIDUAL, SOLVES_PER_FACTOR, SHARE_MIN, EPS)
     else:
         raw = feed_numpy(plan, asm)
     static, lam, residual, sigma, sigma_hi, below, below_hi, done, z = raw
@@ -105,10 +106,22 @@ def _chunk(plan: SweepPlan, batch: LayoutBatch, shapes: bool, kernel: str) -> Sw
 
 
 # ------------------------------------------------------------------------------ numpy
+def gamma(k: int) -> float:
+    """Higham's gamma_k = k u / (1 - k u) (Accuracy and Stability, 3.1): a computed residual
+    ``|A z - rho z|`` of rows of k - 2 terms is within gamma_k (| |A| |z| | + |rho|) of the true
+    one. Both kernels add that to the residual they return: beside rho it is eps-kappa-sized on
+    an ill-conditioned machine (|A| ~ its highest eigenvalue), and the proof needs a bound."""
+    return k * EPS / (1.0 - k * EPS)
+
+
+EPS = float(np.finfo(float).eps)
+
+
 def proof(rho: np.ndarray, residual: np.ndarray, sigma: np.ndarray, sigma_hi: np.ndarray, below: np.ndarray,
           below_hi: np.ndarray, share: np.ndarray) -> np.ndarray:
     """Step 3 of the module's docstring, per configuration: is z's eigenvalue alone in
-    (sigma, sigma_hi) and its eigenvector's share of the load above one half?"""
+    (sigma, sigma_hi) and its eigenvector's share of the load above one half? ``residual`` is a
+    bound of the true one (the computed one plus its rounding, :func:`gamma`)."""
     delta = np.minimum(rho - sigma, sigma_hi - rho)
     ok = (below_hi - below == 1) & (residual < delta) & (delta > 0.0)
     sin = np.clip(residual / np.where(delta > 0.0, delta, 1.0), 0.0, 1.0)
@@ -159,7 +172,8 @@ def feed_numpy(plan: SweepPlan, asm: Assembled):
             active[a] = ~(step < RESIDUAL * rn)
         az = banded.band_matvec(d[todo], b[todo], zt)  # the residual the proof uses, from A itself
         rt = np.einsum("ni,ni->n", zt, az)
-        res = np.linalg.norm(az - rt[:, None] * zt, axis=1)
+        size = np.linalg.norm(banded.band_matvec(np.abs(d[todo]), np.abs(b[todo]), np.abs(zt)), axis=1)
+        res = np.linalg.norm(az - rt[:, None] * zt, axis=1) + gamma(3 * d.shape[2] + 2) * (size + np.abs(rt))
         z[todo], rho[todo], residual[todo] = zt, rt, res
         # the count on the other side of rho: above for a shift below it, below for one above
         other = (1.0 + high) * rt if low > 0 else (1.0 - high) * rt
