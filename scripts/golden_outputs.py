@@ -53,7 +53,8 @@ def run(folder: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     for name, args in {**COMMANDS, **FOLDERS}.items():
         args = [a.replace("{out}", str(folder / name)) for a in args]
-        done = subprocess.run(["bs-pin", *args], capture_output=True, text=True)
+        # this interpreter's bs_pin (PYTHONPATH chooses the sources), not whatever is on PATH
+        done = subprocess.run([sys.executable, "-m", "bs_pin.cli", *args], capture_output=True, text=True)
         (folder / f"{name}.out").write_text(done.stdout)
         (folder / f"{name}.err").write_text(done.stderr)
         (folder / f"{name}.rc").write_text(f"{done.returncode}\n")
@@ -90,6 +91,10 @@ def compare_texts(old: str, new: str, rtol: float) -> tuple[list[str], float]:
 
 
 def compare(old: Path, new: Path, rtol: float) -> int:
+    for folder in (old, new):  # two empty folders would compare equal
+        if not folder.is_dir() or not any(folder.iterdir()):
+            print(f"{folder}: no outputs to compare (run `golden_outputs.py run {folder}` first)")
+            return 1
     bad, worst = 0, 0.0
     for path in sorted(p for p in old.rglob("*") if p.is_file() and p.suffix not in BINARY):
         rel = path.relative_to(old)

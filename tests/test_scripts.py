@@ -103,3 +103,5 @@ def test_golden_outputs_compare_holds_text_exactly_and_long_numbers_to_their_tol
     assert golden.compare(old, new, 1e-12) == 0
     (new / "report" / "x.json").write_text('{"date": "x", "seconds": 1, "k": 2.0}')
     assert golden.compare(old, new, 1e-12) == 1
+    (tmp_path / "empty").mkdir()  # a run that wrote nothing (its commands not found) is no match
+    assert golden.compare(tmp_path / "empty", tmp_path / "empty", 1e-12) == 1
