@@ -251,7 +251,7 @@ OPTIONAL: dict[str, dict[str, Rule]] = {
 # a radial-only bearing (deep-groove, needle: no axial, no tilt) is allowed there
 FAR_BEARING: dict[str, Rule] = {"axial": _non_negative("N/m"), "radial": _positive("N/m"),
                                 "tilt": _non_negative("N*m/rad")}
-FAR_BEARING_DEFAULTS = {"axial": 0.0, "tilt": 0.0}
+FAR_BEARING_DEFAULTS = {"axial": 0.0, "tilt": 0.0, "centre": 0.0}
 MOTOR: dict[str, Rule] = {"rotor_inertia": _positive("kg*m^2"), "servo_stiffness": _positive("N*m/rad")}
 STUDIES: dict[str, Rule] = {"stroke": _real("m"), "placements": _placements, "masses": _masses, "map_grid": _grid}
 

@@ -92,7 +92,7 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
 
 # ------------------------------------------------------------------ the mountings
 # why a paper mounting is missing: a radial-only far bearing is the one thing that removes one
-NOT_FIXED_FIXED = "the far bearing is radial-only: the axis cannot be mounted fixed-fixed"
+NOT_FIXED_FIXED = "the far bearing is radial-only, so the axis cannot be mounted fixed-fixed"
 
 
 def paper_supports(machine: Machine) -> tuple[str, ...]:
