@@ -207,6 +207,19 @@ def test_the_kernel_can_be_forced_to_numpy(monkeypatch) -> None:
     assert feed.kernel_name() == "numpy"
     monkeypatch.delenv("BS_PIN_KERNEL")
     assert feed.kernel_name() == ("numba" if _feed_kernel.AVAILABLE else "numpy")
+    monkeypatch.setattr(_feed_kernel, "AVAILABLE", False)  # numba not installed: the numpy kernel
+    assert feed.kernel_name() == "numpy"
+    monkeypatch.setattr(_feed_kernel, "AVAILABLE", True)
+    monkeypatch.setenv("BS_PIN_KERNEL", "NumPy")  # in any case
+    assert feed.kernel_name() == "numpy"
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_the_feed_mode_numbers_are_integers_on_every_kernel(kernel: str) -> None:
+    m = reference_machine()
+    plan = plans.plan_for(m, "fixed-fixed", 12, None)
+    result = feed.feed_modes(plan, plans.layout_batch(plan, [0.4, 0.9]), kernel=kernel)
+    assert result.feed_mode.dtype.kind == "i" and not result.fallback.any()
 
 
 def test_a_sweep_that_reads_only_the_feed_mode_takes_the_study_backend() -> None:
