@@ -225,8 +225,11 @@ def test_the_axis_carries_each_set_at_its_elastic_centre_as_its_balls_do(arrange
     k_r, k_t = springs["bearing_1"].stiffness[1], springs["bearing_1"].stiffness[5]
     # a spring at x = c on the rigid end: dy = u_y + c r_z, so about x = 0 [[k_r, k_r c], [k_r c, k_t + k_r c^2]]
     on_end = np.array([[k_r, k_r * c], [k_r * c, k_t + k_r * c * c]])
-    balls = rows_of_balls(900e6, arrangement, alpha, 0.015, 0.032)[np.ix_([1, 5], [1, 5])]
-    assert on_end == pytest.approx(balls, rel=1e-9, abs=1e-9 * balls[1, 1])
+    balls = rows_of_balls(900e6, arrangement, alpha, 0.015, 0.032)
+    assert on_end == pytest.approx(balls[np.ix_([1, 5], [1, 5])], rel=1e-9, abs=1e-9 * balls[5, 5])
+    # and in the x-z plane, dz = u_z - c r_y
+    on_end_z = np.array([[k_r, -k_r * c], [-k_r * c, k_t + k_r * c * c]])
+    assert on_end_z == pytest.approx(balls[np.ix_([2, 4], [2, 4])], rel=1e-9, abs=1e-9 * balls[4, 4])
     again = machine_from_dict(machine_to_dict(m))
     assert again.bearing == m.bearing and again.source("bearing.centre") == "given"
 
