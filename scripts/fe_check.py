@@ -61,9 +61,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--machine", help="machine TOML (default: the reference machine)")
     parser.add_argument("--stroke", type=float, default=0.9, help="stroke of the mode table [m]")
+    parser.add_argument("--points", type=int, default=12, help="strokes of the feed-mode table (>= 2)")
     args = parser.parse_args()
+    if args.points < 2:
+        parser.error(f"--points = {args.points}: give at least 2 (both ends of the stroke)")
     machine = diagonal_nut_machine(load_machine(args.machine) if args.machine else reference_machine())
-    stroke_table(machine, np.linspace(machine.stroke.min, machine.stroke.max, 12))
+    stroke_table(machine, np.linspace(machine.stroke.min, machine.stroke.max, args.points))
     for support in SUPPORTS:
         mode_table(machine, args.stroke, support)
 

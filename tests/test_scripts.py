@@ -77,7 +77,7 @@ def test_robot_demo_runs() -> None:
 @pytest.mark.slow
 def test_fe_check_runs() -> None:
     pytest.importorskip("openseespy.opensees", reason="OpenSeesPy is not installed (make test installs it)")
-    out = run(str(SCRIPTS / "fe_check.py"))
+    out = run(str(SCRIPTS / "fe_check.py"), "--points", "3")  # both ends and the middle: the script runs
     assert out.returncode == 0, out.stderr
     assert "feed-mode frequency" in out.stdout
 
