@@ -198,7 +198,7 @@ def test_the_residual_the_proof_reads_bounds_its_own_rounding(kernel: str) -> No
     a = banded.band_to_dense(d, b)[:, :plan.nv, :plan.nv]
     plain = np.linalg.norm(np.einsum("nij,nj->ni", a, z) - rho[:, None] * z, axis=1)
     rounding = feed.gamma(k) * (np.linalg.norm(np.einsum("nij,nj->ni", np.abs(a), np.abs(z)), axis=1) + np.abs(rho))
-    assert feed.gamma(k) == pytest.approx(k * np.finfo(float).eps, rel=1e-12)
+    assert k * feed.EPS < feed.gamma(k) == pytest.approx(k * feed.EPS, rel=1e-12)  # ku / (1 - ku) > ku
     np.testing.assert_allclose(residual - plain, rounding, rtol=1e-3, atol=1e-3 * plain.max())
 
 
@@ -212,6 +212,22 @@ def test_the_kernel_can_be_forced_to_numpy(monkeypatch) -> None:
     monkeypatch.setattr(_feed_kernel, "AVAILABLE", True)
     monkeypatch.setenv("BS_PIN_KERNEL", "NumPy")  # in any case
     assert feed.kernel_name() == "numpy"
+
+
+@pytest.mark.skipif(not _feed_kernel.AVAILABLE, reason="numba not installed (make test installs it)")
+def test_the_kernel_asked_for_is_the_one_that_runs(monkeypatch) -> None:
+    """The two kernels agree to 1e-12, so only a spy tells which one ran."""
+    m = reference_machine()
+    plan = plans.plan_for(m, "fixed-fixed", 12, None)
+    batch = plans.layout_batch(plan, [0.4, 0.9])
+    ran = []
+    real_numpy, real_numba = feed.feed_numpy, _feed_kernel.run
+    monkeypatch.setattr(feed, "feed_numpy", lambda *a: ran.append("numpy") or real_numpy(*a))
+    monkeypatch.setattr(_feed_kernel, "run", lambda *a: ran.append("numba") or real_numba(*a))
+    for kernel in ("numba", "numpy", None):
+        ran.clear()
+        feed.feed_modes(plan, batch, kernel=kernel)
+        assert ran == [kernel or feed.kernel_name()]
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
