@@ -123,6 +123,10 @@ def test_the_proof_refuses_what_it_cannot_prove() -> None:
     # proven; two eigenvalues in the window; the residual wider than the window; half the load
     # or less (0.70^2 < 1/2); just above half with an angle bound of 1e-5
     assert ok.tolist() == [True, False, False, False, True]
+    # the window is as narrow as its nearer side: a residual wider than the gap below, or above, is refused
+    near = feed.proof(np.full(2, 100.0), np.full(2, 0.05), np.array([99.99, 99.0]), np.array([101.0, 100.01]),
+                      np.full(2, 2), np.full(2, 3), np.full(2, 0.99))
+    assert near.tolist() == [False, False]
 
 
 def _random_band(rng, n, blocks, s):
@@ -236,6 +240,12 @@ def test_the_feed_mode_numbers_are_integers_on_every_kernel(kernel: str) -> None
     plan = plans.plan_for(m, "fixed-fixed", 12, None)
     result = feed.feed_modes(plan, plans.layout_batch(plan, [0.4, 0.9]), kernel=kernel)
     assert result.feed_mode.dtype.kind == "i" and not result.fallback.any()
+    # the rest of the result as SweepResult says: its strokes, every configuration certified
+    # (the feed mode proven, or the banded backend's), no shapes unless asked for
+    assert result.strokes_m.tolist() == [0.4, 0.9] and result.frequencies_hz.shape == (2, 0)
+    assert result.certified.dtype == bool and result.certified.all() and result.feed_reduced is None
+    with_shapes = feed.feed_modes(plan, plans.layout_batch(plan, [0.4, 0.9]), shapes=True, kernel=kernel)
+    assert with_shapes.feed_reduced.shape == (2, plan.nv)
 
 
 def test_a_sweep_that_reads_only_the_feed_mode_takes_the_study_backend() -> None:
