@@ -634,6 +634,8 @@ def test_live_ctrl_c_ends_cleanly():
         line = proc.stdout.readline()
         url = re.search(r"(http://127\.0\.0\.1:\d+/static/)", line).group(1)
         assert urllib.request.urlopen(url, timeout=5).status == 200
+        server = _children(proc.pid)  # the meshcat server, in a session of its own
+        assert server, "no server process below bs-pin view"
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=20)
     finally:
@@ -642,8 +644,32 @@ def test_live_ctrl_c_ends_cleanly():
             proc.wait()
     assert proc.returncode == 0, err
     assert "stopped" in out and "Traceback" not in err
-    with pytest.raises(OSError):
-        urllib.request.urlopen(url, timeout=2)
+    # the server ended with it (not "the URL stops answering": another test's viewer on another
+    # xdist worker may take the freed port at once, as it did once under load)
+    deadline = time.monotonic() + 10.0
+    while any(_running(pid) for pid in server):
+        assert time.monotonic() < deadline, f"the viewer's server {server} outlived bs-pin view's Ctrl-C"
+        time.sleep(0.05)
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(stat.parent.name))
+        except (OSError, IndexError, ValueError):
+            continue  # ended while read
+    return out
+
+
+def _running(pid: int) -> bool:
+    """``pid`` exists and is no zombie (an ended child not yet reaped by its new parent)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return False
 
 
 @pytest.mark.slow
