@@ -127,6 +127,13 @@ def test_the_proof_refuses_what_it_cannot_prove() -> None:
     near = feed.proof(np.full(2, 100.0), np.full(2, 0.05), np.array([99.99, 99.0]), np.array([101.0, 100.01]),
                       np.full(2, 2), np.full(2, 3), np.full(2, 0.99))
     assert near.tolist() == [False, False]
+    # the angle bound where it decides, |h.y| >= a cos - sqrt(1 - a^2) sin against 1/sqrt 2:
+    # a = 0.8 at sin 0.1 (0.736) and 0.15 (0.701), a = 0.9 at sin 0.3 (0.728), a window of 0.5
+    # (sin = r / 0.5 = 0.15)
+    rho = np.full(4, 100.0)
+    angle = feed.proof(rho, np.array([0.2, 0.3, 0.6, 0.075]), np.array([98.0, 98.0, 98.0, 99.5]),
+                       np.array([102.0, 102.0, 102.0, 100.5]), np.full(4, 2), np.full(4, 3), np.array([0.8, 0.8, 0.9, 0.8]))
+    assert angle.tolist() == [True, False, True, False]
 
 
 def _random_band(rng, n, blocks, s):
