@@ -142,8 +142,10 @@ def test_an_interrupt_at_any_moment_leaves_the_old_report_or_the_new_one(tmp_pat
             assert "index.html" in names and any(n.endswith(".html") and n != "index.html" for n in names)
             old = {p.name: p.read_bytes() for p in out.iterdir()}
             continue
-        expected = {signal.SIGINT: (130, "bs-pin: interrupted"), signal.SIGTERM: (143, "bs-pin: terminated")}[sig]
-        assert (run.returncode, run.stderr.strip().splitlines()[-1]) == expected, run.stderr
+        # exit 130 (143) as a shell reports it: the process exited with it, or the signal ended it
+        # (-2, -15: it landed as the interpreter shut down, after the command had ended: seen once in CI)
+        codes, line = {signal.SIGINT: ((130, -2), "bs-pin: interrupted"), signal.SIGTERM: ((143, -15), "bs-pin: terminated")}[sig]
+        assert run.returncode in codes and run.stderr.strip().splitlines()[-1] == line, run.stderr
         assert "Traceback" not in run.stderr
         now = {p.name: p.read_bytes() for p in out.iterdir()}
         # the old report untouched, or (a signal during the final swap waits for it) the new one whole
@@ -258,3 +260,42 @@ def test_the_package_root_loads_its_modules_on_first_use() -> None:
         import bs_pin
 
         bs_pin.analyze  # noqa: B018 - the typo a user makes
+
+
+class _InterruptWhenCollected:
+    def __del__(self) -> None:
+        raise KeyboardInterrupt  # a Ctrl-C landing in a garbage-collector callback: Python only reports it
+
+
+def test_a_ctrl_c_a_callback_swallowed_still_ends_the_command_as_interrupted(tmp_path: Path, capsys, monkeypatch) -> None:
+    """Python prints an interrupt raised inside a ``__del__`` or a weakref callback as "Exception
+    ignored" and goes on: the report ran to the end (exit 0, a traceback on stderr; seen at one
+    moment in twenty of a real Ctrl-C). It ends as interrupted instead, with one line, before the
+    old report is replaced; any other command as it returns."""
+    from bs_pin.cli import options
+    from bs_pin.studies import paper
+
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / FOLDER_MARKER).write_text("an earlier run\n")
+    (out / "index.html").write_text("the old report")
+    real_studies, real_machine = paper.run_paper_studies, options.machine_from_args
+
+    def studies(*args, **kwargs):
+        _InterruptWhenCollected()  # dropped at once
+        return real_studies(*args, **kwargs)
+
+    monkeypatch.setattr(paper, "run_paper_studies", studies)
+    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer", *SMALL_STUDIES]) == 130
+    err = capsys.readouterr().err
+    assert err.strip().splitlines()[-1] == "bs-pin: interrupted" and "Exception ignored" not in err
+    assert sorted(p.name for p in out.iterdir()) == sorted([FOLDER_MARKER, "index.html"])
+    assert (out / "index.html").read_text() == "the old report" and sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+
+    def machine(*args, **kwargs):
+        _InterruptWhenCollected()
+        return real_machine(*args, **kwargs)
+
+    monkeypatch.setattr(options, "machine_from_args", machine)
+    assert main(["modes", "--stroke", "0.75"]) == 130
+    assert capsys.readouterr().err.strip().splitlines() == ["bs-pin: interrupted"]

@@ -9,7 +9,7 @@ from typing import Any
 from ..report.files import save_figure, staged_folder, write_csv
 from ..model.machine import SUPPORTS
 from ..studies import paper
-from . import options
+from . import interrupts, options
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -99,5 +99,6 @@ def run(args: argparse.Namespace) -> int:
         (stage / "index.md").write_text(build.markdown_document(title, sections))
         (stage / "index.html").write_text(build.html_document(title, sections))
         (stage / "provenance.json").write_text(json.dumps(provenance, indent=2) + "\n")
+        interrupts.raise_kept()  # interrupted in a callback: the old folder stays
     print(f"compare: {(out / 'index.html').resolve()}")
     return 0

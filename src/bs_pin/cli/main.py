@@ -23,6 +23,7 @@ from types import ModuleType
 from typing import Callable, Sequence
 
 from ..errors import BsPinError
+from . import interrupts
 
 EXIT_OK = 0
 EXIT_CHECK_FAILED = 1  # a check that ran and failed (crosscheck.EXIT_CHECK_FAILED)
@@ -113,11 +114,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.given = given_options(parser, args.command, argv)
         args.argv = argv
         func: Callable[[argparse.Namespace], int] = args.func
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), interrupts.keeping((KeyboardInterrupt, Terminated)):
             # numpy's overflow notes on absurd inputs: every result is checked for finiteness and
             # such input ends in a clear error, so the notes are noise on the terminal
             warnings.simplefilter("ignore", RuntimeWarning)
-            return func(args)
+            code = func(args)
+            interrupts.raise_kept()  # one a garbage-collector callback swallowed: the command was interrupted
+            return code
     except BsPinError as err:
         print(f"bs-pin: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -17,7 +17,7 @@ from ..studies import paper
 from ..studies.checks import screw_checks
 from ..studies.crosscheck import crosscheck, crosscheck_configurations
 from ..studies.validation import ValidationSet, validate_all, validation_steps
-from . import options
+from . import interrupts, options
 
 VERDICTS = {True: "holds", False: "DOES NOT HOLD", None: "not evaluated"}
 CONVERGENCE_PNG = "validation-convergence.png"
@@ -90,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
         if rule:
             made["refined_segments_rule"] = rule
         build.write_report(stage, machine, results, rows, extra, fe_error, heads, made, refined=refined)
+        interrupts.raise_kept()  # interrupted in a callback: the old report stays
     findings = json.loads((out / "findings.json").read_text())
     for f in findings:
         print(f"finding {f['id']}: {VERDICTS[f['holds']]} - {f['statement']}")
