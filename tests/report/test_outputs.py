@@ -144,7 +144,7 @@ def test_an_interrupt_at_any_moment_leaves_the_old_report_or_the_new_one(tmp_pat
             continue
         # exit 130 (143) as a shell reports it: the process exited with it, or ended by the signal
         # itself (-2, -15), which a shell reports as 130 (143) too; seen once in CI, after the one
-        # line was printed, and not reproduced in 60 interrupts at the end of a run since
+        # line was printed, and not reproduced in some 40 interrupts near the end of a run since
         codes, line = {signal.SIGINT: ((130, -2), "bs-pin: interrupted"), signal.SIGTERM: ((143, -15), "bs-pin: terminated")}[sig]
         assert run.returncode in codes and run.stderr.strip().splitlines()[-1] == line, run.stderr
         assert "Traceback" not in run.stderr
