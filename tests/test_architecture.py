@@ -205,8 +205,8 @@ def test_no_private_names_of_other_modules() -> None:
 @pytest.mark.slow
 def test_nothing_imports_the_cli_and_commands_do_not_import_each_other() -> None:
     bad = []
-    commands = {m for m in MODULES if m.startswith("bs_pin.cli.")} - {
-        "bs_pin.cli.main", "bs_pin.cli.options", "bs_pin.cli.__main__"}
+    shared = {"bs_pin.cli.options", "bs_pin.cli.interrupts"}  # what every command may use
+    commands = {m for m in MODULES if m.startswith("bs_pin.cli.")} - {"bs_pin.cli.main", "bs_pin.cli.__main__"} - shared
     for module in MODULES:
         for target, _, line in imports(module):
             if not target.startswith("bs_pin.cli") or target == "bs_pin.cli":
@@ -214,7 +214,7 @@ def test_nothing_imports_the_cli_and_commands_do_not_import_each_other() -> None
             where = f"{MODULES[module].relative_to(SRC)}:{line}"
             if not module.startswith("bs_pin.cli"):
                 bad.append(f"{where}: the library imports {target}")
-            elif module in commands and target != "bs_pin.cli.options":
+            elif module in commands and target not in shared:
                 bad.append(f"{where}: command {module} imports {target}")
     assert not bad, "\n".join(bad)
 

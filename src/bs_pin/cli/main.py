@@ -2,7 +2,8 @@
 
 Each command is a module of this package with ``register(subparsers)`` (its arguments, with
 the shared ones from :mod:`bs_pin.cli.options`) and ``run(args) -> exit code``. Commands do not
-import each other, and nothing outside ``cli`` imports it.
+import each other (only :mod:`~bs_pin.cli.options` and :mod:`~bs_pin.cli.interrupts`), and
+nothing outside ``cli`` imports it.
 
 Bad input of any kind ends with one line ``bs-pin: error: ...`` on stderr and exit code 2,
 never a traceback.
