@@ -94,13 +94,20 @@ def test_fast_equals_plain_on_random_machines(config, segments: int) -> None:
         assert result.static_axial_stiffness_n_per_m[i] == pytest.approx(ref.static_axial_stiffness_n_per_m, rel=TOL)
 
 
-def test_targeted_feed_mode_equals_the_full_eigendecomposition(machine: Machine) -> None:
+def test_targeted_feed_mode_equals_the_full_eigendecomposition(machine: Machine, monkeypatch) -> None:
+    """The same feed mode, and proven by the targeted path's own bound: the eigenvectors (its
+    fallback) are never computed for these configurations, so a wrong candidate, shift or solve,
+    which would only make it fall back, is seen too."""
     strokes = np.linspace(machine.stroke.min, machine.stroke.max, 40)
     heavy = [Workpiece(float(m), (0.3, -0.2), 0.15) for m in np.linspace(1, 400, 40)]
+    eigh, calls = np.linalg.eigh, []
     for workpieces in ([None] * 40, heavy):
+        monkeypatch.setattr(np.linalg, "eigh", lambda a, *args, **kw: calls.append(len(a)) or eigh(a, *args, **kw))
         fast = sweep(machine, strokes, "fixed-floating", workpieces)
+        monkeypatch.setattr(np.linalg, "eigh", eigh)
         full = sweep(machine, strokes, "fixed-floating", workpieces, shapes=True)
         np.testing.assert_array_equal(fast.feed_mode, full.feed_mode)
+    assert calls == []
 
 
 def test_jobs_give_the_same_results_in_the_same_order(machine: Machine) -> None:
