@@ -398,6 +398,8 @@ def _add_screw(ops, m: _Model, sections: list[ScrewSection], stations: np.ndarra
     ops.geomTransf("Linear", 1, *VECXZ)
     for x in stations:
         m.screw_nodes[float(x)] = _node(ops, m, (x, 0.0, 0.0))
+    extra = screw.mass_d**2 - screw.diameter**2  # >= 0: the machine refuses a mass diameter below the root
+    rotary = dict.fromkeys(m.screw_nodes.values(), 0.0)
     for a, b in zip(stations[:-1], stations[1:]):
         sec = next(s for s in sections if s.x0 - POINT_TOL <= (a + b) / 2.0 <= s.x1 + POINT_TOL)
         i_ = sec.second_moment
@@ -405,14 +407,10 @@ def _add_screw(ops, m: _Model, sections: list[ScrewSection], stations: np.ndarra
                     m.screw_nodes[float(b)], sec.area, screw.youngs_modulus, screw.shear_modulus,
                     2.0 * i_, i_, i_, 1, "-mass", sec.mass_per_length, "-cMass")
         m.n_elements += 1
-    extra = screw.mass_d**2 - screw.diameter**2  # >= 0: the machine refuses a mass diameter below the root
+        half = 0.5 * (b - a) * sec.mass_per_length * extra / 8.0
+        rotary[m.screw_nodes[float(a)]] += half
+        rotary[m.screw_nodes[float(b)]] += half
     if extra > 0.0:
-        rotary = dict.fromkeys(m.screw_nodes.values(), 0.0)
-        for a, b in zip(stations[:-1], stations[1:]):
-            sec = next(s for s in sections if s.x0 - POINT_TOL <= (a + b) / 2.0 <= s.x1 + POINT_TOL)
-            half = 0.5 * (b - a) * sec.mass_per_length * extra / 8.0
-            rotary[m.screw_nodes[float(a)]] += half
-            rotary[m.screw_nodes[float(b)]] += half
         for tag, inertia in rotary.items():
             ops.mass(tag, 0.0, 0.0, 0.0, inertia, 0.0, 0.0)
 

@@ -564,11 +564,11 @@ def check_consistency(m: Machine) -> None:
         raise ConfigError("guides.blocks", [list(b) for b in m.guides.blocks],
                           "blocks must span the table in both x and y (at least two distinct x "
                           "and two distinct y), or the table is free to rock")
-    # a bearing's elastic centre lies between its end and the nut's travel (beyond the end too)
     if m.screw.mass_d < m.screw.diameter:
         raise ConfigError("screw.mass_diameter", m.screw.mass_d, "the screw's metal cannot be thinner than its "
                           f"root: at least screw.diameter = {m.screw.diameter!r} m (the mean of the nominal and "
                           "root diameters)")
+    # a bearing's elastic centre lies between its end and the nut's travel (beyond the end too)
     near, far = m.stroke.min - ln / 2.0, span - m.stroke.max - ln / 2.0
     for section, bearing, room in (("bearing", m.bearing, near if m.far_bearing else min(near, far)),
                                    ("far_bearing", m.far_bearing, far)):
