@@ -199,7 +199,7 @@ def test_the_residual_the_proof_reads_bounds_its_own_rounding(kernel: str) -> No
     plan = plans.plan_for(m, "fixed-floating", 30, None)
     asm = plans.assemble(plan, plans.layout_batch(plan, [0.3, 0.7, 1.2]))
     if kernel == "numba":
-        raw = _feed_kernel.run(plan, asm, feed.ATTEMPTS, feed.RESIDUAL, feed.SOLVES_PER_FACTOR, feed.SHARE_MIN, feed.EPS)
+        raw = _feed_kernel.run(plan, asm, feed.ATTEMPTS, feed.RESIDUAL, feed.SOLVES_PER_FACTOR, feed.SHARE_MIN, feed.gamma)
         k = 2 * (6 * plan.width + 5) + 3
     else:
         raw = feed.feed_numpy(plan, asm)

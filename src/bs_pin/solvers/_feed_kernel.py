@@ -114,10 +114,8 @@ def _unit(v):
 
 
 @_jit
-def _kernel(ends, stiff, h, end_spring, end_body, first, second, last, w, attempts, tol, solves, share_min, eps):
+def _kernel(ends, stiff, h, end_spring, end_body, first, second, last, w, attempts, tol, solves, share_min, gamma):
     n, nv = h.shape
-    k = 2 * w + 3  # a row's terms and two: gamma_k bounds the computed residual's rounding
-    gamma = k * eps / (1.0 - k * eps)
     static = np.empty(n)
     rho_out = np.empty(n)
     residual = np.empty(n)
@@ -161,7 +159,7 @@ def _kernel(ends, stiff, h, end_spring, end_body, first, second, last, w, attemp
             az = _matvec(ab, last, z)  # the residual the proof uses, from A itself
             rho = np.dot(z, az)
             res = np.sqrt(np.sum((az - rho * z) ** 2))
-            res += gamma * (np.sqrt(np.sum(_matvec(np.abs(ab), last, np.abs(z)) ** 2)) + abs(rho))
+            res += gamma * (np.sqrt(np.sum(_matvec(np.abs(ab), last, np.abs(z)) ** 2)) + abs(rho))  # gamma_k: the rounding bound, run() has it
             # the count on the other side of rho: above for a shift below it, below for one above
             other = (1.0 + attempts[a, 1]) * rho if attempts[a, 0] > 0 else (1.0 - attempts[a, 1]) * rho
             neg2 = _ldl(ab, last, other, work, pivots)
@@ -197,15 +195,19 @@ def envelope(plan: SweepPlan) -> np.ndarray:
 
 
 def run(plan: SweepPlan, asm: Assembled, attempts: tuple, residual: float, solves: int, share_min: float,
-        eps: float) -> tuple:
-    """The kernel on one assembled chunk: what :func:`bs_pin.solvers.feed.feed_numpy` returns."""
+        rounding) -> tuple:
+    """The kernel on one assembled chunk: what :func:`bs_pin.solvers.feed.feed_numpy` returns;
+    ``rounding(k)`` bounds the rounding of a residual of rows of k - 2 terms
+    (:func:`bs_pin.solvers.feed.gamma`)."""
     from ..errors import ModelError
+
+    w = 6 * plan.width + 5  # the band's half width
 
     static, rho, res, sigma, sigma_hi, below, below_hi, done, singular, z = _kernel(
         np.ascontiguousarray(asm.ends), np.ascontiguousarray(asm.stiffness), np.ascontiguousarray(asm.h),
         plan.end_spring.astype(np.int64), plan.end_body.astype(np.int64), plan.pair_first.astype(np.int64),
-        plan.pair_second.astype(np.int64), envelope(plan), 6 * plan.width + 5, np.array(attempts, dtype=float),
-        residual, solves, share_min, eps)
+        plan.pair_second.astype(np.int64), envelope(plan), w, np.array(attempts, dtype=float),
+        residual, solves, share_min, rounding(2 * w + 3))
     if np.any(singular):
         raise ModelError("a stiffness matrix of the sweep is singular (a free direction)")
     return static, rho, res, sigma, sigma_hi, below, below_hi, done, z

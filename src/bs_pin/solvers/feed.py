@@ -83,7 +83,7 @@ def _chunk(plan: SweepPlan, batch: LayoutBatch, shapes: bool, kernel: str) -> Sw
     if kernel == "numba":
         from . import _feed_kernel
 
-        raw = _feed_kernel.run(plan, asm, ATTEMPTS, RESIDUAL, SOLVES_PER_FACTOR, SHARE_MIN, EPS)
+        raw = _feed_kernel.run(plan, asm, ATTEMPTS, RESIDUAL, SOLVES_PER_FACTOR, SHARE_MIN, gamma)
     else:
         raw = feed_numpy(plan, asm)
     static, lam, residual, sigma, sigma_hi, below, below_hi, done, z = raw
