@@ -152,7 +152,7 @@ def write_study_files(out: Path, studies: PaperStudies, machine: Machine,
     """CSV and PNG of every study; the stroke figure's mode-kind panel from ``refined`` (the
     refined screw's stroke sweeps) when given."""
     files = ReportFiles(out)
-    both = tuple(s for s in SUPPORTS if s in studies.stroke)  # both, or fixed-floating alone
+    both = studies.supports  # both, or fixed-floating alone
     which = "both supports" if len(both) == len(SUPPORTS) else f"{both[0]} only"
     write_stroke_csv(out / "stroke.csv", [studies.stroke[s] for s in both])
     write_mass_csv(out / "mass.csv", [studies.mass[s] for s in both])
@@ -267,7 +267,7 @@ def report_sections(machine: Machine, studies: PaperStudies, findings: list[dict
     if heads:
         sections.append(headline_section(heads, findings))
     sections.append(machine_section(machine))
-    supports = tuple(s for s in SUPPORTS if s in studies.stroke)
+    supports = studies.supports
     if studies.plan is not None:
         # said once, here: the one mounting an axis with a radial-only far bearing takes
         mounted = ([] if len(supports) == len(SUPPORTS) else

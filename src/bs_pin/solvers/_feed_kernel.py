@@ -159,7 +159,8 @@ def _kernel(ends, stiff, h, end_spring, end_body, first, second, last, w, attemp
             az = _matvec(ab, last, z)  # the residual the proof uses, from A itself
             rho = np.dot(z, az)
             res = np.sqrt(np.sum((az - rho * z) ** 2))
-            res += gamma * (np.sqrt(np.sum(_matvec(np.abs(ab), last, np.abs(z)) ** 2)) + abs(rho))  # gamma_k: the rounding bound, run() has it
+            # plus the bound of its own rounding (gamma: gamma_k of the band's rows, from run())
+            res += gamma * (np.sqrt(np.sum(_matvec(np.abs(ab), last, np.abs(z)) ** 2)) + abs(rho))
             # the count on the other side of rho: above for a shift below it, below for one above
             other = (1.0 + attempts[a, 1]) * rho if attempts[a, 0] > 0 else (1.0 - attempts[a, 1]) * rho
             neg2 = _ldl(ab, last, other, work, pivots)

@@ -354,6 +354,11 @@ class PaperStudies:
     mass_sensitivity: MassSensitivity
     plan: StudyPlan | None = None
 
+    @property
+    def supports(self) -> tuple[str, ...]:
+        """The mountings studied, in the paper's order: both, or fixed-floating alone."""
+        return tuple(s for s in SUPPORTS if s in self.stroke)
+
 
 def count_configurations(stroke_points: int, mass_points: int, plan: StudyPlan, supports: int = len(SUPPORTS)) -> int:
     """How many configurations :func:`run_paper_studies` analyses on ``supports`` mountings (for a progress bar)."""

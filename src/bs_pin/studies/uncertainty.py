@@ -301,12 +301,12 @@ def findings_robustness(result: Result) -> list[dict[str, Any]]:
     fl = s.index("fixed-floating") if "fixed-floating" in s else None
     decided = [i for i, needs in ((1, (ff,)), (2, (fl,)), (3, (ff, fl))) if None not in needs]
     k, f = result.samples["static"], result.samples["feed"]
+    rule = {1: lambda static, feed: has_interior_minimum(static[ff]) and has_interior_minimum(feed[ff]),
+            2: lambda static, feed: strictly_decreasing(static[fl]) and strictly_decreasing(feed[fl]),
+            3: lambda static, feed: everywhere_greater(static[ff], static[fl]) and everywhere_greater(feed[ff], feed[fl])}
 
     def rules(static: np.ndarray, feed: np.ndarray) -> list[bool]:
-        rule = {1: lambda: has_interior_minimum(static[ff]) and has_interior_minimum(feed[ff]),
-                2: lambda: strictly_decreasing(static[fl]) and strictly_decreasing(feed[fl]),
-                3: lambda: everywhere_greater(static[ff], static[fl]) and everywhere_greater(feed[ff], feed[fl])}
-        return [rule[i]() for i in decided]
+        return [rule[i](static, feed) for i in decided]
 
     held = np.array([rules(k[i], f[i]) for i in range(len(k))]).reshape(len(k), len(decided))
     nominal = rules(result.nominal["static"], result.nominal["feed"])
