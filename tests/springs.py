@@ -1,11 +1,11 @@
-"""The springs' kinematics and energies written from MODEL.md's definitions, for the tests.
+"""The springs' kinematics and energies written from docs/model.md's definitions, for the tests.
 
 A third statement of "a material point P of a rigid body moves by u + theta x (P - c)" and of
 the bushing's deflection and energy, written with cross products on unit coordinate vectors
 rather than with transfer matrices, and evaluated in whatever coordinate order an engine
 reports (its labels). The engines' M and K, the viewer's strain energies and the static
 stiffness are checked against it. It reads a layout's geometry and stiffnesses as data; the
-layout itself is checked against MODEL.md in ``test_layout_spec.py``.
+layout itself is checked against docs/model.md in ``test_layout_spec.py``.
 """
 
 from __future__ import annotations

@@ -208,7 +208,7 @@ def test_matrices_are_the_kinetic_and_strain_energy_of_the_parts_and_springs(
         machine: Machine, path: str, support: str, workpiece: Workpiece | None, segments: int) -> None:
     """M and K of each engine, in its own coordinate order, are the quadratic forms of the kinetic
     energy (part by part, no parallel-axis formula) and of the springs' strain energy written from
-    MODEL.md's definitions in tests/springs.py; g is the work of the unit load. Both definite."""
+    docs/model.md's definitions in tests/springs.py; g is the work of the unit load. Both definite."""
     layout = build_layout(machine, 0.4, support, workpiece, segments)
     s = build_system(layout, path)
     mass, stiffness = springs.mass_matrix(layout, s.labels), springs.stiffness_matrix(layout, s.labels)

@@ -2,7 +2,7 @@
 that vary every field (conftest.machines), both supports, with and without a workpiece, on the
 paper's three-block screw and on refined screws.
 
-- the feed mode is positive and is MODEL.md's: the mode with the largest table-x entry;
+- the feed mode is positive and is docs/model.md's: the mode with the largest table-x entry;
 - the static stiffness lies between the series and the parallel bounds of the springs
   (tests/springs.py: a load path that balances the load, and rigid translations);
 - a rigid translation of the whole machine changes nothing (M, K, modes, stiffness);

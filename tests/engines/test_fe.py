@@ -1,5 +1,5 @@
 """The OpenSeesPy FE model: the engine against textbook beams, then the feed axis against the
-lumped model (MODEL.md finding 7: within 10 %).
+lumped model (docs/model.md finding 7: within 10 %).
 
 The lead-coupled nut (the studies' nut) is built in the FE from thread springs on the ball
 circle (fe.lead_nut_springs), checked first on textbook cases (one rigid body on the nut, the
@@ -31,7 +31,7 @@ pytestmark = pytest.mark.usefixtures("opensees")
 BENDING = 2e-7  # measured 5.4e-8 (clamped-free, beta L to 16 digits; 2.6e-6 with beta L = 1.8751)
 PINNED = 2e-6  # measured 4.2e-7
 BAR = 1e-3  # measured 2.57e-4, axial and torsion alike: the lumped/consistent mass of 20 elements
-PAPER = 0.10  # the paper's lumped-vs-FE criterion (MODEL.md finding 7): what the model must meet
+PAPER = 0.10  # the paper's lumped-vs-FE criterion (docs/model.md finding 7): what the model must meet
 RIGID_NUT = 0.01  # FE with the screw rigid over the nut vs lumped: measured 0.27 % (fixed-fixed),
 # 0.40 % (fixed-floating), 0.22 % (off-centre workpiece)
 STROKES = np.round(np.arange(0.2, 1.3001, 0.1), 10)  # 12 positions over the whole travel

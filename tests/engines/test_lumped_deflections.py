@@ -1,4 +1,4 @@
-"""The lumped path's spring deflections D (delta = D q), held to MODEL.md's point motion.
+"""The lumped path's spring deflections D (delta = D q), held to docs/model.md's point motion.
 
 ``lumped.deflection_matrices`` is what the analysis reads for the springs' forces and the
 viewer's energy shares, and no other test reached it (mutation run, docs/testing.md). Each D is

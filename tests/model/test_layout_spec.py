@@ -3,9 +3,9 @@
 Every engine and the fast path read the same :class:`~bs_pin.model.layout.Layout`, so a wrong
 position or stiffness in ``layout.py`` is invisible to the cross-checks between them, and the
 committed URDF files are regenerated from the layout (``make urdf-models``). This file is the
-one check of the layout itself: :func:`spec_layout` writes down what ``shared/MODEL.md``
-("Bodies", "Springs", "What is computed") and, for the refined screw, ``docs/model.md`` ("The
-refinable screw") say, with textbook formulas typed here from those pages, reading only the
+one check of the layout itself: :func:`spec_layout` writes down what ``docs/model.md``
+("Bodies", "Springs", "Load, feed mode and static stiffness" and, for the refined screw,
+"Refined screw") says, with textbook formulas typed here from those pages, reading only the
 machine's raw fields. It calls nothing of ``bs_pin.model.layout`` but the two functions under test,
 ``build_layout`` and ``build_layout_batch``, and nothing of ``bs_pin.model.rigid``.
 """
@@ -53,7 +53,7 @@ class SpecBody:
 
     @property
     def centre(self) -> np.ndarray:
-        """Centre of gravity of the parts (MODEL.md: the body's reference point)."""
+        """Centre of gravity of the parts (docs/model.md: the body's reference point)."""
         return sum(p.mass * p.centre for p in self.parts) / self.mass
 
     @property
@@ -97,7 +97,7 @@ def solid_box(mass: float, a: float, b: float, c: float) -> np.ndarray:
 
 
 def spec_layout(m: Machine, s: float, support: str, wp: Workpiece | None, segments: int) -> Spec:
-    """MODEL.md's bodies and springs of the feed axis, from the machine's raw fields."""
+    """docs/model.md's bodies and springs of the feed axis, from the machine's raw fields."""
     d, rho, big_e, big_g = m.screw.diameter, m.screw.density, m.screw.youngs_modulus, m.screw.shear_modulus
     area, i_ = math.pi * d**2 / 4, math.pi * d**4 / 64
     j_ = 2 * i_
@@ -105,7 +105,7 @@ def spec_layout(m: Machine, s: float, support: str, wp: Workpiece | None, segmen
     x_l, x_r = s - ln / 2, s + ln / 2
     l1, l2 = x_l, span - x_r
 
-    if segments == 3:  # MODEL.md: three blocks, two cantilever springs at the nut block's ends
+    if segments == 3:  # docs/model.md: three blocks, two cantilever springs at the nut block's ends
         names = ["screw_left", "screw_nut", "screw_right"]
         edges = [0.0, x_l, x_r, span]
 
@@ -203,7 +203,7 @@ def spec_layout(m: Machine, s: float, support: str, wp: Workpiece | None, segmen
         "bearing_2": SpecSpring("bearing", "world", names[-1], np.array([span - far.centre, 0.0, 0.0]), bearing_2,
                                 0.0),
     }
-    if m.nut.screw_contact == "distributed":  # MODEL.md: axial and radial split equally, no tilt
+    if m.nut.screw_contact == "distributed":  # docs/model.md: axial and radial split equally, no tilt
         share = np.array([nut_k[0], nut_k[1], nut_k[2], nut_k[3], 0.0, 0.0]) / 5
         for j, x in enumerate(xs, start=1):
             springs[f"nut_{j}"] = SpecSpring("nut", f"screw_nut_{j}", "table", np.array([x, 0.0, 0.0]), share, lead)
@@ -329,7 +329,7 @@ def test_random_machine_contact_layout_is_the_spec(config, contact: str) -> None
 
 def test_reference_machine_values_read_off_the_machine_file(machine: Machine) -> None:
     """A few numbers of the reference machine at s = 0.9 m, fixed-floating, typed from
-    reference-machine.toml and MODEL.md's tables with no formula at all: a check of the spec
+    reference-machine.toml and docs/model.md's tables with no formula at all: a check of the spec
     function above as much as of the layout."""
     layout = build_layout(machine, 0.9, "fixed-floating")
     springs = {b.name: b for b in layout.bushings}

@@ -431,8 +431,19 @@ def test_a_studies_table_in_the_machine_file(tmp_path) -> None:
         study_plan(machine_from_toml(text + "placements = [[0, 0], [0.39, 0]]\n"))
 
 
+# the reference example is the embedded reference machine (the next test): its main job, with
+# FE and mode pages, is tests/report/test_report.py's fixture
+OTHER_EXAMPLES = [p for p in MACHINES if p.stem != "reference-40x10"]
+
+
+def test_the_reference_example_is_the_embedded_reference_machine() -> None:
+    from bs_pin.model.machine import load_machine
+
+    assert load_machine(ROOT / "examples" / "machines" / "reference-40x10.toml") == reference_machine()
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("path", MACHINES, ids=[p.stem for p in MACHINES])
+@pytest.mark.parametrize("path", OTHER_EXAMPLES, ids=[p.stem for p in OTHER_EXAMPLES])
 def test_the_main_job_runs_on_every_example_machine(path: Path, tmp_path, capsys) -> None:
     # the mode pages (3-4 s a report) on one of them: the viewer's own tests hold the pages
     pages = path.stem.startswith("fixed-supported")

@@ -173,17 +173,14 @@ def test_every_html_table_row_has_as_many_cells_as_its_header(report_dir: Path) 
 
 
 @pytest.mark.slow
-def test_the_report_opens_with_the_answers_and_says_what_made_it(tmp_path) -> None:
+def test_the_report_opens_with_the_answers_and_says_what_made_it(report_dir: Path) -> None:
     """Summary first (how stiff, how fast, where weakest, per support, in N/um and Hz), checked
     against the stroke CSV it comes from; provenance in the page and the JSON."""
     import csv
     import hashlib
     from importlib import resources
 
-    from bs_pin.cli.main import main
-
-    out = tmp_path / "r"
-    assert main(["report", "--out", str(out), "--no-fe", "--no-viewer"]) == 0
+    out = report_dir
     text = (out / "index.md").read_text()
     assert text.index("## Summary") < text.index("## Machine") < text.index("## Figures")
     rows = list(csv.DictReader((out / "stroke.csv").open()))

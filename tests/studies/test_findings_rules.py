@@ -1,6 +1,6 @@
 """The findings' rules on curves drawn by hand, where the answer and every number are known.
 
-``decide_findings`` turns the studies into MODEL.md's seven findings. The report's tests run it
+``decide_findings`` turns the studies into docs/model.md's seven findings. The report's tests run it
 on computed studies (slow, and on the reference machine every finding holds); here each rule
 is fed small curves that hold it, then curves that break it one condition at a time, and each
 finding's statement and evidence are asserted word for word: the numbers in the evidence are

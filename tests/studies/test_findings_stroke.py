@@ -1,4 +1,4 @@
-"""MODEL.md findings 1-3 on the reference machine, decided by the code's own rules."""
+"""docs/model.md findings 1-3 on the reference machine, decided by the code's own rules."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""What MODEL.md fixes beyond the layout, checked against the page rather than against the code
+"""What docs/model.md fixes beyond the layout, checked against the page rather than against the code
 that implements it: the studies' defaults (the paper's s = 0.9 m, masses, placements), the mode
 kinds (which coordinate is which kind of motion) and the field an error names.
 
@@ -40,7 +40,7 @@ from bs_pin.studies import paper
 from ..conftest import fuzz
 
 # ------------------------------------------------------------------------ the studies
-# MODEL.md, "The paper's studies": the nut at s = 0.9 m for the mass and placement studies,
+# docs/model.md, "Studies": the nut at s = 0.9 m for the mass and placement studies,
 # masses 0-150 kg, H_i at 30..150 kg, the five placements of the 15.6 kg cube.
 PAPER_S = 0.9
 PAPER_MASSES = (30.0, 60.0, 90.0, 120.0, 150.0)
@@ -95,7 +95,7 @@ def test_sensitivity_is_at_0_9_m_and_the_papers_masses(machine: Machine) -> None
         expected = [(feed_hz(machine, PAPER_S, support, Workpiece(mi, (0.0, 0.0), side)) - f0) / f0
                     / (mi / machine.table.mass) for mi in PAPER_MASSES]
         np.testing.assert_allclose(h, expected, rtol=1e-9)
-        assert np.all(h < 0)  # MODEL.md: negative, the frequency falls with mass
+        assert np.all(h < 0)  # docs/model.md: negative, the frequency falls with mass
 
 
 def test_every_study_shares_the_papers_stroke(machine: Machine) -> None:
@@ -110,7 +110,7 @@ def test_every_study_shares_the_papers_stroke(machine: Machine) -> None:
 
 
 # ------------------------------------------------------------------------ mode kinds
-# docs/model.md, "What is computed": x translations axial; y translations and a screw's r_z
+# docs/model.md, "Modes and mode kinds": x translations axial; y translations and a screw's r_z
 # lateral y; z translations and a screw's r_y lateral z; a screw's r_x torsion; table rotations
 # table rocking. (A rotation about y bends a beam along x in its x-z plane: its points move in z.)
 KINDS = {

@@ -291,8 +291,10 @@ def test_the_report_of_a_machine_with_uncertain_inputs_has_its_uncertainty_secti
     path = tmp_path / "axis.toml"
     path.write_text(text + '\n[uncertainty]\n"nut.axial" = "±20 %"\n"table.mass" = "±10 %"\n', encoding="utf-8")
     out = tmp_path / "report"
-    # the refined screw at N = 8: the section under test is the three-block sweeps' uncertainty
-    assert main(["report", "--machine", str(path), "--out", str(out), "--no-fe", "--no-viewer", "--segments", "8"]) == 0
+    # the smallest other studies (refined screw, map, masses): the section under test is the
+    # three-block sweeps' uncertainty
+    assert main(["report", "--machine", str(path), "--out", str(out), "--no-fe", "--no-viewer", "--segments", "4",
+                 "--grid", "2", "2", "--masses", "20", "40"]) == 0
     md = (out / "index.md").read_text(encoding="utf-8")
     section = md.split("## Uncertainty", 1)[1].split("\n## ", 1)[0]
     assert "nut.axial ±20 %, table.mass ±10 %" in section and "1024 samples" in section

@@ -1,6 +1,6 @@
 """The viewer's strain-energy shares against the springs' energies computed here, not by the
 function that made them (``modal.spring_energies``): each spring's 1/2 delta^T diag(k) delta,
-delta from MODEL.md's point motion (tests/springs.py), in the viewer's own mode shape.
+delta from docs/model.md's point motion (tests/springs.py), in the viewer's own mode shape.
 
 The colours are checked here against the scale's stops, interpolated independently, and the zero
 colour below the threshold; tests/viewer/test_viewer_colours.py judges how they look.
