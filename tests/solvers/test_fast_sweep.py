@@ -841,3 +841,19 @@ def test_batches_of_other_layouts_or_leads_are_not_stacked(machine: Machine) -> 
             stack_batches([layout_batch(plan, [0.9]), other])
         assert str(info.value) == (f"batch of {machine.name!r}: other bodies, parts, springs or leads than "
                                    f"{machine.name!r}'s")
+
+
+def test_the_dense_backend_returns_what_was_asked_and_says_it_is_exact(machine: Machine) -> None:
+    """Without shapes: no shapes, energies, labels, kinds or reduced feed shape (and by default);
+    every configuration certified, none a fallback, as booleans; the strokes as floats even when
+    given as integers (a plain list of whole metres)."""
+    plan = plan_for(machine, "fixed-fixed")
+    asm = assemble(plan, layout_batch(plan, [0.5, 0.9]))
+    for r in (dense_backend.solve_dense(plan, asm), dense_backend.solve_dense(plan, asm, False)):
+        assert (r.shapes, r.energy, r.labels, r.coordinate_kinds, r.feed_reduced) == (None,) * 5
+        assert r.certified.dtype == bool and r.certified.tolist() == [True, True]
+        assert r.fallback.dtype == bool and r.fallback.tolist() == [False, False]
+    with_shapes = dense_backend.solve_dense(plan, asm, True)
+    assert with_shapes.labels == plan.labels and with_shapes.coordinate_kinds == plan.coordinate_kinds
+    whole = solve_reduced([1, 2], asm.reduced(plan), asm.h, asm.l_inv)
+    assert whole.strokes_m.dtype == np.float64 and whole.strokes_m.tolist() == [1.0, 2.0]
