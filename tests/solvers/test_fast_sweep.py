@@ -33,7 +33,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from bs_pin.errors import BsPinError, ModelError
+from bs_pin.errors import ArgumentError, BsPinError, ModelError
 from bs_pin.modal import kind_of_coordinate
 from bs_pin.model.layout import (
     Workpiece,
@@ -52,11 +52,13 @@ from bs_pin.solvers.sweep import (
     BANDED_MIN_SEGMENTS,
     BANDED_SECONDS_PER_CONFIG,
     CHUNK,
+    FEED_SECONDS_PER_CONFIG,
     POOL_MIN_SECONDS,
     SECONDS_PER_CONFIG,
     TASK_SECONDS,
     TASKS_PER_JOB,
     WORKER_ENV,
+    feed_mode_switches,
     solve,
     sweep,
     sweep_mode_kinds,
@@ -83,6 +85,8 @@ def test_fast_equals_plain_on_random_machines(config, segments: int) -> None:
     batch = layout_batch(plan, [stroke, m.stroke.min], [workpiece, workpiece])
     result = solve(plan, batch)
     mass, stiffness, _ = assemble(plan, batch).physical(plan)
+    # exactly symmetric (what a symmetric eigensolver or a check of K = K^T takes on trust)
+    np.testing.assert_array_equal(stiffness, np.swapaxes(stiffness, 1, 2))
     for i, s in enumerate((stroke, m.stroke.min)):
         ref = plain(m, s, support, workpiece, segments)
         system = build_system(build_layout(m, s, support, workpiece, segments), "multibody").permuted_to(plan.labels)
@@ -857,3 +861,63 @@ def test_the_dense_backend_returns_what_was_asked_and_says_it_is_exact(machine: 
     assert with_shapes.labels == plan.labels and with_shapes.coordinate_kinds == plan.coordinate_kinds
     whole = solve_reduced([1, 2], asm.reduced(plan), asm.h, asm.l_inv)
     assert whole.strokes_m.dtype == np.float64 and whole.strokes_m.tolist() == [1.0, 2.0]
+
+
+def test_the_refusals_of_a_sweep_name_the_argument_and_what_it_takes(machine: Machine) -> None:
+    """A sweep over two workpiece sides; the mode kinds and the feed mode's identity of a result
+    solved without shapes: each an ArgumentError with its field, value and what is allowed."""
+    two_sides = [Workpiece(10.0, (0, 0), 0.15), Workpiece(10.0, (0, 0), 0.1)]
+    with pytest.raises(ArgumentError) as info:
+        sweep(machine, [0.5, 0.9], "fixed-fixed", two_sides)
+    assert (info.value.field, info.value.value, info.value.allowed) == (
+        "workpieces", two_sides, "one workpiece side for the whole sweep")
+    bare = sweep(machine, [0.5, 0.9], "fixed-fixed")
+    shapes = ("shapes", None, "a result solved with shapes=True")
+    for call, message in ((lambda: sweep_mode_kinds(bare, 4), "mode kinds need the shapes: solve with shapes=True first"),
+                          (lambda: feed_mode_switches(bare),
+                           "the feed mode's identity needs the shapes: solve with shapes=True first")):
+        with pytest.raises(ArgumentError) as info:
+            call()
+        assert str(info.value) == message and (info.value.field, info.value.value, info.value.allowed) == shapes
+
+
+def test_a_sweep_of_the_feed_mode_alone_is_costed_on_the_study_backend(machine: Machine, monkeypatch) -> None:
+    """From BANDED_MIN_SEGMENTS bodies a configuration costs the banded backend's a + b nv (the
+    default) or, with ``modes`` False, the study backend's: a sweep too short for a pool on the
+    study backend runs in this process though the banded one would take a pool."""
+    nv = 6 * (BANDED_MIN_SEGMENTS + 1)
+    banded_s = BANDED_SECONDS_PER_CONFIG[0] + BANDED_SECONDS_PER_CONFIG[1] * nv
+    feed_s = FEED_SECONDS_PER_CONFIG[0] + FEED_SECONDS_PER_CONFIG[1] * nv
+    assert feed_s < banded_s
+    assert fast.estimated_seconds(nv) == fast.estimated_seconds(nv, True) == pytest.approx(banded_s, rel=1e-15)
+    assert fast.estimated_seconds(nv, False) == pytest.approx(feed_s, rel=1e-15)
+    n = 4
+    monkeypatch.setattr(fast, "POOL_MIN_SECONDS", n * math.sqrt(feed_s * banded_s))  # between the two
+    assert task_size(n, nv, 2, False) is None and task_size(n, nv, 2) is not None
+    calls: list = []
+    _watch_pools(monkeypatch, calls)
+    strokes = np.linspace(0.3, 1.2, n)
+    sweep(machine, strokes, "fixed-fixed", segments=BANDED_MIN_SEGMENTS, jobs=2, modes=False)
+    assert calls == []
+    sweep(machine, strokes, "fixed-fixed", segments=BANDED_MIN_SEGMENTS, jobs=2)
+    assert calls[0] == ("pool", 2)
+
+
+@pytest.mark.parametrize("path", ["lumped", "multibody"])
+def test_the_plain_paths_are_the_path_asked_for_and_return_what_was_asked(machine: Machine, monkeypatch,
+                                                                           path: str) -> None:
+    """Each configuration on the path named (not the default one); without shapes no shapes,
+    energies, labels, kinds or feed shape; the strokes as floats; with shapes the feed mode's
+    mass-reduced shape of unit length (in the path's own coordinate order)."""
+    from bs_pin.solvers import analysis
+
+    build, paths = analysis.build_system, []
+    monkeypatch.setattr(analysis, "build_system", lambda layout, p: paths.append(p) or build(layout, p))
+    strokes = [0.5, 0.9]
+    bare = sweep(machine, strokes, "fixed-fixed", path=path)
+    assert paths == [path, path]
+    assert (bare.shapes, bare.energy, bare.labels, bare.coordinate_kinds, bare.feed_reduced) == (None,) * 5
+    assert bare.strokes_m.dtype == np.float64 and bare.strokes_m.tolist() == strokes
+    assert bare.certified.tolist() == [True, True] and bare.fallback.tolist() == [False, False]
+    full = sweep(machine, strokes, "fixed-fixed", path=path, shapes=True)
+    np.testing.assert_allclose(np.linalg.norm(full.feed_reduced, axis=1), 1.0, rtol=1e-12)
