@@ -871,7 +871,17 @@ def test_the_refusals_of_a_sweep_name_the_argument_and_what_it_takes(machine: Ma
         sweep(machine, [0.5, 0.9], "fixed-fixed", two_sides)
     assert (info.value.field, info.value.value, info.value.allowed) == (
         "workpieces", two_sides, "one workpiece side for the whole sweep")
-    bare = sweep(machine, [0.5, 0.9], "fixed-fixed")
+    with pytest.raises(ArgumentError) as info:
+        sweep(machine, [0.5], path="dense")
+    assert (info.value.field, info.value.value, info.value.allowed) == (
+        "path", "dense", "one of ('fast', 'multibody', 'lumped')")
+    plan = plan_for(machine, "fixed-fixed")
+    with pytest.raises(ArgumentError) as info:
+        solve(plan, layout_batch(plan, [0.5]), backend="lapack")
+    assert (info.value.field, info.value.value, info.value.allowed) == ("backend", "lapack", "dense, banded, feed")
+    assert str(info.value) == "backend = 'lapack': must be one of dense, banded, feed"
+    bare = sweep(machine, [0.5, 0.9])  # the default mounting: fixed-fixed
+    np.testing.assert_array_equal(bare.feed_mode_hz, sweep(machine, [0.5, 0.9], "fixed-fixed").feed_mode_hz)
     shapes = ("shapes", None, "a result solved with shapes=True")
     for call, message in ((lambda: sweep_mode_kinds(bare, 4), "mode kinds need the shapes: solve with shapes=True first"),
                           (lambda: feed_mode_switches(bare),
@@ -901,6 +911,11 @@ def test_a_sweep_of_the_feed_mode_alone_is_costed_on_the_study_backend(machine: 
     assert calls == []
     sweep(machine, strokes, "fixed-fixed", segments=BANDED_MIN_SEGMENTS, jobs=2)
     assert calls[0] == ("pool", 2)
+    # the study backend keeps the feed mode's shape when asked, and only then
+    plan = plan_for(machine, "fixed-fixed", BANDED_MIN_SEGMENTS)
+    batch = layout_batch(plan, strokes)
+    assert solve(plan, batch, modes=False).feed_reduced is None
+    assert solve(plan, batch, shapes=True, modes=False).feed_reduced.shape == (n, nv)
 
 
 @pytest.mark.parametrize("path", ["lumped", "multibody"])

@@ -186,3 +186,80 @@ def test_every_path_carries_the_reduced_feed_shape(machine: Machine, path: str) 
     # the same mode shape from every path, up to sign (the coordinate orders differ: by label)
     order = [b.labels.index(label) for label in a.labels]
     np.testing.assert_allclose(np.abs(a.feed_reduced @ b.feed_reduced[:, order].T).diagonal(), 1.0, rtol=1e-9)
+
+
+# ------------------------------------- what the plan relies on in Pinocchio's model, checked
+def _plan_refuses(machine: Machine, message: str) -> None:
+    from bs_pin.errors import ModelError
+
+    with pytest.raises(ModelError) as info:
+        plan_sweep(machine, "fixed-fixed")
+    assert str(info.value) == message
+
+
+def test_the_plan_refuses_a_pinocchio_model_not_of_the_form_the_assembly_relies_on(machine: Machine,
+                                                                                   monkeypatch) -> None:
+    """Each check of ``plan_sweep`` on Pinocchio's model, made to fail by as little as it can see:
+    a body's coordinates out of order; a bushing end's Jacobian, the load vector on the load body
+    and the load vector elsewhere each 1e-9 off (above the checks' 1e-12, below numpy's default
+    tolerance of 1e-8); the load point 1e-9 off the load body's centre of gravity. A Pinocchio
+    or URDF change of this kind is a wrong assembly of every sweep, so each is refused."""
+    import types
+
+    from bs_pin.engines import multibody
+    from bs_pin.model.layout import LayoutBatch
+    from bs_pin.model.urdf import layout_to_urdf
+
+    plan_sweep(machine, "fixed-fixed")  # as it is: accepted
+    real_load, real_ends, real_g = multibody.load_multibody, multibody.relative_jacobians_by_end, multibody.load_vector
+
+    def swapped(text):
+        mb = real_load(text)
+        labels = list(mb.dof_labels)
+        labels[1], labels[2] = labels[2], labels[1]  # the first body's y and z (its x stays first)
+        return types.SimpleNamespace(dof_labels=labels, model=mb.model)
+
+    with monkeypatch.context() as m:
+        m.setattr(multibody, "load_multibody", swapped)
+        _plan_refuses(machine, "fast path: every body must be one free-flyer of 6 coordinates")
+
+    def nudged_ends(mb):
+        ends = [list(pair) for pair in real_ends(mb)]
+        ends[0][1] = ends[0][1].copy()
+        ends[0][1][0, :] += 1e-9  # every column: whichever the end's body is
+        return [tuple(pair) for pair in ends]
+
+    layout = mid_layout(machine)
+    first = layout.bushings[0]
+    with monkeypatch.context() as m:
+        m.setattr(multibody, "relative_jacobians_by_end", nudged_ends)
+        _plan_refuses(machine, f"fast path: Pinocchio's Jacobian of bushing {first.name!r} on {first.body_b!r} "
+                               "is not a rigid-body transfer of a world-aligned free body")
+
+    load_body = layout.load.body
+    message = f"fast path: Pinocchio's load vector is not a rigid-body transfer to the load point of {load_body!r}"
+    labels = list(real_load(layout_to_urdf(layout)).dof_labels)
+    col = labels.index((load_body, "x"))
+    # on the load body (its y: 0 for a load along x, where numpy's relative tolerance gives no
+    # slack) and on the coordinate next to its six
+    for where in (col + 1, col + 6 if col + 6 < len(labels) else col - 1):
+        with monkeypatch.context() as m:
+            m.setattr(multibody, "load_vector", lambda mb, where=where: real_g(mb) + 1e-9 * (np.arange(len(real_g(mb))) == where))
+            _plan_refuses(machine, message)
+
+    real_at = LayoutBatch.at
+
+    def off_centre_load(self, i):
+        layout = real_at(self, i)
+        point = tuple(np.asarray(layout.load.point_world) + (0.0, 0.0, 1e-9))
+        return dataclasses.replace(layout, load=dataclasses.replace(layout.load, point_world=point))
+
+    with monkeypatch.context() as m:
+        m.setattr(LayoutBatch, "at", off_centre_load)
+        _plan_refuses(machine, f"fast path: the layout's load point is not the centre of gravity of {load_body!r}")
+
+
+def mid_layout(machine: Machine):
+    from bs_pin.model.layout import build_layout
+
+    return build_layout(machine, 0.5 * (machine.stroke.min + machine.stroke.max), "fixed-fixed")
