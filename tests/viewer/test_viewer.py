@@ -682,6 +682,23 @@ def test_live_on_a_given_server_leaves_it_running(capsys):
         assert vis.url() in capsys.readouterr().out
 
 
+def test_a_server_that_ends_under_the_viewer_is_an_error_not_a_hang(vm, monkeypatch):
+    """meshcat's client waits for every answer forever: with the server gone, the next scene
+    command (a report's next mode page) ends in one error naming the server instead."""
+    from bs_pin.errors import BsPinError
+    from bs_pin.viewer import server as server_module
+
+    monkeypatch.setattr(server_module, "SERVER_ANSWER_S", 1.0)
+    with pytest.raises(BsPinError) as info:
+        with viewer.meshcat_server() as vis:
+            viewer.load_scene(vis, vm)  # answered
+            vis.window.server_proc.kill()
+            vis.window.server_proc.wait()
+            viewer.load_scene(vis, vm)
+    assert str(info.value) == (f"the meshcat server at {vis.window.zmq_url} gave no answer within 1 s "
+                               "(it ended or froze)")
+
+
 # ------------------------------------------------------- (e) who can reach the live viewer
 def _descendants(pid: int) -> list[int]:
     """pid and every process below it (Linux /proc)."""

@@ -33,10 +33,19 @@ from .serve import INFO_COMMAND, LOOPBACK
 from .shapes import DEFAULT_PERIOD_S, ModeView, share_table
 
 
+# meshcat's client waits for each answer of its server forever: a server that died or froze
+# would hang a report's mode pages for good; no scene command takes a live server this long
+SERVER_ANSWER_S = 120.0
+
+
 @contextlib.contextmanager
 def meshcat_server(zmq_url: str | None = None, host: str = LOOPBACK) -> Iterator[meshcat.Visualizer]:
     """A meshcat Visualizer: the one at ``zmq_url``, or a new server (ended on exit) whose web
-    page is served on ``host`` only (default 127.0.0.1: not reachable from the network)."""
+    page is served on ``host`` only (default 127.0.0.1: not reachable from the network).
+
+    Raises:
+        BsPinError: the server gave no answer to a command within SERVER_ANSWER_S seconds.
+    """
     proc = None
     if zmq_url is not None:
         check_server(zmq_url)
@@ -46,7 +55,12 @@ def meshcat_server(zmq_url: str | None = None, host: str = LOOPBACK) -> Iterator
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL itself: we print ours
             vis = meshcat.Visualizer(zmq_url=zmq_url)
         vis.window.server_proc = proc  # as meshcat's own servers are found: the one to end
-        yield vis
+        vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, round(1000 * SERVER_ANSWER_S))
+        try:
+            yield vis
+        except zmq.Again:
+            raise BsPinError(f"the meshcat server at {zmq_url} gave no answer within {SERVER_ANSWER_S:g} s "
+                             "(it ended or froze)") from None
     finally:
         if proc is not None:  # only the server this process started
             proc.kill()
