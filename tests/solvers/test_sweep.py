@@ -263,3 +263,46 @@ def mid_layout(machine: Machine):
     from bs_pin.model.layout import build_layout
 
     return build_layout(machine, 0.5 * (machine.stroke.min + machine.stroke.max), "fixed-fixed")
+
+
+def test_a_result_truncated_keeps_everything_but_the_modes_above(machine: Machine) -> None:
+    """``truncated(k)``: the lowest k modes, every other field as it was; a feed mode at k or
+    above (not among the k kept) is refused."""
+    from bs_pin.errors import ModelError
+
+    full = sweep(machine, [0.5, 0.9], shapes=True)
+    k = int(full.feed_mode.max()) + 1
+    cut = full.truncated(k)
+    assert cut.frequencies_hz.shape == (2, k) and cut.shapes.shape[2] == k and cut.energy.shape[2] == k
+    np.testing.assert_array_equal(cut.frequencies_hz, full.frequencies_hz[:, :k])
+    for field in ("strokes_m", "feed_mode", "feed_mode_hz", "static_axial_stiffness_n_per_m", "certified",
+                  "fallback", "feed_reduced"):
+        np.testing.assert_array_equal(getattr(cut, field), getattr(full, field))
+    assert (cut.labels, cut.coordinate_kinds) == (full.labels, full.coordinate_kinds) and cut.labels is not None
+    with pytest.raises(ModelError) as info:
+        full.truncated(k - 1)  # the highest feed mode is mode k - 1 (from 0): not kept
+    assert str(info.value) == "internal: a feed mode beyond the modes kept"
+
+
+def test_a_batch_with_a_workpiece_on_a_plan_without_one_names_the_argument(machine: Machine) -> None:
+    from bs_pin.errors import ArgumentError
+
+    with pytest.raises(ArgumentError) as info:
+        layout_batch(plan_for(machine), [0.5], [Workpiece(10.0, (0.0, 0.0), 0.1)])
+    assert (info.value.field, info.value.value, info.value.allowed) == ("workpiece", None, "a plan built with a workpiece")
+
+
+def test_a_plan_takes_pinocchios_pieces_up_to_its_largest_model_exactly(machine: Machine, monkeypatch) -> None:
+    """Up to PINOCCHIO_MAX_DOF = 150 coordinates (N = 24 screw bodies and the table) the plan
+    reads Pinocchio's Jacobians; from N = 25 on the rigid transfers (Pinocchio's Data would cost
+    66 nv^3 bytes)."""
+    from bs_pin.engines import multibody
+    from bs_pin.solvers.plan import PINOCCHIO_MAX_DOF
+
+    assert PINOCCHIO_MAX_DOF == 6 * (24 + 1)
+    real, loads = multibody.load_multibody, []
+    monkeypatch.setattr(multibody, "load_multibody", lambda text: loads.append(1) or real(text))
+    plan_sweep(machine, "fixed-fixed", 24)
+    assert loads == [1]
+    plan_sweep(machine, "fixed-fixed", 25)
+    assert loads == [1]
