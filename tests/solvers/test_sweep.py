@@ -306,3 +306,33 @@ def test_a_plan_takes_pinocchios_pieces_up_to_its_largest_model_exactly(machine:
     assert loads == [1]
     plan_sweep(machine, "fixed-fixed", 25)
     assert loads == [1]
+
+
+def test_a_batch_of_another_model_is_refused_by_the_assembly(machine: Machine) -> None:
+    """A batch of another screw (other bodies) assembled on a plan: one error naming the batch by
+    its machine and saying what the plan has."""
+    from bs_pin.errors import ArgumentError
+
+    plan = plan_for(machine)
+    other = layout_batch(plan_for(machine, "fixed-fixed", 4), [0.5])
+    with pytest.raises(ArgumentError) as info:
+        assemble(plan, other)
+    assert str(info.value) == "the batch is not a layout of this sweep plan (other bodies or springs)"
+    assert (info.value.field, info.value.value, info.value.allowed) == (
+        "batch", machine.name, f"the {len(plan.body_order)} bodies and {plan.n_springs} springs of the plan")
+
+
+def test_the_closed_form_inverse_cholesky_says_not_definite_with_nan_and_no_warning() -> None:
+    """Of a matrix that is not positive definite (a negative pivot; a zero one) the 3 x 3
+    closed form gives NaN or inf, silently: the caller refuses the body by name
+    (:func:`mass_factors`), a numpy RuntimeWarning would only be noise beside it."""
+    import warnings
+
+    from bs_pin.solvers.plan import inverse_cholesky3
+
+    spd = np.array([[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]])
+    np.testing.assert_allclose(inverse_cholesky3(spd) @ np.linalg.cholesky(spd), np.eye(3), atol=1e-15)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for bad in (np.diag([-1.0, 1.0, 1.0]), np.diag([0.0, 1.0, 1.0])):
+            assert not np.all(np.isfinite(inverse_cholesky3(bad)))
