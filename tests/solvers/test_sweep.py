@@ -336,3 +336,22 @@ def test_the_closed_form_inverse_cholesky_says_not_definite_with_nan_and_no_warn
         warnings.simplefilter("error")
         for bad in (np.diag([-1.0, 1.0, 1.0]), np.diag([0.0, 1.0, 1.0])):
             assert not np.all(np.isfinite(inverse_cholesky3(bad)))
+
+
+def test_the_fast_path_assembles_pinocchios_own_pieces(machine: Machine, monkeypatch) -> None:
+    """The fast path is the Pinocchio path batched: its spring ends and load vector are
+    Pinocchio's Jacobians, not the rigid transfers they are checked against. Nudged by 5e-13
+    (below the check's 1e-12), Pinocchio's pieces move the assembly's by as much."""
+    from bs_pin.engines import multibody
+
+    plan = plan_sweep(machine, "fixed-fixed")
+    base = assemble(plan, layout_batch(plan, [0.5]))
+    real_ends, real_g = multibody.relative_jacobians_by_end, multibody.load_vector
+    monkeypatch.setattr(multibody, "relative_jacobians_by_end",
+                        lambda mb: [tuple(None if j is None else j * (1 + 5e-13) for j in pair) for pair in real_ends(mb)])
+    monkeypatch.setattr(multibody, "load_vector", lambda mb: real_g(mb) * (1 + 5e-13))
+    nudged_plan = plan_sweep(machine, "fixed-fixed")
+    nudged = assemble(nudged_plan, layout_batch(nudged_plan, [0.5]))
+    assert not np.array_equal(nudged.ends, base.ends) and not np.array_equal(nudged.h, base.h)
+    np.testing.assert_allclose(nudged.ends, base.ends, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(nudged.h, base.h, rtol=1e-12, atol=0)
