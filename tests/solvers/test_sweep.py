@@ -355,3 +355,23 @@ def test_the_fast_path_assembles_pinocchios_own_pieces(machine: Machine, monkeyp
     assert not np.array_equal(nudged.ends, base.ends) and not np.array_equal(nudged.h, base.h)
     np.testing.assert_allclose(nudged.ends, base.ends, rtol=1e-12, atol=0)
     np.testing.assert_allclose(nudged.h, base.h, rtol=1e-12, atol=0)
+
+
+def test_the_dense_shortcut_drops_only_the_rows_without_stiffness(machine: Machine) -> None:
+    """The springs' rows of zero stiffness carry no energy and go; every other row stays, one of
+    exactly 1 N*m/rad too (a coupling of 1 N*m/rad, absurd but valid arithmetic): the fast path
+    equals the lumped one there. The shortcut's index arrays up to DENSE_MAX_DOF = 96 coordinates
+    exactly (N = 15), none from N = 16."""
+    from bs_pin.solvers.plan import DENSE_MAX_DOF
+
+    soft = dataclasses.replace(machine, coupling=dataclasses.replace(machine.coupling, torsion=1.0))
+    plan = plan_sweep(soft, "fixed-fixed")
+    k_ref = np.concatenate([b.stiffness[0] for b in layout_batch(plan, [0.5]).bushings])
+    np.testing.assert_array_equal(plan.rows_kept, np.flatnonzero(k_ref != 0.0))
+    assert 1.0 in k_ref[plan.rows_kept]
+    fast_result = sweep(soft, [0.5, 0.9])
+    lumped = sweep(soft, [0.5, 0.9], path="lumped")
+    np.testing.assert_allclose(fast_result.static_axial_stiffness_n_per_m, lumped.static_axial_stiffness_n_per_m, rtol=1e-9)
+    assert DENSE_MAX_DOF == 6 * (15 + 1)
+    assert len(plan_sweep(machine, "fixed-fixed", 15).d_index) > 0
+    assert len(plan_sweep(machine, "fixed-fixed", 16).d_index) == 0
