@@ -368,6 +368,8 @@ def test_the_dense_shortcut_drops_only_the_rows_without_stiffness(machine: Machi
     plan = plan_sweep(soft, "fixed-fixed")
     k_ref = np.concatenate([b.stiffness[0] for b in layout_batch(plan, [0.5]).bushings])
     np.testing.assert_array_equal(plan.rows_kept, np.flatnonzero(k_ref != 0.0))
+    np.testing.assert_array_equal(plan.rows_dropped, np.flatnonzero(k_ref == 0.0))
+    assert len(plan.rows_dropped) > 0  # the coupling's five zero rows at least
     assert 1.0 in k_ref[plan.rows_kept]
     fast_result = sweep(soft, [0.5, 0.9])
     lumped = sweep(soft, [0.5, 0.9], path="lumped")
