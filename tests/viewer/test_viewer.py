@@ -682,9 +682,10 @@ def test_live_on_a_given_server_leaves_it_running(capsys):
         assert vis.url() in capsys.readouterr().out
 
 
-def test_a_server_that_ends_under_the_viewer_is_an_error_not_a_hang(vm, monkeypatch):
-    """meshcat's client waits for every answer forever: with the server gone, the next scene
-    command (a report's next mode page) ends in one error naming the server instead."""
+def test_a_server_that_stops_answering_is_an_error_not_a_hang(vm, monkeypatch):
+    """meshcat's client waits for every answer forever: with the server frozen (SIGSTOP; a killed
+    one frees its port, which another viewer of a parallel run may take and answer from), the
+    next scene command (a report's next mode page) ends in one error naming the server."""
     from bs_pin.errors import BsPinError
     from bs_pin.viewer import server as server_module
 
@@ -692,8 +693,7 @@ def test_a_server_that_ends_under_the_viewer_is_an_error_not_a_hang(vm, monkeypa
     with pytest.raises(BsPinError) as info:
         with viewer.meshcat_server() as vis:
             viewer.load_scene(vis, vm)  # answered
-            vis.window.server_proc.kill()
-            vis.window.server_proc.wait()
+            os.kill(vis.window.server_proc.pid, signal.SIGSTOP)  # ended with SIGKILL on the way out
             viewer.load_scene(vis, vm)
     assert str(info.value) == (f"the meshcat server at {vis.window.zmq_url} gave no answer within 1 s "
                                "(it ended or froze)")
