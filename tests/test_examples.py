@@ -129,6 +129,7 @@ def test_input_errors_share_one_shape() -> None:
     assert not issubclass(bs_pin.MeasurementError, bs_pin.ConfigError)
 
 
+@pytest.mark.slow
 def test_the_uncertainty_example_bands_the_answers_and_names_what_matters(in_tmp: Path, capsys) -> None:
     """The nut decides the stiffness minimum's spread on fixed-fixed; the nominal value lies in
     its band; the probability is a probability."""

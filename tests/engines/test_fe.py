@@ -334,6 +334,7 @@ def test_every_mounting_and_a_far_bearing_of_its_own_in_fe(diagonal: Machine, su
         0.0, abs=RIGID_NUT)
 
 
+@pytest.mark.slow
 def test_a_bearing_at_its_elastic_centre_moves_the_fe_beam_as_the_refined_model(diagonal: Machine) -> None:
     """``bearing.centre`` reaches the FE model (a rigid arm from the screw's end): the lateral
     modes move 5-8 % for a centre 3 cm inward or beyond the end, and in the same ratio as the

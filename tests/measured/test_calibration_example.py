@@ -86,6 +86,7 @@ def test_the_readme_walk_through_runs(tmp_path, capsys) -> None:
     assert (tmp_path / "report" / "index.html").exists()
 
 
+@pytest.mark.slow
 def test_ema_takes_the_files_own_lines_as_its_band(tmp_path, capsys) -> None:
     """A file whose lines stop at 599.75 Hz is analysed with no --band; a band partly outside
     the lines is clipped with a note; one wholly outside is refused in one line."""

@@ -388,6 +388,7 @@ def test_a_contact_angle_within_the_quarter_is_taken_in_any_unit() -> None:
     assert a.bearing.radial == pytest.approx(b.bearing.radial, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_the_yield_limit_governs_the_small_axis_fixed_fixed(capsys) -> None:
     """THK's P_2 = 116 d_r^2 (d_r in mm): 55.6 kN for the 25 x 5 screw's 21.9 mm root, below
     half its fixed-fixed buckling load (71.7 kN); fixed-floating buckling still governs."""

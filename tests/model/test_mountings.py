@@ -147,6 +147,7 @@ def test_fixed_free_on_every_engine_is_one_answer() -> None:
     assert banded.frequencies_hz[0] < 0.5 * supported.frequencies_hz[0]
 
 
+@pytest.mark.slow
 def test_a_dn_limit_caps_the_permitted_speed_and_says_so(capsys, tmp_path) -> None:
     text = (ROOT_MACHINES / "small-25x5.toml").read_text(encoding="utf-8").replace("[screw]", '[screw]\ndn_limit = "70000 mm/min"')
     m = machine_from_toml(text)

@@ -268,6 +268,7 @@ class _InterruptWhenCollected:
         raise KeyboardInterrupt  # a Ctrl-C landing in a garbage-collector callback: Python only reports it
 
 
+@pytest.mark.slow
 def test_a_ctrl_c_a_callback_swallowed_still_ends_the_command_as_interrupted(tmp_path: Path, capsys, monkeypatch) -> None:
     """Python prints an interrupt raised inside a ``__del__`` or a weakref callback as "Exception
     ignored" and goes on: the report ran to the end (exit 0, a traceback on stderr; seen at one

@@ -841,6 +841,7 @@ def test_a_body_without_mass_or_with_a_rotary_inertia_not_positive_is_refused() 
     np.testing.assert_array_equal(centres[:, 3], props[body][1])
 
 
+@pytest.mark.slow
 def test_a_feed_mode_beyond_the_modes_every_configuration_certified_is_asked_for() -> None:
     """A heavy screw on the reference nut: across the stroke the feed mode is the 6th to the 9th
     mode. Some configurations certify fewer modes than another's feed mode index; the batch is

@@ -183,6 +183,7 @@ def test_frf_cli_bad_direction_exits_2(capsys) -> None:
     assert code == 2 and "--direction" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_dense_frf_that_would_not_fit_says_what_to_do_and_the_viewer_needs_no_dense_model(
         capsys, monkeypatch, tmp_path) -> None:
     """A screw too fine for the memory on a dense path is refused naming the need and the way out

@@ -249,6 +249,7 @@ def test_a_headline_without_such_a_mode_says_infinity(machine: Machine) -> None:
             assert got[0] > 0 and got[1] == 0.9
 
 
+@pytest.mark.slow
 def test_the_summarys_refined_screw_is_the_finest_n_over_the_stroke_and_supports(machine: Machine,
                                                                                  monkeypatch) -> None:
     """The summary's N: by convergence at both ends and the middle of the stroke on both supports,

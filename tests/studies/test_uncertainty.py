@@ -248,6 +248,7 @@ def test_a_run_resumed_from_its_chunks_gives_the_numbers_of_one_run() -> None:
         np.testing.assert_array_equal(resumed.samples[key], whole.samples[key])
 
 
+@pytest.mark.slow
 def test_the_command_writes_resumes_and_refuses_another_run(tmp_path, capsys) -> None:
     out = tmp_path / "unc"
     args = ["uncertainty", "--uncertain", "nut.axial=±20 %", "--samples", "16", "--points", "5", "--out", str(out),

@@ -171,6 +171,7 @@ def test_the_secondary_validation_uses_the_diagonal_nut_and_says_so(machine: Mac
 EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples" / "machines").glob("*.toml"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
 def test_the_refined_screw_meets_two_percent_on_every_example_machine(path: Path) -> None:
     """The example axes give their screws' root and mass diameters apart (the reference machine

@@ -682,6 +682,7 @@ def test_live_on_a_given_server_leaves_it_running(capsys):
         assert vis.url() in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_a_server_that_stops_answering_is_an_error_not_a_hang(vm, monkeypatch):
     """meshcat's client waits for every answer forever: with the server frozen (SIGSTOP; a killed
     one frees its port, which another viewer of a parallel run may take and answer from), the
