@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     names = [m.name for _, m in loaded]
     machines = [(m.name if names.count(m.name) == 1 else f"{m.name} ({given})", m) for given, m in loaded]
     curves, heads = {}, {}
-    mounted = {name: paper.paper_supports(machine) for name, machine in machines}
+    mounted = {name: machine.paper_mountings for name, machine in machines}
     bar, tick = options.progress_bar(sum(map(len, mounted.values())) * args.points * 2, "compare")
     with bar:
         for name, machine in machines:

@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     segments = options.stroke_refinement(args, machine) if segments == options.AUTO else check_segments(segments)
     # the report is written into a fresh sibling folder and swapped in at the end: the folder
     # is the complete old report or the complete new one, never a mix
-    supports = paper.paper_supports(machine)  # both, or fixed-floating alone (a radial-only far bearing)
+    supports = machine.paper_mountings  # both, or fixed-floating alone (a radial-only far bearing)
     with staged_folder(out) as stage:
         total = paper.count_configurations(23, 31, plan, len(supports))
         bar, tick = options.progress_bar(total, "report: studies")
@@ -106,7 +106,7 @@ def _uncertainty(machine: Machine, args: argparse.Namespace) -> dict:
     from ..studies import uncertainty
 
     strokes = tuple(float(s) for s in paper.even_points(machine.stroke.min, machine.stroke.max, 23))
-    setup = uncertainty.Setup(machine.uncertainty, UNCERTAINTY_SAMPLES, 0, paper.paper_supports(machine), strokes)
+    setup = uncertainty.Setup(machine.uncertainty, UNCERTAINTY_SAMPLES, 0, machine.paper_mountings, strokes)
     bar, _ = options.progress_bar(setup.samples, "report: uncertainty", unit="sample")
     with bar:
         result = uncertainty.run(machine, setup, options.machine_table(args), progress=bar.update)
@@ -122,7 +122,7 @@ def _validation(machine: Machine, out: Path) -> ValidationSet | None:
               "finding 7 stays not evaluated", file=sys.stderr)
         return None
     strokes = paper.even_points(machine.stroke.min, machine.stroke.max, 5)
-    bar, tick = options.progress_bar(validation_steps(len(strokes), len(paper.paper_supports(machine))),
+    bar, tick = options.progress_bar(validation_steps(len(strokes), len(machine.paper_mountings)),
                                      "report: FE validation")
     with bar:
         result = validate_all(machine, strokes, progress=tick)

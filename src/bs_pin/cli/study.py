@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     totals = {"stroke": args.points, "mass": args.points, "position": len(plan.placements_m),
               "map": nu * nv}
     # the paper's two mountings, as far as the axis takes them (a radial-only far bearing: no fixed-fixed)
-    supports = paper.paper_supports(machine)
+    supports = machine.paper_mountings
     if len(supports) < len(SUPPORTS):
         print(f"note: {', '.join(s for s in SUPPORTS if s not in supports)} not studied: the far bearing carries "
               "no axial load (far_bearing.axial = 0)", file=sys.stderr)

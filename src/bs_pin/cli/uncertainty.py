@@ -92,10 +92,10 @@ def run(args: argparse.Namespace) -> int:
         raise BsPinError("no uncertain input: give --uncertain FIELD=SPEC (e.g. \"nut.axial=±20 %\") or an "
                          "[uncertainty] table in the machine file")
     # default: the paper's mountings the machine can take (fixed-floating alone on a radial-only far bearing)
-    supports = tuple(dict.fromkeys(args.support)) if args.support else paper.paper_supports(machine)
+    supports = tuple(dict.fromkeys(args.support)) if args.support else machine.paper_mountings
     strokes = tuple(float(s) for s in paper.even_points(machine.stroke.min, machine.stroke.max, args.points))
     studies = paper.count_configurations(23, 31, paper.study_plan(machine)) if args.findings == "all" else 0
-    if studies and len(paper.paper_supports(machine)) < len(SUPPORTS):
+    if studies and len(machine.paper_mountings) < len(SUPPORTS):
         raise BsPinError(f"--findings all: the findings compare the paper's two mountings, and {paper.NOT_FIXED_FIXED}")
     if studies and not {"fixed-fixed", "fixed-floating"} <= set(supports):
         raise BsPinError("--findings all: the findings compare the paper's two mountings; give both --support "

@@ -7,7 +7,7 @@ import json
 from typing import Any
 
 from ..report.text import validation_report
-from ..studies.paper import even_points, paper_supports
+from ..studies.paper import even_points
 from ..studies.validation import validate_all, validation_json, validation_steps
 from . import options
 
@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     options.output_file(args.png, "--png")
     machine = options.machine_from_args(args)
     strokes = even_points(machine.stroke.min, machine.stroke.max, args.points)
-    bar, tick = options.progress_bar(validation_steps(args.points, len(paper_supports(machine))), "validate")
+    bar, tick = options.progress_bar(validation_steps(args.points, len(machine.paper_mountings)), "validate")
     with bar:
         result = validate_all(machine, strokes, progress=tick)
     if args.png:

@@ -180,6 +180,12 @@ class Machine:
         radial_only = self.far_bearing is not None and self.far_bearing.axial == 0.0
         return tuple(m for m in MOUNTINGS if m != "fixed-fixed" or not radial_only)
 
+    @property
+    def paper_mountings(self) -> tuple[str, ...]:
+        """The paper's mountings (SUPPORTS) the axis can take: both, or fixed-floating alone where
+        the far bearing is radial-only."""
+        return tuple(s for s in SUPPORTS if s in self.mountings)
+
 
 # --------------------------------------------------------------------------- schema
 SECTION_TYPES: dict[str, type] = {"screw": Screw, "nut": Nut, "bearing": Bearing, "coupling": Coupling,

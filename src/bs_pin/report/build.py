@@ -34,7 +34,6 @@ from ..studies.paper import (
     StrokeSweep,
     StudyPlan,
     SurfaceMap,
-    paper_supports,
 )
 from ..studies.validation import (
     FEED_CRITERION,
@@ -493,7 +492,7 @@ def write_mode_pages(out: Path, machine: Machine,
     strokes = (machine.stroke.min, 0.5 * (machine.stroke.min + machine.stroke.max), machine.stroke.max)
     written = []
     with viewer.meshcat_server() as vis:  # one server for every page
-        for support in paper_supports(machine):
+        for support in machine.paper_mountings:
             for stroke in strokes:
                 vm = viewer.build_view_model(build_layout(machine, stroke, support))
                 view = viewer.mode_view(vm, vm.analysis.feed_mode)
@@ -626,7 +625,7 @@ def placement_section(machine: Machine, plan: StudyPlan) -> tuple[str, str]:
     from ..studies.placement import best_placement
 
     rows = []
-    for support in paper_supports(machine):
+    for support in machine.paper_mountings:
         for mass in plan.masses_kg:
             r = best_placement(machine, mass, (plan.stroke_m,), support=support, grid=7)
             rows.append([support, f"{mass:g}", f"({r.best_at_m[0]:+.3f}, {r.best_at_m[1]:+.3f})",

@@ -29,7 +29,7 @@ from ..model.layout import (
     dof_labels,
     min_segments,
 )
-from ..model.machine import SUPPORTS, Machine
+from ..model.machine import Machine
 from ..model.urdf import layout_to_urdf
 
 PATHS = ("multibody", "lumped", "banded")
@@ -387,7 +387,7 @@ def check_machine(machine: Machine, plausibility: str = "error", hint: str = "pl
     import warnings
 
     mid = 0.5 * (machine.stroke.min + machine.stroke.max)
-    for support in (s for s in SUPPORTS if s in machine.mountings):  # the paper's two, where possible
+    for support in machine.paper_mountings:  # the paper's two, where possible
         layout = build_layout(machine, mid, support, segments=min_segments(machine))  # the nut contact's
         system, modes = _lumped_modes(layout)
         _refuse_free_bodies(layout, system, modes)

@@ -16,7 +16,7 @@ import numpy as np
 from ..solvers.analysis import analyse_system, build_system
 from ..model.layout import Layout, Workpiece, build_layout, workpiece_bounds
 from ..model.machine import Machine
-from .paper import even_points, paper_supports
+from .paper import even_points
 
 TOLERANCE = 1e-9
 
@@ -91,7 +91,7 @@ def crosscheck_configurations(machine: Machine, points: int = 7) -> list[tuple[f
     half_l, half_w = workpiece_bounds(machine, machine.workpiece.side)
     workpieces = [None, Workpiece(machine.workpiece.mass, (0.0, 0.0), machine.workpiece.side),
                   Workpiece(machine.workpiece.mass, (0.6 * half_l, -0.6 * half_w), machine.workpiece.side)]
-    return [(float(s), support, wp) for support in paper_supports(machine) for wp in workpieces for s in strokes]
+    return [(float(s), support, wp) for support in machine.paper_mountings for wp in workpieces for s in strokes]
 
 
 def crosscheck(machine: Machine, points: int = 7, segments: int = 3,

@@ -95,12 +95,6 @@ def stroke_sweep(machine: Machine, support: str, strokes_m: np.ndarray | None = 
 NOT_FIXED_FIXED = "the far bearing is radial-only, so the axis cannot be mounted fixed-fixed"
 
 
-def paper_supports(machine: Machine) -> tuple[str, ...]:
-    """The paper's mountings (SUPPORTS) the machine can take (:attr:`Machine.mountings`): both,
-    or fixed-floating alone where the far bearing is radial-only (NOT_FIXED_FIXED)."""
-    return tuple(s for s in SUPPORTS if s in machine.mountings)
-
-
 # ---------------------------------------------------------------------- the plan
 # The paper's studies in proportion to the machine, so that they run on any axis: on the
 # paper's (and the reference) machine these give its numbers exactly.
@@ -320,7 +314,7 @@ def mass_sensitivity(machine: Machine, stroke_m: float | None = None,
                      masses_kg: tuple[float, ...] | None = None,
                      how: StudyOptions = DEFAULT) -> MassSensitivity:
     """H_a (fixed-fixed), H_b (fixed-floating) at the given masses (default: the plan's) and
-    their paired t-test; of the paper's mountings the machine can take (:func:`paper_supports`)."""
+    their paired t-test; of the paper's mountings the machine can take (:attr:`Machine.paper_mountings`)."""
     import scipy.stats
 
     if stroke_m is None or masses_kg is None:
@@ -330,7 +324,7 @@ def mass_sensitivity(machine: Machine, stroke_m: float | None = None,
 
     masses = np.array((0.0,) + tuple(masses_kg))
     h = {}
-    for support in paper_supports(machine):
+    for support in machine.paper_mountings:
         sweep = mass_sweep(machine, support, masses, stroke_m, how)
         h[support] = sensitivity(masses[1:], sweep.feed_mode_hz[0], sweep.feed_mode_hz[1:],
                                  machine.table.mass)
@@ -345,7 +339,7 @@ def mass_sensitivity(machine: Machine, stroke_m: float | None = None,
 @dataclass(frozen=True)
 class PaperStudies:
     """Every study of the paper, on the paper's supports the machine can take (keys of each
-    dict: the support; both, or fixed-floating alone: :func:`paper_supports`)."""
+    dict: the support; both, or fixed-floating alone: :attr:`Machine.paper_mountings`)."""
 
     stroke: dict[str, StrokeSweep]
     mass: dict[str, MassSweep]
@@ -372,13 +366,13 @@ def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: in
                       progress: Progress = None, stroke: dict[str, StrokeSweep] | None = None) -> PaperStudies:
     """Stroke sweeps, mass sweeps, the placements, the surface maps and the sensitivity, as
     ``plan`` (default: :func:`study_plan` of the machine) says, on the paper's mountings the
-    machine can take (:func:`paper_supports`); ``stroke``: the stroke sweeps when they are
+    machine can take (:attr:`Machine.paper_mountings`); ``stroke``: the stroke sweeps when they are
     computed already (they are not counted by ``progress`` then)."""
     plan = study_plan(machine) if plan is None else plan
     strokes = even_points(machine.stroke.min, machine.stroke.max, stroke_points)
     masses = even_points(0.0, max(plan.masses_kg), mass_points)
     at = plan.stroke_m
-    supports = paper_supports(machine)
+    supports = machine.paper_mountings
     if stroke is None:
         stroke = {s: stroke_sweep(machine, s, strokes, how=how, progress=progress) for s in supports}
     return PaperStudies(
@@ -395,7 +389,7 @@ def run_paper_studies(machine: Machine, stroke_points: int = 23, mass_points: in
 
 def _counted_sensitivity(machine: Machine, plan: StudyPlan, how: StudyOptions, progress: Progress) -> MassSensitivity:
     result = mass_sensitivity(machine, plan.stroke_m, plan.masses_kg, how=how)
-    for _ in range(len(paper_supports(machine)) * (1 + len(plan.masses_kg))):
+    for _ in range(len(machine.paper_mountings) * (1 + len(plan.masses_kg))):
         _tick(progress)
     return result
 
@@ -495,7 +489,7 @@ def refinement(machine: Machine):
     from ..solvers.analysis import ends_and_middle, finest_refinement
 
     strokes = ends_and_middle(machine.stroke.min, machine.stroke.max)
-    return max((finest_refinement(machine, strokes, support) for support in paper_supports(machine)),
+    return max((finest_refinement(machine, strokes, support) for support in machine.paper_mountings),
                key=lambda r: r.segments)
 
 

@@ -37,7 +37,7 @@ from ..engines.lumped import merged_mass_properties
 from ..model.layout import COMPONENTS, Layout, Workpiece, build_layout
 from ..model.machine import Machine
 from ..model.rigid import point_transfer
-from .paper import even_points, paper_supports
+from .paper import even_points
 
 COMPARED_MODES = 10
 FEED_CRITERION = 0.10  # the paper's: lumped feed mode within 10 % of FE
@@ -257,7 +257,7 @@ def validate(machine: Machine, strokes: np.ndarray | None = None, progress=None,
     if strokes is None:
         strokes = even_points(m.stroke.min, m.stroke.max, 5)
     mid = float(strokes[len(strokes) // 2])
-    supports = paper_supports(m)
+    supports = m.paper_mountings
     first = supports[0]  # the convergence's mounting: fixed-fixed where the axis takes it
     refinement = auto_segments(m, mid, first)
     segments = refinement.segments
@@ -331,7 +331,7 @@ def contact_spread(machine: Machine, strokes, segments: int, progress=None) -> C
     FE feed mode of the rigid and the centre contact (the FE screw is rigid over the nut, or a
     beam through it with the nut spring at its centre) and of the distributed one."""
     rows = []
-    for support in paper_supports(machine):
+    for support in machine.paper_mountings:
         per_contact = {c: refined_analyses(contact_machine(machine, c), strokes, support, None, segments)
                        for c in CONTACTS}
         for i, s in enumerate(strokes):
