@@ -139,8 +139,9 @@ def test_studies_on_the_fast_path_match_the_plain_path(machine: Machine, support
 
 
 def test_a_sweeper_without_workpiece_refuses_one(machine: Machine) -> None:
-    with pytest.raises(ValueError, match="^this sweep plan was built without a workpiece$"):
+    with pytest.raises(ArgumentError, match="^this sweep plan was built without a workpiece$") as info:
         layout_batch(plan_sweep(machine), [0.5], [Workpiece(10.0, (0.0, 0.0), 0.15)])
+    assert (info.value.field, info.value.value, info.value.allowed) == ("workpiece", None, "a plan built with a workpiece")
 
 
 def test_bad_jobs_is_a_clear_error(capsys, tmp_path) -> None:
@@ -186,9 +187,12 @@ def test_mode_kinds_need_the_energies_and_the_coordinate_kinds(machine: Machine)
 
 
 def test_one_sweep_takes_one_workpiece_side(machine: Machine) -> None:
-    with pytest.raises(ValueError) as info:
-        sweep(machine, [0.5, 0.9], "fixed-fixed", [Workpiece(10.0, (0, 0), 0.15), Workpiece(10.0, (0, 0), 0.1)])
+    two_sides = [Workpiece(10.0, (0, 0), 0.15), Workpiece(10.0, (0, 0), 0.1)]
+    with pytest.raises(ArgumentError) as info:
+        sweep(machine, [0.5, 0.9], "fixed-fixed", two_sides)
     assert str(info.value) == "one sweep takes one workpiece side"
+    assert (info.value.field, info.value.value, info.value.allowed) == (
+        "workpieces", two_sides, "one workpiece side for the whole sweep")
     with pytest.raises(ValueError, match="^one sweep takes one workpiece side$"):
         sweep(machine, [0.5, 0.7, 0.9], "fixed-fixed", [Workpiece(10.0, (0, 0), s) for s in (0.15, 0.1, 0.12)])
     same = sweep(machine, [0.5, 0.9], "fixed-fixed", [None, Workpiece(10.0, (0, 0), 0.1)])
@@ -863,24 +867,11 @@ def test_the_dense_backend_returns_what_was_asked_and_says_it_is_exact(machine: 
     assert whole.strokes_m.dtype == np.float64 and whole.strokes_m.tolist() == [1.0, 2.0]
 
 
-def test_the_refusals_of_a_sweep_name_the_argument_and_what_it_takes(machine: Machine) -> None:
-    """A sweep over two workpiece sides; the mode kinds and the feed mode's identity of a result
-    solved without shapes: each an ArgumentError with its field, value and what is allowed."""
-    two_sides = [Workpiece(10.0, (0, 0), 0.15), Workpiece(10.0, (0, 0), 0.1)]
-    with pytest.raises(ArgumentError) as info:
-        sweep(machine, [0.5, 0.9], "fixed-fixed", two_sides)
-    assert (info.value.field, info.value.value, info.value.allowed) == (
-        "workpieces", two_sides, "one workpiece side for the whole sweep")
-    with pytest.raises(ArgumentError) as info:
-        sweep(machine, [0.5], path="dense")
-    assert (info.value.field, info.value.value, info.value.allowed) == (
-        "path", "dense", "one of ('fast', 'multibody', 'lumped')")
-    plan = plan_for(machine, "fixed-fixed")
-    with pytest.raises(ArgumentError) as info:
-        solve(plan, layout_batch(plan, [0.5]), backend="lapack")
-    assert (info.value.field, info.value.value, info.value.allowed) == ("backend", "lapack", "dense, banded, feed")
-    assert str(info.value) == "backend = 'lapack': must be one of dense, banded, feed"
-    bare = sweep(machine, [0.5, 0.9])  # the default mounting: fixed-fixed
+def test_a_result_without_shapes_has_no_mode_kinds_or_feed_identity(machine: Machine) -> None:
+    """The mode kinds and the feed mode's identity of a result solved without shapes: each an
+    ArgumentError with its field, value and what is allowed (the sweep on its default mounting,
+    fixed-fixed)."""
+    bare = sweep(machine, [0.5, 0.9])
     np.testing.assert_array_equal(bare.feed_mode_hz, sweep(machine, [0.5, 0.9], "fixed-fixed").feed_mode_hz)
     shapes = ("shapes", None, "a result solved with shapes=True")
     for call, message in ((lambda: sweep_mode_kinds(bare, 4), "mode kinds need the shapes: solve with shapes=True first"),
@@ -922,8 +913,8 @@ def test_a_sweep_of_the_feed_mode_alone_is_costed_on_the_study_backend(machine: 
 def test_the_plain_paths_are_the_path_asked_for_and_return_what_was_asked(machine: Machine, monkeypatch,
                                                                            path: str) -> None:
     """Each configuration on the path named (not the default one); without shapes no shapes,
-    energies, labels, kinds or feed shape; the strokes as floats; with shapes the feed mode's
-    mass-reduced shape of unit length (in the path's own coordinate order)."""
+    energies, labels, kinds or feed shape; the strokes as floats (with shapes:
+    tests/solvers/test_sweep.py, every path's result type and reduced feed shape)."""
     from bs_pin.solvers import analysis
 
     build, paths = analysis.build_system, []
@@ -933,6 +924,3 @@ def test_the_plain_paths_are_the_path_asked_for_and_return_what_was_asked(machin
     assert paths == [path, path]
     assert (bare.shapes, bare.energy, bare.labels, bare.coordinate_kinds, bare.feed_reduced) == (None,) * 5
     assert bare.strokes_m.dtype == np.float64 and bare.strokes_m.tolist() == strokes
-    assert bare.certified.tolist() == [True, True] and bare.fallback.tolist() == [False, False]
-    full = sweep(machine, strokes, "fixed-fixed", path=path, shapes=True)
-    np.testing.assert_allclose(np.linalg.norm(full.feed_reduced, axis=1), 1.0, rtol=1e-12)

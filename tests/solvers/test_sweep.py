@@ -139,13 +139,18 @@ def test_bad_jobs_names_no_command_line_flag(machine: Machine) -> None:
 
 
 def test_an_unknown_path_or_backend_is_refused_word_for_word(machine: Machine) -> None:
-    with pytest.raises(ValueError) as info:
+    from bs_pin.errors import ArgumentError
+
+    with pytest.raises(ArgumentError) as info:
         sweep(machine, [0.9], path="abaqus")
     assert str(info.value) == "path must be one of ('fast', 'multibody', 'lumped'), not 'abaqus'"
+    assert (info.value.field, info.value.value, info.value.allowed) == (
+        "path", "abaqus", "one of ('fast', 'multibody', 'lumped')")
     plan = plan_for(machine)
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(ArgumentError) as info:
         solve(plan, layout_batch(plan, [0.9]), backend="sparse")
     assert str(info.value) == "backend = 'sparse': must be one of dense, banded, feed"
+    assert (info.value.field, info.value.value, info.value.allowed) == ("backend", "sparse", "dense, banded, feed")
 
 
 @pytest.mark.parametrize("path", ["multibody", "lumped"])
@@ -282,14 +287,6 @@ def test_a_result_truncated_keeps_everything_but_the_modes_above(machine: Machin
     with pytest.raises(ModelError) as info:
         full.truncated(k - 1)  # the highest feed mode is mode k - 1 (from 0): not kept
     assert str(info.value) == "internal: a feed mode beyond the modes kept"
-
-
-def test_a_batch_with_a_workpiece_on_a_plan_without_one_names_the_argument(machine: Machine) -> None:
-    from bs_pin.errors import ArgumentError
-
-    with pytest.raises(ArgumentError) as info:
-        layout_batch(plan_for(machine), [0.5], [Workpiece(10.0, (0.0, 0.0), 0.1)])
-    assert (info.value.field, info.value.value, info.value.allowed) == ("workpiece", None, "a plan built with a workpiece")
 
 
 def test_a_plan_takes_pinocchios_pieces_up_to_its_largest_model_exactly(machine: Machine, monkeypatch) -> None:
