@@ -10,7 +10,18 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import sys
 from typing import Any, Iterator
+
+# One BLAS thread per test process, as the library's own worker pools have (sweep.WORKER_ENV):
+# the xdist workers are the parallelism, and OpenBLAS's threads of two workers on two cores wait
+# on each other (the solver and engine tests took twice as long). Set before numpy is imported
+# here; a worker inherits it from the controller, and the commands the tests start from both.
+# A variable the caller set wins (a lane may ask for more).
+BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+for _name, _value in BLAS_THREADS.items():
+    os.environ.setdefault(_name, _value)
+NUMPY_BEFORE_CONFTEST = "numpy" in sys.modules  # then the variables came too late for this process
 
 import pytest
 from hypothesis import HealthCheck, settings

@@ -1,0 +1,22 @@
+"""The suite's own rules, the ones conftest.py sets for every test process."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import scipy.linalg
+
+
+def test_each_test_process_runs_its_blas_with_one_thread_or_the_callers_count() -> None:
+    """conftest.py sets OPENBLAS_NUM_THREADS=1 (unless the caller set it) before numpy loads, so
+    numpy's and scipy's OpenBLAS start that many threads: two xdist workers with two OpenBLAS
+    threads each on two cores took twice as long. A plugin that imported numpy before conftest
+    would leave the default thread count in force, and fail here."""
+    from threadpoolctl import threadpool_info
+
+    np.linalg.eigh(np.eye(3)), scipy.linalg.eigh(np.eye(3))  # both libraries loaded and used
+    openblas = [lib for lib in threadpool_info() if lib["internal_api"] == "openblas"]
+    assert len(openblas) >= 2, openblas  # numpy's and scipy's
+    expected = int(os.environ["OPENBLAS_NUM_THREADS"])
+    assert [lib["num_threads"] for lib in openblas] == [expected] * len(openblas)
