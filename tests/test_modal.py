@@ -213,3 +213,31 @@ def test_clusters_are_runs_of_values_each_close_to_the_next() -> None:
     assert modal.clusters([1.0, 1.0 + 1e-8, 1.0 + 2e-8, 2.0, 3.0, 3.0 + 1e-9], 1e-7) == [[0, 1, 2], [3], [4, 5]]
     assert modal.clusters([1.0, 1.0 + 1e-6], 1e-7) == [[0], [1]]
     assert modal.clusters([], 1e-7) == []
+
+
+def test_clusters_judge_each_gap_relative_to_its_values() -> None:
+    assert modal.clusters([1000.0, 1000.0 + 1e-4], 1e-6) == [[0, 1]]  # 1e-7 relative at 1 kHz
+    assert modal.clusters([1e-9, 2e-9], 1e-7) == [[0], [1]]  # small values at their own scale
+    assert modal.clusters([5.0, 5.0], 0.0) == [[0, 1]]  # an exact repeat ties at any rtol
+    assert modal.clusters([0.0, 2.0], 1.0) == [[0, 1]]  # a gap of exactly rtol x value ties
+
+
+def test_canonical_shapes_of_integer_shapes_are_floats() -> None:
+    """A hand-written basis of a repeated pair (the identity, as integers) gets the canonical
+    basis, which is not made of integers."""
+    out = modal.canonical_shapes(np.array([2.0, 2.0]), np.eye(2, dtype=int), np.eye(2))
+    np.testing.assert_allclose(out.T @ out, np.eye(2), atol=1e-12)
+    assert not np.allclose(np.abs(out), np.eye(2))
+
+
+def test_an_eigenproblem_lapack_cannot_solve_is_a_model_error_saying_so(monkeypatch) -> None:
+    """LAPACK's own failure (it can fail to converge on a pencil of extreme scales, on some
+    CPUs' kernels and not others) is a ModelError naming what to look at."""
+    def fails(*args, **kwargs):
+        raise np.linalg.LinAlgError("the algorithm failed to compute an eigenvalue")
+
+    monkeypatch.setattr(modal.scipy.linalg, "eigh", fails)
+    with pytest.raises(ModelError, match=r"^the eigenproblem \(K, M\) cannot be solved in double precision: "
+                                         r"a mass, inertia or stiffness is too small or too large beside the "
+                                         r"others$"):
+        modal.solve_modes(np.eye(2), np.eye(2))

@@ -143,7 +143,8 @@ def test_other_coordinates_get_their_own_kind_in_the_batched_classifier() -> Non
     ((1, 0, 0, 0, 0, 0), "x"), ((0, -2, 0, 0, 0, 0), "-y"), ((0, 0, 0, 0, 0, 3), "rz"),
     ((0, 0, 0, -1, 0, 0), "-rx"), ((1, 1, 0, 0, 0, 0), "along (0.7071 0.7071 0)"),
     ((0, 0, 0, 0, 1, 1), "about (0 0.7071 0.7071)"), ((1, 0, 0, 1, 0, 0), "mixed"),
-    ((1, 1e-12, 0, 0, 0, 0), "x")])
+    ((1, 1e-12, 0, 0, 0, 0), "x"),
+    ((-1, -1, -0.0, 0, 0, 0), "along (-0.7071 -0.7071 0)")])  # a signed zero prints as 0, not -0
 def test_motion_component_names_the_world_axis_or_says_what_it_is(twist, component) -> None:
     assert modal.motion_component(twist) == component
     assert modal.is_translation(component) == (component.lstrip("-") in "xyz" or component.startswith("along"))

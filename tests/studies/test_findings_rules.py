@@ -122,6 +122,8 @@ def test_the_map_rule_needs_the_peak_at_the_column_nearest_the_nut_x() -> None:
     tied = MAP.copy()
     tied[2, 2] = 104.0 * (1 - 1e-13)
     assert map_peak_on_nut_side(U, V, tied, (0.08, 0.04))[0] is True
+    tied[2, 2] = 104.0 * (1 - 1e-12)  # the tolerance itself still counts
+    assert map_peak_on_nut_side(U, V, tied, (0.08, 0.04))[0] is True
     tied[2, 2] = 104.0 * (1 - 1e-11)
     assert map_peak_on_nut_side(U, V, tied, (0.08, 0.04))[0] is False
 
