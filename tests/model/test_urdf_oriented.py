@@ -14,6 +14,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from bs_pin import analyse_urdf
+from bs_pin.engines import lumped
 from bs_pin.errors import UrdfError
 from bs_pin.model.layout import (
     GROUND,
@@ -79,6 +80,8 @@ def test_a_member_in_the_xz_plane_with_a_lever_arm_matches_d_transpose_k_d() -> 
     layout = block(rpy, point=point, lead=lead)
     for system in (multibody_system(layout_to_urdf(layout)), lumped_system(layout)):
         np.testing.assert_allclose(system.stiffness, expected, rtol=0, atol=1e-9 * max(K))
+    # the deflection the analysis reads for the spring's force and energy share: in its own frame
+    np.testing.assert_allclose(lumped.deflection_matrices(layout)[0], d, rtol=0, atol=1e-15)
 
 
 def test_a_spring_turned_about_its_own_isotropic_axis_changes_nothing() -> None:
