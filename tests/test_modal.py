@@ -4,6 +4,8 @@ strain-energy shares (survivors of the mutation run, docs/testing.md)."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -228,6 +230,14 @@ def test_canonical_shapes_of_integer_shapes_are_floats() -> None:
     out = modal.canonical_shapes(np.array([2.0, 2.0]), np.eye(2, dtype=int), np.eye(2))
     np.testing.assert_allclose(out.T @ out, np.eye(2), atol=1e-12)
     assert not np.allclose(np.abs(out), np.eye(2))
+
+
+def test_solving_modes_warns_of_nothing() -> None:
+    """No warning of any kind, a deprecation included: one is an error in a later numpy."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        modes = modal.solve_modes(np.diag([2.0, 1.0]), np.array([[3.0, -1.0], [-1.0, 1.0]]))
+    assert not modes.rigid.any()
 
 
 def test_an_eigenproblem_lapack_cannot_solve_is_a_model_error_saying_so(monkeypatch) -> None:
