@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -144,10 +145,20 @@ def test_other_coordinates_get_their_own_kind_in_the_batched_classifier() -> Non
     ((0, 0, 0, -1, 0, 0), "-rx"), ((1, 1, 0, 0, 0, 0), "along (0.7071 0.7071 0)"),
     ((0, 0, 0, 0, 1, 1), "about (0 0.7071 0.7071)"), ((1, 0, 0, 1, 0, 0), "mixed"),
     ((1, 1e-12, 0, 0, 0, 0), "x"),
-    ((-1, -1, -0.0, 0, 0, 0), "along (-0.7071 -0.7071 0)")])  # a signed zero prints as 0, not -0
+    ((-1, -1, -0.0, 0, 0, 0), "along (-0.7071 -0.7071 0)"),  # a signed zero prints as 0, not -0
+    # the tolerance is relative to the largest entry, and a part of exactly tol still counts as none
+    ((0, 0, 5e-10, 0, 0, 5), "rz"), ((5, 0, 0, 0, 0, 5e-10), "x"), ((1, 0, 0, 1e-9, 0, 0), "x")])
 def test_motion_component_names_the_world_axis_or_says_what_it_is(twist, component) -> None:
     assert modal.motion_component(twist) == component
     assert modal.is_translation(component) == (component.lstrip("-") in "xyz" or component.startswith("along"))
+
+
+def test_motion_component_takes_six_values_of_any_shape_and_warns_of_nothing() -> None:
+    twist = np.array([0.0, 0.0, 0.0, 0.0, -2.0, 0.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a deprecation today is an error in a later numpy
+        for shape in ((6,), (6, 1), (1, 6), (2, 3)):  # a Jacobian's column, a row
+            assert modal.motion_component(twist.reshape(shape)) == "-ry", shape
 
 
 # ------------------------------------------------------------------ without a bs_pin:load
