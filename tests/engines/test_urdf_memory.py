@@ -92,6 +92,16 @@ def test_a_model_over_the_limit_is_refused_naming_nv_the_estimate_and_the_limit(
         analyse_urdf(urdf_text, memory_limit_bytes=900_000)
     assert analyse_urdf(urdf_text, memory_limit_bytes=913_000).frequencies_hz.size == 24
     assert multibody.check_data_memory(24, 10**9) == 912_384
+    assert multibody.check_data_memory(24, 912_384) == 912_384  # a limit of exactly the estimate fits
+
+
+def test_a_model_over_the_available_memory_says_that_is_what_the_machine_has(monkeypatch) -> None:
+    monkeypatch.setattr(multibody, "available_memory_bytes", lambda: (500_000, "MemAvailable"))
+    with pytest.raises(ModelError) as err:
+        multibody.check_data_memory(24)
+    assert str(err.value) == ("the model has nv = 24 degrees of freedom: building its Pinocchio data needs about "
+                              "0.912 MB of memory, and 0.5 MB is available (MemAvailable in /proc/meminfo); use "
+                              "fewer bodies or more memory")
 
 
 def test_the_limit_comes_from_the_environment_or_the_machine(monkeypatch, urdf_text: str) -> None:
