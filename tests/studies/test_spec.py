@@ -118,6 +118,8 @@ KINDS = {
     ("screw", "rx"): "torsion", ("screw", "ry"): "lateral z", ("screw", "rz"): "lateral y",
     ("table", "x"): "axial", ("table", "y"): "lateral y", ("table", "z"): "lateral z",
     ("table", "rx"): "table rocking", ("table", "ry"): "table rocking", ("table", "rz"): "table rocking",
+    # the servo's rotor turns with the drive train, as the screw does
+    ("rotor", "x"): "axial", ("rotor", "rx"): "torsion", ("rotor", "ry"): "lateral z", ("rotor", "rz"): "lateral y",
 }
 
 
