@@ -10,18 +10,17 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import sys
 from typing import Any, Iterator
 
-# One BLAS thread per test process, as the library's own worker pools have (sweep.WORKER_ENV):
-# the xdist workers are the parallelism, and OpenBLAS's threads of two workers on two cores wait
-# on each other (the solver and engine tests took twice as long). Set before numpy is imported
-# here; a worker inherits it from the controller, and the commands the tests start from both.
-# A variable the caller set wins (a lane may ask for more).
+# One BLAS thread per test process, the library's own pool rule: sweep.WORKER_ENV, written out
+# because importing it would load numpy before the variables are set (test_harness.py holds the
+# two equal). The xdist workers are the parallelism, and OpenBLAS's threads of two workers on two
+# cores wait on each other (the solver and engine tests took twice as long). A worker inherits
+# the variables from the controller, and the commands the tests start from both. A variable the
+# caller set wins (a lane may ask for more).
 BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 for _name, _value in BLAS_THREADS.items():
     os.environ.setdefault(_name, _value)
-NUMPY_BEFORE_CONFTEST = "numpy" in sys.modules  # then the variables came too late for this process
 
 import pytest
 from hypothesis import HealthCheck, settings

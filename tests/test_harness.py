@@ -15,8 +15,20 @@ def test_each_test_process_runs_its_blas_with_one_thread_or_the_callers_count() 
     would leave the default thread count in force, and fail here."""
     from threadpoolctl import threadpool_info
 
-    np.linalg.eigh(np.eye(3)), scipy.linalg.eigh(np.eye(3))  # both libraries loaded and used
+    np.linalg.eigh(np.eye(3))  # both libraries loaded and used
+    scipy.linalg.eigh(np.eye(3))
     openblas = [lib for lib in threadpool_info() if lib["internal_api"] == "openblas"]
     assert len(openblas) >= 2, openblas  # numpy's and scipy's
     expected = int(os.environ["OPENBLAS_NUM_THREADS"])
     assert [lib["num_threads"] for lib in openblas] == [expected] * len(openblas)
+
+
+def test_the_suite_sets_the_variables_of_the_librarys_pool_rule() -> None:
+    """conftest.py writes sweep.WORKER_ENV out (importing it would load numpy first): the same
+    variables, each set in every test process."""
+    from bs_pin.solvers.sweep import WORKER_ENV
+
+    from .conftest import BLAS_THREADS
+
+    assert BLAS_THREADS == WORKER_ENV
+    assert all(name in os.environ for name in WORKER_ENV)
